@@ -1,0 +1,89 @@
+# SPDX-License-Identifier: MIT
+# One non-recursive Makefile for the whole suite.  Each group of tools adds
+# itself in its own fragment under mk/ (included at the end), appending to
+# the lists defined here with +=.
+ACLOCAL_AMFLAGS = -I m4
+
+AM_CPPFLAGS = -I$(top_srcdir)/libfmt -I$(top_srcdir)/tools
+AM_CFLAGS = $(WARN_CFLAGS)
+
+# libksk: the format library.
+lib_LTLIBRARIES = libfmt/libksk.la
+libfmt_libksk_la_SOURCES = libfmt/reader.c libfmt/writer.c libfmt/header.c \
+	libfmt/error.c libfmt/endian.c libfmt/ksk-internal.h
+libfmt_libksk_la_CFLAGS = $(AM_CFLAGS) $(ZLIB_CFLAGS)
+libfmt_libksk_la_LIBADD = $(ZLIB_LIBS)
+libfmt_libksk_la_LDFLAGS = -version-info $(KSK_LT_VERSION) -export-symbols-regex '^ksk_' -no-undefined
+include_HEADERS = libfmt/ksk.h
+pkgconfig_DATA = libfmt/ksk.pc
+
+# Code shared by the tools: messages, files, options, geometry.
+noinst_LTLIBRARIES = tools/libcommon.la
+tools_libcommon_la_SOURCES = tools/common.c tools/common.h tools/geom.c tools/geom.h
+LDADD = tools/libcommon.la libfmt/libksk.la $(LIBM)
+
+bin_PROGRAMS = tools/kinfo tools/kdump tools/kpack tools/kcat
+tools_kinfo_SOURCES = tools/kinfo.c
+tools_kdump_SOURCES = tools/kdump.c tools/dumpfmt.h
+tools_kpack_SOURCES = tools/kpack.c tools/dumpfmt.h
+
+dist_man1_MANS = man/kinfo.1 man/kdump.1 man/kpack.1 man/kcat.1
+dist_man3_MANS = man/libksk.3
+dist_man5_MANS = man/ksk.5
+
+check_PROGRAMS = tests/mkbad
+tests_mkbad_SOURCES = tests/mkbad.c
+tests_mkbad_LDADD = $(LDADD) $(ZLIB_LIBS)
+tests_mkbad_CFLAGS = $(AM_CFLAGS) $(ZLIB_CFLAGS)
+check_LTLIBRARIES =
+check_SCRIPTS =
+
+TEST_EXTENSIONS = .test
+TEST_LOG_DRIVER = env AM_TAP_AWK='$(AWK)' $(SHELL) $(top_srcdir)/build-aux/tap-driver.sh
+AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/tools:$(abs_top_builddir)/tests:'"$$PATH"; export PATH; \
+	SAMPLES='$(abs_top_srcdir)/samples'; TOP_SRCDIR='$(abs_top_srcdir)'; \
+	TOP_BUILDDIR='$(abs_top_builddir)'; CC='$(CC)'; CXX='$(CXX)'; \
+	SHARED_DATA='$(abs_top_srcdir)/../shared/data'; \
+	export SAMPLES TOP_SRCDIR TOP_BUILDDIR CC CXX SHARED_DATA;
+TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
+	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
+	tests/common.test
+EXTRA_DIST = tests/lib.sh tests/golden samples bench README.md \
+	tests/fuzz
+
+# Golden files: `make regen-golden` rewrites them; review the diff.
+regen-golden: all
+	REGEN=1 $(MAKE) $(AM_MAKEFLAGS) check
+
+# libFuzzer harnesses (clang + libclang-rt-14-dev); each runs FUZZ_SECONDS.
+FUZZ_SECONDS = 60
+FUZZERS = tests/fuzz/fuzz-reader
+FUZZ_SRC_LIB = $(libfmt_libksk_la_SOURCES:%.h=)
+fuzz: $(FUZZERS)
+	@for f in $(FUZZERS); do \
+	  n=$$(basename $$f); mkdir -p fuzz-corpus/$$n; \
+	  echo "fuzz: $$n for $(FUZZ_SECONDS) s"; \
+	  ./$$f -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=1024 -timeout=5 \
+	    fuzz-corpus/$$n $(abs_top_srcdir)/samples $(abs_top_srcdir)/samples/bad \
+	    $(abs_top_srcdir)/tests/fuzz/corpus || exit 1; \
+	done
+tests/fuzz/fuzz-reader: $(top_srcdir)/tests/fuzz/fuzz-reader.c $(libfmt_libksk_la_SOURCES)
+	@mkdir -p tests/fuzz
+	$(FUZZ_CC) -g -O1 -fsanitize=fuzzer,address,undefined -I$(top_builddir) -I$(top_srcdir)/libfmt \
+	  -o $@ $(top_srcdir)/tests/fuzz/fuzz-reader.c \
+	  $(addprefix $(top_srcdir)/,$(filter %.c,$(libfmt_libksk_la_SOURCES))) $(ZLIB_LIBS)
+CLEANFILES = $(FUZZERS)
+.PHONY: fuzz regen-golden demo
+
+demo: all
+	@$(SHELL) $(top_srcdir)/samples/demo.sh
+
+# The tool groups.  Each fragment owns its tools, pages, tests and samples.
+include mk/kcap.am
+include mk/io.am
+include mk/clean.am
+include mk/feat.am
+include mk/train.am
+include mk/metric.am
+include mk/corr.am
+include mk/experiment.am

@@ -1,0 +1,103 @@
+dnl SPDX-License-Identifier: MIT
+AC_PREREQ([2.69])
+AC_INIT([kskel], [0.1], [], [kskel])
+AC_CONFIG_SRCDIR([libfmt/ksk.h])
+AC_CONFIG_AUX_DIR([build-aux])
+AC_CONFIG_MACRO_DIR([m4])
+AC_REQUIRE_AUX_FILE([tap-driver.sh])
+AM_INIT_AUTOMAKE([1.14 foreign subdir-objects -Wall -Werror])
+AM_SILENT_RULES([yes])
+AC_USE_SYSTEM_EXTENSIONS
+AC_PROG_CC
+AM_PROG_AR
+AC_PROG_AWK
+LT_INIT([disable-static])
+PKG_PROG_PKG_CONFIG
+AC_CONFIG_HEADERS([config.h])
+
+dnl libksk's libtool version, CURRENT:REVISION:AGE.  The rules (from
+dnl libsndfile's configure.ac): if the source changed at all, REVISION++;
+dnl if interfaces were added, removed or changed, CURRENT++ and REVISION = 0;
+dnl if interfaces were only added, AGE++; if any were removed or changed,
+dnl AGE = 0.  Never set these from the package version.
+AC_SUBST([KSK_LT_VERSION], [0:0:0])
+
+AC_SEARCH_LIBS([sqrt], [m])
+AC_SEARCH_LIBS([dlopen], [dl])
+AC_SEARCH_LIBS([clock_gettime], [rt])
+AC_SUBST([PTHREAD_CFLAGS], [-pthread])
+AC_SUBST([PTHREAD_LIBS], [-pthread])
+
+dnl zlib is required: CRC-32 and deflate in the format.
+PKG_CHECK_MODULES([ZLIB], [zlib], [],
+  [AC_MSG_ERROR([zlib not found; on Debian: apt-get install zlib1g-dev])])
+
+dnl libusb: kcap --list and --reset.
+AC_ARG_WITH([libusb], [AS_HELP_STRING([--without-libusb], [build kcap without USB listing and reset])],
+  [], [with_libusb=check])
+have_libusb=no
+AS_IF([test "x$with_libusb" != xno],
+  [PKG_CHECK_MODULES([LIBUSB], [libusb-1.0], [have_libusb=yes],
+    [AS_IF([test "x$with_libusb" = xyes],
+      [AC_MSG_ERROR([libusb-1.0 not found; on Debian: apt-get install libusb-1.0-0-dev])],
+      [AC_MSG_WARN([libusb-1.0 not found (apt-get install libusb-1.0-0-dev): kcap --list and --reset disabled])])])])
+AS_IF([test $have_libusb = yes], [AC_DEFINE([HAVE_LIBUSB], [1], [Define if libusb-1.0 is available.])])
+AM_CONDITIONAL([HAVE_LIBUSB], [test $have_libusb = yes])
+
+dnl OpenNI2: kcap's sensor and .oni path.  NiTE2 is loaded at run time.
+AC_ARG_WITH([openni2], [AS_HELP_STRING([--without-openni2], [build kcap with the simulator only])],
+  [], [with_openni2=check])
+have_openni2=no
+AS_IF([test "x$with_openni2" != xno],
+  [PKG_CHECK_MODULES([OPENNI2], [libopenni2], [have_openni2=yes],
+    [AS_IF([test "x$with_openni2" = xyes],
+      [AC_MSG_ERROR([OpenNI2 not found; on Debian: apt-get install libopenni2-dev])],
+      [AC_MSG_WARN([OpenNI2 not found (apt-get install libopenni2-dev): kcap has the simulator only])])])])
+AS_IF([test $have_openni2 = yes], [AC_DEFINE([HAVE_OPENNI2], [1], [Define if OpenNI2 is available.])])
+AM_CONDITIONAL([HAVE_OPENNI2], [test $have_openni2 = yes])
+
+dnl A CBLAS for ktrain and krollout.  --with-blas=openblas (default), blis,
+dnl or any pkg-config module that provides cblas.h.
+AC_ARG_WITH([blas], [AS_HELP_STRING([--with-blas=PKG],
+  [pkg-config module of the CBLAS for ktrain/krollout: openblas (default), blis, cblas, or no])],
+  [], [with_blas=openblas])
+have_blas=no
+AS_IF([test "x$with_blas" != xno],
+  [PKG_CHECK_MODULES([BLAS], [$with_blas], [have_blas=yes],
+    [AC_MSG_WARN([CBLAS '$with_blas' not found (apt-get install libopenblas-dev): ktrain and krollout are not built])])])
+AS_IF([test $have_blas = yes], [
+  AC_DEFINE([HAVE_CBLAS], [1], [Define if a CBLAS is available.])
+  AS_CASE([$with_blas], [openblas*], [AC_DEFINE([HAVE_OPENBLAS], [1], [Define if the CBLAS is OpenBLAS.])])
+  AC_DEFINE_UNQUOTED([KSK_BLAS_NAME], ["$with_blas"], [The CBLAS module linked.])])
+AM_CONDITIONAL([HAVE_CBLAS], [test $have_blas = yes])
+
+dnl Cairo: krender.
+have_cairo=no
+PKG_CHECK_MODULES([CAIRO], [cairo], [have_cairo=yes],
+  [AC_MSG_WARN([cairo not found (apt-get install libcairo2-dev): krender is not built])])
+AM_CONDITIONAL([HAVE_CAIRO], [test $have_cairo = yes])
+
+AC_ARG_ENABLE([sanitizers], [AS_HELP_STRING([--enable-sanitizers],
+  [build with AddressSanitizer and UndefinedBehaviorSanitizer])], [], [enable_sanitizers=no])
+AS_IF([test "x$enable_sanitizers" = xyes], [
+  SAN_CFLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+  CFLAGS="$CFLAGS $SAN_CFLAGS"
+  LDFLAGS="$LDFLAGS -fsanitize=address,undefined"])
+
+dnl libFuzzer: make fuzz (clang with libclang-rt-14-dev).
+AC_ARG_VAR([FUZZ_CC], [C compiler with -fsanitize=fuzzer for make fuzz (default: clang)])
+: ${FUZZ_CC:=clang}
+
+WARN_CFLAGS="-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wno-unused-parameter"
+AC_SUBST([WARN_CFLAGS])
+
+AC_CONFIG_FILES([Makefile libfmt/ksk.pc])
+AC_OUTPUT
+
+AC_MSG_NOTICE([
+  kskel $PACKAGE_VERSION
+    libusb (kcap --list/--reset): $have_libusb
+    OpenNI2 (kcap sensors):       $have_openni2
+    CBLAS (ktrain, krollout):     $have_blas ($with_blas)
+    cairo (krender):              $have_cairo
+    sanitizers:                   $enable_sanitizers])

@@ -1,0 +1,134 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * common.h - what every kskel tool shares: its name, messages, input and
+ * output files, option parsing.  Tools print through these functions only,
+ * so that every message has the form
+ *
+ *	tool: FILE: frame N: message
+ *	tool: FILE: header: message
+ *	tool: FILE: line N: message
+ *	tool: message
+ *
+ * in lower case, without a final period, control characters from the input
+ * replaced by '?'.
+ */
+#ifndef KSKEL_COMMON_H
+#define KSKEL_COMMON_H
+
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "ksk.h"
+
+#define EXIT_DATA 1	/* bad input, or an I/O or write failure */
+#define EXIT_USAGE 2	/* bad command line, or binary to a terminal */
+
+extern const char *progname;
+
+/* Sets progname from ARGV[0] and remembers the command line for the
+ * history line that tool_writer_open() appends.  Call first in main(). */
+void tool_init(int argc, char *argv[]);
+/* "kfoo -x 1 in.ksk", the invocation as recorded in headers' history. */
+const char *tool_command_line(void);
+/* Prints "TOOL (kskel) VERSION" to stdout. */
+void print_version(void);
+
+/* "prog: MESSAGE\n" on stderr. */
+void tool_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+/* Like tool_error(), with ": strerror(errno)" appended. */
+void tool_syserror(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+/* "prog: warning: MESSAGE\n". */
+void tool_warn(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+/* "prog: FILE: frame N: MESSAGE" (FRAME >= 0), or "prog: FILE: MESSAGE". */
+void tool_frame_error(const char *file, int64_t frame, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+/* "prog: FILE: line N: MESSAGE". */
+void tool_line_error(const char *file, long line, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+/* "prog: FILE: header: MESSAGE". */
+void tool_header_error(const char *file, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+void tool_vmessage(const char *prefix, const char *fmt, va_list ap);
+
+/* Reports a reader's sticky error: where (header, or frame N and byte
+ * offset) and why.  FILE is the name as given ("-" is shown as <stdin>). */
+void tool_reader_error(const char *file, const ksk_reader *r);
+/* Reports a writer's error, naming the output FILE. */
+void tool_writer_error(const char *file, const ksk_writer *w);
+
+/* "<stdin>" for "-" or NULL, otherwise PATH. */
+const char *tool_name(const char *path);
+/* Opens PATH ("-" or NULL: stdin) for reading in binary; reports and
+ * returns NULL on failure. */
+FILE *tool_fopen_in(const char *path);
+/* Closes FP unless it is stdin. */
+void tool_fclose_in(FILE *fp);
+
+/*
+ * An input stream: a file and its reader, opened and checked in one go.
+ * KIND is the KSK_KIND_* required, or 0 for any.
+ */
+typedef struct tool_in {
+	const char *path;
+	FILE *fp;
+	ksk_reader *r;
+	const ksk_header *h;
+} tool_in;
+/* Returns 0, or -1 after a message (bad file, bad header, wrong kind). */
+int tool_in_open(tool_in *in, const char *path, int kind);
+/* ksk_reader_next() with the error reported: 1 frame, 0 end, -1 error. */
+int tool_in_next(tool_in *in, ksk_frame *f);
+void tool_in_close(tool_in *in);
+
+/*
+ * Output files.  A named output is written to a temporary file in the same
+ * directory and renamed over PATH only by tool_out_commit(), so a failed
+ * or interrupted run never leaves a partial file behind: temporary files
+ * are removed at exit and on SIGINT, SIGTERM and SIGHUP.  "-" or NULL is
+ * standard output.
+ */
+typedef struct tool_out tool_out;
+/* BINARY nonzero: refuse a terminal unless FORCE.  NULL after a message
+ * (the caller exits EXIT_USAGE for a terminal, EXIT_DATA otherwise;
+ * tool_out_refused() tells which). */
+tool_out *tool_out_open(const char *path, int binary, int force);
+int tool_out_refused(void);
+FILE *tool_out_fp(const tool_out *o);
+const char *tool_out_name(const tool_out *o);
+/* Flushes, checks for write errors, closes and renames into place.
+ * Returns 0, or -1 after a message.  Frees O in both cases. */
+int tool_out_commit(tool_out *o);
+/* Removes the temporary file and frees O. */
+void tool_out_discard(tool_out *o);
+
+/* Opens a writer on O with a copy of H plus this tool's history line.
+ * NULL after a message. */
+ksk_writer *tool_writer_open(tool_out *o, const ksk_header *h, unsigned flags);
+/* ksk_writer_put() with the error reported; returns 0 or -1. */
+int tool_writer_put(ksk_writer *w, tool_out *o, const ksk_frame *f);
+/* Closes W (end marker) and commits O; returns 0, or -1 after a message
+ * (the output is then discarded). */
+int tool_writer_finish(ksk_writer *w, tool_out *o);
+/* Aborts W and discards O. */
+void tool_writer_discard(ksk_writer *w, tool_out *o);
+
+/* Flushes and closes stdout, reporting "write error" (for text tools). */
+int close_stdout(void);
+
+/*
+ * Option values.  Each exits EXIT_USAGE with "prog: invalid value 'ARG'
+ * for --NAME: reason" when ARG is not a number in [MIN, MAX].
+ */
+double opt_double(const char *name, const char *arg, double min, double max);
+long opt_long(const char *name, const char *arg, long min, long max);
+/* Strict parsers for data: the whole string must be a finite number. */
+int parse_double(const char *s, double *out);
+int parse_long(const char *s, long *out);
+
+/* Wall-clock seconds from CLOCK_MONOTONIC. */
+double tool_now(void);
+/* Nonzero when stderr is a terminal (progress lines are shown only then). */
+int tool_stderr_tty(void);
+
+#endif
