@@ -82,6 +82,7 @@ demo: all
 include mk/kcap.am
 include mk/io.am
 include mk/clean.am
+include mk/align.am
 include mk/feat.am
 include mk/train.am
 include mk/metric.am
