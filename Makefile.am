@@ -15,17 +15,20 @@ libfmt_libksk_la_CFLAGS = $(AM_CFLAGS) $(ZLIB_CFLAGS)
 libfmt_libksk_la_LIBADD = $(ZLIB_LIBS)
 libfmt_libksk_la_LDFLAGS = -version-info $(KSK_LT_VERSION) -export-symbols-regex '^ksk_' -no-undefined
 include_HEADERS = libfmt/ksk.h
+pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = libfmt/ksk.pc
 
 # Code shared by the tools: messages, files, options, geometry.
 noinst_LTLIBRARIES = tools/libcommon.la
-tools_libcommon_la_SOURCES = tools/common.c tools/common.h tools/geom.c tools/geom.h
+tools_libcommon_la_SOURCES = tools/common.c tools/common.h tools/geom.c tools/geom.h \
+	tools/dumpfmt.c tools/dumpfmt.h
 LDADD = tools/libcommon.la libfmt/libksk.la $(LIBM)
 
 bin_PROGRAMS = tools/kinfo tools/kdump tools/kpack tools/kcat
 tools_kinfo_SOURCES = tools/kinfo.c
-tools_kdump_SOURCES = tools/kdump.c tools/dumpfmt.h
-tools_kpack_SOURCES = tools/kpack.c tools/dumpfmt.h
+tools_kdump_SOURCES = tools/kdump.c
+tools_kpack_SOURCES = tools/kpack.c
+tools_kcat_SOURCES = tools/kcat.c
 
 dist_man1_MANS = man/kinfo.1 man/kdump.1 man/kpack.1 man/kcat.1
 dist_man3_MANS = man/libksk.3

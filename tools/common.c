@@ -1,0 +1,635 @@
+/* SPDX-License-Identifier: MIT */
+/* common.c - messages, files and options shared by every kskel tool. */
+#include <config.h>
+
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "common.h"
+
+const char *progname = "kskel";
+static char *command_line;
+
+void
+tool_init(int argc, char *argv[])
+{
+	const char *p = argc > 0 && argv[0] != NULL ? argv[0] : "kskel";
+	const char *slash = strrchr(p, '/');
+	size_t n = 1;
+	int i;
+
+	progname = slash != NULL ? slash + 1 : p;
+	/* libtool's uninstalled wrappers run "lt-kfoo". */
+	if (strncmp(progname, "lt-", 3) == 0)
+		progname += 3;
+	for (i = 0; i < argc; i++)
+		n += strlen(argv[i]) + 1;
+	command_line = malloc(n);
+	if (command_line == NULL)
+		return;
+	strcpy(command_line, progname);
+	for (i = 1; i < argc; i++) {
+		char *q;
+
+		strcat(command_line, " ");
+		q = command_line + strlen(command_line);
+		strcat(command_line, argv[i]);
+		/* A history line is one line. */
+		for (; *q != '\0'; q++)
+			if (*q == '\n' || *q == '\r')
+				*q = ' ';
+	}
+}
+
+const char *
+tool_command_line(void)
+{
+	return command_line != NULL ? command_line : progname;
+}
+
+void
+print_version(void)
+{
+	printf("%s (kskel) %s\nlibksk %s\n", progname, PACKAGE_VERSION, ksk_version());
+}
+
+/* Writes S to stderr with control characters replaced by '?'. */
+static void
+put_clean(const char *s)
+{
+	for (; *s != '\0'; s++)
+		fputc((unsigned char)*s < 0x20 || *s == 0x7f ? '?' : *s, stderr);
+}
+
+void
+tool_vmessage(const char *prefix, const char *fmt, va_list ap)
+{
+	char buf[2048];
+
+	vsnprintf(buf, sizeof(buf), fmt, ap);
+	fprintf(stderr, "%s: ", progname);
+	if (prefix != NULL)
+		put_clean(prefix);
+	put_clean(buf);
+	fputc('\n', stderr);
+}
+
+void
+tool_error(const char *fmt, ...)
+{
+	va_list ap;
+
+	va_start(ap, fmt);
+	tool_vmessage(NULL, fmt, ap);
+	va_end(ap);
+}
+
+void
+tool_syserror(const char *fmt, ...)
+{
+	char buf[2048];
+	int e = errno;
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(buf, sizeof(buf), fmt, ap);
+	va_end(ap);
+	tool_error("%s: %s", buf, strerror(e));
+}
+
+void
+tool_warn(const char *fmt, ...)
+{
+	va_list ap;
+
+	va_start(ap, fmt);
+	tool_vmessage("warning: ", fmt, ap);
+	va_end(ap);
+}
+
+void
+tool_frame_error(const char *file, int64_t frame, const char *fmt, ...)
+{
+	char prefix[PATH_MAX + 64];
+	va_list ap;
+
+	if (frame >= 0)
+		snprintf(prefix, sizeof(prefix), "%s: frame %lld: ", tool_name(file),
+		    (long long)frame);
+	else
+		snprintf(prefix, sizeof(prefix), "%s: ", tool_name(file));
+	va_start(ap, fmt);
+	tool_vmessage(prefix, fmt, ap);
+	va_end(ap);
+}
+
+void
+tool_line_error(const char *file, long line, const char *fmt, ...)
+{
+	char prefix[PATH_MAX + 64];
+	va_list ap;
+
+	snprintf(prefix, sizeof(prefix), "%s: line %ld: ", tool_name(file), line);
+	va_start(ap, fmt);
+	tool_vmessage(prefix, fmt, ap);
+	va_end(ap);
+}
+
+void
+tool_header_error(const char *file, const char *fmt, ...)
+{
+	char prefix[PATH_MAX + 64];
+	va_list ap;
+
+	snprintf(prefix, sizeof(prefix), "%s: header: ", tool_name(file));
+	va_start(ap, fmt);
+	tool_vmessage(prefix, fmt, ap);
+	va_end(ap);
+}
+
+void
+tool_reader_error(const char *file, const ksk_reader *r)
+{
+	int err = ksk_reader_error(r);
+	const char *why = ksk_reader_errmsg(r);
+
+	if (*why == '\0')
+		why = ksk_strerror(err);
+	if (ksk_reader_header(r) == NULL)
+		tool_header_error(file, "%s", why);
+	else
+		tool_frame_error(file, ksk_reader_frame(r), "%s (at byte %llu)", why,
+		    (unsigned long long)ksk_reader_offset(r));
+}
+
+void
+tool_writer_error(const char *file, const ksk_writer *w)
+{
+	const char *why = ksk_writer_errmsg(w);
+
+	if (*why == '\0')
+		why = ksk_strerror(ksk_writer_error(w));
+	if (ksk_writer_error(w) == KSK_E_IO)
+		tool_error("%s: %s", tool_name(file), why);
+	else
+		tool_frame_error(file, ksk_writer_frame(w), "%s", why);
+}
+
+const char *
+tool_name(const char *path)
+{
+	return path == NULL || strcmp(path, "-") == 0 ? "<stdin>" : path;
+}
+
+FILE *
+tool_fopen_in(const char *path)
+{
+	FILE *fp;
+
+	if (path == NULL || strcmp(path, "-") == 0)
+		return stdin;
+	fp = fopen(path, "rb");
+	if (fp == NULL)
+		tool_syserror("%s", path);
+	return fp;
+}
+
+void
+tool_fclose_in(FILE *fp)
+{
+	if (fp != NULL && fp != stdin)
+		fclose(fp);
+}
+
+static const char *
+kind_name(int kind)
+{
+	switch (kind) {
+	case KSK_KIND_SKELETON: return "skeleton";
+	case KSK_KIND_FEATURE: return "feature";
+	case KSK_KIND_MODEL: return "model";
+	}
+	return "unknown";
+}
+
+int
+tool_in_open(tool_in *in, const char *path, int kind)
+{
+	memset(in, 0, sizeof(*in));
+	in->path = path;
+	in->fp = tool_fopen_in(path);
+	if (in->fp == NULL)
+		return -1;
+	in->r = ksk_reader_open(in->fp);
+	if (in->r == NULL) {
+		tool_error("%s: out of memory", tool_name(path));
+		tool_in_close(in);
+		return -1;
+	}
+	if (ksk_reader_error(in->r) != KSK_OK) {
+		tool_reader_error(path, in->r);
+		tool_in_close(in);
+		return -1;
+	}
+	in->h = ksk_reader_header(in->r);
+	if (kind != 0 && ksk_header_kind(in->h) != kind) {
+		tool_header_error(path, "is a %s stream, expected a %s stream",
+		    kind_name(ksk_header_kind(in->h)), kind_name(kind));
+		tool_in_close(in);
+		return -1;
+	}
+	return 0;
+}
+
+int
+tool_in_next(tool_in *in, ksk_frame *f)
+{
+	int rc = ksk_reader_next(in->r, f);
+
+	if (rc < 0) {
+		tool_reader_error(in->path, in->r);
+		return -1;
+	}
+	return rc;
+}
+
+void
+tool_in_close(tool_in *in)
+{
+	ksk_reader_close(in->r);
+	tool_fclose_in(in->fp);
+	in->r = NULL;
+	in->fp = NULL;
+	in->h = NULL;
+}
+
+/*
+ * Temporary output files, removed at exit or on a fatal signal unless
+ * committed.  A fixed table keeps the signal handler async-signal-safe:
+ * it only calls unlink() on strings that are complete before they are
+ * published.
+ */
+#define MAX_TEMPS 16
+
+struct tool_out {
+	char *path;             /* NULL: stdout */
+	char *tmp;
+	FILE *fp;
+	int slot;
+};
+
+static char *volatile temps[MAX_TEMPS];
+static int handlers_set;
+static int refused;
+
+static void
+remove_temps(void)
+{
+	int i;
+
+	for (i = 0; i < MAX_TEMPS; i++)
+		if (temps[i] != NULL)
+			unlink(temps[i]);
+}
+
+static void
+on_signal(int sig)
+{
+	remove_temps();
+	signal(sig, SIG_DFL);
+	raise(sig);
+}
+
+static void
+set_handlers(void)
+{
+	static const int sigs[] = { SIGINT, SIGTERM, SIGHUP };
+	size_t i;
+
+	if (handlers_set)
+		return;
+	handlers_set = 1;
+	atexit(remove_temps);
+	for (i = 0; i < sizeof(sigs) / sizeof(sigs[0]); i++) {
+		struct sigaction sa, old;
+
+		sigaction(sigs[i], NULL, &old);
+		/* Leave alone signals a tool (kcap) handles itself or that
+		 * were ignored when we started (nohup). */
+		if (old.sa_handler != SIG_DFL)
+			continue;
+		memset(&sa, 0, sizeof(sa));
+		sa.sa_handler = on_signal;
+		sigemptyset(&sa.sa_mask);
+		sigaction(sigs[i], &sa, NULL);
+	}
+}
+
+int
+tool_out_refused(void)
+{
+	return refused;
+}
+
+tool_out *
+tool_out_open(const char *path, int binary, int force)
+{
+	tool_out *o;
+	int fd, i;
+
+	refused = 0;
+	if (path == NULL || strcmp(path, "-") == 0) {
+		if (binary && !force && isatty(STDOUT_FILENO)) {
+			tool_error("refusing to write binary data to a terminal; use -f to force");
+			refused = 1;
+			return NULL;
+		}
+		o = calloc(1, sizeof(*o));
+		if (o == NULL) {
+			tool_error("out of memory");
+			return NULL;
+		}
+		o->fp = stdout;
+		o->slot = -1;
+		return o;
+	}
+	o = calloc(1, sizeof(*o));
+	if (o == NULL || (o->path = strdup(path)) == NULL ||
+	    (o->tmp = malloc(strlen(path) + 16)) == NULL) {
+		tool_error("out of memory");
+		goto fail;
+	}
+	sprintf(o->tmp, "%s.tmpXXXXXX", path);
+	set_handlers();
+	for (i = 0; i < MAX_TEMPS && temps[i] != NULL; i++)
+		;
+	if (i == MAX_TEMPS) {
+		tool_error("%s: too many output files", path);
+		goto fail;
+	}
+	fd = mkstemp(o->tmp);
+	if (fd < 0) {
+		tool_syserror("%s", path);
+		goto fail;
+	}
+	temps[i] = o->tmp;
+	o->slot = i;
+	/* mkstemp makes 0600; give the file the usual permissions. */
+	{
+		mode_t mask = umask(0);
+
+		umask(mask);
+		fchmod(fd, 0666 & ~mask);
+	}
+	o->fp = fdopen(fd, "wb");
+	if (o->fp == NULL) {
+		tool_syserror("%s", path);
+		close(fd);
+		tool_out_discard(o);
+		return NULL;
+	}
+	return o;
+fail:
+	if (o != NULL) {
+		free(o->path);
+		free(o->tmp);
+		free(o);
+	}
+	return NULL;
+}
+
+FILE *
+tool_out_fp(const tool_out *o)
+{
+	return o->fp;
+}
+
+const char *
+tool_out_name(const tool_out *o)
+{
+	return o->path != NULL ? o->path : "<stdout>";
+}
+
+static void
+out_free(tool_out *o)
+{
+	if (o->slot >= 0)
+		temps[o->slot] = NULL;
+	free(o->path);
+	free(o->tmp);
+	free(o);
+}
+
+int
+tool_out_commit(tool_out *o)
+{
+	int rc = 0;
+
+	if (o->path == NULL) {
+		if (fflush(stdout) != 0 || ferror(stdout)) {
+			tool_syserror("write error");
+			rc = -1;
+		}
+		out_free(o);
+		return rc;
+	}
+	if (fflush(o->fp) != 0 || ferror(o->fp)) {
+		tool_syserror("%s: write error", o->path);
+		rc = -1;
+	}
+	if (fclose(o->fp) != 0 && rc == 0) {
+		tool_syserror("%s: write error", o->path);
+		rc = -1;
+	}
+	o->fp = NULL;
+	if (rc == 0 && rename(o->tmp, o->path) != 0) {
+		tool_syserror("%s", o->path);
+		rc = -1;
+	}
+	if (rc != 0)
+		unlink(o->tmp);
+	out_free(o);
+	return rc;
+}
+
+void
+tool_out_discard(tool_out *o)
+{
+	if (o == NULL)
+		return;
+	if (o->path != NULL) {
+		if (o->fp != NULL)
+			fclose(o->fp);
+		unlink(o->tmp);
+	}
+	out_free(o);
+}
+
+ksk_writer *
+tool_writer_open(tool_out *o, const ksk_header *h, unsigned flags)
+{
+	ksk_header *copy = ksk_header_dup(h);
+	ksk_writer *w;
+	int rc;
+
+	if (copy == NULL) {
+		tool_error("out of memory");
+		return NULL;
+	}
+	rc = ksk_header_add_history(copy, tool_command_line());
+	if (rc != KSK_OK) {
+		tool_error("%s: cannot record history: %s", tool_out_name(o),
+		    ksk_strerror(rc));
+		ksk_header_free(copy);
+		return NULL;
+	}
+	w = ksk_writer_open(o->fp, copy, flags);
+	ksk_header_free(copy);
+	if (w == NULL) {
+		tool_error("out of memory");
+		return NULL;
+	}
+	if (ksk_writer_error(w) != KSK_OK) {
+		tool_writer_error(tool_out_name(o), w);
+		ksk_writer_abort(w);
+		return NULL;
+	}
+	return w;
+}
+
+int
+tool_writer_put(ksk_writer *w, tool_out *o, const ksk_frame *f)
+{
+	if (ksk_writer_put(w, f) != KSK_OK) {
+		tool_writer_error(tool_out_name(o), w);
+		return -1;
+	}
+	return 0;
+}
+
+int
+tool_writer_finish(ksk_writer *w, tool_out *o)
+{
+	if (ksk_writer_error(w) == KSK_OK && ksk_writer_flush(w) == KSK_OK &&
+	    ksk_writer_close(w) == KSK_OK)
+		return tool_out_commit(o);
+	if (ksk_writer_error(w) != KSK_OK) {
+		tool_writer_error(tool_out_name(o), w);
+		ksk_writer_abort(w);
+	}
+	tool_out_discard(o);
+	return -1;
+}
+
+void
+tool_writer_discard(ksk_writer *w, tool_out *o)
+{
+	ksk_writer_abort(w);
+	tool_out_discard(o);
+}
+
+int
+close_stdout(void)
+{
+	int rc = 0;
+
+	if (fflush(stdout) != 0 || ferror(stdout)) {
+		tool_syserror("write error");
+		rc = -1;
+	}
+	if (fclose(stdout) != 0 && rc == 0) {
+		tool_syserror("write error");
+		rc = -1;
+	}
+	return rc;
+}
+
+int
+parse_double(const char *s, double *out)
+{
+	char *end;
+	double v;
+
+	if (s == NULL || *s == '\0')
+		return -1;
+	errno = 0;
+	v = strtod(s, &end);
+	if (*end != '\0' || errno == ERANGE || !isfinite(v))
+		return -1;
+	*out = v;
+	return 0;
+}
+
+int
+parse_long(const char *s, long *out)
+{
+	char *end;
+	long v;
+
+	if (s == NULL || *s == '\0')
+		return -1;
+	errno = 0;
+	v = strtol(s, &end, 10);
+	if (*end != '\0' || errno == ERANGE)
+		return -1;
+	*out = v;
+	return 0;
+}
+
+double
+opt_double(const char *name, const char *arg, double min, double max)
+{
+	double v;
+
+	if (parse_double(arg, &v) < 0) {
+		tool_error("invalid value '%s' for --%s: not a number", arg, name);
+		exit(EXIT_USAGE);
+	}
+	if (v < min || v > max) {
+		tool_error("invalid value '%s' for --%s: not in %g..%g", arg, name, min,
+		    max);
+		exit(EXIT_USAGE);
+	}
+	return v;
+}
+
+long
+opt_long(const char *name, const char *arg, long min, long max)
+{
+	long v;
+
+	if (parse_long(arg, &v) < 0) {
+		tool_error("invalid value '%s' for --%s: not an integer", arg, name);
+		exit(EXIT_USAGE);
+	}
+	if (v < min || v > max) {
+		tool_error("invalid value '%s' for --%s: not in %ld..%ld", arg, name,
+		    min, max);
+		exit(EXIT_USAGE);
+	}
+	return v;
+}
+
+double
+tool_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+int
+tool_stderr_tty(void)
+{
+	return isatty(STDERR_FILENO);
+}
