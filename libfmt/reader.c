@@ -101,6 +101,7 @@ read_chunk(ksk_reader *r, unsigned char tag[4], uint32_t max)
 	int rc;
 
 	r->chunk_offset = r->offset;
+	r->payload.len = 0;
 	got = fread(head, 1, sizeof(head), r->fp);
 	r->offset += got;
 	if (got == 0 && !ferror(r->fp))
