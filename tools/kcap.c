@@ -1,0 +1,338 @@
+/* SPDX-License-Identifier: MIT */
+/* kcap.c - capture skeletons from Kinect sensors, or simulate two */
+#include <config.h>
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ksk.h"
+#include "common.h"
+#include "kcap.h"
+
+static void
+usage(FILE *fp, int status)
+{
+	fprintf(fp,
+	    "usage: %s --sim MOVEMENT [-f] [--views N] [--seconds S | --frames N] [--seed N]\n"
+	    "            [--truth FILE] [--actor-scale X] [FAULT OPTIONS] [-o FILE ...]\n"
+	    "       %s [-f] [-d DEVICE ...] [--nite PATH] [--nite-only] [--user WHO]\n"
+	    "            [--seconds S | --frames N] [--queue N] [--smoothing X] [-o FILE ...]\n"
+	    "       %s --list\n"
+	    "       %s --reset N\n", progname, progname, progname, progname);
+	if (status == EXIT_SUCCESS)
+		fputs("Capture skeletons from one or two Kinect sensors through OpenNI2 and\n"
+		    "NiTE2, or simulate two sensors watching an actor; one stream per sensor.\n\n"
+		    "Simulator:\n"
+		    "      --sim MOVEMENT     lr-punch, lr-step, llrr-step, llr-punch1, llr-punch2\n"
+		    "      --views N          sensors to simulate, 1 or 2 (default: one per -o)\n"
+		    "      --seed N           random seed (default 1)\n"
+		    "      --truth FILE       also write the ground truth (world space)\n"
+		    "      --actor-scale X    actor height / 1750 mm (default 1)\n"
+		    "      --jitter MM        per-frame joint noise across the view (default 5)\n"
+		    "      --depth-error MM   per-frame joint noise along the view (default 10)\n"
+		    "      --fold-rate R      fraction of frames with a folded knee/elbow (0)\n"
+		    "      --swap-rate R      fraction of frames with swapped legs (0)\n"
+		    "      --loss-rate R      fraction of frames with tracking lost (0)\n"
+		    "      --drop-rate R      fraction of frames missing from a stream (0)\n"
+		    "      --turn DEG         amplitude of an extra slow body turn (0)\n"
+		    "      --floor-tilt DEG   error of the reported floor normal (0.5)\n"
+		    "      --floor-offset MM  error of the reported floor height (40)\n"
+		    "      --ts-jitter MS     host timestamps late by up to this (4)\n"
+		    "      --clock-offset MS  sensor 1's host timestamps minus sensor 0's (0)\n"
+		    "Sensors:\n"
+		    "  -d, --device DEVICE    OpenNI2 URI, device index or .oni file (repeatable)\n"
+		    "      --nite PATH        libNiTE2.so or its folder (default: $KSKEL_NITE2,\n"
+		    "                         $NITE2_REDIST64, then the library path)\n"
+		    "      --nite-only        let NiTE2 open the default device itself\n"
+		    "      --user WHO         first, largest or a user id (default first)\n"
+		    "      --queue N          frames queued per sensor before drops (default 64)\n"
+		    "      --smoothing X      NiTE2 skeleton smoothing, 0..1 (default: NiTE's)\n"
+		    "      --list             list Kinect sensors on USB and OpenNI2 devices\n"
+		    "      --reset N          reset Kinect sensor N of --list over USB\n"
+		    "Both:\n"
+		    "      --seconds S        stop after S seconds (simulator default 10)\n"
+		    "      --frames N         stop after N frames per sensor\n"
+		    "  -o, --output FILE      write the next sensor's stream to FILE\n"
+		    "  -f, --force            write binary data even to a terminal\n"
+		    "  -h, --help             display this help and exit\n"
+		    "  -V, --version          output version information and exit\n", fp);
+	exit(status);
+}
+
+enum {
+	O_SIM = 256, O_VIEWS, O_SEED, O_TRUTH, O_SCALE, O_JITTER, O_DEPTH, O_FOLD,
+	O_SWAP, O_LOSS, O_DROP, O_TURN, O_FTILT, O_FOFF, O_TSJIT, O_CLOCK,
+	O_NITE, O_NITE_ONLY, O_USER, O_QUEUE, O_SMOOTH, O_LIST, O_RESET,
+	O_SECONDS, O_FRAMES
+};
+
+static int
+run_sim(const sim_opts *so, long nframes, const char *const outname[],
+    const char *truthname, int force)
+{
+	tool_out *out[KCAP_MAX_SENSORS] = { NULL, NULL }, *tout = NULL;
+	ksk_writer *w[KCAP_MAX_SENSORS] = { NULL, NULL }, *tw = NULL;
+	ksk_header *h = NULL;
+	static ksk_frame fr[KCAP_MAX_SENSORS], tf;
+	ksk_frame *fp[KCAP_MAX_SENSORS] = { &fr[0], &fr[1] };
+	int present[KCAP_MAX_SENSORS], i, status = EXIT_DATA;
+	long k;
+	sim *s;
+
+	if ((s = sim_new(so)) == NULL) {
+		tool_error("out of memory");
+		return EXIT_DATA;
+	}
+	for (i = 0; i < so->views; i++) {
+		if ((out[i] = tool_out_open(outname[i], 1, force)) == NULL) {
+			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+			goto fail;
+		}
+		if ((h = sim_header(s, i)) == NULL) {
+			tool_error("out of memory");
+			goto fail;
+		}
+		ksk_frame_init(&fr[i], h);
+		w[i] = tool_writer_open(out[i], h, 0);
+		ksk_header_free(h);
+		if (w[i] == NULL)
+			goto fail;
+	}
+	if (truthname != NULL) {
+		if ((tout = tool_out_open(truthname, 1, force)) == NULL) {
+			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+			goto fail;
+		}
+		if ((h = sim_header(s, -1)) == NULL) {
+			tool_error("out of memory");
+			goto fail;
+		}
+		ksk_frame_init(&tf, h);
+		tw = tool_writer_open(tout, h, 0);
+		ksk_header_free(h);
+		if (tw == NULL)
+			goto fail;
+	} else {
+		if ((h = sim_header(s, -1)) == NULL) {
+			tool_error("out of memory");
+			goto fail;
+		}
+		ksk_frame_init(&tf, h);
+		ksk_header_free(h);
+	}
+	for (k = 0; k < nframes; k++) {
+		sim_next(s, &tf, fp, present);
+		for (i = 0; i < so->views; i++)
+			if (present[i] && tool_writer_put(w[i], out[i], &fr[i]) < 0)
+				goto fail;
+		if (tw != NULL && tool_writer_put(tw, tout, &tf) < 0)
+			goto fail;
+	}
+	status = EXIT_SUCCESS;
+	for (i = 0; i < so->views; i++) {
+		if (tool_writer_finish(w[i], out[i]) < 0)
+			status = EXIT_DATA;
+		w[i] = NULL;
+		out[i] = NULL;
+	}
+	if (tw != NULL && tool_writer_finish(tw, tout) < 0)
+		status = EXIT_DATA;
+	sim_free(s);
+	return status;
+fail:
+	for (i = 0; i < so->views; i++) {
+		if (w[i] != NULL)
+			tool_writer_discard(w[i], out[i]);
+		else if (out[i] != NULL)
+			tool_out_discard(out[i]);
+	}
+	if (tw != NULL)
+		tool_writer_discard(tw, tout);
+	else if (tout != NULL)
+		tool_out_discard(tout);
+	sim_free(s);
+	return status;
+}
+
+int
+main(int argc, char *argv[])
+{
+	static const struct option longopts[] = {
+		{ "sim",          required_argument, NULL, O_SIM },
+		{ "views",        required_argument, NULL, O_VIEWS },
+		{ "seed",         required_argument, NULL, O_SEED },
+		{ "truth",        required_argument, NULL, O_TRUTH },
+		{ "actor-scale",  required_argument, NULL, O_SCALE },
+		{ "jitter",       required_argument, NULL, O_JITTER },
+		{ "depth-error",  required_argument, NULL, O_DEPTH },
+		{ "fold-rate",    required_argument, NULL, O_FOLD },
+		{ "swap-rate",    required_argument, NULL, O_SWAP },
+		{ "loss-rate",    required_argument, NULL, O_LOSS },
+		{ "drop-rate",    required_argument, NULL, O_DROP },
+		{ "turn",         required_argument, NULL, O_TURN },
+		{ "floor-tilt",   required_argument, NULL, O_FTILT },
+		{ "floor-offset", required_argument, NULL, O_FOFF },
+		{ "ts-jitter",    required_argument, NULL, O_TSJIT },
+		{ "clock-offset", required_argument, NULL, O_CLOCK },
+		{ "device",       required_argument, NULL, 'd' },
+		{ "nite",         required_argument, NULL, O_NITE },
+		{ "nite-only",    no_argument,       NULL, O_NITE_ONLY },
+		{ "user",         required_argument, NULL, O_USER },
+		{ "queue",        required_argument, NULL, O_QUEUE },
+		{ "smoothing",    required_argument, NULL, O_SMOOTH },
+		{ "list",         no_argument,       NULL, O_LIST },
+		{ "reset",        required_argument, NULL, O_RESET },
+		{ "seconds",      required_argument, NULL, O_SECONDS },
+		{ "frames",       required_argument, NULL, O_FRAMES },
+		{ "output",       required_argument, NULL, 'o' },
+		{ "force",        no_argument,       NULL, 'f' },
+		{ "help",         no_argument,       NULL, 'h' },
+		{ "version",      no_argument,       NULL, 'V' },
+		{ NULL, 0, NULL, 0 }
+	};
+	const char *outname[KCAP_MAX_SENSORS] = { NULL, NULL }, *truth = NULL;
+	int c, force = 0, nout = 0, views = 0, list = 0, sim_mode = 0, hw_opt = 0;
+	int sim_opt = 0, ndev = 0;
+	long reset = -1, frames = 0;
+	double seconds = 0.0;
+	sim_opts so;
+	cap_opts co;
+
+	tool_init(argc, argv);
+	sim_defaults(&so);
+	memset(&co, 0, sizeof co);
+	co.user = CAP_USER_FIRST;
+	co.queue = 64;
+	co.smoothing = -1.0f;
+	while ((c = getopt_long(argc, argv, "d:o:fhV", longopts, NULL)) != -1) {
+		switch (c) {
+		case O_SIM:
+			if ((so.movement = sim_movement(optarg)) < 0) {
+				tool_error("unknown movement '%s'; use lr-punch, lr-step, "
+				    "llrr-step, llr-punch1 or llr-punch2", optarg);
+				return EXIT_USAGE;
+			}
+			sim_mode = 1;
+			break;
+		case O_VIEWS: views = (int)opt_long("views", optarg, 1, 2); break;
+		case O_SEED:
+			so.seed = (uint64_t)opt_long("seed", optarg, 0, 0x7fffffffL);
+			sim_opt = 1;
+			break;
+		case O_TRUTH: truth = optarg; sim_opt = 1; break;
+		case O_SCALE: so.actor_scale = opt_double("actor-scale", optarg, 0.5, 1.5); sim_opt = 1; break;
+		case O_JITTER: so.jitter = opt_double("jitter", optarg, 0, 200); sim_opt = 1; break;
+		case O_DEPTH: so.depth_error = opt_double("depth-error", optarg, 0, 200); sim_opt = 1; break;
+		case O_FOLD: so.fold_rate = opt_double("fold-rate", optarg, 0, 0.9); sim_opt = 1; break;
+		case O_SWAP: so.swap_rate = opt_double("swap-rate", optarg, 0, 0.9); sim_opt = 1; break;
+		case O_LOSS: so.loss_rate = opt_double("loss-rate", optarg, 0, 0.9); sim_opt = 1; break;
+		case O_DROP: so.drop_rate = opt_double("drop-rate", optarg, 0, 0.9); sim_opt = 1; break;
+		case O_TURN: so.turn = opt_double("turn", optarg, 0, 90); sim_opt = 1; break;
+		case O_FTILT: so.floor_tilt = opt_double("floor-tilt", optarg, 0, 30); sim_opt = 1; break;
+		case O_FOFF: so.floor_offset = opt_double("floor-offset", optarg, 0, 500); sim_opt = 1; break;
+		case O_TSJIT: so.ts_jitter = opt_double("ts-jitter", optarg, 0, 30); sim_opt = 1; break;
+		case O_CLOCK: so.clock_offset = opt_double("clock-offset", optarg, -1000, 1000); sim_opt = 1; break;
+		case 'd':
+			if (ndev == KCAP_MAX_SENSORS) {
+				tool_error("at most %d sensors", KCAP_MAX_SENSORS);
+				return EXIT_USAGE;
+			}
+			co.device[ndev++] = optarg;
+			hw_opt = 1;
+			break;
+		case O_NITE: co.nite = optarg; hw_opt = 1; break;
+		case O_NITE_ONLY: co.nite_only = 1; hw_opt = 1; break;
+		case O_USER:
+			if (strcmp(optarg, "first") == 0)
+				co.user = CAP_USER_FIRST;
+			else if (strcmp(optarg, "largest") == 0)
+				co.user = CAP_USER_LARGEST;
+			else
+				co.user = (int)opt_long("user", optarg, 1, 32767);
+			hw_opt = 1;
+			break;
+		case O_QUEUE: co.queue = (int)opt_long("queue", optarg, 1, 4096); hw_opt = 1; break;
+		case O_SMOOTH: co.smoothing = (float)opt_double("smoothing", optarg, 0, 1); hw_opt = 1; break;
+		case O_LIST: list = 1; break;
+		case O_RESET: reset = opt_long("reset", optarg, 0, 255); break;
+		case O_SECONDS: seconds = opt_double("seconds", optarg, 0.001, 1e7); break;
+		case O_FRAMES: frames = opt_long("frames", optarg, 1, 1000000000L); break;
+		case 'o':
+			if (nout == KCAP_MAX_SENSORS) {
+				tool_error("at most %d outputs, one per sensor", KCAP_MAX_SENSORS);
+				return EXIT_USAGE;
+			}
+			outname[nout++] = optarg;
+			break;
+		case 'f': force = 1; break;
+		case 'h': usage(stdout, EXIT_SUCCESS); break;
+		case 'V': print_version(); return EXIT_SUCCESS;
+		default: usage(stderr, EXIT_USAGE); break;
+		}
+	}
+	if (optind < argc) {
+		tool_error("unexpected operand '%s'", argv[optind]);
+		usage(stderr, EXIT_USAGE);
+	}
+	if (list || reset >= 0) {
+		if (list && reset >= 0) {
+			tool_error("--list and --reset exclude each other");
+			return EXIT_USAGE;
+		}
+		if (sim_mode || sim_opt || hw_opt || nout > 0 || seconds > 0 || frames > 0) {
+			tool_error("--%s takes no other options", list ? "list" : "reset");
+			return EXIT_USAGE;
+		}
+		return list ? usb_list() : usb_reset(reset);
+	}
+	if (seconds > 0 && frames > 0) {
+		tool_error("--seconds and --frames exclude each other");
+		return EXIT_USAGE;
+	}
+	if (sim_mode && hw_opt) {
+		tool_error("--sim takes no sensor options");
+		return EXIT_USAGE;
+	}
+	if (!sim_mode && sim_opt) {
+		tool_error("simulator options need --sim");
+		return EXIT_USAGE;
+	}
+	if (views == 0)
+		views = nout > 0 ? nout : (ndev > 0 ? ndev : 1);
+	if (nout > views) {
+		tool_error("%d outputs for %d sensor%s", nout, views, views == 1 ? "" : "s");
+		return EXIT_USAGE;
+	}
+	if (nout < views && !(views == 1 && nout == 0)) {
+		tool_error("%d sensors need %d outputs (-o)", views, views);
+		return EXIT_USAGE;
+	}
+	if (nout == 2 && (outname[0] == NULL || strcmp(outname[0], "-") == 0) &&
+	    (outname[1] == NULL || strcmp(outname[1], "-") == 0)) {
+		tool_error("only one output can be standard output");
+		return EXIT_USAGE;
+	}
+	if (sim_mode) {
+		long n = frames > 0 ? frames : (long)floor((seconds > 0 ? seconds : 10.0) * KCAP_RATE + 0.5);
+
+		so.views = views;
+		if (n < 1)
+			n = 1;
+		return run_sim(&so, n, outname, truth, force);
+	}
+	if (ndev > 0 && ndev != views) {
+		tool_error("%d devices for %d sensors", ndev, views);
+		return EXIT_USAGE;
+	}
+	if (co.nite_only && (views > 1 || ndev > 0)) {
+		tool_error("--nite-only captures from one default device; drop -d");
+		return EXIT_USAGE;
+	}
+	co.nsensors = views;
+	co.seconds = seconds;
+	co.frames = frames;
+	return cap_run(&co, outname, force);
+}

@@ -1,0 +1,94 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * kcap.h - the parts of kcap(1): the two-sensor simulator (kcap-sim.c),
+ * capture through NiTE2 (kcap-nite.c) and the USB functions (kcap-usb.c).
+ */
+#ifndef KSKEL_KCAP_H
+#define KSKEL_KCAP_H
+
+#include <stdint.h>
+
+#include "ksk.h"
+
+#define KCAP_MAX_SENSORS 2
+#define KCAP_RATE 30.0
+
+/*
+ * Simulator.
+ */
+enum {
+	SIM_LR_PUNCH,
+	SIM_LR_STEP,
+	SIM_LLRR_STEP,
+	SIM_LLR_PUNCH1,
+	SIM_LLR_PUNCH2,
+	SIM_MOVEMENTS
+};
+
+typedef struct sim_opts {
+	int movement;           /* SIM_* */
+	int views;              /* 1 or 2 */
+	uint64_t seed;
+	double actor_scale;     /* 1 = 1750 mm tall */
+	double jitter;          /* mm, s.d. of per-frame noise across the view */
+	double depth_error;     /* mm, s.d. of per-frame noise along the view */
+	double fold_rate;       /* fraction of frames with a folded knee or elbow */
+	double swap_rate;       /* fraction of frames with the legs swapped */
+	double loss_rate;       /* fraction of frames not tracked (spontaneous) */
+	double drop_rate;       /* fraction of frames missing from a stream */
+	double turn;            /* degrees: amplitude of an extra body turn */
+	double floor_tilt;      /* degrees: error of the reported floor normal */
+	double floor_offset;    /* mm: error of the reported floor height */
+	double ts_jitter;       /* ms: host timestamps late by U(0, this) */
+	double clock_offset;    /* ms: sensor 1's host clock minus sensor 0's */
+} sim_opts;
+
+typedef struct sim sim;
+
+/* The index of movement NAME ("lr-punch" ...), or -1. */
+int sim_movement(const char *name);
+const char *sim_movement_name(int movement);
+/* Fills O with the defaults: a decent recording (see kcap(1)). */
+void sim_defaults(sim_opts *o);
+/* NULL when out of memory. */
+sim *sim_new(const sim_opts *o);
+void sim_free(sim *s);
+/* A new header for sensor VIEW's stream, or for the truth (VIEW -1);
+ * NULL when out of memory. */
+ksk_header *sim_header(const sim *s, int view);
+/* Simulates the next instant: fills TRUTH (truth header) and F[v] for
+ * each view, with PRESENT[v] = 0 where that sensor dropped the frame. */
+void sim_next(sim *s, ksk_frame *truth, ksk_frame *f[], int present[]);
+
+/*
+ * Capture through NiTE2 (kcap-nite.c).
+ */
+enum { CAP_USER_FIRST = -1, CAP_USER_LARGEST = -2 };
+
+typedef struct cap_opts {
+	const char *nite;        /* --nite, or NULL */
+	int nite_only;           /* let NiTE open the default device */
+	int nsensors;
+	const char *device[KCAP_MAX_SENSORS];   /* URI, index or .oni; NULL = next */
+	int user;                /* CAP_USER_* or a user id */
+	double seconds;          /* 0 = no limit */
+	long frames;             /* 0 = no limit */
+	int queue;               /* frames per sensor queue */
+	float smoothing;         /* NiTE skeleton smoothing, <0 = leave */
+} cap_opts;
+
+/* Captures from o->nsensors sensors into the files OUTNAME[] ("-" or NULL:
+ * standard output, refused on a terminal unless FORCE).  Returns the exit
+ * status, after a message when it is not 0. */
+int cap_run(const cap_opts *o, const char *const outname[], int force);
+
+/*
+ * USB (kcap-usb.c).  Both return an exit status.
+ */
+int usb_list(void);
+int usb_reset(long n);
+/* Warns when two Kinect v2 (USB product ids PID[0], PID[1]) are opened and
+ * usbfs_memory_mb is below what they need. */
+void usb_check_memory(int n, const int *vid, const int *pid);
+
+#endif
