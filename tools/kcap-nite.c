@@ -1,11 +1,796 @@
 /* SPDX-License-Identifier: MIT */
+/*
+ * kcap-nite.c - capture through the NiTE2 user tracker, loaded at run time.
+ *
+ * One reader thread per sensor reads NiTE's frames, converts them and puts
+ * them, stamped with the host clock, into that sensor's bounded queue; the
+ * main thread writes the queues out.  A full queue drops the new frame and
+ * counts it.  SIGINT and SIGTERM only set a flag: the readers stop, the
+ * queues are drained and every stream is closed with its end marker.
+ */
 #include <config.h>
+
+#include <dlfcn.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#ifdef HAVE_OPENNI2
+typedef struct _OniDevice _OniDevice;
+typedef struct _OniStream _OniStream;
+typedef struct _OniRecorder _OniRecorder;
+/* OpenNI2's C header declares some functions with empty parentheses. */
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wstrict-prototypes"
+#include <OniCAPI.h>
+#pragma GCC diagnostic pop
+#endif
+
+#include "ksk.h"
 #include "common.h"
 #include "kcap.h"
+#include "nite2.h"
+
+/* Seconds a reader may take to notice the end before it is left behind. */
+#define JOIN_WAIT 2
+#define STATUS_EVERY 0.5
+
+static struct nite_api {
+	void *dl;
+	char lib[4096];
+	char dir[4096];
+	nite_initialize_fn initialize;
+	nite_shutdown_fn shutdown;
+	nite_init_tracker_fn init_tracker;
+	nite_init_tracker_by_device_fn init_tracker_by_device;
+	nite_shutdown_tracker_fn shutdown_tracker;
+	nite_start_skeleton_fn start_skeleton;
+	nite_stop_skeleton_fn stop_skeleton;
+	nite_set_smoothing_fn set_smoothing;
+	nite_read_frame_fn read_frame;
+	nite_release_frame_fn release_frame;
+} api;
+
+typedef struct sensor {
+	int id;
+	char device[512];
+	NiteUserTrackerHandle ut;
+	int have_ut;
+	unsigned char cppdev[NITE_CPP_DEVICE_SIZE];
+#ifdef HAVE_OPENNI2
+	OniDeviceHandle dev;
+#endif
+	int have_dev;
+	long oni_frames;        /* frames in a recording, 0 = live */
+	int user_pref;
+	int follow;             /* user being followed, 0 = none */
+	long limit;             /* frames to read, 0 = no limit */
+	pthread_t thread;
+	int started;
+	/* The reader's scratch frame. */
+	ksk_frame scratch;
+	/* Shared with the writer under the lock. */
+	ksk_frame *ring;
+	int cap, head, count;
+	long nread, dropped, written;
+	int ended, end_status, exited;
+	int cur_user, cur_state;
+	/* Writer side. */
+	tool_out *out;
+	ksk_writer *w;
+	double fps;
+	long fps_n;
+	double fps_t;
+} sensor;
+
+static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+static pthread_cond_t wake = PTHREAD_COND_INITIALIZER;
+static volatile sig_atomic_t got_signal;
+static volatile int stopping;   /* under lock */
+
+static void
+on_stop(int sig)
+{
+	(void)sig;
+	got_signal = 1;
+}
+
+static int64_t
+host_now_us(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int
+is_dir(const char *p)
+{
+	struct stat st;
+
+	return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+/*
+ * Loads NiTE2: the library from --nite, $KSKEL_NITE2 or $NITE2_REDIST64
+ * (a file or a folder), else from the search path; its folder is where
+ * NiTE looks for NiTE.ini and its data.  Returns 0 or -1 after a message.
+ */
+static int
+nite_load(const char *opt)
+{
+	const char *p = opt;
+	int searched = 0;
+	Dl_info info;
+	char *slash;
+	void *first = NULL;
+
+	if (p == NULL || *p == '\0')
+		p = getenv("KSKEL_NITE2");
+	if (p == NULL || *p == '\0')
+		p = getenv("NITE2_REDIST64");
+	if (p == NULL || *p == '\0') {
+		snprintf(api.lib, sizeof api.lib, "libNiTE2.so");
+		searched = 1;
+	} else if (is_dir(p))
+		snprintf(api.lib, sizeof api.lib, "%s/libNiTE2.so", p);
+	else
+		snprintf(api.lib, sizeof api.lib, "%s", p);
+	/* NiTE2 needs OpenNI2's symbols; a failure here shows up below. */
+	dlopen("libOpenNI2.so.0", RTLD_NOW | RTLD_GLOBAL);
+	dlerror();
+	api.dl = dlopen(api.lib, RTLD_NOW | RTLD_LOCAL);
+	if (api.dl == NULL) {
+		if (searched)
+			tool_error("cannot load NiTE2: %s; install NiTE 2.2 for Linux x64 "
+			    "and set KSKEL_NITE2 or --nite to its Redist folder", dlerror());
+		else
+			tool_error("cannot load NiTE2 from '%s': %s", api.lib, dlerror());
+		return -1;
+	}
+#define SYM(field, name) do { \
+		void *sym_ = dlsym(api.dl, name); \
+		if (sym_ == NULL) { \
+			tool_error("'%s' is not NiTE2: no symbol '%s'", api.lib, name); \
+			return -1; \
+		} \
+		memcpy(&api.field, &sym_, sizeof sym_); \
+		if (first == NULL) \
+			first = sym_; \
+	} while (0)
+	SYM(initialize, "niteInitialize");
+	SYM(shutdown, "niteShutdown");
+	SYM(init_tracker, "niteInitializeUserTracker");
+	SYM(init_tracker_by_device, "niteInitializeUserTrackerByDevice");
+	SYM(shutdown_tracker, "niteShutdownUserTracker");
+	SYM(start_skeleton, "niteStartSkeletonTracking");
+	SYM(stop_skeleton, "niteStopSkeletonTracking");
+	SYM(set_smoothing, "niteSetSkeletonSmoothing");
+	SYM(read_frame, "niteReadUserTrackerFrame");
+	SYM(release_frame, "niteUserTrackerFrameRelease");
+#undef SYM
+	/* The folder of the library actually loaded. */
+	if (dladdr(first, &info) != 0 && info.dli_fname != NULL)
+		snprintf(api.dir, sizeof api.dir, "%s", info.dli_fname);
+	else
+		snprintf(api.dir, sizeof api.dir, "%s", api.lib);
+	if ((slash = strrchr(api.dir, '/')) != NULL)
+		*slash = '\0';
+	else
+		snprintf(api.dir, sizeof api.dir, ".");
+	return 0;
+}
+
+/* Enters NiTE's folder, remembering the working directory in *SAVED. */
+static int
+enter_nite_dir(int *saved)
+{
+	*saved = open(".", O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+	if (*saved < 0) {
+		tool_syserror("cannot open the working directory");
+		return -1;
+	}
+	if (chdir(api.dir) != 0) {
+		tool_syserror("%s", api.dir);
+		close(*saved);
+		return -1;
+	}
+	return 0;
+}
+
+static int
+leave_nite_dir(int saved)
+{
+	int rc = fchdir(saved);
+
+	close(saved);
+	if (rc != 0) {
+		tool_syserror("cannot return to the working directory");
+		return -1;
+	}
+	return 0;
+}
+
+static int
+state_of(const NiteUserData *u)
+{
+	if (u->state & NITE_USER_STATE_LOST)
+		return KSK_STATE_LOST;
+	switch (u->skeleton.state) {
+	case NITE_SKELETON_NONE:
+		return KSK_STATE_NONE;
+	case NITE_SKELETON_TRACKED:
+		return KSK_STATE_TRACKED;
+	default:
+		return KSK_STATE_CALIBRATING;
+	}
+}
+
+static double
+bbox_volume(const NiteUserData *u)
+{
+	const NiteBoundingBox *b = &u->boundingBox;
+
+	return fabs((double)(b->max.x - b->min.x) * (b->max.y - b->min.y)
+	    * (b->max.z - b->min.z));
+}
+
+/* The user to follow in NF, or NULL. */
+static const NiteUserData *
+pick_user(sensor *s, const NiteUserTrackerFrame *nf)
+{
+	const NiteUserData *best = NULL, *u;
+	int i, n = nf->userCount;
+
+	if (n <= 0 || nf->pUser == NULL)
+		return NULL;
+	if (s->user_pref > 0) {
+		for (i = 0; i < n; i++)
+			if (nf->pUser[i].id == s->user_pref)
+				return &nf->pUser[i];
+		return NULL;
+	}
+	if (s->user_pref == CAP_USER_LARGEST) {
+		for (i = 0; i < n; i++) {
+			u = &nf->pUser[i];
+			if (u->state & NITE_USER_STATE_LOST)
+				continue;
+			if (best == NULL
+			    || (state_of(u) == KSK_STATE_TRACKED) > (state_of(best) == KSK_STATE_TRACKED)
+			    || ((state_of(u) == KSK_STATE_TRACKED) == (state_of(best) == KSK_STATE_TRACKED)
+				&& bbox_volume(u) > bbox_volume(best)))
+				best = u;
+		}
+		return best;
+	}
+	/* First tracked: keep following a user until it is lost. */
+	for (i = 0; i < n; i++)
+		if (nf->pUser[i].id == s->follow && state_of(&nf->pUser[i]) == KSK_STATE_TRACKED)
+			return &nf->pUser[i];
+	for (i = 0; i < n; i++)
+		if (state_of(&nf->pUser[i]) == KSK_STATE_TRACKED)
+			return &nf->pUser[i];
+	for (i = 0; i < n; i++)
+		if (nf->pUser[i].id == s->follow)
+			return &nf->pUser[i];
+	for (i = 0; i < n; i++)
+		if (!(nf->pUser[i].state & NITE_USER_STATE_LOST))
+			return &nf->pUser[i];
+	return NULL;
+}
+
+/* NiTE's frame NF into F (camera space, mm). */
+static void
+convert(sensor *s, const NiteUserTrackerFrame *nf, ksk_frame *f)
+{
+	ksk_view *v = &f->view[0];
+	const NiteUserData *u;
+	double nx, ny, nz, n, sum = 0.0;
+	int j;
+
+	for (j = 0; j < nf->userCount && nf->pUser != NULL; j++)
+		if (nf->pUser[j].state & NITE_USER_STATE_NEW)
+			api.start_skeleton(s->ut, nf->pUser[j].id);
+	u = pick_user(s, nf);
+	f->index = nf->frameIndex;
+	f->device_us = (int64_t)nf->timestamp;
+	v->state = u != NULL ? state_of(u) : KSK_STATE_NONE;
+	v->user = u != NULL && u->id > 0 ? (uint32_t)u->id : 0;
+	for (j = 0; j < KSK_NITE_JOINTS; j++) {
+		if (v->state == KSK_STATE_TRACKED) {
+			const NiteSkeletonJoint *jt = &u->skeleton.joints[j];
+
+			v->joint[j][0] = jt->position.x;
+			v->joint[j][1] = jt->position.y;
+			v->joint[j][2] = jt->position.z;
+			v->conf[j] = jt->positionConfidence;
+			sum += jt->positionConfidence;
+		} else {
+			v->joint[j][0] = v->joint[j][1] = v->joint[j][2] = 0.0f;
+			v->conf[j] = 0.0f;
+		}
+	}
+	v->avg_conf = (float)(sum / KSK_NITE_JOINTS);
+	nx = nf->floor.normal.x;
+	ny = nf->floor.normal.y;
+	nz = nf->floor.normal.z;
+	n = sqrt(nx * nx + ny * ny + nz * nz);
+	if (n > 0.0 && isfinite(n)) {
+		if (ny < 0.0)
+			n = -n;         /* the normal points up */
+		nx /= n;
+		ny /= n;
+		nz /= n;
+		v->floor[0] = (float)nx;
+		v->floor[1] = (float)ny;
+		v->floor[2] = (float)nz;
+		v->floor[3] = (float)-(nx * nf->floor.point.x + ny * nf->floor.point.y
+		    + nz * nf->floor.point.z);
+		v->floor_conf = nf->floorConfidence;
+	} else {
+		v->floor[0] = 0.0f;
+		v->floor[1] = 1.0f;
+		v->floor[2] = 0.0f;
+		v->floor[3] = 0.0f;
+		v->floor_conf = 0.0f;
+	}
+	if (u != NULL && v->state == KSK_STATE_TRACKED)
+		s->follow = u->id;
+	else if (u == NULL || (u->state & NITE_USER_STATE_LOST))
+		s->follow = 0;
+}
+
+static void *
+reader(void *arg)
+{
+	sensor *s = arg;
+	NiteUserTrackerFrame *nf;
+	NiteStatus st;
+	int stop;
+
+	for (;;) {
+		pthread_mutex_lock(&lock);
+		stop = stopping;
+		pthread_mutex_unlock(&lock);
+		if (stop)
+			break;
+		st = api.read_frame(s->ut, &nf);
+		if (st != NITE_STATUS_OK || nf == NULL) {
+			pthread_mutex_lock(&lock);
+			s->ended = 1;
+			s->end_status = st != NITE_STATUS_OK ? st : NITE_STATUS_ERROR;
+			pthread_cond_broadcast(&wake);
+			pthread_mutex_unlock(&lock);
+			break;
+		}
+		convert(s, nf, &s->scratch);
+		api.release_frame(s->ut, nf);
+		s->scratch.host_us = host_now_us();
+		pthread_mutex_lock(&lock);
+		if (s->count == s->cap)
+			s->dropped++;
+		else {
+			s->ring[(s->head + s->count) % s->cap] = s->scratch;
+			s->count++;
+		}
+		s->nread++;
+		s->cur_user = (int)s->scratch.view[0].user;
+		s->cur_state = s->scratch.view[0].state;
+		if ((s->limit > 0 && s->nread >= s->limit)
+		    || (s->oni_frames > 0 && s->scratch.index >= s->oni_frames))
+			s->ended = 1;
+		stop = s->ended;
+		pthread_cond_broadcast(&wake);
+		pthread_mutex_unlock(&lock);
+		if (stop)
+			break;
+	}
+	pthread_mutex_lock(&lock);
+	s->exited = 1;
+	pthread_cond_broadcast(&wake);
+	pthread_mutex_unlock(&lock);
+	return NULL;
+}
+
+static const char *
+state_name(int st)
+{
+	switch (st) {
+	case KSK_STATE_TRACKED: return "tracked";
+	case KSK_STATE_CALIBRATING: return "calibrating";
+	case KSK_STATE_LOST: return "lost";
+	default: return "no user";
+	}
+}
+
+/* The live status line (stderr is a terminal); under the lock. */
+static void
+show_status(sensor *sv, int n, double now)
+{
+	char line[512];
+	size_t len = 0;
+	int i;
+
+	for (i = 0; i < n; i++) {
+		sensor *s = &sv[i];
+		double dt = now - s->fps_t;
+
+		if (dt >= 1.0) {
+			s->fps = (s->nread - s->fps_n) / dt;
+			s->fps_n = s->nread;
+			s->fps_t = now;
+		}
+		len += (size_t)snprintf(line + len, sizeof line - len,
+		    "%ssensor %d: %.1f fps, user %d %s, %ld dropped, queue %d",
+		    i > 0 ? " | " : "", s->id, s->fps, s->cur_user,
+		    state_name(s->cur_state), s->dropped, s->count);
+		if (len >= sizeof line)
+			len = sizeof line - 1;
+	}
+	/* A progress line, rewritten in place; not a message. */
+	fprintf(stderr, "\r%s: %s\033[K", progname, line);
+	fflush(stderr);
+}
+
+static ksk_header *
+capture_header(const sensor *s)
+{
+	ksk_header *h = ksk_header_new(KSK_KIND_SKELETON);
+	char buf[32];
+
+	if (h == NULL)
+		return NULL;
+	snprintf(buf, sizeof buf, "%d", s->id);
+	if (ksk_header_set_nite_joints(h) != KSK_OK
+	    || ksk_header_set_space(h, KSK_SPACE_CAMERA) != KSK_OK
+	    || ksk_header_set_fields(h, KSK_F_ALL) != KSK_OK
+	    || ksk_header_set_rate(h, KCAP_RATE) != KSK_OK
+	    || ksk_header_set_meta(h, "kcap.sensor", buf) != KSK_OK
+	    || ksk_header_set_meta(h, "kcap.device", s->device) != KSK_OK
+	    || ksk_header_set_meta(h, "kcap.nite", api.lib) != KSK_OK) {
+		ksk_header_free(h);
+		return NULL;
+	}
+	return h;
+}
+
+#ifdef HAVE_OPENNI2
+/* Opens sensor S's device through OpenNI2; fills VID and PID. */
+static int
+open_device(sensor *s, const char *want, int idx, int *vid, int *pid)
+{
+	OniDeviceInfo *list = NULL, info;
+	OniBool no = 0;
+	const char *uri = want;
+	char *end = NULL;
+	long k = idx;
+	int n = 0;
+
+	if (oniGetDeviceList(&list, &n) != ONI_STATUS_OK) {
+		tool_error("OpenNI2: %s", oniGetExtendedError());
+		return -1;
+	}
+	if (want != NULL)
+		k = strtol(want, &end, 10);
+	if (want == NULL || (*want != '\0' && *end == '\0')) {
+		if (k < 0 || k >= n) {
+			tool_error("sensor %d: no OpenNI2 device %ld (found %d); "
+			    "see kcap --list and kcap(1), HARDWARE SETUP", s->id, k, n);
+			oniReleaseDeviceList(list);
+			return -1;
+		}
+		uri = list[k].uri;
+	}
+	snprintf(s->device, sizeof s->device, "%s", uri);
+	oniReleaseDeviceList(list);
+	if (oniDeviceOpen(s->device, &s->dev) != ONI_STATUS_OK) {
+		tool_error("sensor %d: cannot open '%s': %s", s->id, s->device,
+		    oniGetExtendedError());
+		return -1;
+	}
+	s->have_dev = 1;
+	if (oniDeviceGetInfo(s->dev, &info) == ONI_STATUS_OK) {
+		*vid = info.usbVendorId;
+		*pid = info.usbProductId;
+	}
+	/* A recording: play it once and end with it. */
+	if (oniDeviceIsPropertySupported(s->dev, ONI_DEVICE_PROPERTY_PLAYBACK_REPEAT_ENABLED)) {
+		OniStreamHandle st;
+		int frames = 0, size = (int)sizeof frames;
+
+		oniDeviceSetProperty(s->dev, ONI_DEVICE_PROPERTY_PLAYBACK_REPEAT_ENABLED,
+		    &no, (int)sizeof no);
+		if (oniDeviceCreateStream(s->dev, ONI_SENSOR_DEPTH, &st) == ONI_STATUS_OK) {
+			if (oniStreamGetProperty(st, ONI_STREAM_PROPERTY_NUMBER_OF_FRAMES,
+			    &frames, &size) == ONI_STATUS_OK && frames > 0)
+				s->oni_frames = frames;
+			oniStreamDestroy(st);
+		}
+	}
+	memset(s->cppdev, 0, sizeof s->cppdev);
+	memcpy(s->cppdev + NITE_CPP_DEVICE_HANDLE_OFFSET, &s->dev, sizeof s->dev);
+	return 0;
+}
+#endif
+
+static void
+close_all(sensor *sv, int n, int nite_up, int oni_up)
+{
+	int i;
+
+	for (i = 0; i < n; i++)
+		if (sv[i].have_ut)
+			api.shutdown_tracker(sv[i].ut);
+	if (nite_up)
+		api.shutdown();
+#ifdef HAVE_OPENNI2
+	for (i = 0; i < n; i++)
+		if (sv[i].have_dev)
+			oniDeviceClose(sv[i].dev);
+	if (oni_up)
+		oniShutdown();
+#else
+	(void)oni_up;
+#endif
+}
+
+/* Moves the frames queued for S to its writer; under the lock on entry
+ * and exit, released while writing. */
+static int
+drain(sensor *s, ksk_frame *f)
+{
+	while (s->count > 0) {
+		*f = s->ring[s->head];
+		s->head = (s->head + 1) % s->cap;
+		s->count--;
+		pthread_mutex_unlock(&lock);
+		if (tool_writer_put(s->w, s->out, f) < 0) {
+			pthread_mutex_lock(&lock);
+			return -1;
+		}
+		pthread_mutex_lock(&lock);
+		s->written++;
+	}
+	return 0;
+}
+
 int
 cap_run(const cap_opts *o, const char *const outname[], int force)
 {
-	(void)o; (void)outname; (void)force;
-	tool_error("sensor capture is not built yet");
-	return EXIT_DATA;
+	static sensor sv[KCAP_MAX_SENSORS];
+	static ksk_frame wf;
+	struct sigaction sa;
+	sigset_t block, old;
+	int n = o->nsensors, i, saved, status = EXIT_SUCCESS, nite_up = 0, oni_up = 0;
+	int vid[KCAP_MAX_SENSORS] = { 0, 0 }, pid[KCAP_MAX_SENSORS] = { 0, 0 };
+	int all_done, left_behind = 0, shown = 0;
+	double t0, last_status = 0.0;
+
+	memset(sv, 0, sizeof sv);
+	/* Our own handlers first: tool_out_open() then leaves them alone. */
+	memset(&sa, 0, sizeof sa);
+	sa.sa_handler = on_stop;
+	sa.sa_flags = SA_RESTART;
+	sigemptyset(&sa.sa_mask);
+	sigaction(SIGINT, &sa, NULL);
+	sigaction(SIGTERM, &sa, NULL);
+
+	for (i = 0; i < n; i++) {
+		sensor *s = &sv[i];
+
+		s->id = i;
+		s->user_pref = o->user;
+		s->limit = o->frames;
+		s->cap = o->queue;
+		s->ring = calloc((size_t)s->cap, sizeof *s->ring);
+		if (s->ring == NULL) {
+			tool_error("out of memory");
+			status = EXIT_DATA;
+			goto out;
+		}
+		if ((s->out = tool_out_open(outname[i], 1, force)) == NULL) {
+			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+			goto out;
+		}
+	}
+	if (nite_load(o->nite) < 0) {
+		status = EXIT_DATA;
+		goto out;
+	}
+	if (!o->nite_only) {
+#ifdef HAVE_OPENNI2
+		if (oniInitialize(ONI_API_VERSION) != ONI_STATUS_OK) {
+			tool_error("OpenNI2: %s", oniGetExtendedError());
+			status = EXIT_DATA;
+			goto out;
+		}
+		oni_up = 1;
+		for (i = 0; i < n; i++)
+			if (open_device(&sv[i], o->device[i], i, &vid[i], &pid[i]) < 0) {
+				status = EXIT_DATA;
+				goto out;
+			}
+		usb_check_memory(n, vid, pid);
+#else
+		tool_error("built without OpenNI2: only --nite-only can capture");
+		status = EXIT_DATA;
+		goto out;
+#endif
+	} else
+		snprintf(sv[0].device, sizeof sv[0].device, "nite:default");
+
+	/* NiTE reads NiTE.ini and its data folder relative to the working
+	 * directory. */
+	if (enter_nite_dir(&saved) < 0) {
+		status = EXIT_DATA;
+		goto out;
+	}
+	if (api.initialize() != NITE_STATUS_OK) {
+		tool_error("%s: niteInitialize failed", api.lib);
+		leave_nite_dir(saved);
+		status = EXIT_DATA;
+		goto out;
+	}
+	nite_up = 1;
+	for (i = 0; i < n; i++) {
+		sensor *s = &sv[i];
+		NiteStatus st = o->nite_only ? api.init_tracker(&s->ut)
+		    : api.init_tracker_by_device(s->cppdev, &s->ut);
+
+		if (st != NITE_STATUS_OK) {
+			tool_error("sensor %d: cannot start the NiTE2 user tracker (status %d); "
+			    "is its data folder '%s/NiTE2' complete?", i, (int)st, api.dir);
+			leave_nite_dir(saved);
+			status = EXIT_DATA;
+			goto out;
+		}
+		s->have_ut = 1;
+		if (o->smoothing >= 0.0f)
+			api.set_smoothing(s->ut, o->smoothing);
+	}
+	if (leave_nite_dir(saved) < 0) {
+		status = EXIT_DATA;
+		goto out;
+	}
+	for (i = 0; i < n; i++) {
+		ksk_header *h = capture_header(&sv[i]);
+
+		if (h == NULL) {
+			tool_error("out of memory");
+			status = EXIT_DATA;
+			goto out;
+		}
+		ksk_frame_init(&sv[i].scratch, h);
+		sv[i].w = tool_writer_open(sv[i].out, h, 0);
+		ksk_header_free(h);
+		if (sv[i].w == NULL) {
+			status = EXIT_DATA;
+			goto out;
+		}
+	}
+	ksk_frame_init(&wf, ksk_writer_header(sv[0].w));
+
+	/* Readers do not take the signals; the main thread does. */
+	sigemptyset(&block);
+	sigaddset(&block, SIGINT);
+	sigaddset(&block, SIGTERM);
+	pthread_sigmask(SIG_BLOCK, &block, &old);
+	t0 = tool_now();
+	for (i = 0; i < n; i++) {
+		sv[i].fps_t = t0;
+		if (pthread_create(&sv[i].thread, NULL, reader, &sv[i]) != 0) {
+			tool_error("sensor %d: cannot start a reader thread", i);
+			status = EXIT_DATA;
+			break;
+		}
+		sv[i].started = 1;
+	}
+	pthread_sigmask(SIG_SETMASK, &old, NULL);
+
+	pthread_mutex_lock(&lock);
+	if (status != EXIT_SUCCESS)
+		stopping = 1;
+	for (;;) {
+		struct timespec until;
+		double now = tool_now();
+
+		for (i = 0; i < n; i++)
+			if (drain(&sv[i], &wf) < 0) {
+				status = EXIT_DATA;
+				stopping = 1;
+			}
+		if (status != EXIT_SUCCESS)
+			break;
+		if (got_signal || (o->seconds > 0 && now - t0 >= o->seconds))
+			stopping = 1;
+		all_done = 1;
+		for (i = 0; i < n; i++)
+			if (sv[i].started && !sv[i].ended && !sv[i].exited)
+				all_done = 0;
+		if (all_done || stopping)
+			break;
+		if (tool_stderr_tty() && now - last_status >= STATUS_EVERY) {
+			show_status(sv, n, now);
+			last_status = now;
+			shown = 1;
+		}
+		clock_gettime(CLOCK_REALTIME, &until);
+		until.tv_nsec += 100 * 1000000L;
+		if (until.tv_nsec >= 1000000000L) {
+			until.tv_sec++;
+			until.tv_nsec -= 1000000000L;
+		}
+		pthread_cond_timedwait(&wake, &lock, &until);
+	}
+	stopping = 1;
+	pthread_mutex_unlock(&lock);
+	if (shown)
+		fputs("\n", stderr);
+
+	/* Wait for the readers; one stuck in NiTE is left behind. */
+	for (i = 0; i < n; i++) {
+		struct timespec until;
+
+		if (!sv[i].started)
+			continue;
+		clock_gettime(CLOCK_REALTIME, &until);
+		until.tv_sec += JOIN_WAIT;
+		if (pthread_timedjoin_np(sv[i].thread, NULL, &until) != 0) {
+			tool_warn("sensor %d: the tracker did not return; leaving it", i);
+			left_behind = 1;
+		}
+		sv[i].started = 0;
+	}
+	pthread_mutex_lock(&lock);
+	for (i = 0; i < n && status == EXIT_SUCCESS; i++)
+		if (drain(&sv[i], &wf) < 0)
+			status = EXIT_DATA;
+	pthread_mutex_unlock(&lock);
+
+	for (i = 0; i < n; i++) {
+		sensor *s = &sv[i];
+
+		if (s->ended && s->end_status != NITE_STATUS_OK) {
+			if (s->nread == 0) {
+				tool_error("sensor %d: no frames from the tracker (NiTE status %d)",
+				    i, s->end_status);
+				status = EXIT_DATA;
+			} else if (!got_signal)
+				tool_warn("sensor %d: tracker stopped after %ld frames (NiTE status %d)",
+				    i, s->nread, s->end_status);
+		}
+		if (s->dropped > 0)
+			tool_warn("sensor %d: %ld of %ld frames dropped (queue full)",
+			    i, s->dropped, s->nread);
+	}
+out:
+	for (i = 0; i < n; i++) {
+		sensor *s = &sv[i];
+
+		if (s->w != NULL) {
+			if (status == EXIT_SUCCESS) {
+				if (tool_writer_finish(s->w, s->out) < 0)
+					status = EXIT_DATA;
+			} else
+				tool_writer_discard(s->w, s->out);
+		} else if (s->out != NULL)
+			tool_out_discard(s->out);
+		s->w = NULL;
+		s->out = NULL;
+	}
+	if (!left_behind) {
+		close_all(sv, n, nite_up, oni_up);
+		for (i = 0; i < n; i++)
+			free(sv[i].ring);
+	}
+	return status;
 }

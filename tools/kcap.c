@@ -328,7 +328,7 @@ main(int argc, char *argv[])
 		return EXIT_USAGE;
 	}
 	if (co.nite_only && (views > 1 || ndev > 0)) {
-		tool_error("--nite-only captures from one default device; drop -d");
+		tool_error("--nite-only captures one sensor, from NiTE2's default device");
 		return EXIT_USAGE;
 	}
 	co.nsensors = views;
