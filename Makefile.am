@@ -34,10 +34,11 @@ dist_man1_MANS = man/kinfo.1 man/kdump.1 man/kpack.1 man/kcat.1
 dist_man3_MANS = man/libksk.3
 dist_man5_MANS = man/ksk.5
 
-check_PROGRAMS = tests/mkbad
+check_PROGRAMS = tests/mkbad tests/ksk-check
 tests_mkbad_SOURCES = tests/mkbad.c
 tests_mkbad_LDADD = $(LDADD) $(ZLIB_LIBS)
 tests_mkbad_CFLAGS = $(AM_CFLAGS) $(ZLIB_CFLAGS)
+tests_ksk_check_SOURCES = tests/ksk-check.c
 check_LTLIBRARIES =
 check_SCRIPTS =
 
