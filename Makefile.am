@@ -34,11 +34,14 @@ dist_man1_MANS = man/kinfo.1 man/kdump.1 man/kpack.1 man/kcat.1
 dist_man3_MANS = man/libksk.3
 dist_man5_MANS = man/ksk.5
 
-check_PROGRAMS = tests/mkbad tests/ksk-check
+check_PROGRAMS = tests/mkbad tests/ksk-check tests/fuzz/replay-reader
 tests_mkbad_SOURCES = tests/mkbad.c
 tests_mkbad_LDADD = $(LDADD) $(ZLIB_LIBS)
 tests_mkbad_CFLAGS = $(AM_CFLAGS) $(ZLIB_CFLAGS)
 tests_ksk_check_SOURCES = tests/ksk-check.c
+# A fuzzing harness is replayed in `make check` by linking it with
+# tests/fuzz/replay.c: tests/fuzz/replay-NAME for tests/fuzz/fuzz-NAME.c.
+tests_fuzz_replay_reader_SOURCES = tests/fuzz/replay.c tests/fuzz/fuzz-reader.c
 check_LTLIBRARIES =
 check_SCRIPTS =
 
@@ -51,7 +54,7 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/tools:$(abs_top_builddir)/tests
 	export SAMPLES TOP_SRCDIR TOP_BUILDDIR CC CXX SHARED_DATA;
 TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
 	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
-	tests/common.test
+	tests/common.test tests/fuzz.test
 EXTRA_DIST = tests/lib.sh tests/golden samples bench README.md \
 	tests/fuzz
 
