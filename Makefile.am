@@ -55,8 +55,8 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/tools:$(abs_top_builddir)/tests
 TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
 	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
 	tests/common.test tests/fuzz.test
-EXTRA_DIST = tests/lib.sh tests/golden samples bench README.md \
-	tests/fuzz
+EXTRA_DIST = $(TESTS) tests/lib.sh tests/golden samples bench README.md HACKING.md \
+	tests/fuzz/corpus
 
 # Golden files: `make regen-golden` rewrites them; review the diff.
 regen-golden: all
