@@ -104,7 +104,6 @@ forward(const char *path, const char *outpath, int force, int phase_mode)
 	}
 	/* Feature headers may carry the joint set; keep it when they can. */
 	(void)ksk_header_set_joints(fh, L.njoints, pnames, parents);
-	(void)ksk_header_set_fields(fh, KSK_F_TIME | KSK_F_LABELS);
 	if (ksk_header_set_rate(fh, ksk_header_rate(in.h)) != KSK_OK ||
 	    feat_copy_meta(fh, in.h) < 0 ||
 	    ksk_header_set_meta(fh, "feat.phase",
