@@ -104,7 +104,9 @@ forward(const char *path, const char *outpath, int force, int phase_mode)
 	}
 	/* Feature headers may carry the joint set; keep it when they can. */
 	(void)ksk_header_set_joints(fh, L.njoints, pnames, parents);
-	if (ksk_header_set_rate(fh, ksk_header_rate(in.h)) != KSK_OK ||
+	/* The positions are root-relative; say so. */
+	if (ksk_header_set_space(fh, KSK_SPACE_ROOT) != KSK_OK ||
+	    ksk_header_set_rate(fh, ksk_header_rate(in.h)) != KSK_OK ||
 	    feat_copy_meta(fh, in.h) < 0 ||
 	    ksk_header_set_meta(fh, "feat.phase",
 	    phase_mode == FEAT_PHASE_ANGLE ? "angle" : "sincos") != KSK_OK ||
