@@ -399,15 +399,18 @@ met_direct_add_pose(met_direct *m, const met_skel *s,
     const float (*truth)[3], const int8_t ctruth[2], const double *ref)
 {
 	met_contacts_add(&m->contacts, cpred, ctruth);
-	met_feet_add(&m->feet, s, last, clast, pred, cpred);
+	if (last != NULL) {
+		met_feet_add(&m->feet, s, last, clast, pred, cpred);
+		m->tbe_sum += met_energy(s->njoints, last, pred);
+		m->tbe_truth_sum += met_energy(s->njoints, last, truth);
+		m->steps++;
+	}
 	if (ref != NULL) {
 		m->lle_sum += met_lle(s, pred, ref);
 		m->lle_n++;
 	}
 	m->tb_se += met_joint_mse(s->njoints, pred, truth);
 	m->tb_e += met_mpjpe(s->njoints, pred, truth);
-	m->tbe_sum += met_energy(s->njoints, last, pred);
-	m->tbe_truth_sum += met_energy(s->njoints, last, truth);
 	m->poses++;
 }
 
@@ -430,6 +433,6 @@ met_direct_result_get(const met_direct *m, met_direct_result *r)
 	r->lle = m->lle_n > 0 ? m->lle_sum / m->lle_n : NAN;
 	r->tbmse = m->poses > 0 ? m->tb_se / np : NAN;
 	r->mpjpe = m->poses > 0 ? m->tb_e / np : NAN;
-	r->tbe = m->poses > 0 ? m->tbe_sum / np : NAN;
-	r->tbe_truth = m->poses > 0 ? m->tbe_truth_sum / np : NAN;
+	r->tbe = m->steps > 0 ? m->tbe_sum / m->steps : NAN;
+	r->tbe_truth = m->steps > 0 ? m->tbe_truth_sum / m->steps : NAN;
 }

@@ -148,7 +148,7 @@ typedef struct met_direct {
 	int64_t lle_n;
 	double tb_se, tb_e;         /* sums of joint MSE and MPJPE */
 	double tbe_sum, tbe_truth_sum;
-	int64_t poses;
+	int64_t poses, steps;
 } met_direct;
 
 typedef struct met_direct_result {
@@ -172,7 +172,8 @@ void met_direct_add_features(met_direct *m, int n, const float *pred,
 /* One pose sample: LAST (the last input) with its contacts, PRED with
  * the predicted contacts, TRUTH with the true contacts.  REF holds the
  * average bone lengths of the validation data (met_bone_lengths()
- * averaged), NULL to skip LLE. */
+ * averaged), NULL to skip LLE.  LAST NULL (a sample with no input before
+ * it) counts for everything but the foot metrics and the energy. */
 void met_direct_add_pose(met_direct *m, const met_skel *s,
     const float (*last)[3], const int8_t clast[2],
     const float (*pred)[3], const int8_t cpred[2],

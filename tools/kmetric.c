@@ -1,0 +1,218 @@
+/* SPDX-License-Identifier: MIT */
+/* kmetric.c - measure predicted and generated motion the thesis' way and the peers' */
+#include <config.h>
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ksk.h"
+#include "common.h"
+#include "kmetric.h"
+
+static void
+usage(FILE *fp, int status)
+{
+	fprintf(fp,
+	    "usage: %s --truth FILE [-o FILE] [--name NAME] [--rate HZ] [--bones FILE]\n"
+	    "               [--model FILE] [--weights FILE] [--weight GLOB=W] PRED...\n"
+	    "       %s --long --ref FILE [-o FILE] [--name NAME] [--rate HZ]\n"
+	    "               [--window S,...] [--foot-rate HZ,...] [--match-window S]\n"
+	    "               [--start-frames N] [--deadlock X] [--chaos X] [--cover-mse MM2]\n"
+	    "               [--curve FILE] [ROLLOUT...]\n", progname, progname);
+	if (status == EXIT_SUCCESS)
+		fputs("Measure predictions against the truth (direct metrics), or generated\n"
+		    "motion against reference motion (--long), as a TSV table.\n\n"
+		    "  -t, --truth FILE       the true frames the predictions are compared with\n"
+		    "  -l, --long             long-term metrics of rollouts against --ref\n"
+		    "  -r, --ref FILE         reference motion for --long (repeatable)\n"
+		    "  -o, --output FILE      write the table to FILE (default standard output)\n"
+		    "  -n, --name NAME        row key for the only input (default its file name)\n"
+		    "      --rate HZ          frame rate when a header gives none\n"
+		    "      --bones FILE       average bone lengths from FILE (default: the truth)\n"
+		    "      --model FILE       weights from the model's 'loss.weights' metadata\n"
+		    "      --weights FILE     weights, one GLOB=W per line\n"
+		    "      --weight GLOB=W    weight W for channels matching GLOB (repeatable)\n"
+		    "  -w, --window S,...     long-term windows in seconds (default 5,10,20,60)\n"
+		    "      --foot-rate HZ,... foot metrics also at these rates (default none)\n"
+		    "      --match-window S   window for the windowed body matching (default 1)\n"
+		    "      --start-frames N   frames whose bones are the LLE reference (default 1)\n"
+		    "      --deadlock X       flag energy below X times the reference (default 0.1)\n"
+		    "      --chaos X          flag energy above X times the reference (default 4)\n"
+		    "      --cover-mse MM2    count a window match for coverage only up to MM2\n"
+		    "      --curve FILE       write the energy and body matching curve to FILE\n"
+		    "  -h, --help             display this help and exit\n"
+		    "  -V, --version          output version information and exit\n", fp);
+	exit(status);
+}
+
+
+/* Parses "5,10,20" into OUT (at most MAX values in (0, 1e6]); exits with a
+ * usage error on anything else. */
+static int
+parse_list(const char *optname, const char *arg, double *out, int max)
+{
+	char buf[256], *p, *save = NULL;
+	int n = 0;
+
+	if (strlen(arg) >= sizeof(buf)) {
+		tool_error("invalid value '%.40s...' for --%s: too long", arg, optname);
+		exit(EXIT_USAGE);
+	}
+	strcpy(buf, arg);
+	for (p = strtok_r(buf, ",", &save); p != NULL; p = strtok_r(NULL, ",", &save)) {
+		if (n == max) {
+			tool_error("invalid value '%s' for --%s: more than %d values",
+			    arg, optname, max);
+			exit(EXIT_USAGE);
+		}
+		out[n++] = opt_double(optname, p, 1e-6, 1e6);
+	}
+	if (n == 0) {
+		tool_error("invalid value '%s' for --%s: no value", arg, optname);
+		exit(EXIT_USAGE);
+	}
+	return n;
+}
+
+int
+main(int argc, char *argv[])
+{
+	enum { O_RATE = 256, O_BONES, O_MODEL, O_WEIGHTS, O_WEIGHT, O_FOOT_RATE,
+	    O_MATCH_WINDOW, O_START_FRAMES, O_DEADLOCK, O_CHAOS, O_COVER_MSE,
+	    O_CURVE };
+	static const struct option longopts[] = {
+		{ "truth",        required_argument, NULL, 't' },
+		{ "long",         no_argument,       NULL, 'l' },
+		{ "ref",          required_argument, NULL, 'r' },
+		{ "output",       required_argument, NULL, 'o' },
+		{ "name",         required_argument, NULL, 'n' },
+		{ "window",       required_argument, NULL, 'w' },
+		{ "rate",         required_argument, NULL, O_RATE },
+		{ "bones",        required_argument, NULL, O_BONES },
+		{ "model",        required_argument, NULL, O_MODEL },
+		{ "weights",      required_argument, NULL, O_WEIGHTS },
+		{ "weight",       required_argument, NULL, O_WEIGHT },
+		{ "foot-rate",    required_argument, NULL, O_FOOT_RATE },
+		{ "match-window", required_argument, NULL, O_MATCH_WINDOW },
+		{ "start-frames", required_argument, NULL, O_START_FRAMES },
+		{ "deadlock",     required_argument, NULL, O_DEADLOCK },
+		{ "chaos",        required_argument, NULL, O_CHAOS },
+		{ "cover-mse",    required_argument, NULL, O_COVER_MSE },
+		{ "curve",        required_argument, NULL, O_CURVE },
+		{ "help",         no_argument,       NULL, 'h' },
+		{ "version",      no_argument,       NULL, 'V' },
+		{ NULL, 0, NULL, 0 }
+	};
+	static km_opts o;
+	const char *model = NULL, *wfiles[KM_MAX_REFS];
+	const char *wrules[KM_MAX_RULES];
+	int nwfiles = 0, nwrules = 0, c, i, status;
+
+	tool_init(argc, argv);
+	o.windows[0] = 5;
+	o.windows[1] = 10;
+	o.windows[2] = 20;
+	o.windows[3] = 60;
+	o.nwindows = 4;
+	o.match_window = 1;
+	o.start_frames = 1;
+	o.deadlock = 0.1;
+	o.chaos = 4;
+	o.cover_mse = INFINITY;
+	while ((c = getopt_long(argc, argv, "t:lr:o:n:w:hV", longopts, NULL)) != -1) {
+		switch (c) {
+		case 't': o.truth = optarg; break;
+		case 'l': o.lng = 1; break;
+		case 'r':
+			if (o.nrefs == KM_MAX_REFS) {
+				tool_error("more than %d --ref files", KM_MAX_REFS);
+				return EXIT_USAGE;
+			}
+			o.refs[o.nrefs++] = optarg;
+			break;
+		case 'o': o.output = optarg; break;
+		case 'n': o.name = optarg; break;
+		case 'w': o.nwindows = parse_list("window", optarg, o.windows, KM_MAX_WINDOWS); break;
+		case O_RATE: o.rate = opt_double("rate", optarg, 1e-3, 1e6); break;
+		case O_BONES: o.bones = optarg; break;
+		case O_MODEL: model = optarg; break;
+		case O_WEIGHTS:
+			if (nwfiles == KM_MAX_REFS) {
+				tool_error("more than %d --weights files", KM_MAX_REFS);
+				return EXIT_USAGE;
+			}
+			wfiles[nwfiles++] = optarg;
+			break;
+		case O_WEIGHT:
+			if (nwrules == KM_MAX_RULES) {
+				tool_error("more than %d --weight rules", KM_MAX_RULES);
+				return EXIT_USAGE;
+			}
+			wrules[nwrules++] = optarg;
+			break;
+		case O_FOOT_RATE:
+			o.nfoot_rates = parse_list("foot-rate", optarg, o.foot_rates, KM_MAX_RATES);
+			break;
+		case O_MATCH_WINDOW: o.match_window = opt_double("match-window", optarg, 1e-3, 60); break;
+		case O_START_FRAMES: o.start_frames = opt_long("start-frames", optarg, 1, 1000000); break;
+		case O_DEADLOCK: o.deadlock = opt_double("deadlock", optarg, 0, 1e6); break;
+		case O_CHAOS: o.chaos = opt_double("chaos", optarg, 0, 1e6); break;
+		case O_COVER_MSE: o.cover_mse = opt_double("cover-mse", optarg, 0, 1e12); break;
+		case O_CURVE: o.curve = optarg; break;
+		case 'h': usage(stdout, EXIT_SUCCESS); break;
+		case 'V': print_version(); return EXIT_SUCCESS;
+		default: usage(stderr, EXIT_USAGE); break;
+		}
+	}
+	argc -= optind;
+	argv += optind;
+
+	if (o.lng) {
+		if (o.nrefs == 0) {
+			tool_error("--long needs a reference: use --ref FILE");
+			usage(stderr, EXIT_USAGE);
+		}
+		if (o.truth != NULL || o.bones != NULL || model != NULL || nwfiles > 0 ||
+		    nwrules > 0) {
+			tool_error("--truth, --bones and weights belong to the direct metrics, not --long");
+			usage(stderr, EXIT_USAGE);
+		}
+	} else {
+		if (o.truth == NULL) {
+			tool_error("no truth to compare with: use --truth FILE (or --long)");
+			usage(stderr, EXIT_USAGE);
+		}
+		if (o.nrefs > 0 || o.curve != NULL) {
+			tool_error("--ref and --curve belong to --long");
+			usage(stderr, EXIT_USAGE);
+		}
+	}
+	if (o.name != NULL && argc > 1) {
+		tool_error("--name names one input, not %d", argc);
+		usage(stderr, EXIT_USAGE);
+	}
+	/* Later rules override earlier ones: the model's, then the files',
+	 * then the --weight options'. */
+	if (model != NULL && km_weights_from_model(&o.weights, model) < 0)
+		return EXIT_DATA;
+	for (i = 0; i < nwfiles; i++)
+		if (km_weights_from_file(&o.weights, wfiles[i]) < 0)
+			return EXIT_DATA;
+	for (i = 0; i < nwrules; i++)
+		if (km_weights_rule(&o.weights, wrules[i], NULL, 0) < 0) {
+			tool_error("invalid value '%s' for --weight: expected GLOB=W", wrules[i]);
+			return EXIT_USAGE;
+		}
+
+	if (argc == 0) {
+		static char *stdin_only[] = { "-", NULL };
+		argc = 1;
+		argv = stdin_only;
+	}
+	status = o.lng ? km_long(&o, argc, argv) : km_direct(&o, argc, argv);
+	km_weights_free(&o.weights);
+	return status;
+}

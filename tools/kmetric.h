@@ -1,0 +1,123 @@
+/* SPDX-License-Identifier: MIT */
+/* kmetric.h - what the parts of kmetric share */
+#ifndef KSKEL_KMETRIC_H
+#define KSKEL_KMETRIC_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "ksk.h"
+#include "common.h"
+#include "metrics.h"
+
+#define KM_MAX_REFS 64
+#define KM_MAX_WINDOWS 32
+#define KM_MAX_RATES 8
+#define KM_MAX_RULES 256
+/* Frames kept in memory per stream (about 19 hours at 30 fps). */
+#define KM_MAX_FRAMES (1L << 21)
+/* Floats of feature values kept in memory per stream. */
+#define KM_MAX_VALUES (1L << 27)
+#define KM_MAX_COLS 64
+
+/* Channel weights: GLOB=W rules, the last matching one wins, 1 when none
+ * does. */
+typedef struct km_rule {
+	char *glob;
+	double w;
+} km_rule;
+
+typedef struct km_weights {
+	km_rule *rule;
+	int n, cap;
+} km_weights;
+
+/* Adds the rule "GLOB=W" of TEXT (leading and trailing blanks ignored).
+ * Returns 0, or -1 when it is not of that form (no message when FILE is
+ * NULL; otherwise "FILE: line LINE: ..." is reported). */
+int km_weights_rule(km_weights *ws, const char *text, const char *file, long line);
+/* Rules from a file, one per line; blank lines and '#' comments skipped. */
+int km_weights_from_file(km_weights *ws, const char *path);
+/* Rules from a model's 'loss.weights' metadata (a missing key is an
+ * error: the model was not trained with weights). */
+int km_weights_from_model(km_weights *ws, const char *path);
+double km_weight_of(const km_weights *ws, const char *channel);
+void km_weights_free(km_weights *ws);
+
+typedef struct km_opts {
+	const char *truth, *output, *name, *bones, *curve;
+	const char *refs[KM_MAX_REFS];
+	int nrefs;
+	int lng;
+	double rate;
+	double windows[KM_MAX_WINDOWS];
+	int nwindows;
+	double foot_rates[KM_MAX_RATES];
+	int nfoot_rates;
+	double match_window;
+	long start_frames;
+	double deadlock, chaos, cover_mse;
+	km_weights weights;
+} km_opts;
+
+/*
+ * A skeleton stream held in memory: view 0 of every frame, NJ joints.
+ */
+typedef struct km_take {
+	const char *path;
+	int nj;
+	double rate;
+	int space;
+	unsigned fields;
+	met_skel skel;
+	long n, cap;
+	float *pose;            /* n x nj x 3 */
+	int8_t (*contact)[2];
+	uint32_t *segment;
+	int64_t *index;
+	unsigned char *tracked;
+} km_take;
+
+/* Reads a whole skeleton stream: from the open input IN (which stays the
+ * caller's), or from PATH.  Returns 0, or -1 after a message. */
+int km_take_read(km_take *t, tool_in *in);
+int km_take_load(km_take *t, const char *path);
+void km_take_free(km_take *t);
+static inline const float (*km_pose(const km_take *t, long k))[3]
+{
+	return (const float (*)[3])(t->pose + (size_t)k * t->nj * 3);
+}
+/* Nonzero when A and B have the same joint set (joints, bones, roles). */
+int km_same_joints(const km_take *a, const km_take *b);
+/* The rate to use for a stream: its header's, or OPT when it has none.
+ * -1 after a message when neither is known. */
+double km_rate(const char *path, double header_rate, double opt);
+/* "5" for 5 Hz, "29.97" for 29.97 Hz: the rate as it appears in column
+ * names. */
+void km_rate_name(char *buf, size_t size, double hz);
+
+/*
+ * The output table: one header line of column names, then rows.  The
+ * first column is the row key.
+ */
+typedef struct km_table {
+	FILE *fp;
+	int ncols;              /* columns of the header printed, 0 before */
+	char hcol[KM_MAX_COLS][48];     /* the header's columns */
+	char col[KM_MAX_COLS][48];      /* the row's */
+	double val[KM_MAX_COLS];
+	int n;                  /* columns of the row being built */
+	char key[256];
+	const char *first;      /* input whose row fixed the columns */
+} km_table;
+
+void km_row_begin(km_table *tb, const char *key);
+void km_row_add(km_table *tb, const char *name, double v);
+/* Prints the row (and the header line before the first).  Returns 0, or
+ * -1 after a message when the columns differ from the first row's. */
+int km_row_end(km_table *tb, const char *input);
+
+int km_direct(km_opts *o, int argc, char **argv);
+int km_long(km_opts *o, int argc, char **argv);
+
+#endif
