@@ -425,6 +425,9 @@ km_row_end(km_table *tb, const char *input)
 	for (i = 0; i < tb->n; i++) {
 		double v = tb->val[i];
 
+		/* rounding noise of sums that are 0 in exact arithmetic */
+		if (fabs(v) < KM_ZERO)
+			v = 0;
 		if (isnan(v))
 			fputs("\tnan", tb->fp);
 		else if (isinf(v))

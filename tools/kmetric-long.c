@@ -459,6 +459,8 @@ curve_rows(FILE *fp, int *header, const struct series *s, double rate,
 		for (i = 0; i < 6; i++)
 			if (isnan(v[i]))
 				fputs("\tnan", fp);
+			else if (fabs(v[i]) < KM_ZERO)
+				fputs("\t0", fp);
 			else
 				fprintf(fp, "\t%.6g", v[i]);
 		fputc('\n', fp);
