@@ -51,7 +51,8 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/tools:$(abs_top_builddir)/tests
 	SAMPLES='$(abs_top_srcdir)/samples'; TOP_SRCDIR='$(abs_top_srcdir)'; \
 	TOP_BUILDDIR='$(abs_top_builddir)'; CC='$(CC)'; CXX='$(CXX)'; \
 	SHARED_DATA='$(abs_top_srcdir)/../shared/data'; \
-	export SAMPLES TOP_SRCDIR TOP_BUILDDIR CC CXX SHARED_DATA;
+	KSKEL_SANITIZED='$(enable_sanitizers)'; \
+	export SAMPLES TOP_SRCDIR TOP_BUILDDIR CC CXX SHARED_DATA KSKEL_SANITIZED;
 TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
 	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
 	tests/common.test tests/fuzz.test

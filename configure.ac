@@ -83,6 +83,7 @@ AS_IF([test "x$enable_sanitizers" = xyes], [
   SAN_CFLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
   CFLAGS="$CFLAGS $SAN_CFLAGS"
   LDFLAGS="$LDFLAGS -fsanitize=address,undefined"])
+AC_SUBST([enable_sanitizers])
 
 dnl libFuzzer: make fuzz (clang with libclang-rt-14-dev).
 AC_ARG_VAR([FUZZ_CC], [C compiler with -fsanitize=fuzzer for make fuzz (default: clang)])

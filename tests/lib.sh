@@ -13,6 +13,7 @@
 #                                   REGEN=1 rewrites the golden file instead
 #   expect_near DESC A B TOL        |A - B| <= TOL (numbers)
 #   expect_le DESC A B              A <= B (numbers)
+#   limit_memory CMD...             run CMD with at most 256 MiB to allocate
 # $TOOL defaults to the script's name; $TOP_SRCDIR, $SAMPLES, $SHARED_DATA
 # come from the Makefile (TESTS_ENVIRONMENT).
 TOOL=${TOOL:-$(basename "$0" .test)}
@@ -58,4 +59,13 @@ expect_near() {
 expect_le() {
 	if awk -v a="$2" -v b="$3" 'BEGIN { exit !(a == a + 0 && b == b + 0 && a <= b) }'
 	then ok "$1"; else not_ok "$1" "got $2, expected at most $3"; fi
+}
+limit_memory() {
+	# AddressSanitizer reserves terabytes of address space, so under it the
+	# limit is its own allocation cap instead of ulimit -v.
+	if [ "${KSKEL_SANITIZED-}" = yes ]; then
+		ASAN_OPTIONS="${ASAN_OPTIONS-}:max_allocation_size_mb=256:allocator_may_return_null=1" "$@"
+	else
+		(ulimit -v 262144 && exec "$@")
+	fi
 }

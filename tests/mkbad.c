@@ -119,10 +119,9 @@ main(int argc, char *argv[])
 	f0 = chunk_at(buf, 1);
 	f1 = chunk_at(buf, 2);
 	end = chunk_at(buf, 3);
-	save(dir, "good.ksk", buf, len);
 
 	save(dir, "empty.ksk", "", 0);
-	save(dir, "text.ksk", "index\tx\ty\tz\n0\t1\t2\t3\n", 22);
+	save(dir, "text.ksk", "index\tx\ty\tz\n0\t1\t2\t3\n", 21);
 	memcpy(b, "GIF89a\x01\x00\x01\x00\x80\x00\x00", 13);
 	save(dir, "magic.ksk", b, 13);
 
