@@ -42,6 +42,7 @@ typedef struct _OniRecorder _OniRecorder;
 /* Seconds a reader may take to notice the end before it is left behind. */
 #define JOIN_WAIT 2
 #define STATUS_EVERY 0.5
+#define FLUSH_EVERY 0.2
 
 static struct nite_api {
 	void *dl;
@@ -89,6 +90,8 @@ typedef struct sensor {
 	double fps;
 	long fps_n;
 	double fps_t;
+	long unflushed;
+	double flushed_at;
 } sensor;
 
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
@@ -408,7 +411,7 @@ state_name(int st)
 	case KSK_STATE_TRACKED: return "tracked";
 	case KSK_STATE_CALIBRATING: return "calibrating";
 	case KSK_STATE_LOST: return "lost";
-	default: return "no user";
+	default: return "not tracked";
 	}
 }
 
@@ -429,10 +432,15 @@ show_status(sensor *sv, int n, double now)
 			s->fps_n = s->nread;
 			s->fps_t = now;
 		}
+		char who[48];
+
+		if (s->cur_user > 0)
+			snprintf(who, sizeof who, "user %d %s", s->cur_user, state_name(s->cur_state));
+		else
+			snprintf(who, sizeof who, "no user");
 		len += (size_t)snprintf(line + len, sizeof line - len,
-		    "%ssensor %d: %.1f fps, user %d %s, %ld dropped, queue %d",
-		    i > 0 ? " | " : "", s->id, s->fps, s->cur_user,
-		    state_name(s->cur_state), s->dropped, s->count);
+		    "%ssensor %d: %.1f fps, %s, %ld dropped, queue %d",
+		    i > 0 ? " | " : "", s->id, s->fps, who, s->dropped, s->count);
 		if (len >= sizeof line)
 			len = sizeof line - 1;
 	}
@@ -464,6 +472,31 @@ capture_header(const sensor *s)
 }
 
 #ifdef HAVE_OPENNI2
+/* OpenNI2's last error on one line, without its surrounding newlines. */
+static const char *
+oni_error(void)
+{
+	static char buf[512];
+	const char *e = oniGetExtendedError();
+	size_t i, n = 0;
+
+	if (e == NULL)
+		e = "";
+	for (i = 0; e[i] != '\0' && n + 3 < sizeof buf; i++) {
+		if ((unsigned char)e[i] < 0x20) {
+			if (n > 0 && buf[n - 1] != ' ' && e[i + 1] != '\0') {
+				buf[n++] = ';';
+				buf[n++] = ' ';
+			}
+		} else
+			buf[n++] = e[i];
+	}
+	while (n > 0 && (buf[n - 1] == ' ' || buf[n - 1] == ';'))
+		n--;
+	buf[n] = '\0';
+	return n > 0 ? buf : "unknown error";
+}
+
 /* Opens sensor S's device through OpenNI2; fills VID and PID. */
 static int
 open_device(sensor *s, const char *want, int idx, int *vid, int *pid)
@@ -476,7 +509,7 @@ open_device(sensor *s, const char *want, int idx, int *vid, int *pid)
 	int n = 0;
 
 	if (oniGetDeviceList(&list, &n) != ONI_STATUS_OK) {
-		tool_error("OpenNI2: %s", oniGetExtendedError());
+		tool_error("OpenNI2: %s", oni_error());
 		return -1;
 	}
 	if (want != NULL)
@@ -494,7 +527,7 @@ open_device(sensor *s, const char *want, int idx, int *vid, int *pid)
 	oniReleaseDeviceList(list);
 	if (oniDeviceOpen(s->device, &s->dev) != ONI_STATUS_OK) {
 		tool_error("sensor %d: cannot open '%s': %s", s->id, s->device,
-		    oniGetExtendedError());
+		    oni_error());
 		return -1;
 	}
 	s->have_dev = 1;
@@ -559,8 +592,31 @@ drain(sensor *s, ksk_frame *f)
 		}
 		pthread_mutex_lock(&lock);
 		s->written++;
+		s->unflushed++;
 	}
 	return 0;
+}
+
+/* Flushes streams with frames older than FLUSH_EVERY, so that a reader at
+ * the end of a pipe sees them even when the tracker pauses. */
+static int
+flush_idle(sensor *sv, int n, double now)
+{
+	int i, rc = 0;
+
+	for (i = 0; i < n; i++) {
+		sensor *s = &sv[i];
+
+		if (s->unflushed == 0 || now - s->flushed_at < FLUSH_EVERY)
+			continue;
+		if (ksk_writer_flush(s->w) != KSK_OK) {
+			tool_writer_error(kcap_out_name(s->out), s->w);
+			rc = -1;
+		}
+		s->unflushed = 0;
+		s->flushed_at = now;
+	}
+	return rc;
 }
 
 int
@@ -609,7 +665,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 	if (!o->nite_only) {
 #ifdef HAVE_OPENNI2
 		if (oniInitialize(ONI_API_VERSION) != ONI_STATUS_OK) {
-			tool_error("OpenNI2: %s", oniGetExtendedError());
+			tool_error("OpenNI2: %s", oni_error());
 			status = EXIT_DATA;
 			goto out;
 		}
@@ -708,8 +764,16 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 				status = EXIT_DATA;
 				stopping = 1;
 			}
-		if (status != EXIT_SUCCESS)
+		if (status == EXIT_SUCCESS) {
+			pthread_mutex_unlock(&lock);
+			if (flush_idle(sv, n, now) < 0)
+				status = EXIT_DATA;
+			pthread_mutex_lock(&lock);
+		}
+		if (status != EXIT_SUCCESS) {
+			stopping = 1;
 			break;
+		}
 		if (got_signal || (o->seconds > 0 && now - t0 >= o->seconds))
 			stopping = 1;
 		all_done = 1;

@@ -217,11 +217,11 @@ list_openni(void)
 	int n = 0, i;
 
 	if (oniInitialize(ONI_API_VERSION) != ONI_STATUS_OK) {
-		tool_error("OpenNI2: %s", oniGetExtendedError());
+		tool_error("OpenNI2: %s", oniGetExtendedError() != NULL ? oniGetExtendedError() : "unknown error");
 		return -1;
 	}
 	if (oniGetDeviceList(&devs, &n) != ONI_STATUS_OK) {
-		tool_error("OpenNI2: %s", oniGetExtendedError());
+		tool_error("OpenNI2: %s", oniGetExtendedError() != NULL ? oniGetExtendedError() : "unknown error");
 		oniShutdown();
 		return -1;
 	}

@@ -104,7 +104,7 @@ kcap_out_open(const char *path, int force, int *usage)
 	return k;
 }
 
-static const char *
+const char *
 kcap_out_name(const kcap_out *k)
 {
 	return k->o != NULL ? tool_out_name(k->o) : k->path;

@@ -90,6 +90,8 @@ int cap_run(const cap_opts *o, const char *const outname[], int force);
 typedef struct kcap_out kcap_out;
 /* NULL after a message; *USAGE is set when a terminal was refused. */
 kcap_out *kcap_out_open(const char *path, int force, int *usage);
+/* The output's name for messages. */
+const char *kcap_out_name(const kcap_out *o);
 /* A writer with H plus this invocation's history line; NULL after a
  * message. */
 ksk_writer *kcap_writer_open(kcap_out *o, const ksk_header *h);
