@@ -464,6 +464,53 @@ check_roundtrip(const ksk_header *sk)
 	printf("INFO roundtrip max error %.3g mm\n", worst);
 }
 
+/* Phase codes: unknown is (0, 0) or -1, and both come back as NaN. */
+static void
+check_phase(const ksk_header *sk)
+{
+	feat_layout L, A;
+	feat_fwd s, t;
+	feat_inv iv, ia;
+	ksk_frame f, g;
+	float v[102], a[101];
+
+	feat_layout_init(&L, sk, FEAT_PHASE_SINCOS, NULL);
+	feat_layout_init(&A, sk, FEAT_PHASE_ANGLE, NULL);
+	feat_fwd_init(&s, &L, sk);
+	feat_fwd_init(&t, &A, sk);
+	ksk_frame_init(&f, sk);
+	ksk_frame_init(&g, sk);
+	pose(&f, v3(0, 1000, 0), 0, NULL, 0, 0);
+	f.phase = NAN;
+	feat_forward(&s, &f, v);
+	feat_forward(&t, &f, a);
+	check(v[L.phase] == 0 && v[L.phase + 1] == 0 && a[A.phase] == -1,
+	    "phase: unknown is (0, 0) as sin/cos, -1 as an angle", "%g %g %g",
+	    v[L.phase], v[L.phase + 1], a[A.phase]);
+	feat_inv_init(&iv, &L, NULL);
+	feat_inv_init(&ia, &A, NULL);
+	g.phase = 1;
+	feat_inverse(&iv, v, 0, 0, &g);
+	check(isnan(g.phase), "phase: (0, 0) comes back unknown", "%g", g.phase);
+	g.phase = 1;
+	feat_inverse(&ia, a, 0, 0, &g);
+	check(isnan(g.phase), "phase: -1 comes back unknown", "%g", g.phase);
+	a[A.phase] = 7.0f;
+	feat_inverse(&ia, a, 1000, 0, &g);
+	check(fabs(g.phase - (7.0 - 2 * M_PI)) < 1e-6, "phase: an angle of 7 rad wraps to 7 - 2 pi",
+	    "%g", g.phase);
+	a[A.phase] = -0.1f;
+	feat_inverse(&ia, a, 2000, 0, &g);
+	check(fabs(g.phase - (2 * M_PI - 0.1)) < 1e-6, "phase: -0.1 rad wraps to 2 pi - 0.1",
+	    "%g", g.phase);
+	/* 1e37 mm in 1 us does not fit a float: refused. */
+	pose(&f, v3(0, 1000, 0), 0, NULL, 10, 0);
+	feat_forward(&s, &f, v);
+	pose(&f, v3(0, 1e37, 0), 0, NULL, 11, 0);
+	check(feat_forward(&s, &f, v) == FEAT_E_VALUE, "errors: a velocity beyond float is refused",
+	    "accepted");
+}
+
 /* The blends pick the absolute or the relative parts of inconsistent
  * features. */
 static void
@@ -526,6 +573,7 @@ main(void)
 	check_errors(sk);
 	check_level();
 	check_blends(sk);
+	check_phase(sk);
 	check_roundtrip(sk);
 	ksk_header_free(sk);
 	return failures != 0;

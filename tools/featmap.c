@@ -484,12 +484,16 @@ feat_forward(feat_fwd *s, const ksk_frame *f, float *v)
 	v[L->contact + 0] = contact_value(f->contact[0]);
 	v[L->contact + 1] = contact_value(f->contact[1]);
 	if (L->phase_mode == FEAT_PHASE_ANGLE)
-		v[L->phase] = isfinite(f->phase) ? f->phase : NAN;
+		v[L->phase] = isfinite(f->phase) ? f->phase : -1.0f;
 	else if (isfinite(f->phase)) {
 		v[L->phase] = (float)sin(f->phase);
 		v[L->phase + 1] = (float)cos(f->phase);
 	} else
 		v[L->phase] = v[L->phase + 1] = 0.0f;
+	/* Streams carry finite values only: refuse what float cannot hold. */
+	for (j = 0; j < L->nchannels; j++)
+		if (!isfinite(v[j]))
+			return FEAT_E_VALUE;
 
 	s->started = 1;
 	s->segment = f->segment;
@@ -613,7 +617,8 @@ feat_inverse(feat_inv *s, const float *v, int64_t t_us, uint32_t segment,
 	out->contact[0] = contact_label(v[L->contact]);
 	out->contact[1] = contact_label(v[L->contact + 1]);
 	if (L->phase_mode == FEAT_PHASE_ANGLE)
-		out->phase = isfinite(v[L->phase]) ? v[L->phase] : NAN;
+		out->phase = isfinite(v[L->phase]) && v[L->phase] >= -0.5f ?
+		    (float)(v[L->phase] - 2.0 * M_PI * floor(v[L->phase] / (2.0 * M_PI))) : NAN;
 	else if (isfinite(v[L->phase]) && isfinite(v[L->phase + 1]) &&
 	    (v[L->phase] != 0.0f || v[L->phase + 1] != 0.0f)) {
 		double a = atan2(v[L->phase], v[L->phase + 1]);

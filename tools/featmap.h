@@ -29,7 +29,7 @@
  *	root.yaw.y      = -wrap(yaw - yaw0)                 rad, clockwise
  *	root.trans.*    = R(-yaw0) (root - root0)           mm, A0's frame
  *	contact.l_foot.c, contact.r_foot.c   1 yes, 0 no, 0.5 unknown
- *	phase           angle (rad, NaN unknown) or sin and cos (0, 0 unknown)
+ *	phase           angle (rad, -1 unknown) or sin and cos (0, 0 unknown)
  *
  * "Clockwise" is seen from above (+Y), so a left turn is negative; wrap()
  * maps an angle into (-pi, pi].
@@ -57,7 +57,9 @@
  * listed parts add up to 101 (45 + 45 + 1 + 3 + 1 + 3 + 2 + 1).  Sin/cos
  * is the default because the angle jumps from 2 pi to 0 once per cycle,
  * which a net trained with MSE cannot reproduce, and because an unknown
- * phase has a finite code (0, 0) instead of NaN.
+ * phase then has a natural code, (0, 0), rather than the arbitrary -1 the
+ * angle needs (stream values must be finite).  The inverse reads an angle
+ * below -0.5 as unknown and wraps others into [0, 2 pi).
  *
  * The pos and vel channels of the root itself are always 0; they are kept
  * so the layout has the thesis' shape.
@@ -153,8 +155,9 @@ int feat_fwd_init(feat_fwd *s, const feat_layout *L, const ksk_header *skel);
 /* The time in microseconds that S gives to skeleton frame F. */
 int64_t feat_fwd_time(const feat_fwd *s, const ksk_frame *f);
 /* Computes the features of skeleton frame F (view 0) into V[0 ..
- * L->nchannels-1].  Returns FEAT_OK, or FEAT_E_VALUE / FEAT_E_ORIENT /
- * FEAT_E_TIME (then S is unchanged, so the caller may skip the frame). */
+ * L->nchannels-1].  Returns FEAT_OK, or FEAT_E_VALUE (a joint, or a
+ * feature as float, is not finite) / FEAT_E_ORIENT / FEAT_E_TIME (then S
+ * is unchanged, so the caller may skip the frame). */
 int feat_forward(feat_fwd *s, const ksk_frame *f, float *v);
 
 /*
