@@ -17,7 +17,7 @@ feat_strerror(int err)
 {
 	switch (err) {
 	case FEAT_OK: return "success";
-	case FEAT_E_VALUE: return "value is not finite";
+	case FEAT_E_VALUE: return "a value is not finite or out of range";
 	case FEAT_E_ORIENT: return "root orientation undefined (shoulders and hips give no right vector)";
 	case FEAT_E_TIME: return "time does not increase";
 	case FEAT_E_LAYOUT: return "not a feature layout";

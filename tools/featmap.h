@@ -5,7 +5,23 @@
  * kfeat, kaugment, krollout and kmetric share this code: the forward map
  * turns skeleton frames into feature frames, the inverse rebuilds world
  * skeletons from feature frames one step at a time.  Neither direction
- * allocates; all state lives in the caller's structs.
+ * allocates per frame; all state lives in the caller's structs.  Link
+ * tools/featmap.c (and libcommon for geom.c) into the program.
+ *
+ * A rollout, in outline (error checks left out):
+ *
+ *	feat_layout L;  feat_fwd fw;  feat_inv iv;  float v[KSK_MAX_CHANNELS];
+ *	feat_layout_init(&L, seed_header, FEAT_PHASE_SINCOS, NULL);
+ *	  (or feat_layout_from_header(&L, model_header, "", &why))
+ *	feat_fwd_init(&fw, &L, seed_header);
+ *	feat_inv_init(&iv, &L, &blend);
+ *	feat_inv_start_frame(&iv, &seed[0]);
+ *	for each seed frame f:  feat_forward(&fw, f, v);  (v is a net input)
+ *	                        feat_inverse(&iv, v, f->device_us, f->segment, &out);
+ *	for each prediction p:  feat_inverse(&iv, p, t_us += step, segment, &out);
+ *
+ * Feeding the seed through the inverse leaves it in the state of the last
+ * seed frame, so the first prediction continues from there.
  *
  * Definitions (thesis 6.5).  The root is the torso.  Per frame
  *
