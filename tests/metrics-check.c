@@ -237,8 +237,9 @@ test_contacts(void)
 	near(met_contacts_accuracy(&c), 6.0 / 9, 1e-12, "contact accuracy 6 of 9");
 	near(met_contacts_f1(&c, 0), 4.0 / 6, 1e-12, "left f1 = 4 / (4 + 1 + 1)");
 	near(met_contacts_f1(&c, 1), 4.0 / 5, 1e-12, "right f1 = 4 / (4 + 0 + 1)");
-	check(met_contact_from_value(0.5f) == 1 && met_contact_from_value(0.49f) == 0 &&
-	    met_contact_from_value(NAN) == -1, "contact values thresholded at 0.5");
+	check(met_contact_from_value(0.51f) == 1 && met_contact_from_value(0.49f) == 0 &&
+	    met_contact_from_value(0.5f) == -1 && met_contact_from_value(NAN) == -1,
+	    "contact values thresholded at 0.5, 0.5 itself unknown");
 }
 
 static void

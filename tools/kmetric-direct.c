@@ -9,6 +9,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "featmap.h"
 #include "kmetric.h"
 #include "metrics.h"
 
@@ -22,6 +23,7 @@ typedef struct km_feats {
 	float *val;             /* n x nch */
 	uint32_t *segment;
 	int64_t *index;
+	int64_t *time;          /* device_us */
 } km_feats;
 
 static void
@@ -32,6 +34,7 @@ feats_free(km_feats *t)
 	free(t->val);
 	free(t->segment);
 	free(t->index);
+	free(t->time);
 	memset(t, 0, sizeof(*t));
 }
 
@@ -66,7 +69,7 @@ feats_read(km_feats *t, tool_in *in)
 			long cap = t->cap ? t->cap * 2 : 1024;
 			float *val;
 			uint32_t *seg;
-			int64_t *idx;
+			int64_t *idx, *tm;
 
 			if (cap > KM_MAX_FRAMES)
 				cap = KM_MAX_FRAMES;
@@ -85,7 +88,10 @@ feats_read(km_feats *t, tool_in *in)
 			idx = realloc(t->index, (size_t)cap * sizeof(*idx));
 			if (idx != NULL)
 				t->index = idx;
-			if (val == NULL || seg == NULL || idx == NULL) {
+			tm = realloc(t->time, (size_t)cap * sizeof(*tm));
+			if (tm != NULL)
+				t->time = tm;
+			if (val == NULL || seg == NULL || idx == NULL || tm == NULL) {
 				tool_error("out of memory");
 				rc = -1;
 				break;
@@ -96,6 +102,7 @@ feats_read(km_feats *t, tool_in *in)
 		    (size_t)t->nch * sizeof(float));
 		t->segment[t->n] = f.segment;
 		t->index[t->n] = f.index;
+		t->time[t->n] = f.device_us;
 		t->n++;
 	}
 	if (rc < 0) {
@@ -263,17 +270,182 @@ direct_skeleton(km_opts *o, km_table *tb, const km_take *truth,
 static void
 contact_channels(const ksk_header *h, int ch[2])
 {
-	static const char *const names[2][3] = {
-		{ "contact.l_foot", "contact.l", "contact.left" },
-		{ "contact.r_foot", "contact.r", "contact.right" }
+	static const char *const names[2][4] = {
+		{ "contact.l_foot.c", "contact.l_foot", "contact.l", "contact.left" },
+		{ "contact.r_foot.c", "contact.r_foot", "contact.r", "contact.right" }
 	};
 	int i, k;
 
 	for (i = 0; i < 2; i++) {
 		ch[i] = -1;
-		for (k = 0; k < 3 && ch[i] < 0; k++)
+		for (k = 0; k < 4 && ch[i] < 0; k++)
 			ch[i] = ksk_header_find_channel(h, names[i][k]);
 	}
+}
+
+
+/* The joint roles of a feature layout, for the metrics. */
+static int
+skel_from_layout(met_skel *s, const feat_layout *L)
+{
+	int j;
+
+	memset(s, 0, sizeof(*s));
+	s->njoints = L->njoints;
+	s->foot[0] = s->foot[1] = -1;
+	for (j = 0; j < L->njoints; j++) {
+		if (L->parent[j] >= 0 && L->parent[j] < L->njoints) {
+			s->bone[s->nbones][0] = j;
+			s->bone[s->nbones][1] = L->parent[j];
+			s->nbones++;
+		}
+		if (strcmp(L->joint[j], "l_foot") == 0)
+			s->foot[0] = j;
+		if (strcmp(L->joint[j], "r_foot") == 0)
+			s->foot[1] = j;
+	}
+	s->root = L->root;
+	s->shoulder[0] = L->l_shoulder;
+	s->shoulder[1] = L->r_shoulder;
+	s->hip[0] = L->l_hip;
+	s->hip[1] = L->r_hip;
+	return s->foot[0] >= 0 && s->foot[1] >= 0 ? 0 : -1;
+}
+
+static int
+same_layout(const feat_layout *a, const feat_layout *b)
+{
+	int j;
+
+	if (a->njoints != b->njoints || a->phase_mode != b->phase_mode)
+		return 0;
+	for (j = 0; j < a->njoints; j++)
+		if (strcmp(a->joint[j], b->joint[j]) != 0)
+			return 0;
+	return 1;
+}
+
+static void
+pose_copy(float *dst, const ksk_frame *f, int nj)
+{
+	int j;
+
+	for (j = 0; j < nj; j++) {
+		dst[3 * j] = f->view[0].joint[j][0];
+		dst[3 * j + 1] = f->view[0].joint[j][1];
+		dst[3 * j + 2] = f->view[0].joint[j][2];
+	}
+}
+
+/*
+ * Total body metrics of feature streams (thesis 7.1: "after rebuilding
+ * both skeletons").  The truth is rebuilt frame by frame with kfeat's
+ * inverse; the prediction of frame k is rebuilt from the inverse's state
+ * after truth frame k - 1 (the last input), so that it is placed where the
+ * net's output would be.  Predictions are handled in the truth's order,
+ * so one sweep over the truth serves them all.  Fills M; returns 0, or -1
+ * after a message.
+ */
+static int
+rebuild_metrics(const km_feats *p, const km_feats *truth, const long *tpos_of,
+    const feat_layout *Lp, const feat_layout *Lt, const met_skel *sk,
+    met_direct *m)
+{
+	static ksk_frame tf, pf;
+	ksk_header *sh = NULL;
+	feat_inv inv, step;
+	float *tposes = NULL, *pposes = NULL;
+	int8_t (*tc)[2] = NULL, (*pc)[2] = NULL;
+	long *order = NULL, k, j, o;
+	double ref[KSK_MAX_JOINTS], cur[KSK_MAX_JOINTS];
+	int nj = Lt->njoints, b, rc = -1, e;
+	size_t stride = (size_t)nj * 3;
+
+	sh = feat_skeleton_header(Lt, truth->rate);
+	tposes = malloc((size_t)(truth->n > 0 ? truth->n : 1) * stride * sizeof(float));
+	pposes = malloc((size_t)(p->n > 0 ? p->n : 1) * stride * sizeof(float));
+	tc = malloc((size_t)(truth->n > 0 ? truth->n : 1) * sizeof(*tc));
+	pc = malloc((size_t)(p->n > 0 ? p->n : 1) * sizeof(*pc));
+	order = malloc((size_t)(p->n > 0 ? p->n : 1) * sizeof(long));
+	if (sh == NULL || tposes == NULL || pposes == NULL || tc == NULL ||
+	    pc == NULL || order == NULL) {
+		tool_error("out of memory");
+		goto out;
+	}
+	ksk_frame_init(&tf, sh);
+	ksk_frame_init(&pf, sh);
+	/* predictions sorted by the truth frame they predict (counting sort) */
+	{
+		long *cnt = calloc((size_t)truth->n + 1, sizeof(long));
+		if (cnt == NULL) {
+			tool_error("out of memory");
+			goto out;
+		}
+		for (k = 0; k < p->n; k++)
+			cnt[tpos_of[k] + 1]++;
+		for (j = 0; j < truth->n; j++)
+			cnt[j + 1] += cnt[j];
+		for (k = 0; k < p->n; k++)
+			order[cnt[tpos_of[k]]++] = k;
+		free(cnt);
+	}
+	feat_inv_init(&inv, Lt, NULL);
+	o = 0;
+	for (j = 0; j < truth->n; j++) {
+		for (; o < p->n && tpos_of[order[o]] == j; o++) {
+			k = order[o];
+			step = inv;
+			step.L = Lp;
+			e = feat_inverse(&step, p->val + (size_t)k * p->nch + Lp->base,
+			    truth->time[j], truth->segment[j], &pf);
+			if (e < 0) {
+				tool_frame_error(p->path, k, "cannot rebuild the skeleton: %s",
+				    feat_strerror(e));
+				goto out;
+			}
+			pose_copy(pposes + (size_t)k * stride, &pf, nj);
+			pc[k][0] = pf.contact[0];
+			pc[k][1] = pf.contact[1];
+		}
+		e = feat_inverse(&inv, truth->val + (size_t)j * truth->nch + Lt->base,
+		    truth->time[j], truth->segment[j], &tf);
+		if (e < 0) {
+			tool_frame_error(truth->path, j, "cannot rebuild the skeleton: %s",
+			    feat_strerror(e));
+			goto out;
+		}
+		pose_copy(tposes + (size_t)j * stride, &tf, nj);
+		tc[j][0] = tf.contact[0];
+		tc[j][1] = tf.contact[1];
+	}
+	/* LLE against the average bones of the rebuilt truth */
+	for (b = 0; b < sk->nbones; b++)
+		ref[b] = 0;
+	for (j = 0; j < truth->n; j++) {
+		met_bone_lengths(sk, (const float (*)[3])(tposes + (size_t)j * stride), cur);
+		for (b = 0; b < sk->nbones; b++)
+			ref[b] += cur[b] / truth->n;
+	}
+	for (k = 0; k < p->n; k++) {
+		long t = tpos_of[k], l = t - 1;
+		const float (*last)[3] = NULL;
+
+		if (l >= 0 && truth->segment[l] == truth->segment[t])
+			last = (const float (*)[3])(tposes + (size_t)l * stride);
+		met_direct_add_pose(m, sk, last, l >= 0 ? tc[l] : tc[t],
+		    (const float (*)[3])(pposes + (size_t)k * stride), pc[k],
+		    (const float (*)[3])(tposes + (size_t)t * stride), tc[t], ref);
+	}
+	rc = 0;
+out:
+	if (sh != NULL)
+		ksk_header_free(sh);
+	free(tposes);
+	free(pposes);
+	free(tc);
+	free(pc);
+	free(order);
+	return rc;
 }
 
 static int
@@ -283,9 +455,13 @@ direct_features(km_opts *o, km_table *tb, const km_feats *truth,
 	km_feats p;
 	met_direct m;
 	met_direct_result r;
+	feat_layout Lp, Lt;
+	met_skel sk;
 	int *pch = NULL, *tch = NULL, nm = 0, i, rc = 0, pc[2], tc[2], hascontacts;
+	int rebuild;
 	float *a = NULL, *b = NULL, *w = NULL;
-	long k;
+	long k, *tpos_of = NULL;
+	double rate = 1;
 
 	if (feats_read(&p, in) < 0)
 		return -1;
@@ -322,28 +498,43 @@ direct_features(km_opts *o, km_table *tb, const km_feats *truth,
 		rc = -1;
 		goto out;
 	}
-	contact_channels(p.h, pc);
-	contact_channels(truth->h, tc);
-	hascontacts = pc[0] >= 0 && pc[1] >= 0 && tc[0] >= 0 && tc[1] >= 0;
-	met_direct_init(&m, 1);
-	for (k = 0; k < p.n; k++) {
-		long t = ipos_find(tpos, truth->n, p.index[k]);
-		const float *pv = p.val + (size_t)k * p.nch;
-		const float *tv;
-
-		if (t < 0) {
+	tpos_of = malloc((size_t)(p.n > 0 ? p.n : 1) * sizeof(long));
+	if (tpos_of == NULL) {
+		tool_error("out of memory");
+		rc = -1;
+		goto out;
+	}
+	for (k = 0; k < p.n; k++)
+		if ((tpos_of[k] = ipos_find(tpos, truth->n, p.index[k])) < 0) {
 			tool_frame_error(in->path, k, "index %lld is not in '%s'",
 			    (long long)p.index[k], tool_name(truth->path));
 			rc = -1;
 			goto out;
 		}
-		tv = truth->val + (size_t)t * truth->nch;
+	/* Skeletons can be rebuilt when both streams carry kfeat's layout
+	 * (the truth's target group, not its "in." copy). */
+	rebuild = feat_layout_from_header(&Lp, p.h, "", NULL) == FEAT_OK &&
+	    feat_layout_from_header(&Lt, truth->h, "", NULL) == FEAT_OK &&
+	    same_layout(&Lp, &Lt) && skel_from_layout(&sk, &Lt) == 0;
+	if (rebuild && (rate = km_rate(in->path, p.rate > 0 ? p.rate : truth->rate,
+	    o->rate)) < 0) {
+		rc = -1;
+		goto out;
+	}
+	contact_channels(p.h, pc);
+	contact_channels(truth->h, tc);
+	hascontacts = pc[0] >= 0 && pc[1] >= 0 && tc[0] >= 0 && tc[1] >= 0;
+	met_direct_init(&m, rate);
+	for (k = 0; k < p.n; k++) {
+		const float *pv = p.val + (size_t)k * p.nch;
+		const float *tv = truth->val + (size_t)tpos_of[k] * truth->nch;
+
 		for (i = 0; i < nm; i++) {
 			a[i] = pv[pch[i]];
 			b[i] = tv[tch[i]];
 		}
 		met_direct_add_features(&m, nm, a, b, w);
-		if (hascontacts) {
+		if (hascontacts && !rebuild) {
 			int8_t cp[2], ct[2];
 
 			for (i = 0; i < 2; i++) {
@@ -353,6 +544,10 @@ direct_features(km_opts *o, km_table *tb, const km_feats *truth,
 			met_contacts_add(&m.contacts, cp, ct);
 		}
 	}
+	if (rebuild && rebuild_metrics(&p, truth, tpos_of, &Lp, &Lt, &sk, &m) < 0) {
+		rc = -1;
+		goto out;
+	}
 	met_direct_result_get(&m, &r);
 	km_row_begin(tb, o->name != NULL ? o->name : tool_name(in->path));
 	km_row_add(tb, "frames", (double)p.n);
@@ -360,11 +555,16 @@ direct_features(km_opts *o, km_table *tb, const km_feats *truth,
 	km_row_add(tb, "mse", r.mse);
 	km_row_add(tb, "mae", r.mae);
 	km_row_add(tb, "wmse", r.wmse);
-	km_row_add(tb, "ca", r.accuracy);
-	km_row_add(tb, "f1_l", r.f1[0]);
-	km_row_add(tb, "f1_r", r.f1[1]);
+	if (rebuild)
+		add_pose_columns(tb, &r, rate, 0);
+	else {
+		km_row_add(tb, "ca", r.accuracy);
+		km_row_add(tb, "f1_l", r.f1[0]);
+		km_row_add(tb, "f1_r", r.f1[1]);
+	}
 	rc = km_row_end(tb, in->path);
 out:
+	free(tpos_of);
 	free(pch);
 	free(tch);
 	free(a);

@@ -361,9 +361,8 @@ met_contacts_f1(const met_contacts *c, int foot)
 int8_t
 met_contact_from_value(float v)
 {
-	if (isnan(v))
-		return KSK_CONTACT_UNKNOWN;
-	return v >= 0.5f ? KSK_CONTACT_YES : KSK_CONTACT_NO;
+	return v > 0.5f ? KSK_CONTACT_YES : v < 0.5f ? KSK_CONTACT_NO :
+	    KSK_CONTACT_UNKNOWN;
 }
 
 void

@@ -128,8 +128,8 @@ void met_contacts_add(met_contacts *c, const int8_t pred[2], const int8_t truth[
  * NaN when undefined (no labels; F1 with no positive at all). */
 double met_contacts_accuracy(const met_contacts *c);
 double met_contacts_f1(const met_contacts *c, int foot);
-/* A thresholded predicted contact value: YES when V >= 0.5, NO when below,
- * UNKNOWN when V is NaN. */
+/* A contact feature value as a label (kfeat's coding): YES above 0.5, NO
+ * below, UNKNOWN at exactly 0.5 or NaN. */
 int8_t met_contact_from_value(float v);
 
 /*
