@@ -25,14 +25,24 @@ struct bme_index {
 double
 bme_dist2(const float *a, const float *b, int dim)
 {
-	double s = 0;
+	double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
 	int i;
 
-	for (i = 0; i < dim; i++) {
-		double d = (double)a[i] - b[i];
-		s += d * d;
+	/* four independent sums (a fixed order, so every caller gets the
+	 * same bits) let the CPU overlap the additions */
+	for (i = 0; i + 4 <= dim; i += 4) {
+		double d0 = (double)a[i] - b[i], d1 = (double)a[i + 1] - b[i + 1];
+		double d2 = (double)a[i + 2] - b[i + 2], d3 = (double)a[i + 3] - b[i + 3];
+		s0 += d0 * d0;
+		s1 += d1 * d1;
+		s2 += d2 * d2;
+		s3 += d3 * d3;
 	}
-	return s;
+	for (; i < dim; i++) {
+		double d = (double)a[i] - b[i];
+		s0 += d * d;
+	}
+	return (s0 + s1) + (s2 + s3);
 }
 
 static void

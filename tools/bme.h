@@ -16,8 +16,8 @@
 
 typedef struct bme_index bme_index;
 
-/* Squared Euclidean distance of two DIM-vectors, summed in double in
- * index order. */
+/* Squared Euclidean distance of two DIM-vectors, summed in double in a
+ * fixed order. */
 double bme_dist2(const float *a, const float *b, int dim);
 
 /* Builds the tree over the N points at DATA (row-major, N x DIM); DATA is
