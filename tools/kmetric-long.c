@@ -66,19 +66,53 @@ ref_free(struct ref *rf)
 	free(rf->win_last);
 }
 
-/* Poses k, k + s, ..., k + (W - 1) s of T are one window: all tracked,
- * one segment. */
-static int
-window_ok(const km_take *t, long k, long s, int W)
+/* RUN[k] = the number of frames from k on that are tracked and in k's
+ * segment (0 if k is not tracked).  NULL after a message. */
+static long *
+run_lengths(const km_take *t)
 {
-	long last = k + (long)(W - 1) * s, i;
+	long *run = malloc((size_t)(t->n > 0 ? t->n : 1) * sizeof(long)), k;
 
-	if (last >= t->n)
-		return 0;
-	for (i = k; i <= last; i++)
-		if (!t->tracked[i] || t->segment[i] != t->segment[k])
-			return 0;
-	return 1;
+	if (run == NULL) {
+		tool_error("out of memory");
+		return NULL;
+	}
+	for (k = t->n - 1; k >= 0; k--)
+		run[k] = !t->tracked[k] ? 0 : k + 1 < t->n &&
+		    t->segment[k + 1] == t->segment[k] ? run[k + 1] + 1 : 1;
+	return run;
+}
+
+/* Poses k, k + s, ..., k + (W - 1) s are one window: the frames from the
+ * first to the last all tracked and in one segment. */
+static int
+window_ok(const long *run, long k, long s, int W)
+{
+	return run[k] >= (long)(W - 1) * s + 1;
+}
+
+/* Marks frames FIRST..LAST in the difference array DIFF. */
+static void
+span_add(long *diff, long first, long last)
+{
+	diff[first]++;
+	diff[last + 1]--;
+}
+
+/* Frames of N marked at least once in DIFF (which is cleared). */
+static long
+span_count(long *diff, long n)
+{
+	long k, c = 0, cnt = 0;
+
+	for (k = 0; k < n; k++) {
+		c += diff[k];
+		if (c > 0)
+			cnt++;
+		diff[k] = 0;
+	}
+	diff[n] = 0;
+	return cnt;
 }
 
 static int
@@ -86,9 +120,8 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 {
 	long total = 0, nwin = 0, base, k, npairs = 0;
 	double esum = 0;
-	long stride[KM_MAX_REFS];
-	int i, W;
-	char *mark;
+	long stride[KM_MAX_REFS], *run[KM_MAX_REFS] = { NULL }, *diff = NULL;
+	int i, W, rc = -1;
 
 	rf->rate = rate;
 	rf->nj = rf->take[0].nj;
@@ -100,18 +133,20 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 	for (i = 0; i < rf->ntake; i++) {
 		double r = km_rate(rf->take[i].path, rf->take[i].rate, o->rate);
 		if (r < 0 || (stride[i] = stride_of(rf->take[i].path, r, rate)) < 0)
-			return -1;
+			goto out;
+		if ((run[i] = run_lengths(&rf->take[i])) == NULL)
+			goto out;
 		total += rf->take[i].n;
 	}
 	rf->nframes = total;
 	if ((double)total * rf->dim > (double)KM_MAX_VALUES) {
 		tool_error("reference of %ld frames is too large", total);
-		return -1;
+		goto out;
 	}
 	rf->pose = malloc((size_t)(total > 0 ? total : 1) * rf->dim * sizeof(float));
 	if (rf->pose == NULL) {
 		tool_error("out of memory");
-		return -1;
+		goto out;
 	}
 	/* every tracked pose, and the energy at the rollout's rate */
 	for (i = 0; i < rf->ntake; i++) {
@@ -124,46 +159,45 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 			met_reface(&t->skel, km_pose(t, k),
 			    (float (*)[3])(rf->pose + (size_t)rf->npose * rf->dim));
 			rf->npose++;
-			if (k + s < t->n && t->tracked[k + s] && t->segment[k + s] == t->segment[k]) {
+			if (window_ok(run[i], k, s, 2)) {
 				esum += met_energy(t->nj, km_pose(t, k), km_pose(t, k + s));
 				npairs++;
 			}
-			if (window_ok(t, k, s, W))
+			if (window_ok(run[i], k, s, W))
 				nwin++;
 		}
 	}
 	if (rf->npose == 0) {
 		tool_error("no tracked frame in the reference");
-		return -1;
+		goto out;
 	}
 	if (npairs == 0) {
 		tool_error("reference too short for its energy at %g Hz", rate);
-		return -1;
+		goto out;
 	}
 	rf->energy = esum / npairs;
 	rf->pix = bme_index_new(rf->pose, (int)rf->npose, rf->dim);
 	if (rf->pix == NULL) {
 		tool_error("out of memory");
-		return -1;
+		goto out;
 	}
 	if (nwin == 0) {
 		tool_error("reference has no window of %d frames at %g Hz", W, rate);
-		return -1;
+		goto out;
 	}
 	if ((double)nwin * W * rf->dim > (double)KM_MAX_VALUES) {
 		tool_error("reference too large for windows of %d frames; "
 		    "use a shorter --match-window", W);
-		return -1;
+		goto out;
 	}
 	rf->win = malloc((size_t)nwin * W * rf->dim * sizeof(float));
 	rf->win_first = malloc((size_t)nwin * sizeof(long));
 	rf->win_last = malloc((size_t)nwin * sizeof(long));
-	mark = calloc((size_t)total + 1, 1);
+	diff = calloc((size_t)total + 1, sizeof(long));
 	if (rf->win == NULL || rf->win_first == NULL || rf->win_last == NULL ||
-	    mark == NULL) {
-		free(mark);
+	    diff == NULL) {
 		tool_error("out of memory");
-		return -1;
+		goto out;
 	}
 	base = 0;
 	for (i = 0; i < rf->ntake; i++) {
@@ -174,7 +208,7 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 			float *v;
 			int w;
 
-			if (!window_ok(t, k, s, W))
+			if (!window_ok(run[i], k, s, W))
 				continue;
 			v = rf->win + (size_t)rf->nwin * W * rf->dim;
 			for (w = 0; w < W; w++)
@@ -182,21 +216,23 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 				    (float (*)[3])(v + (size_t)w * rf->dim));
 			rf->win_first[rf->nwin] = base + k;
 			rf->win_last[rf->nwin] = base + k + (long)(W - 1) * s;
-			for (long f = rf->win_first[rf->nwin]; f <= rf->win_last[rf->nwin]; f++)
-				mark[f] = 1;
+			span_add(diff, rf->win_first[rf->nwin], rf->win_last[rf->nwin]);
 			rf->nwin++;
 		}
 		base += t->n;
 	}
-	for (k = 0; k < total; k++)
-		rf->coverable += mark[k];
-	free(mark);
+	rf->coverable = span_count(diff, total);
 	rf->wix = bme_index_new(rf->win, (int)rf->nwin, W * rf->dim);
 	if (rf->wix == NULL) {
 		tool_error("out of memory");
-		return -1;
+		goto out;
 	}
-	return 0;
+	rc = 0;
+out:
+	for (i = 0; i < rf->ntake; i++)
+		free(run[i]);
+	free(diff);
+	return rc;
 }
 
 /* Per-frame series of one rollout. */
@@ -209,7 +245,7 @@ struct series {
 	double *bme;            /* nearest pose, mm^2 */
 	double *bmew;           /* nearest window starting here, mm^2, or NaN */
 	long *match;            /* index of that window, or -1 */
-	char *cover;            /* scratch for coverage over the reference's frames */
+	long *cover;            /* difference array over the reference's frames */
 	float *buf;             /* re-faced poses, n x dim */
 };
 
@@ -233,10 +269,9 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
     const km_opts *o, double rate)
 {
 	size_t n = (size_t)t->n;
-	double lenref[KSK_MAX_JOINTS], cur[KSK_MAX_JOINTS];
-	long k, L, nstart;
+	double lenref[KSK_MAX_JOINTS], cur[KSK_MAX_JOINTS], sum = 0;
+	long k, L, nstart, *run, cnt = 0;
 	int b, W = rf->W, dim = rf->dim;
-	float *q;
 
 	memset(s, 0, sizeof(*s));
 	s->n = t->n;
@@ -247,13 +282,11 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 	s->bme = malloc(n * sizeof(double));
 	s->bmew = malloc(n * sizeof(double));
 	s->match = malloc(n * sizeof(long));
-	s->cover = calloc((size_t)rf->nframes + 1, 1);
+	s->cover = calloc((size_t)rf->nframes + 1, sizeof(long));
 	s->buf = malloc(n * dim * sizeof(float));
-	q = malloc((size_t)W * dim * sizeof(float));
 	if (s->energy == NULL || s->smooth == NULL || s->ke == NULL ||
 	    s->lle == NULL || s->bme == NULL || s->bmew == NULL ||
-	    s->match == NULL || s->cover == NULL || s->buf == NULL || q == NULL) {
-		free(q);
+	    s->match == NULL || s->cover == NULL || s->buf == NULL) {
 		tool_error("out of memory");
 		return -1;
 	}
@@ -271,17 +304,24 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 		L = 1;
 	for (k = 0; k < t->n; k++) {
 		const float (*p)[3] = km_pose(t, k);
-		double sum = 0, v2 = 0;
-		long i, cnt = 0;
+		double v2 = 0;
+		long i;
 		int j;
 
 		s->lle[k] = met_lle(&t->skel, p, lenref);
 		s->energy[k] = k > 0 && t->segment[k - 1] == t->segment[k] ?
 		    met_energy(t->nj, km_pose(t, k - 1), p) : NAN;
-		/* mean energy of the last L steps of this segment, normalised */
-		for (i = k; i > 0 && i > k - L && !isnan(s->energy[i]); i--) {
-			sum += s->energy[i];
-			cnt++;
+		/* mean energy of the last L steps of this segment, normalised:
+		 * a running sum, restarted at each segment */
+		if (isnan(s->energy[k])) {
+			sum = 0;
+			cnt = 0;
+		} else {
+			sum += s->energy[k];
+			if (++cnt > L) {
+				sum -= s->energy[k - L];
+				cnt = L;
+			}
 		}
 		s->smooth[k] = cnt > 0 ? sum / cnt / rf->energy : NAN;
 		/* velocity averaged over the 5 steps around k (fairmotion's
@@ -313,21 +353,21 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 		bme_index_nearest(rf->pix, s->buf + (size_t)k * dim, &s->bme[k], NULL);
 		s->bme[k] /= t->nj;
 	}
+	/* a window of W consecutive re-faced rollout poses is contiguous in
+	 * buf, laid out like the reference's windows */
+	if ((run = run_lengths(t)) == NULL)
+		return -1;
 	for (k = 0; k < t->n; k++) {
 		double d2;
-		int w;
 
 		s->bmew[k] = NAN;
 		s->match[k] = -1;
-		if (!window_ok(t, k, 1, W))
+		if (!window_ok(run, k, 1, W))
 			continue;
-		for (w = 0; w < W; w++)
-			memcpy(q + (size_t)w * dim, s->buf + (size_t)(k + w) * dim,
-			    (size_t)dim * sizeof(float));
-		s->match[k] = bme_index_nearest(rf->wix, q, &d2, NULL);
+		s->match[k] = bme_index_nearest(rf->wix, s->buf + (size_t)k * dim, &d2, NULL);
 		s->bmew[k] = d2 / ((double)t->nj * W);
 	}
-	free(q);
+	free(run);
 	return 0;
 }
 
@@ -417,17 +457,12 @@ long_rows(km_table *tb, const km_opts *o, const km_take *t, struct series *s,
 		mean_over(s->bme, nt, &v, NULL, NULL);
 		km_row_add(tb, "bme_mm2", v);
 		/* windows that end inside the first NT frames */
-		memset(s->cover, 0, (size_t)rf->nframes);
 		for (k = 0; k + rf->W <= nt; k++) {
-			long m = s->match[k], f;
-			if (m < 0 || !(s->bmew[k] <= o->cover_mse))
-				continue;
-			for (f = rf->win_first[m]; f <= rf->win_last[m]; f++)
-				if (!s->cover[f]) {
-					s->cover[f] = 1;
-					covered++;
-				}
+			long m = s->match[k];
+			if (m >= 0 && s->bmew[k] <= o->cover_mse)
+				span_add(s->cover, rf->win_first[m], rf->win_last[m]);
 		}
+		covered = span_count(s->cover, rf->nframes);
 		mean_over(s->bmew, nt - rf->W + 1 > 0 ? nt - rf->W + 1 : 0, &v, NULL, NULL);
 		snprintf(name, sizeof(name), "bmew_%df_mm2", rf->W);
 		km_row_add(tb, name, v);

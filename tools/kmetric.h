@@ -17,7 +17,7 @@
 /* Frames kept in memory per stream (about 19 hours at 30 fps). */
 #define KM_MAX_FRAMES (1L << 21)
 /* Floats of feature values kept in memory per stream. */
-#define KM_MAX_VALUES (1L << 27)
+#define KM_MAX_VALUES (1L << 26)
 #define KM_MAX_COLS 64
 /* Values printed smaller than this in magnitude are printed as 0. */
 #define KM_ZERO 1e-9
