@@ -83,8 +83,11 @@ tests/fuzz/fuzz-reader: $(top_srcdir)/tests/fuzz/fuzz-reader.c $(libfmt_libksk_l
 CLEANFILES = $(FUZZERS)
 .PHONY: fuzz regen-golden demo
 
+# The README's main job: the reduced study of experiments/experiment.mk on
+# the simulator, with this build's tools, in ./demo.
 demo: all
-	@$(SHELL) $(top_srcdir)/samples/demo.sh
+	PATH='$(abs_top_builddir)/tools:'"$$PATH" $(MAKE) -f $(abs_top_srcdir)/experiments/experiment.mk \
+	    SAMPLES='$(abs_top_srcdir)/samples' OUT=demo demo
 
 # The tool groups.  Each fragment owns its tools, pages, tests and samples.
 include mk/kcap.am

@@ -1,0 +1,190 @@
+# experiment.mk - the thesis' whole study as one resumable Makefile.
+#
+#   make -f experiments/experiment.mk            the full study (hours)
+#   make -f experiments/experiment.mk demo       a reduced study (minutes)
+#   make -f experiments/experiment.mk DATA=dir   on your own recordings
+#
+# For each movement: capture (or DATA) -> foot contacts -> smooth -> sync
+# -> align -> floor -> features -> augmentation -> the 3-stage grid search
+# -> the final net -> a rollout -> long-term metrics, a video and plots;
+# then one metric table for all movements, the correlations of the metrics
+# with human scores, and a Markdown report linking everything.
+#
+# Every step is a file target, written by rename, so an interrupted run
+# (Ctrl-C, a killed job, a reboot) redoes only what had not finished, and
+# the final training resumes from its last checkpoint.  The grid search is
+# spread by ENGINE: make (make -j N), parallel (GNU parallel, also across
+# ssh hosts) or slurm (an sbatch job array); all give identical results.
+#
+# See experiments/README for every variable.
+
+SHELL = /bin/sh
+.DELETE_ON_ERROR:
+.SECONDARY:
+
+EXPERIMENTS := $(patsubst %/,%,$(dir $(lastword $(MAKEFILE_LIST))))
+SAMPLES ?= $(EXPERIMENTS)/../samples
+
+MOVEMENTS ?= lr-punch lr-step llrr-step llr-punch1 llr-punch2
+OUT ?= experiment
+# DATA=dir: dir/MOVEMENT/v0.ksk, v1.ksk (two kcap streams) and labels.txt
+# (a klabel(1) label file) instead of the simulator.
+DATA ?=
+SIM_SECONDS ?= 120
+SIM_OPTS ?=
+SEED ?= 1
+SMOOTH_OPTS ?=
+LABEL_OPTS ?= -a
+SYNC_RATE ?= 5
+AUGMENT_OPTS ?=
+# Options every training gets (net shape defaults are ktrain's), and
+# options for the final net only.
+TRAIN_OPTS ?=
+FINAL_OPTS ?=
+FOLDS ?= 3
+GRID1 ?= stage1
+GRID2 ?= stage2
+GRID3 ?= stage3
+# Thesis 8.2: dropout 0.3 and recurrent dropout 0.2 whatever stage 3 says.
+OVERRIDE ?= --override-dropout
+ENGINE ?= make
+PARALLEL ?= parallel
+PARALLEL_OPTS ?=
+SLURM_OPTS ?=
+ROLLOUT_SECONDS ?= 60
+ROLLOUT_OPTS ?=
+WINDOWS ?= 5,10,20,60
+# The window of the report's metric table (Table 9.1 uses 20 s).
+REPORT_WINDOW ?= 20
+# Human scores to correlate metrics with, and the metric table they rate.
+# The defaults are the thesis' own questionnaire (Tables 11.1-11.3).
+SCORES ?= $(SAMPLES)/thesis-scores.tsv
+SCORED_METRICS ?= $(SAMPLES)/thesis-metrics.tsv
+RENDER ?= $(shell command -v ffmpeg >/dev/null 2>&1 && echo yes)
+FPS ?= 30
+
+M = $(OUT)/$*
+MOVES := $(MOVEMENTS:%=$(OUT)/%)
+
+all: $(OUT)/report.md
+	@echo "experiment: report in $(OUT)/report.md"
+
+# The reduced study behind `make demo`: short takes, tiny nets, a grid of
+# 2 + 2 + 2 configurations and 2 folds, 20 s rollouts.
+demo:
+	@$(MAKE) -f $(lastword $(MAKEFILE_LIST)) OUT=$(OUT) \
+	    SIM_SECONDS=40 FOLDS=2 ROLLOUT_SECONDS=20 WINDOWS=5,10,20 \
+	    GRID1='cell=gru,lstm' GRID2='units=32,64' GRID3='dropout=0.1,0.3' \
+	    TRAIN_OPTS='--layers 1 --units 32 --dense-layers 1 --dense-units 32 --epochs 8 --patience 3' \
+	    AUGMENT_OPTS='-n 4 -d 1' all
+
+# ---- recording ------------------------------------------------------------
+ifeq ($(DATA),)
+$(OUT)/%/v0.ksk $(OUT)/%/v1.ksk $(OUT)/%/truth.ksk &:
+	@mkdir -p $(M)
+	kcap --sim $* --seconds $(SIM_SECONDS) --seed $(SEED) $(SIM_OPTS) \
+	    --truth $(M)/truth.ksk -o $(M)/v0.ksk -o $(M)/v1.ksk
+$(OUT)/%/v0l.ksk: $(OUT)/%/v0.ksk
+	klabel $(LABEL_OPTS) $< -o $@
+$(OUT)/%/v1l.ksk: $(OUT)/%/v1.ksk
+	klabel $(LABEL_OPTS) $< -o $@
+else
+$(OUT)/%/v0l.ksk: $(DATA)/%/v0.ksk $(DATA)/%/labels.txt
+	@mkdir -p $(M)
+	klabel -l $(DATA)/$*/labels.txt $< -o $@
+$(OUT)/%/v1l.ksk: $(DATA)/%/v1.ksk
+	@mkdir -p $(M)
+	kcat $< -o $@
+endif
+
+# ---- cleaning and combining the two views (thesis 6.2-6.4) ---------------
+$(OUT)/%/v0s.ksk: $(OUT)/%/v0l.ksk
+	ksmooth $(SMOOTH_OPTS) $< -o $@
+$(OUT)/%/v1s.ksk: $(OUT)/%/v1l.ksk
+	ksmooth $(SMOOTH_OPTS) $< -o $@
+$(OUT)/%/sync.ksk: $(OUT)/%/v0s.ksk $(OUT)/%/v1s.ksk
+	ksync -r $(SYNC_RATE) $^ -o $@
+$(OUT)/%/aligned.ksk: $(OUT)/%/sync.ksk
+	kalign --report $(M)/align-report.tsv $< -o $@
+$(OUT)/%/take.ksk: $(OUT)/%/aligned.ksk
+	kfloor -w $< -o $@
+
+# ---- training data (6.5, 6.6) ---------------------------------------------
+$(OUT)/%/features.ksf: $(OUT)/%/take.ksk
+	kfeat $< -o $@
+$(OUT)/%/train.ksf: $(OUT)/%/features.ksf
+	kaugment -s $(SEED) $(AUGMENT_OPTS) $< -o $@
+
+# ---- the grid search (8.1) --------------------------------------------------
+# Each stage emits one job per configuration and fold, runs them with the
+# ENGINE, and merges their scores into the options of the stage's best
+# configuration, which the next stage starts from.
+define run_jobs
+@n=$$(wc -l < $(1)); echo "grid: $(1): $$n jobs with $(ENGINE)"; \
+	case '$(ENGINE)' in \
+	make) $(MAKE) -f $(EXPERIMENTS)/jobs.mk JOBS=$(1) ;; \
+	parallel) $(PARALLEL) --halt now,fail=1 $(PARALLEL_OPTS) < $(1) ;; \
+	slurm) sbatch --wait --array=1-$$n $(SLURM_OPTS) $(EXPERIMENTS)/kskel-array.sh $(1) ;; \
+	*) echo "experiment: unknown ENGINE '$(ENGINE)'" >&2; exit 2 ;; \
+	esac
+endef
+
+$(OUT)/%/stage1.jobs: $(OUT)/%/train.ksf
+	ktrain --grid '$(GRID1)' --emit-jobs --folds $(FOLDS) --job-dir $(M)/stage1 \
+	    -s $(SEED) $(TRAIN_OPTS) $< > $@.tmp && mv $@.tmp $@
+$(OUT)/%/stage2.jobs: $(OUT)/%/stage1.best $(OUT)/%/train.ksf
+	ktrain --grid '$(GRID2)' --emit-jobs --folds $(FOLDS) --job-dir $(M)/stage2 \
+	    -s $(SEED) $(TRAIN_OPTS) $$(cat $<) $(M)/train.ksf > $@.tmp && mv $@.tmp $@
+$(OUT)/%/stage3.jobs: $(OUT)/%/stage2.best $(OUT)/%/train.ksf
+	ktrain --grid '$(GRID3)' --emit-jobs --folds $(FOLDS) --job-dir $(M)/stage3 \
+	    -s $(SEED) $(TRAIN_OPTS) $$(cat $<) $(M)/train.ksf > $@.tmp && mv $@.tmp $@
+$(OUT)/%/stage1.best: $(OUT)/%/stage1.jobs
+	@mkdir -p $(M)/stage1
+	$(call run_jobs,$<)
+	ktrain --merge --results $(M)/stage1.tsv $(M)/stage1/*.tsv > $@.tmp && mv $@.tmp $@
+$(OUT)/%/stage2.best: $(OUT)/%/stage2.jobs
+	@mkdir -p $(M)/stage2
+	$(call run_jobs,$<)
+	ktrain --merge --results $(M)/stage2.tsv $(M)/stage2/*.tsv > $@.tmp && mv $@.tmp $@
+$(OUT)/%/stage3.best: $(OUT)/%/stage3.jobs
+	@mkdir -p $(M)/stage3
+	$(call run_jobs,$<)
+	ktrain --merge $(OVERRIDE) --results $(M)/stage3.tsv $(M)/stage3/*.tsv > $@.tmp && mv $@.tmp $@
+
+# The final net, on all of the movement's data, resumable from its
+# checkpoint after an interruption.
+$(OUT)/%/net.ksm: $(OUT)/%/stage3.best $(OUT)/%/train.ksf
+	ktrain -s $(SEED) $(TRAIN_OPTS) $$(cat $<) $(FINAL_OPTS) --log $(M)/train-log.tsv \
+	    --checkpoint $(M)/net.ckpt $$(test -f $(M)/net.ckpt && echo --resume $(M)/net.ckpt) \
+	    $(M)/train.ksf -o $@
+
+# ---- rollout and metrics (7, 9) ---------------------------------------------
+$(OUT)/%/rollout.ksk: $(OUT)/%/net.ksm $(OUT)/%/take.ksk
+	krollout -t $(ROLLOUT_SECONDS) $(ROLLOUT_OPTS) $^ -o $@
+$(OUT)/%/long.tsv: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
+	kmetric --long --ref $(M)/take.ksk --name $* -w $(WINDOWS) \
+	    --curve $(M)/curve.tsv $< -o $@
+$(OUT)/%/curve.tsv: $(OUT)/%/long.tsv ;
+$(OUT)/%/epochs.png: $(OUT)/%/net.ksm
+	kplot -t epochs -l '$* training' $(M)/train-log.tsv -o $@
+$(OUT)/%/rollout.mp4: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
+	krender -T y4m -F $(FPS) $^ | ffmpeg -loglevel error -y -f yuv4mpegpipe -i - $@.tmp.mp4 && mv $@.tmp.mp4 $@
+
+VIDEOS = $(if $(RENDER),$(MOVES:%=%/rollout.mp4))
+
+# ---- the tables and the report -----------------------------------------------
+$(OUT)/metrics.tsv: $(MOVES:%=%/long.tsv)
+	{ head -n 1 $<; for f in $^; do tail -n +2 $$f; done; } > $@.tmp && mv $@.tmp $@
+$(OUT)/correlations.tsv: $(SCORED_METRICS) $(SCORES)
+	@mkdir -p $(OUT)
+	kcorr -s $(SCORES) $(SCORED_METRICS) -o $@
+$(OUT)/report.md: $(OUT)/metrics.tsv $(OUT)/correlations.tsv $(MOVES:%=%/epochs.png) $(VIDEOS)
+	kreport -l 'kskel experiment' -k $(OUT)/correlations.tsv -w window_s=$(REPORT_WINDOW) \
+	    $(foreach m,$(MOVEMENTS),-F $(m)/epochs.png='$(m): loss per epoch') \
+	    $(if $(RENDER),$(foreach m,$(MOVEMENTS),-F $(m)/rollout.mp4='$(m): rollout over its reference')) \
+	    $(OUT)/metrics.tsv -o $@
+
+clean:
+	rm -rf $(OUT)
+
+.PHONY: all demo clean
