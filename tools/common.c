@@ -344,6 +344,7 @@ tool_out *
 tool_out_open(const char *path, int binary, int force)
 {
 	tool_out *o;
+	struct stat st;
 	int fd, i;
 
 	refused = 0;
@@ -359,6 +360,26 @@ tool_out_open(const char *path, int binary, int force)
 			return NULL;
 		}
 		o->fp = stdout;
+		o->slot = -1;
+		return o;
+	}
+	/* A device, FIFO or socket (/dev/null, /dev/full, a named pipe) is
+	 * written in place: renaming a temporary file over it would replace
+	 * the device with a plain file. */
+	if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
+		o = calloc(1, sizeof(*o));
+		if (o == NULL || (o->path = strdup(path)) == NULL) {
+			tool_error("out of memory");
+			free(o);
+			return NULL;
+		}
+		o->fp = fopen(path, "wb");
+		if (o->fp == NULL) {
+			tool_syserror("%s", path);
+			free(o->path);
+			free(o);
+			return NULL;
+		}
 		o->slot = -1;
 		return o;
 	}
@@ -451,11 +472,11 @@ tool_out_commit(tool_out *o)
 		rc = -1;
 	}
 	o->fp = NULL;
-	if (rc == 0 && rename(o->tmp, o->path) != 0) {
+	if (o->tmp != NULL && rc == 0 && rename(o->tmp, o->path) != 0) {
 		tool_syserror("%s", o->path);
 		rc = -1;
 	}
-	if (rc != 0)
+	if (o->tmp != NULL && rc != 0)
 		unlink(o->tmp);
 	out_free(o);
 	return rc;
@@ -469,7 +490,8 @@ tool_out_discard(tool_out *o)
 	if (o->path != NULL) {
 		if (o->fp != NULL)
 			fclose(o->fp);
-		unlink(o->tmp);
+		if (o->tmp != NULL)
+			unlink(o->tmp);
 	}
 	out_free(o);
 }

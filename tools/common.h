@@ -86,7 +86,9 @@ void tool_in_close(tool_in *in);
  * directory and renamed over PATH only by tool_out_commit(), so a failed
  * or interrupted run never leaves a partial file behind: temporary files
  * are removed at exit and on SIGINT, SIGTERM and SIGHUP.  "-" or NULL is
- * standard output.
+ * standard output.  A PATH that exists and is not a regular file (a
+ * device such as /dev/null, a FIFO) is written in place, since renaming
+ * over it would replace it with a plain file.
  */
 typedef struct tool_out tool_out;
 /* BINARY nonzero: refuse a terminal unless FORCE.  NULL after a message
