@@ -6,7 +6,8 @@
  * only, never installed.
  *
  * Environment:
- *   NITE2_DOUBLE_FRAMES  the file of frames (required)
+ *   NITE2_DOUBLE_FRAMES  the file of frames (required; give an absolute
+ *                        path, NiTE2 is initialised in its own folder)
  *   NITE2_DOUBLE_FPS     frames per second served, 0 = as fast as asked
  *                        (default 30)
  *   NITE2_DOUBLE_DATA    a file that must exist, relative to the working

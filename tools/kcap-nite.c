@@ -677,6 +677,8 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 			}
 		usb_check_memory(n, vid, pid);
 #else
+		(void)vid;
+		(void)pid;
 		tool_error("built without OpenNI2: only --nite-only can capture");
 		status = EXIT_DATA;
 		goto out;

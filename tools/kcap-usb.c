@@ -33,33 +33,6 @@ typedef struct _OniRecorder _OniRecorder;
 /* One Kinect v2 needs about 16.5 MB of usbfs buffers. */
 #define V2_USBFS_MB 17
 
-static const struct kinect_id {
-	int pid;
-	const char *model;
-	int camera;             /* resettable sensor (counted by --reset) */
-} kinect_ids[] = {
-	{ 0x02ae, "Kinect v1 camera", 1 },
-	{ 0x02bf, "Kinect for Windows v1 camera", 1 },
-	{ 0x02b0, "Kinect v1 motor", 0 },
-	{ 0x02ad, "Kinect v1 audio", 0 },
-	{ 0x02d8, "Kinect v2", 1 },
-	{ 0x02c4, "Kinect v2 (preview)", 1 },
-	{ 0x02d9, "Kinect v2 hub", 0 },
-};
-
-static const struct kinect_id *
-kinect_lookup(int vid, int pid)
-{
-	size_t i;
-
-	if (vid != KINECT_VID)
-		return NULL;
-	for (i = 0; i < sizeof kinect_ids / sizeof kinect_ids[0]; i++)
-		if (kinect_ids[i].pid == pid)
-			return &kinect_ids[i];
-	return NULL;
-}
-
 static int
 is_v2(int vid, int pid)
 {
@@ -100,6 +73,33 @@ usb_check_memory(int n, const int *vid, const int *pid)
 }
 
 #ifdef HAVE_LIBUSB
+static const struct kinect_id {
+	int pid;
+	const char *model;
+	int camera;             /* resettable sensor (counted by --reset) */
+} kinect_ids[] = {
+	{ 0x02ae, "Kinect v1 camera", 1 },
+	{ 0x02bf, "Kinect for Windows v1 camera", 1 },
+	{ 0x02b0, "Kinect v1 motor", 0 },
+	{ 0x02ad, "Kinect v1 audio", 0 },
+	{ 0x02d8, "Kinect v2", 1 },
+	{ 0x02c4, "Kinect v2 (preview)", 1 },
+	{ 0x02d9, "Kinect v2 hub", 0 },
+};
+
+static const struct kinect_id *
+kinect_lookup(int vid, int pid)
+{
+	size_t i;
+
+	if (vid != KINECT_VID)
+		return NULL;
+	for (i = 0; i < sizeof kinect_ids / sizeof kinect_ids[0]; i++)
+		if (kinect_ids[i].pid == pid)
+			return &kinect_ids[i];
+	return NULL;
+}
+
 /* Bus and port path ("1-2.3") of DEV into BUF. */
 static void
 port_path(libusb_device *dev, char *buf, size_t size)
