@@ -413,7 +413,11 @@ main(int argc, char *argv[])
 		return EXIT_USAGE;
 	}
 	if (views == 0)
-		views = nout > 0 ? nout : (ndev > 0 ? ndev : 1);
+		views = nout > ndev ? nout : (ndev > 0 ? ndev : 1);
+	else if (hw_opt && ndev > 0 && ndev != views) {
+		tool_error("%d devices for %d sensor%s", ndev, views, views == 1 ? "" : "s");
+		return EXIT_USAGE;
+	}
 	if (nout > views) {
 		tool_error("%d outputs for %d sensor%s", nout, views, views == 1 ? "" : "s");
 		return EXIT_USAGE;
@@ -434,10 +438,6 @@ main(int argc, char *argv[])
 		if (n < 1)
 			n = 1;
 		return run_sim(&so, n, outname, truth, force);
-	}
-	if (ndev > 0 && ndev != views) {
-		tool_error("%d devices for %d sensors", ndev, views);
-		return EXIT_USAGE;
 	}
 	if (co.nite_only && (views > 1 || ndev > 0)) {
 		tool_error("--nite-only captures one sensor, from NiTE2's default device");
