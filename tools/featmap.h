@@ -21,7 +21,10 @@
  *	for each prediction p:  feat_inverse(&iv, p, t_us += step, segment, &out);
  *
  * Feeding the seed through the inverse leaves it in the state of the last
- * seed frame, so the first prediction continues from there.
+ * seed frame, so the first prediction continues from there.  feat_fwd and
+ * feat_inv are plain values: a copy of one is an independent fork of the
+ * sequence (kmetric rebuilds each prediction from a copy of the truth's
+ * state).
  *
  * Definitions (thesis 6.5).  The root is the torso.  Per frame
  *
