@@ -1,0 +1,145 @@
+/* SPDX-License-Identifier: MIT */
+/* kimport-bvh.c - BVH to NiTE joints by forward kinematics */
+#include <config.h>
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bvh.h"
+#include "kimport.h"
+
+/*
+ * Built-in names, normalized (lower-case alphanumerics, namespace dropped),
+ * first match wins: NiTE's own names (what kexport writes), then the CMU
+ * (cgspeed), Bandai-Namco, Mixamo/PFNN and MotionBuilder-style names.
+ * Where a rig calls its clavicle "LeftShoulder" (Mixamo), its upper arm
+ * has a name of its own that comes first.
+ */
+static const char *const bvh_alias[KSK_NITE_JOINTS][10] = {
+	[KSK_J_HEAD] = { "head", NULL },
+	[KSK_J_NECK] = { "neck", "lowerneck", "neck1", NULL },
+	[KSK_J_L_SHOULDER] = { "lshoulder", "leftarm", "upperarml", "leftupperarm",
+		"lupperarm", "leftshoulder", "shoulderl", NULL },
+	[KSK_J_R_SHOULDER] = { "rshoulder", "rightarm", "upperarmr", "rightupperarm",
+		"rupperarm", "rightshoulder", "shoulderr", NULL },
+	[KSK_J_L_ELBOW] = { "lelbow", "leftforearm", "lowerarml", "leftlowerarm",
+		"leftelbow", "elbowl", NULL },
+	[KSK_J_R_ELBOW] = { "relbow", "rightforearm", "lowerarmr", "rightlowerarm",
+		"rightelbow", "elbowr", NULL },
+	[KSK_J_L_HAND] = { "lhand", "lefthand", "handl", "leftwrist", "wristl", NULL },
+	[KSK_J_R_HAND] = { "rhand", "righthand", "handr", "rightwrist", "wristr", NULL },
+	[KSK_J_TORSO] = { "torso", "spine", "ab", "chest", "spine1", NULL },
+	[KSK_J_L_HIP] = { "lhip", "leftupleg", "upperlegl", "leftupperleg", "lefthip",
+		"leftthigh", "hipl", NULL },
+	[KSK_J_R_HIP] = { "rhip", "rightupleg", "upperlegr", "rightupperleg", "righthip",
+		"rightthigh", "hipr", NULL },
+	[KSK_J_L_KNEE] = { "lknee", "leftleg", "lowerlegl", "leftlowerleg", "leftknee",
+		"leftshin", "kneel", NULL },
+	[KSK_J_R_KNEE] = { "rknee", "rightleg", "lowerlegr", "rightlowerleg", "rightknee",
+		"rightshin", "kneer", NULL },
+	[KSK_J_L_FOOT] = { "lfoot", "leftfoot", "footl", "leftankle", "anklel", NULL },
+	[KSK_J_R_FOOT] = { "rfoot", "rightfoot", "footr", "rightankle", "ankler", NULL },
+};
+
+static const char *const nite_name[KSK_NITE_JOINTS] = {
+	"head", "neck", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow",
+	"l_hand", "r_hand", "torso", "l_hip", "r_hip", "l_knee", "r_knee",
+	"l_foot", "r_foot"
+};
+
+int
+kimp_parse_bvh(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
+{
+	double (*pos)[3] = NULL, (*rot)[3][3] = NULL, lo[3], hi[3], extent = 0;
+	static const double units[] = { 1000, 56.44444444444444, 25.4, 10, 1 };
+	int map[KSK_NITE_JOINTS], i, k, rc = -1;
+	kimp_track *t;
+	bvh b;
+	long f;
+
+	bvh_init(&b);
+	m->space = KSK_SPACE_WORLD;
+	if (bvh_parse(&b, data, len) < 0) {
+		kimp_fail(m, b.err_line, "%s", b.err);
+		goto out;
+	}
+	for (i = 0; i < KSK_NITE_JOINTS; i++) {
+		char want[KSK_MAX_NAME + 1];
+
+		map[i] = -1;
+		if (o != NULL && o->map.name[i][0] != '\0') {
+			kimp_normalize(o->map.name[i], strlen(o->map.name[i]), want, sizeof want);
+			map[i] = bvh_find(&b, want);
+			if (map[i] < 0) {
+				kimp_fail(m, 0, "no joint '%s' (mapped to '%s') in the hierarchy",
+				    o->map.name[i], nite_name[i]);
+				goto out;
+			}
+			continue;
+		}
+		for (k = 0; bvh_alias[i][k] != NULL && map[i] < 0; k++)
+			map[i] = bvh_find(&b, bvh_alias[i][k]);
+		if (map[i] < 0) {
+			kimp_fail(m, 0, "no joint for '%s' in the hierarchy; use --joint %s=NAME",
+			    nite_name[i], nite_name[i]);
+			goto out;
+		}
+	}
+	if (b.declared != b.nframes)
+		kimp_warn(m, b.frames_line, "'Frames:' says %ld, the data has %ld; using the data",
+		    b.declared, b.nframes);
+	pos = malloc((size_t)b.njoints * sizeof *pos);
+	rot = malloc((size_t)b.njoints * sizeof *rot);
+	t = kimp_track_get(m, 0);
+	if (pos == NULL || rot == NULL || t == NULL) {
+		kimp_fail(m, 0, "out of memory");
+		goto out;
+	}
+	m->rate = 1.0 / b.frame_time;
+	m->nsrc = b.nframes;
+	m->unit = o != NULL ? o->unit : 0;
+	if (m->unit <= 0 && b.nframes > 0) {
+		bvh_pose(&b, 0, pos, rot);
+		for (k = 0; k < 3; k++)
+			lo[k] = hi[k] = pos[0][k];
+		for (i = 1; i < b.njoints; i++)
+			for (k = 0; k < 3; k++) {
+				lo[k] = fmin(lo[k], pos[i][k]);
+				hi[k] = fmax(hi[k], pos[i][k]);
+			}
+		for (k = 0; k < 3; k++)
+			extent = fmax(extent, hi[k] - lo[k]);
+		m->unit = kimp_guess_unit(extent, units, 5);
+	} else if (m->unit <= 0) {
+		m->unit = 10;
+	}
+	for (f = 0; f < b.nframes; f++) {
+		kimp_frame *fr = kimp_frame_add(m, t);
+
+		if (fr == NULL)
+			goto out;
+		bvh_pose(&b, f, pos, rot);
+		fr->src = f;
+		fr->time_us = llround(f * b.frame_time * 1e6);
+		for (i = 0; i < KSK_NITE_JOINTS; i++) {
+			for (k = 0; k < 3; k++) {
+				double v = pos[map[i]][k] * m->unit;
+
+				if (!(fabs(v) < 1e9)) {
+					kimp_fail(m, 0, "frame %ld: joint '%s' is out of range", f,
+					    b.j[map[i]].name);
+					goto out;
+				}
+				fr->joint[i][k] = (float)v;
+			}
+			fr->conf[i] = 1;
+		}
+	}
+	rc = 0;
+out:
+	free(pos);
+	free(rot);
+	bvh_free(&b);
+	return rc;
+}

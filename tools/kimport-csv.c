@@ -1,0 +1,329 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * kimport-csv.c - delimited text with a header naming joint columns:
+ * Kinect v1/v2 and OpenNI exports, kexport's CSV and TSV, and the Azure
+ * Kinect body-tracking CSV (32 joints, confidence columns, +Y down).
+ */
+#include <config.h>
+
+#include <ctype.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "kimport.h"
+
+#define MAX_COLUMNS 4096
+
+/* Column stems for each NiTE joint (normalized). */
+static const char *const csv_alias[KSK_NITE_JOINTS][6] = {
+	[KSK_J_HEAD] = { "head", NULL },
+	[KSK_J_NECK] = { "neck", "shouldercenter", "spineshoulder", NULL },
+	[KSK_J_L_SHOULDER] = { "lshoulder", "leftshoulder", "shoulderleft", "shoulderl", NULL },
+	[KSK_J_R_SHOULDER] = { "rshoulder", "rightshoulder", "shoulderright", "shoulderr", NULL },
+	[KSK_J_L_ELBOW] = { "lelbow", "leftelbow", "elbowleft", "elbowl", NULL },
+	[KSK_J_R_ELBOW] = { "relbow", "rightelbow", "elbowright", "elbowr", NULL },
+	[KSK_J_L_HAND] = { "lhand", "lefthand", "handleft", "handl", NULL },
+	[KSK_J_R_HAND] = { "rhand", "righthand", "handright", "handr", NULL },
+	[KSK_J_TORSO] = { "torso", "spine", "spinemid", NULL },
+	[KSK_J_L_HIP] = { "lhip", "lefthip", "hipleft", "hipl", NULL },
+	[KSK_J_R_HIP] = { "rhip", "righthip", "hipright", "hipr", NULL },
+	[KSK_J_L_KNEE] = { "lknee", "leftknee", "kneeleft", "kneel", NULL },
+	[KSK_J_R_KNEE] = { "rknee", "rightknee", "kneeright", "kneer", NULL },
+	[KSK_J_L_FOOT] = { "lfoot", "leftfoot", "footleft", "footl", NULL },
+	[KSK_J_R_FOOT] = { "rfoot", "rightfoot", "footright", "footr", NULL },
+};
+
+/* Azure Kinect Body Tracking joint names (reference/sensors.md). */
+static const char *const azure_alias[KSK_NITE_JOINTS][2] = {
+	[KSK_J_HEAD] = { "head" }, [KSK_J_NECK] = { "neck" },
+	[KSK_J_L_SHOULDER] = { "shoulderleft" }, [KSK_J_R_SHOULDER] = { "shoulderright" },
+	[KSK_J_L_ELBOW] = { "elbowleft" }, [KSK_J_R_ELBOW] = { "elbowright" },
+	[KSK_J_L_HAND] = { "handleft" }, [KSK_J_R_HAND] = { "handright" },
+	[KSK_J_TORSO] = { "spinenavel" },
+	[KSK_J_L_HIP] = { "hipleft" }, [KSK_J_R_HIP] = { "hipright" },
+	[KSK_J_L_KNEE] = { "kneeleft" }, [KSK_J_R_KNEE] = { "kneeright" },
+	[KSK_J_L_FOOT] = { "footleft" }, [KSK_J_R_FOOT] = { "footright" },
+};
+
+static const char *const nite_name[KSK_NITE_JOINTS] = {
+	"head", "neck", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow",
+	"l_hand", "r_hand", "torso", "l_hip", "r_hip", "l_knee", "r_knee",
+	"l_foot", "r_foot"
+};
+
+typedef struct row {
+	int n;
+	const char *s[MAX_COLUMNS];
+	size_t len[MAX_COLUMNS];
+} row;
+
+static void
+split(const char *s, size_t len, char delim, row *r)
+{
+	const char *end = s + len, *b = s;
+
+	r->n = 0;
+	for (;;) {
+		const char *q = b;
+
+		while (q < end && *q != delim)
+			q++;
+		if (r->n < MAX_COLUMNS) {
+			const char *fs = b, *fe = q;
+
+			while (fs < fe && (*fs == ' ' || *fs == '\t') && delim != '\t')
+				fs++;
+			while (fe > fs && (fe[-1] == ' ' || fe[-1] == '\t') && delim != '\t')
+				fe--;
+			if (fe - fs >= 2 && *fs == '"' && fe[-1] == '"')
+				fs++, fe--;
+			r->s[r->n] = fs;
+			r->len[r->n] = (size_t)(fe - fs);
+		}
+		r->n++;
+		if (q >= end)
+			return;
+		b = q + 1;
+	}
+}
+
+static int
+blank(const char *s, size_t len)
+{
+	for (; len > 0; s++, len--)
+		if (!isspace((unsigned char)*s))
+			return 0;
+	return 1;
+}
+
+/* Splits a normalized column name into a stem and what it holds:
+ * 0..2 an axis, 3 a confidence, -1 neither. */
+static int
+column_kind(const char *norm, char *stem, size_t n)
+{
+	static const char *const suffix[] = { "confidence", "conf", "x", "y", "z", "c" };
+	static const int kind[] = { 3, 3, 0, 1, 2, 3 };
+	size_t len = strlen(norm), sl;
+	int i;
+
+	for (i = 0; i < 6; i++) {
+		sl = strlen(suffix[i]);
+		if (len > sl && strcmp(norm + len - sl, suffix[i]) == 0 && len - sl < n) {
+			memcpy(stem, norm, len - sl);
+			stem[len - sl] = '\0';
+			return kind[i];
+		}
+	}
+	return -1;
+}
+
+static int
+parse(kimp_motion *m, const char *data, size_t len, const kimp_opts *o, int azure)
+{
+	static const char *const time_names[] = { "timestamp", "time", "timeus", "timestampus",
+		"timems", "timestampms", "times", "t", NULL };
+	static const char *const body_names[] = { "bodyidx", "bodyid", "body", "userid", "user", NULL };
+	static const double units[] = { 1000, 10, 1 };
+	int col[KSK_NITE_JOINTS][4], tcol = -1, bcol = -1, i, k, ncol;
+	double tscale = 1000, unit = 0;
+	row *r = NULL;
+	const char *s;
+	char delim;
+	size_t n;
+	kimp_lines c;
+	int64_t nrow = 0;
+	int rc = -1;
+
+	m->space = KSK_SPACE_CAMERA;
+	kimp_lines_init(&c, data, len);
+	do {
+		if (!kimp_lines_next(&c, &s, &n))
+			return kimp_fail(m, c.line + 1, "no header line");
+	} while (blank(s, n));
+	{
+		size_t semi = 0, comma = 0, tab = 0, q;
+
+		for (q = 0; q < n; q++) {
+			semi += s[q] == ';';
+			comma += s[q] == ',';
+			tab += s[q] == '\t';
+		}
+		delim = tab >= semi && tab >= comma && tab > 0 ? '\t' : semi > comma ? ';' : ',';
+	}
+	r = malloc(sizeof *r);
+	if (r == NULL)
+		return kimp_fail(m, 0, "out of memory");
+	split(s, n, delim, r);
+	if (r->n > MAX_COLUMNS) {
+		kimp_fail(m, c.line, "more than %d columns", MAX_COLUMNS);
+		goto out;
+	}
+	ncol = r->n;
+	for (i = 0; i < KSK_NITE_JOINTS; i++)
+		for (k = 0; k < 4; k++)
+			col[i][k] = -1;
+	for (k = 0; k < ncol; k++) {
+		char norm[KSK_MAX_NAME + 1], stem[KSK_MAX_NAME + 1];
+		int kind, j, a;
+
+		kimp_normalize(r->s[k], r->len[k], norm, sizeof norm);
+		if (o != NULL && o->time_column[0] != '\0') {
+			char want[KSK_MAX_NAME + 1];
+
+			kimp_normalize(o->time_column, strlen(o->time_column), want, sizeof want);
+			if (tcol < 0 && strcmp(want, norm) == 0 && want[0] != '\0')
+				tcol = k;
+		} else {
+			for (j = 0; time_names[j] != NULL; j++)
+				if (tcol < 0 && strcmp(norm, time_names[j]) == 0)
+					tcol = k;
+		}
+		for (j = 0; body_names[j] != NULL; j++)
+			if (bcol < 0 && strcmp(norm, body_names[j]) == 0)
+				bcol = k;
+		if ((kind = column_kind(norm, stem, sizeof stem)) < 0)
+			continue;
+		for (j = 0; j < KSK_NITE_JOINTS; j++) {
+			int hit = 0;
+
+			if (o != NULL && o->map.name[j][0] != '\0') {
+				char want[KSK_MAX_NAME + 1];
+
+				kimp_normalize(o->map.name[j], strlen(o->map.name[j]), want, sizeof want);
+				hit = strcmp(want, stem) == 0;
+			} else if (azure) {
+				hit = strcmp(azure_alias[j][0], stem) == 0;
+			} else {
+				for (a = 0; csv_alias[j][a] != NULL && !hit; a++)
+					hit = strcmp(csv_alias[j][a], stem) == 0;
+			}
+			if (hit && col[j][kind] < 0)
+				col[j][kind] = k;
+		}
+	}
+	for (i = 0; i < KSK_NITE_JOINTS; i++)
+		for (k = 0; k < 3; k++)
+			if (col[i][k] < 0) {
+				kimp_fail(m, c.line, "no column for %s.%c; use --joint %s=NAME",
+				    nite_name[i], "xyz"[k], nite_name[i]);
+				goto out;
+			}
+	if (o != NULL && o->time_scale > 0) {
+		tscale = o->time_scale;
+	} else if (tcol >= 0) {
+		char norm[KSK_MAX_NAME + 1];
+		size_t l;
+
+		kimp_normalize(r->s[tcol], r->len[tcol], norm, sizeof norm);
+		l = strlen(norm);
+		if (azure || (l > 2 && strcmp(norm + l - 2, "us") == 0))
+			tscale = 1;
+		else if (l > 2 && strcmp(norm + l - 2, "ms") == 0)
+			tscale = 1000;
+		else if (strcmp(norm, "times") == 0 || strcmp(norm, "t") == 0)
+			tscale = 1e6;
+	}
+	if (o != NULL && o->time_column[0] == '-')
+		tcol = -1;
+	if (azure)
+		unit = 1;
+	if (o != NULL && o->unit > 0)
+		unit = o->unit;
+	m->rate = o != NULL && o->rate > 0 ? o->rate : tcol >= 0 ? 0 : 30;
+	while (kimp_lines_next(&c, &s, &n)) {
+		uint64_t id = 0;
+		kimp_frame *fr;
+		kimp_track *t;
+		double v;
+
+		if (blank(s, n))
+			continue;
+		split(s, n, delim, r);
+		if (r->n != ncol) {
+			kimp_fail(m, c.line, "%d fields, expected %d", r->n, ncol);
+			goto out;
+		}
+		if (bcol >= 0) {
+			if (kimp_number(r->s[bcol], r->len[bcol], &v) < 0 || v < 0 || v > 1e15 || v != floor(v)) {
+				kimp_fail(m, c.line, "body id is not a whole number");
+				goto out;
+			}
+			id = (uint64_t)v;
+		}
+		if (unit <= 0) {
+			double lo[3], hi[3], ext = 0;
+
+			for (k = 0; k < 3; k++) {
+				lo[k] = HUGE_VAL;
+				hi[k] = -HUGE_VAL;
+			}
+			for (i = 0; i < KSK_NITE_JOINTS; i++)
+				for (k = 0; k < 3; k++)
+					if (kimp_number(r->s[col[i][k]], r->len[col[i][k]], &v) == 0) {
+						lo[k] = fmin(lo[k], v);
+						hi[k] = fmax(hi[k], v);
+					}
+			for (k = 0; k < 3; k++)
+				if (hi[k] >= lo[k])
+					ext = fmax(ext, hi[k] - lo[k]);
+			unit = kimp_guess_unit(ext, units, 3);
+		}
+		if ((t = kimp_track_get(m, id)) == NULL || (fr = kimp_frame_add(m, t)) == NULL)
+			goto out;
+		fr->src = nrow;
+		if (tcol >= 0) {
+			if (kimp_number(r->s[tcol], r->len[tcol], &v) < 0 || !(fabs(v * tscale) < 9e18)) {
+				kimp_fail(m, c.line, "time is not a number");
+				goto out;
+			}
+			fr->time_us = llround(v * tscale);
+		} else {
+			fr->time_us = llround(nrow * 1e6 / m->rate);
+		}
+		for (i = 0; i < KSK_NITE_JOINTS; i++) {
+			for (k = 0; k < 3; k++) {
+				int cc = col[i][k];
+
+				if (kimp_number(r->s[cc], r->len[cc], &v) < 0 || !(fabs(v * unit) < 1e9)) {
+					kimp_fail(m, c.line, "%s.%c is not a number", nite_name[i], "xyz"[k]);
+					goto out;
+				}
+				if (azure && k < 2)
+					v = -v;
+				fr->joint[i][k] = (float)(v * unit);
+			}
+			fr->conf[i] = 1;
+			if (col[i][3] >= 0) {
+				int cc = col[i][3];
+
+				if (kimp_number(r->s[cc], r->len[cc], &v) < 0 || v < 0) {
+					kimp_fail(m, c.line, "%s confidence is not a number", nite_name[i]);
+					goto out;
+				}
+				/* Azure: NONE 0, LOW 1, MEDIUM 2 (the highest the SDK
+				 * reports), HIGH 3; elsewhere a 0..1 value. */
+				fr->conf[i] = azure ? (float)(fmin(v, 2) / 2) : (float)fmin(v, 1);
+			}
+		}
+		nrow++;
+	}
+	m->unit = unit > 0 ? unit : 1;
+	m->nsrc = nrow;
+	rc = 0;
+out:
+	free(r);
+	return rc;
+}
+
+int
+kimp_parse_csv(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
+{
+	return parse(m, data, len, o, 0);
+}
+
+int
+kimp_parse_azure_csv(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
+{
+	return parse(m, data, len, o, 1);
+}

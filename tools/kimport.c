@@ -1,0 +1,560 @@
+/* SPDX-License-Identifier: MIT */
+/* kimport.c - import BVH, NTU RGB+D, Azure Kinect and CSV motion as KSK skeleton streams */
+#include <config.h>
+
+#include <ctype.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "ksk.h"
+#include "common.h"
+#include "kimport.h"
+
+#define MAX_INPUT ((size_t)1 << 31)
+
+static const struct {
+	const char *name;
+	int format;
+} formats[] = {
+	{ "bvh", KIMP_BVH }, { "ntu", KIMP_NTU }, { "azure-json", KIMP_AZURE_JSON },
+	{ "azure-csv", KIMP_AZURE_CSV }, { "csv", KIMP_CSV }, { NULL, 0 }
+};
+
+static void
+usage(FILE *fp, int status)
+{
+	fprintf(fp, "usage: %s [-afz] [-t TYPE] [-u UNIT] [-r HZ] [-b ID] [-m FILE] [-j JOINT=NAME]\n"
+	    "       [--time-column NAME] [--time-unit UNIT] [-o FILE] [FILE]\n", progname);
+	if (status == EXIT_SUCCESS)
+		fputs("Import motion as a 15-joint NiTE skeleton stream in millimetres.\n\n"
+		    "  -t, --type TYPE       bvh, ntu, azure-json, azure-csv or csv (default: guessed)\n"
+		    "  -u, --unit UNIT       source unit: mm, cm, m, in, cmu or mm per unit\n"
+		    "  -r, --rate HZ         frame rate of a source without times\n"
+		    "  -b, --body ID         import the body with this id (default: the most tracked)\n"
+		    "  -a, --all-bodies      one stream per body; -o FILE must contain %d\n"
+		    "  -m, --map FILE        joint map, lines 'NITE_JOINT SOURCE_NAME'\n"
+		    "  -j, --joint J=NAME    map NiTE joint J to the source's NAME\n"
+		    "      --time-column NAME  CSV column of times ('-': none)\n"
+		    "      --time-unit UNIT  unit of that column: s, ms or us\n"
+		    "  -o, --output FILE     write to FILE (default: standard output)\n"
+		    "  -z, --deflate         compress frame chunks\n"
+		    "  -f, --force           write binary data even to a terminal\n"
+		    "  -h, --help            display this help and exit\n"
+		    "  -V, --version         output version information and exit\n", fp);
+	exit(status);
+}
+
+static double
+parse_unit(const char *arg)
+{
+	static const struct { const char *n; double mm; } u[] = {
+		{ "mm", 1 }, { "cm", 10 }, { "m", 1000 }, { "in", 25.4 },
+		{ "cmu", 25.4 / 0.45 }, { NULL, 0 }
+	};
+	int i;
+
+	for (i = 0; u[i].n != NULL; i++)
+		if (strcmp(arg, u[i].n) == 0)
+			return u[i].mm;
+	return opt_double("unit", arg, 1e-6, 1e6);
+}
+
+static const char *
+format_name(int f)
+{
+	int i;
+
+	for (i = 0; formats[i].name != NULL; i++)
+		if (formats[i].format == f)
+			return formats[i].name;
+	return "?";
+}
+
+/* NITE=NAME into the map; 0 or -1. */
+static int
+set_joint(kimp_map *map, const char *spec, size_t len)
+{
+	const char *eq = memchr(spec, '=', len);
+	char nite[KSK_MAX_NAME + 1];
+	size_t nl, vl;
+	int j;
+
+	if (eq == NULL)
+		return -1;
+	nl = (size_t)(eq - spec);
+	vl = len - nl - 1;
+	if (nl == 0 || nl > KSK_MAX_NAME || vl == 0 || vl > KSK_MAX_NAME)
+		return -1;
+	memcpy(nite, spec, nl);
+	nite[nl] = '\0';
+	if ((j = kimp_nite_index(nite)) < 0)
+		return -1;
+	memcpy(map->name[j], eq + 1, vl);
+	map->name[j][vl] = '\0';
+	return 0;
+}
+
+static int
+read_map(kimp_map *map, const char *path)
+{
+	FILE *fp = tool_fopen_in(path);
+	char line[512];
+	long n = 0;
+
+	if (fp == NULL)
+		exit(EXIT_USAGE);
+	while (fgets(line, sizeof line, fp) != NULL) {
+		char a[128], b[128], extra[2], spec[300];
+		int k;
+
+		n++;
+		if (strchr(line, '\n') == NULL && !feof(fp)) {
+			tool_line_error(tool_name(path), n, "line too long");
+			exit(EXIT_USAGE);
+		}
+		k = sscanf(line, "%127s %127s %1s", a, b, extra);
+		if (k <= 0 || a[0] == '#')
+			continue;
+		if (k != 2) {
+			tool_line_error(tool_name(path), n, "expected 'NITE_JOINT SOURCE_NAME'");
+			exit(EXIT_USAGE);
+		}
+		snprintf(spec, sizeof spec, "%s=%s", a, b);
+		if (set_joint(map, spec, strlen(spec)) < 0) {
+			tool_line_error(tool_name(path), n, "unknown NiTE joint or bad name");
+			exit(EXIT_USAGE);
+		}
+	}
+	if (ferror(fp)) {
+		tool_syserror("%s", tool_name(path));
+		exit(EXIT_DATA);
+	}
+	tool_fclose_in(fp);
+	return 0;
+}
+
+static char *
+read_all(const char *path, size_t *len)
+{
+	FILE *fp = tool_fopen_in(path);
+	size_t cap = 1 << 16, n = 0, got;
+	char *buf, *nb;
+
+	if (fp == NULL)
+		return NULL;
+	if ((buf = malloc(cap)) == NULL) {
+		tool_error("out of memory");
+		tool_fclose_in(fp);
+		return NULL;
+	}
+	while ((got = fread(buf + n, 1, cap - n, fp)) > 0) {
+		n += got;
+		if (n == cap) {
+			if (cap >= MAX_INPUT) {
+				tool_error("%s: input larger than %zu bytes", tool_name(path), MAX_INPUT);
+				goto fail;
+			}
+			if ((nb = realloc(buf, cap * 2)) == NULL) {
+				tool_error("out of memory");
+				goto fail;
+			}
+			buf = nb;
+			cap *= 2;
+		}
+	}
+	if (ferror(fp)) {
+		tool_syserror("%s", tool_name(path));
+		goto fail;
+	}
+	tool_fclose_in(fp);
+	*len = n;
+	return buf;
+fail:
+	free(buf);
+	tool_fclose_in(fp);
+	return NULL;
+}
+
+static int
+guess_format(const char *path, const char *data, size_t len)
+{
+	const char *ext = path != NULL ? strrchr(path, '.') : NULL;
+	size_t i, n;
+	int digits = 0, other = 0;
+
+	if (ext != NULL && strchr(ext, '/') == NULL) {
+		if (strcasecmp(ext, ".bvh") == 0)
+			return KIMP_BVH;
+		if (strcasecmp(ext, ".skeleton") == 0)
+			return KIMP_NTU;
+		if (strcasecmp(ext, ".json") == 0)
+			return KIMP_AZURE_JSON;
+	}
+	for (i = 0; i < len && isspace((unsigned char)data[i]); i++)
+		;
+	if (len - i >= 9 && strncasecmp(data + i, "HIERARCHY", 9) == 0)
+		return KIMP_BVH;
+	if (i < len && data[i] == '{')
+		return KIMP_AZURE_JSON;
+	for (n = i; n < len && data[n] != '\n' && data[n] != '\r'; n++) {
+		if (isdigit((unsigned char)data[n]))
+			digits++;
+		else if (!isspace((unsigned char)data[n]))
+			other++;
+	}
+	if (digits > 0 && other == 0)
+		return KIMP_NTU;
+	{
+		char head[256];
+		size_t k, hl = 0;
+
+		for (k = i; k < n && hl < sizeof head - 1; k++)
+			head[hl++] = (char)toupper((unsigned char)data[k]);
+		head[hl] = '\0';
+		if (strstr(head, "PELVIS") != NULL && strstr(head, "(C)") != NULL)
+			return KIMP_AZURE_CSV;
+	}
+	return KIMP_CSV;
+}
+
+static void
+warn_cb(void *arg, long line, const char *msg)
+{
+	if (line > 0)
+		tool_warn("%s: line %ld: %s", (const char *)arg, line, msg);
+	else
+		tool_warn("%s: %s", (const char *)arg, msg);
+}
+
+static int
+cmp_i64(const void *a, const void *b)
+{
+	int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+
+	return (x > y) - (x < y);
+}
+
+/* The median interval between consecutive source frames of T, as a rate. */
+static double
+track_rate(const kimp_track *t)
+{
+	int64_t *d, n = 0, i;
+	double r = 0;
+
+	if (t->n < 2 || (d = malloc((size_t)t->n * sizeof *d)) == NULL)
+		return 0;
+	for (i = 1; i < t->n; i++)
+		if (t->f[i].src == t->f[i - 1].src + 1 && t->f[i].time_us > t->f[i - 1].time_us)
+			d[n++] = t->f[i].time_us - t->f[i - 1].time_us;
+	if (n > 0) {
+		qsort(d, (size_t)n, sizeof *d, cmp_i64);
+		r = 1e6 / (double)d[n / 2];
+	}
+	free(d);
+	return r;
+}
+
+/* A template with exactly one %d (flags and width allowed) and %% only. */
+static int
+template_ok(const char *t)
+{
+	int conv = 0;
+
+	for (; *t; t++) {
+		if (*t != '%')
+			continue;
+		if (t[1] == '%') {
+			t++;
+			continue;
+		}
+		t++;
+		while (*t == '0' || *t == '-')
+			t++;
+		while (isdigit((unsigned char)*t))
+			t++;
+		if (*t != 'd')
+			return 0;
+		conv++;
+	}
+	return conv == 1;
+}
+
+/* Writes T to O (not yet committed); on failure O is discarded. */
+static int
+write_track(const kimp_motion *m, const kimp_track *t, int user,
+    const ksk_header *base, tool_out *o, unsigned flags)
+{
+	ksk_header *h = ksk_header_dup(base);
+	ksk_writer *w;
+	ksk_frame fr;
+	char buf[64];
+	uint32_t seg = 0;
+	int64_t i;
+	int j;
+
+	if (h == NULL) {
+		tool_error("out of memory");
+		tool_out_discard(o);
+		return -1;
+	}
+	if (m->format == KIMP_NTU || m->format == KIMP_AZURE_JSON || m->format == KIMP_AZURE_CSV) {
+		snprintf(buf, sizeof buf, "%llu", (unsigned long long)t->id);
+		if (ksk_header_set_meta(h, "import.body", buf) < 0) {
+			tool_error("out of memory");
+			ksk_header_free(h);
+			tool_out_discard(o);
+			return -1;
+		}
+	}
+	if (ksk_header_rate(h) == 0) {
+		double r = track_rate(t);
+
+		if (r > 0 && r < 1e6)
+			ksk_header_set_rate(h, r);
+	}
+	w = tool_writer_open(o, h, flags);
+	ksk_header_free(h);
+	if (w == NULL) {
+		tool_out_discard(o);
+		return -1;
+	}
+	ksk_frame_init(&fr, ksk_writer_header(w));
+	for (i = 0; i < t->n; i++) {
+		const kimp_frame *f = &t->f[i];
+		double sum = 0;
+
+		if (i > 0 && f->src != t->f[i - 1].src + 1)
+			seg++;
+		fr.index = f->src;
+		fr.device_us = fr.host_us = f->time_us;
+		fr.segment = seg;
+		fr.view[0].state = KSK_STATE_TRACKED;
+		fr.view[0].user = (uint32_t)user;
+		for (j = 0; j < KSK_NITE_JOINTS; j++) {
+			memcpy(fr.view[0].joint[j], f->joint[j], sizeof f->joint[j]);
+			fr.view[0].conf[j] = f->conf[j];
+			sum += f->conf[j];
+		}
+		fr.view[0].avg_conf = (float)(sum / KSK_NITE_JOINTS);
+		if (tool_writer_put(w, o, &fr) < 0) {
+			tool_writer_discard(w, o);
+			return -1;
+		}
+	}
+	if ((j = ksk_writer_close(w)) != KSK_OK) {
+		tool_error("%s: %s", tool_out_name(o), ksk_strerror(j));
+		tool_out_discard(o);
+		return -1;
+	}
+	return 0;
+}
+
+int
+main(int argc, char *argv[])
+{
+	enum { OPT_TIME_COLUMN = 256, OPT_TIME_UNIT };
+	static const struct option longopts[] = {
+		{ "type", required_argument, NULL, 't' },
+		{ "unit", required_argument, NULL, 'u' },
+		{ "rate", required_argument, NULL, 'r' },
+		{ "body", required_argument, NULL, 'b' },
+		{ "all-bodies", no_argument, NULL, 'a' },
+		{ "map", required_argument, NULL, 'm' },
+		{ "joint", required_argument, NULL, 'j' },
+		{ "time-column", required_argument, NULL, OPT_TIME_COLUMN },
+		{ "time-unit", required_argument, NULL, OPT_TIME_UNIT },
+		{ "output", required_argument, NULL, 'o' },
+		{ "deflate", no_argument, NULL, 'z' },
+		{ "force", no_argument, NULL, 'f' },
+		{ "help", no_argument, NULL, 'h' },
+		{ "version", no_argument, NULL, 'V' },
+		{ NULL, 0, NULL, 0 }
+	};
+	const char *out = NULL, *in = "-", *body = NULL, *name;
+	int c, i, force = 0, all = 0, format = 0, status = EXIT_DATA, sel = -1;
+	unsigned flags = 0;
+	kimp_opts opts;
+	kimp_motion m;
+	ksk_header *h = NULL;
+	tool_out **outs = NULL;
+	char *data;
+	size_t len = 0;
+
+	tool_init(argc, argv);
+	memset(&opts, 0, sizeof opts);
+	while ((c = getopt_long(argc, argv, "t:u:r:b:am:j:o:zfhV", longopts, NULL)) != -1) {
+		switch (c) {
+		case 't':
+			for (i = 0; formats[i].name != NULL && strcmp(formats[i].name, optarg) != 0; i++)
+				;
+			if (formats[i].name == NULL) {
+				tool_error("invalid value '%s' for --type: not bvh, ntu, azure-json, azure-csv or csv", optarg);
+				return EXIT_USAGE;
+			}
+			format = formats[i].format;
+			break;
+		case 'u': opts.unit = parse_unit(optarg); break;
+		case 'r': opts.rate = opt_double("rate", optarg, 1e-3, 1e6); break;
+		case 'b': body = optarg; break;
+		case 'a': all = 1; break;
+		case 'm': read_map(&opts.map, optarg); break;
+		case 'j':
+			if (set_joint(&opts.map, optarg, strlen(optarg)) < 0) {
+				tool_error("invalid value '%s' for --joint: expected NITE_JOINT=NAME", optarg);
+				return EXIT_USAGE;
+			}
+			break;
+		case OPT_TIME_COLUMN:
+			if (strlen(optarg) > KSK_MAX_NAME) {
+				tool_error("invalid value '%s' for --time-column: too long", optarg);
+				return EXIT_USAGE;
+			}
+			strcpy(opts.time_column, optarg);
+			break;
+		case OPT_TIME_UNIT:
+			if (strcmp(optarg, "s") == 0)
+				opts.time_scale = 1e6;
+			else if (strcmp(optarg, "ms") == 0)
+				opts.time_scale = 1e3;
+			else if (strcmp(optarg, "us") == 0)
+				opts.time_scale = 1;
+			else {
+				tool_error("invalid value '%s' for --time-unit: not s, ms or us", optarg);
+				return EXIT_USAGE;
+			}
+			break;
+		case 'o': out = optarg; break;
+		case 'z': flags |= KSK_WRITE_DEFLATE; break;
+		case 'f': force = 1; break;
+		case 'h': usage(stdout, EXIT_SUCCESS); break;
+		case 'V': print_version(); return EXIT_SUCCESS;
+		default: usage(stderr, EXIT_USAGE); break;
+		}
+	}
+	argc -= optind;
+	argv += optind;
+	if (argc > 1)
+		usage(stderr, EXIT_USAGE);
+	if (argc == 1)
+		in = argv[0];
+	if (all && body != NULL) {
+		tool_error("--all-bodies and --body exclude each other");
+		return EXIT_USAGE;
+	}
+	if (all && (out == NULL || !template_ok(out))) {
+		tool_error("--all-bodies needs -o with one '%%d' for the body number");
+		return EXIT_USAGE;
+	}
+	name = tool_name(in);
+	if ((data = read_all(in, &len)) == NULL)
+		return EXIT_DATA;
+	if (format == 0)
+		format = guess_format(strcmp(in, "-") == 0 ? NULL : in, data, len);
+	kimp_motion_init(&m);
+	m.warn = warn_cb;
+	m.warn_arg = (void *)name;
+	if (kimp_parse(&m, format, data, len, &opts) < 0) {
+		if (m.err_line > 0)
+			tool_line_error(name, m.err_line, "%s", m.err);
+		else
+			tool_frame_error(name, -1, "%s", m.err);
+		goto done;
+	}
+	if (m.ntracks == 0 || m.t[0].n == 0) {
+		tool_frame_error(name, -1, "no body in the input");
+		goto done;
+	}
+	if (body != NULL) {
+		for (i = 0; i < m.ntracks && sel < 0; i++) {
+			char buf[32];
+
+			snprintf(buf, sizeof buf, "%llu", (unsigned long long)m.t[i].id);
+			if (strcmp(buf, body) == 0)
+				sel = i;
+		}
+		if (sel < 0) {
+			tool_frame_error(name, -1, "no body with id '%s'", body);
+			goto done;
+		}
+	} else {
+		sel = 0;
+		for (i = 1; i < m.ntracks; i++)
+			if (m.t[i].n > m.t[sel].n)
+				sel = i;
+	}
+	if ((h = ksk_header_new(KSK_KIND_SKELETON)) == NULL ||
+	    ksk_header_set_nite_joints(h) < 0 || ksk_header_set_space(h, m.space) < 0 ||
+	    ksk_header_set_fields(h, KSK_F_TIME | KSK_F_STATE | KSK_F_CONF) < 0 ||
+	    ksk_header_set_rate(h, m.rate > 0 && m.rate < 1e6 ? m.rate : 0) < 0 ||
+	    ksk_header_set_meta(h, "import.format", format_name(format)) < 0) {
+		tool_error("out of memory");
+		goto done;
+	}
+	{
+		char buf[64];
+		const char *base = strrchr(name, '/');
+
+		snprintf(buf, sizeof buf, "%.9g", m.unit);
+		if (ksk_header_set_meta(h, "import.unit_mm", buf) < 0 ||
+		    ksk_header_set_meta(h, "import.source", base ? base + 1 : name) < 0) {
+			tool_error("out of memory");
+			goto done;
+		}
+	}
+	if (!all) {
+		tool_out *o = tool_out_open(out, 1, force);
+
+		if (o == NULL) {
+			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+			goto done;
+		}
+		if (write_track(&m, &m.t[sel], 1, h, o, flags) < 0)
+			goto done;
+		if (tool_out_commit(o) < 0)
+			goto done;
+		status = EXIT_SUCCESS;
+		goto done;
+	}
+	/* All bodies: every output is complete before any is renamed into place. */
+	if ((outs = calloc((size_t)m.ntracks, sizeof *outs)) == NULL) {
+		tool_error("out of memory");
+		goto done;
+	}
+	for (i = 0; i < m.ntracks; i++) {
+		char path[4096];
+
+		if (snprintf(path, sizeof path, out, i + 1) >= (int)sizeof path) {
+			tool_error("output name too long");
+			goto fail_all;
+		}
+		if ((outs[i] = tool_out_open(path, 1, force)) == NULL) {
+			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+			goto fail_all;
+		}
+		if (write_track(&m, &m.t[i], i + 1, h, outs[i], flags) < 0) {
+			outs[i] = NULL;
+			goto fail_all;
+		}
+	}
+	status = EXIT_SUCCESS;
+	for (i = 0; i < m.ntracks; i++) {
+		if (tool_out_commit(outs[i]) < 0)
+			status = EXIT_DATA;
+		outs[i] = NULL;
+	}
+	goto done;
+fail_all:
+	for (i = 0; i < m.ntracks; i++)
+		if (outs[i] != NULL)
+			tool_out_discard(outs[i]);
+done:
+	free(outs);
+	ksk_header_free(h);
+	kimp_motion_free(&m);
+	free(data);
+	return status;
+}
