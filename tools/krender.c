@@ -1,0 +1,885 @@
+/* SPDX-License-Identifier: MIT */
+/* krender.c - stick-figure pictures and video of skeleton streams (cairo) */
+#include <config.h>
+
+#include <ctype.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cairo.h>
+#include <cairo-pdf.h>
+#include <cairo-svg.h>
+
+#include "ksk.h"
+#include "common.h"
+
+enum { O_PNG = 1, O_SVG, O_PDF, O_Y4M };
+enum { V_FRONT, V_SIDE, V_TOP };
+#define MAX_PANELS 3
+#define MAX_DIM 8192
+
+typedef struct sframe {
+	double t;               /* seconds from the first frame */
+	uint32_t segment;
+	int8_t contact[2];
+	float phase;
+	int state;
+	int64_t index;
+} sframe;
+
+typedef struct stream {
+	const char *path;
+	int nj;
+	int parent[KSK_MAX_JOINTS];
+	int side[KSK_MAX_JOINTS];       /* -1 left, 1 right, 0 centre */
+	int lfoot, rfoot, head;
+	int64_t n, cap;
+	sframe *f;
+	float (*p)[KSK_MAX_JOINTS][3];
+	double floor_y;
+	int have_floor;
+	int space;
+	double rate;
+	/* The pose at the current output time. */
+	float cur[KSK_MAX_JOINTS][3];
+	sframe curf;
+	int64_t cursor;
+} stream;
+
+typedef struct box {
+	double h0, h1, v0, v1;
+} box;
+
+static void
+usage(FILE *fp, int status)
+{
+	fprintf(fp, "usage: %s [-cf] [-v VIEWS] [-s WxH] [-T TYPE] [-F FPS] [-n FRAME] [-o FILE]\n"
+	    "       FILE [FILE2]\n", progname);
+	if (status == EXIT_SUCCESS)
+		fputs("Draw stick figures of one skeleton stream, or two overlaid.\n\n"
+		    "  -v, --views LIST   front, side and top, comma-separated (default all three)\n"
+		    "  -s, --size WxH     picture size in pixels (default 320 per view x 320)\n"
+		    "  -T, --type TYPE    png, svg, pdf or y4m (default: from -o, else y4m)\n"
+		    "  -F, --fps HZ       output frame rate; frames in between are interpolated\n"
+		    "  -n, --frame N      draw only output frame N\n"
+		    "  -c, --caption      write frame, time, phase and contacts on the picture\n"
+		    "  -o, --output FILE  PNG: a name with %d for the frame number\n"
+		    "  -f, --force        write video even to a terminal\n"
+		    "  -h, --help         display this help and exit\n"
+		    "  -V, --version      output version information and exit\n", fp);
+	exit(status);
+}
+
+static int
+load(stream *s, const char *path)
+{
+	tool_in in;
+	ksk_frame f;
+	int rc, j, use_time;
+	int64_t t0 = 0, prev = 0;
+	double minfoot = HUGE_VAL;
+
+	memset(s, 0, sizeof *s);
+	s->path = path;
+	s->lfoot = s->rfoot = s->head = -1;
+	if (tool_in_open(&in, path, KSK_KIND_SKELETON) < 0)
+		return -1;
+	s->nj = ksk_header_joints(in.h);
+	s->space = ksk_header_space(in.h);
+	s->rate = ksk_header_rate(in.h);
+	use_time = (ksk_header_fields(in.h) & KSK_F_TIME) != 0;
+	for (j = 0; j < s->nj; j++) {
+		const char *nm = ksk_header_joint_name(in.h, j);
+
+		s->parent[j] = ksk_header_joint_parent(in.h, j);
+		s->side[j] = strncmp(nm, "l_", 2) == 0 ? -1 : strncmp(nm, "r_", 2) == 0 ? 1 : 0;
+		if (strcmp(nm, "l_foot") == 0)
+			s->lfoot = j;
+		if (strcmp(nm, "r_foot") == 0)
+			s->rfoot = j;
+		if (strcmp(nm, "head") == 0)
+			s->head = j;
+	}
+	ksk_frame_init(&f, in.h);
+	while ((rc = tool_in_next(&in, &f)) == 1) {
+		sframe *sf;
+
+		if (s->n == s->cap) {
+			int64_t ncap = s->cap ? s->cap * 2 : 1024;
+			void *a, *b;
+
+			if ((uint64_t)ncap > SIZE_MAX / sizeof *s->p) {
+				tool_error("%s: too many frames", tool_name(path));
+				goto fail;
+			}
+			a = realloc(s->f, (size_t)ncap * sizeof *s->f);
+			if (a != NULL)
+				s->f = a;
+			b = realloc(s->p, (size_t)ncap * sizeof *s->p);
+			if (b != NULL)
+				s->p = b;
+			if (a == NULL || b == NULL) {
+				tool_error("out of memory");
+				goto fail;
+			}
+			s->cap = ncap;
+		}
+		sf = &s->f[s->n];
+		if (s->n == 0)
+			t0 = f.device_us;
+		if (use_time && s->n > 0 && f.device_us <= prev)
+			use_time = 0;   /* not increasing: fall back to the rate */
+		prev = f.device_us;
+		sf->t = use_time ? (f.device_us - t0) / 1e6 : 0;
+		sf->index = f.index;
+		sf->segment = f.segment;
+		sf->contact[0] = f.contact[0];
+		sf->contact[1] = f.contact[1];
+		sf->phase = f.phase;
+		sf->state = f.view[0].state;
+		memcpy(s->p[s->n], f.view[0].joint, sizeof s->p[0]);
+		for (j = 0; j < s->nj; j++)
+			if (!isfinite(s->p[s->n][j][0]) || !isfinite(s->p[s->n][j][1]) ||
+			    !isfinite(s->p[s->n][j][2]))
+				sf->state = KSK_STATE_NONE;
+		if (!s->have_floor && (ksk_header_fields(in.h) & KSK_F_FLOOR) &&
+		    f.view[0].floor_conf > 0 && fabs(f.view[0].floor[1]) > 0.5) {
+			const float *pl = f.view[0].floor;
+			int r = s->nj > KSK_J_TORSO ? KSK_J_TORSO : 0;
+
+			s->floor_y = -(pl[0] * s->p[s->n][r][0] + pl[2] * s->p[s->n][r][2] + pl[3]) / pl[1];
+			s->have_floor = isfinite(s->floor_y);
+		}
+		if (sf->state != KSK_STATE_NONE) {
+			if (s->lfoot >= 0)
+				minfoot = fmin(minfoot, s->p[s->n][s->lfoot][1]);
+			if (s->rfoot >= 0)
+				minfoot = fmin(minfoot, s->p[s->n][s->rfoot][1]);
+		}
+		s->n++;
+	}
+	if (rc < 0)
+		goto fail;
+	tool_in_close(&in);
+	if (s->n == 0) {
+		tool_frame_error(tool_name(path), -1, "no frames");
+		return -1;
+	}
+	if (!use_time) {
+		double r = s->rate > 0 ? s->rate : 30;
+		int64_t i;
+
+		for (i = 0; i < s->n; i++)
+			s->f[i].t = (double)(s->f[i].index - s->f[0].index) / r;
+		for (i = 1; i < s->n; i++)
+			if (s->f[i].t <= s->f[i - 1].t)
+				s->f[i].t = s->f[i - 1].t + 1 / r;
+	}
+	if (!s->have_floor) {
+		s->floor_y = s->space == KSK_SPACE_WORLD ? 0 : isfinite(minfoot) ? minfoot : 0;
+		s->have_floor = s->space == KSK_SPACE_WORLD || isfinite(minfoot);
+	}
+	return 0;
+fail:
+	tool_in_close(&in);
+	return -1;
+}
+
+/* The pose of S at time T, interpolated within a segment, held at the ends. */
+static void
+sample(stream *s, double t)
+{
+	int64_t i;
+	int j, k;
+
+	if (s->cursor >= s->n || s->f[s->cursor].t > t)
+		s->cursor = 0;
+	while (s->cursor + 1 < s->n && s->f[s->cursor + 1].t <= t)
+		s->cursor++;
+	i = s->cursor;
+	s->curf = s->f[i];
+	if (i + 1 < s->n && t > s->f[i].t && s->f[i + 1].segment == s->f[i].segment &&
+	    s->f[i].state != KSK_STATE_NONE && s->f[i + 1].state != KSK_STATE_NONE) {
+		double a = (t - s->f[i].t) / (s->f[i + 1].t - s->f[i].t);
+
+		for (j = 0; j < s->nj; j++)
+			for (k = 0; k < 3; k++)
+				s->cur[j][k] = (float)((1 - a) * s->p[i][j][k] + a * s->p[i + 1][j][k]);
+	} else {
+		memcpy(s->cur, s->p[i], sizeof s->cur);
+	}
+}
+
+static void
+project(int view, const float p[3], double *h, double *v)
+{
+	switch (view) {
+	case V_FRONT: *h = p[0]; *v = p[1]; break;
+	case V_SIDE: *h = p[2]; *v = p[1]; break;
+	default: *h = p[0]; *v = p[2]; break;
+	}
+}
+
+static void
+grow(box *b, double h, double v)
+{
+	b->h0 = fmin(b->h0, h);
+	b->h1 = fmax(b->h1, h);
+	b->v0 = fmin(b->v0, v);
+	b->v1 = fmax(b->v1, v);
+}
+
+typedef struct scene {
+	int nviews, view[MAX_PANELS];
+	int w, h;
+	double scale;           /* pixels per mm, one for all views */
+	box b[MAX_PANELS];
+	int follow[MAX_PANELS][2];      /* the centre follows the figure in h, v */
+	double ch[MAX_PANELS], cv[MAX_PANELS];  /* centre now, mm */
+	double floor_y;
+	int have_floor;
+	int caption;
+	int nstreams;
+	stream *s[2];
+} scene;
+
+/*
+ * One scale for all views.  A view shows the box of every pose of both
+ * streams, unless the figure travels more than 2.5 times its own size
+ * along an axis: then that axis follows the figure (the mean of the first
+ * stream's joints) and shows 1.5 times the figure's largest size.
+ */
+static void
+fit(scene *sc)
+{
+	int v, k, j;
+	int64_t i;
+	double pw = (double)sc->w / sc->nviews, ph = sc->h * (sc->caption ? 0.84 : 0.92);
+
+	sc->scale = HUGE_VAL;
+	for (v = 0; v < sc->nviews; v++) {
+		box *b = &sc->b[v];
+		double bh = 0, bv = 0, wh, wv;
+
+		b->h0 = b->v0 = HUGE_VAL;
+		b->h1 = b->v1 = -HUGE_VAL;
+		for (k = 0; k < sc->nstreams; k++) {
+			stream *s = sc->s[k];
+
+			for (i = 0; i < s->n; i++) {
+				box one = { HUGE_VAL, -HUGE_VAL, HUGE_VAL, -HUGE_VAL };
+
+				if (s->f[i].state == KSK_STATE_NONE)
+					continue;
+				for (j = 0; j < s->nj; j++) {
+					double hh, vv;
+
+					project(sc->view[v], s->p[i][j], &hh, &vv);
+					grow(b, hh, vv);
+					grow(&one, hh, vv);
+				}
+				bh = fmax(bh, one.h1 - one.h0);
+				bv = fmax(bv, one.v1 - one.v0);
+			}
+		}
+		if (!(b->h1 >= b->h0)) {
+			b->h0 = b->v0 = -1000;
+			b->h1 = b->v1 = 1000;
+		}
+		if (sc->have_floor && sc->view[v] != V_TOP) {
+			b->v0 = fmin(b->v0, sc->floor_y);
+			b->v1 = fmax(b->v1, sc->floor_y);
+		}
+		bh += 200;
+		bv += 200;
+		wh = b->h1 - b->h0 + 200;
+		wv = b->v1 - b->v0 + 200;
+		sc->follow[v][0] = wh > 2.5 * bh;
+		sc->follow[v][1] = wv > 2.5 * bv;
+		if (sc->follow[v][0])
+			wh = 1.5 * fmax(bh, bv);
+		if (sc->follow[v][1])
+			wv = 1.5 * fmax(bh, bv);
+		sc->ch[v] = (b->h0 + b->h1) / 2;
+		sc->cv[v] = (b->v0 + b->v1) / 2;
+		sc->scale = fmin(sc->scale, fmin(pw * 0.92 / wh, ph / wv));
+	}
+}
+
+/* Moves the centres that follow the figure to the first stream's pose now. */
+static void
+recentre(scene *sc)
+{
+	const stream *s = sc->s[0];
+	float mean[3] = { 0, 0, 0 };
+	int v, j, k;
+
+	if (s->curf.state == KSK_STATE_NONE || s->nj == 0)
+		return;
+	for (j = 0; j < s->nj; j++)
+		for (k = 0; k < 3; k++)
+			mean[k] += s->cur[j][k] / s->nj;
+	for (v = 0; v < sc->nviews; v++) {
+		double hh, vv;
+
+		project(sc->view[v], mean, &hh, &vv);
+		if (sc->follow[v][0])
+			sc->ch[v] = hh;
+		if (sc->follow[v][1])
+			sc->cv[v] = vv;
+	}
+}
+
+static void
+to_px(const scene *sc, int v, double hh, double vv, double *x, double *y)
+{
+	double pw = (double)sc->w / sc->nviews;
+
+	*x = pw * v + pw / 2 + (hh - sc->ch[v]) * sc->scale;
+	*y = sc->h / 2.0 + (sc->caption ? sc->h * 0.04 : 0) - (vv - sc->cv[v]) * sc->scale;
+}
+
+/* Floor line with a tick every 250 mm (front, side), 500 mm squares (top). */
+static void
+draw_grid(cairo_t *cr, const scene *sc, int v)
+{
+	double pw = (double)sc->w / sc->nviews;
+	double hr = pw / 2 / sc->scale, vr = sc->h / 2.0 / sc->scale + 1;
+	double h0 = sc->ch[v] - hr, h1 = sc->ch[v] + hr, v0 = sc->cv[v] - vr, v1 = sc->cv[v] + vr;
+	double x0, y0, x1, y1, g, step = 500;
+
+	cairo_set_source_rgb(cr, 0.78, 0.78, 0.78);
+	cairo_set_line_width(cr, 1);
+	if (sc->view[v] == V_TOP) {
+		for (g = floor(h0 / step) * step; g <= h1; g += step) {
+			to_px(sc, v, g, v0, &x0, &y0);
+			to_px(sc, v, g, v1, &x1, &y1);
+			cairo_move_to(cr, x0, y0);
+			cairo_line_to(cr, x1, y1);
+		}
+		for (g = floor(v0 / step) * step; g <= v1; g += step) {
+			to_px(sc, v, h0, g, &x0, &y0);
+			to_px(sc, v, h1, g, &x1, &y1);
+			cairo_move_to(cr, x0, y0);
+			cairo_line_to(cr, x1, y1);
+		}
+		cairo_stroke(cr);
+		return;
+	}
+	if (!sc->have_floor)
+		return;
+	to_px(sc, v, h0, sc->floor_y, &x0, &y0);
+	to_px(sc, v, h1, sc->floor_y, &x1, &y1);
+	cairo_move_to(cr, x0, y0);
+	cairo_line_to(cr, x1, y1);
+	step = 250;
+	for (g = ceil(h0 / step) * step; g <= h1; g += step) {
+		to_px(sc, v, g, sc->floor_y, &x0, &y0);
+		cairo_move_to(cr, x0, y0);
+		cairo_line_to(cr, x0, y0 + 6);
+	}
+	cairo_stroke(cr);
+}
+
+static void
+draw_figure(cairo_t *cr, const scene *sc, int v, const stream *s, const double rgb[3])
+{
+	double x0, y0, x1, y1, hh, vv;
+	int j, k;
+
+	if (s->curf.state == KSK_STATE_NONE)
+		return;
+	cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+	cairo_set_line_width(cr, 3);
+	for (j = 0; j < s->nj; j++) {
+		int p = s->parent[j];
+		double m = s->side[j] > 0 ? 0.45 : 0;   /* right side lighter */
+
+		if (p < 0)
+			continue;
+		project(sc->view[v], s->cur[j], &hh, &vv);
+		to_px(sc, v, hh, vv, &x0, &y0);
+		project(sc->view[v], s->cur[p], &hh, &vv);
+		to_px(sc, v, hh, vv, &x1, &y1);
+		cairo_set_source_rgb(cr, rgb[0] + (1 - rgb[0]) * m, rgb[1] + (1 - rgb[1]) * m,
+		    rgb[2] + (1 - rgb[2]) * m);
+		cairo_move_to(cr, x0, y0);
+		cairo_line_to(cr, x1, y1);
+		cairo_stroke(cr);
+	}
+	for (j = 0; j < s->nj; j++) {
+		double r = j == s->head ? fmax(4, 90 * sc->scale) : 3;
+
+		project(sc->view[v], s->cur[j], &hh, &vv);
+		to_px(sc, v, hh, vv, &x0, &y0);
+		cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
+		cairo_new_sub_path(cr);
+		cairo_arc(cr, x0, y0, r, 0, 2 * M_PI);
+		if (j == s->head) {
+			cairo_set_line_width(cr, 2);
+			cairo_stroke(cr);
+		} else {
+			cairo_fill(cr);
+		}
+	}
+	/* Feet in contact: a red disc with the stream's colour around it. */
+	for (k = 0; k < 2; k++) {
+		int j2 = k == 0 ? s->lfoot : s->rfoot;
+
+		if (j2 < 0 || s->curf.contact[k] != KSK_CONTACT_YES)
+			continue;
+		project(sc->view[v], s->cur[j2], &hh, &vv);
+		to_px(sc, v, hh, vv, &x0, &y0);
+		cairo_new_sub_path(cr);
+		cairo_arc(cr, x0, y0, 6, 0, 2 * M_PI);
+		cairo_set_source_rgb(cr, 0.85, 0.1, 0.1);
+		cairo_fill_preserve(cr);
+		cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
+		cairo_set_line_width(cr, 1.5);
+		cairo_stroke(cr);
+	}
+}
+
+static const char *
+contact_text(int c)
+{
+	return c == KSK_CONTACT_YES ? "down" : c == KSK_CONTACT_NO ? "up" : "?";
+}
+
+static void
+draw(cairo_t *cr, scene *sc, int64_t k, double t)
+{
+	static const double col[2][3] = { { 0.10, 0.25, 0.75 }, { 0.90, 0.45, 0.05 } };
+	static const char *const vname[] = { "front", "side", "top" };
+	double pw = (double)sc->w / sc->nviews;
+	int v, i;
+
+	recentre(sc);
+	cairo_set_source_rgb(cr, 1, 1, 1);
+	cairo_paint(cr);
+	for (v = 0; v < sc->nviews; v++) {
+		cairo_save(cr);
+		cairo_rectangle(cr, pw * v, 0, pw, sc->h);
+		cairo_clip(cr);
+		draw_grid(cr, sc, v);
+		for (i = sc->nstreams - 1; i >= 0; i--)
+			draw_figure(cr, sc, v, sc->s[i], col[i]);
+		if (sc->caption) {
+			cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+			cairo_set_font_size(cr, fmax(8, sc->h / 28.0));
+			cairo_move_to(cr, pw * v + 6, sc->h - 6);
+			cairo_show_text(cr, vname[sc->view[v]]);
+		}
+		cairo_restore(cr);
+		if (v > 0) {
+			cairo_set_source_rgb(cr, 0.6, 0.6, 0.6);
+			cairo_set_line_width(cr, 1);
+			cairo_move_to(cr, pw * v, 0);
+			cairo_line_to(cr, pw * v, sc->h);
+			cairo_stroke(cr);
+		}
+	}
+	if (sc->caption) {
+		const sframe *f = &sc->s[0]->curf;
+		char buf[160], ph[24];
+
+		if (isnan(f->phase))
+			snprintf(ph, sizeof ph, "?");
+		else
+			snprintf(ph, sizeof ph, "%.2f", f->phase);
+		snprintf(buf, sizeof buf, "frame %lld (source %lld)  t %.3f s  phase %s  left %s  right %s",
+		    (long long)k, (long long)f->index, t, ph, contact_text(f->contact[0]),
+		    contact_text(f->contact[1]));
+		cairo_set_source_rgb(cr, 0, 0, 0);
+		cairo_set_font_size(cr, fmax(8, sc->h / 24.0));
+		cairo_move_to(cr, 6, 6 + fmax(8, sc->h / 24.0));
+		cairo_show_text(cr, buf);
+	}
+}
+
+static cairo_status_t
+write_fp(void *closure, const unsigned char *data, unsigned int len)
+{
+	return fwrite(data, 1, len, closure) == len ? CAIRO_STATUS_SUCCESS : CAIRO_STATUS_WRITE_ERROR;
+}
+
+static int
+clamp255(double v)
+{
+	return v < 0 ? 0 : v > 255 ? 255 : (int)lrint(v);
+}
+
+/* BT.601 limited range, 4:2:0 with the chroma of each 2x2 block averaged. */
+static int
+put_y4m(FILE *fp, cairo_surface_t *img, int w, int h, unsigned char *y, unsigned char *u,
+    unsigned char *vv)
+{
+	const unsigned char *data;
+	int stride, i, j;
+
+	cairo_surface_flush(img);
+	data = cairo_image_surface_get_data(img);
+	stride = cairo_image_surface_get_stride(img);
+	for (j = 0; j < h; j++) {
+		const uint32_t *row = (const uint32_t *)(data + (size_t)j * stride);
+
+		for (i = 0; i < w; i++) {
+			uint32_t px = row[i];
+			double r = (px >> 16) & 255, g = (px >> 8) & 255, b = px & 255;
+
+			y[(size_t)j * w + i] = (unsigned char)clamp255(16 + 0.257 * r + 0.504 * g + 0.098 * b);
+		}
+	}
+	for (j = 0; j < h / 2; j++)
+		for (i = 0; i < w / 2; i++) {
+			double r = 0, g = 0, b = 0;
+			int dy, dx;
+
+			for (dy = 0; dy < 2; dy++)
+				for (dx = 0; dx < 2; dx++) {
+					uint32_t px = ((const uint32_t *)(data + (size_t)(2 * j + dy) * stride))[2 * i + dx];
+
+					r += (px >> 16) & 255;
+					g += (px >> 8) & 255;
+					b += px & 255;
+				}
+			r /= 4;
+			g /= 4;
+			b /= 4;
+			u[(size_t)j * (w / 2) + i] = (unsigned char)clamp255(128 - 0.148 * r - 0.291 * g + 0.439 * b);
+			vv[(size_t)j * (w / 2) + i] = (unsigned char)clamp255(128 + 0.439 * r - 0.368 * g - 0.071 * b);
+		}
+	fputs("FRAME\n", fp);
+	fwrite(y, 1, (size_t)w * h, fp);
+	fwrite(u, 1, (size_t)(w / 2) * (h / 2), fp);
+	fwrite(vv, 1, (size_t)(w / 2) * (h / 2), fp);
+	return ferror(fp) ? -1 : 0;
+}
+
+/* A PNG name: TEMPLATE with its one %d (flags, width) replaced by N. */
+static int
+png_name(const char *tmpl, int64_t n, char *buf, size_t len)
+{
+	const char *p;
+	size_t k = 0;
+
+	for (p = tmpl; *p && k + 1 < len; p++) {
+		if (*p != '%') {
+			buf[k++] = *p;
+			continue;
+		}
+		if (p[1] == '%') {
+			buf[k++] = '%';
+			p++;
+			continue;
+		}
+		{
+			char spec[16] = "%", num[64];
+			size_t sl = 1;
+
+			for (p++; (*p == '0' || *p == '-' || isdigit((unsigned char)*p)) && sl < 10; p++)
+				spec[sl++] = *p;
+			if (*p != 'd')
+				return -1;
+			memcpy(spec + sl, "lld", 4);
+			snprintf(num, sizeof num, spec, (long long)n);
+			if (k + strlen(num) >= len)
+				return -1;
+			memcpy(buf + k, num, strlen(num));
+			k += strlen(num);
+		}
+	}
+	if (*p != '\0')
+		return -1;
+	buf[k] = '\0';
+	return 0;
+}
+
+static int
+count_conv(const char *t)
+{
+	int n = 0;
+
+	for (; *t; t++)
+		if (*t == '%') {
+			if (t[1] == '%')
+				t++;
+			else
+				n++;
+		}
+	return n;
+}
+
+static int
+parse_views(const char *arg, scene *sc)
+{
+	static const char *const names[] = { "front", "side", "top" };
+	const char *p = arg;
+
+	sc->nviews = 0;
+	while (*p) {
+		size_t len = strcspn(p, ",");
+		int v, i;
+
+		for (v = 0; v < 3 && !(strlen(names[v]) == len && strncmp(p, names[v], len) == 0); v++)
+			;
+		if (v == 3 || sc->nviews == MAX_PANELS)
+			return -1;
+		for (i = 0; i < sc->nviews; i++)
+			if (sc->view[i] == v)
+				return -1;
+		sc->view[sc->nviews++] = v;
+		p += len;
+		if (*p == ',')
+			p++;
+	}
+	return sc->nviews > 0 ? 0 : -1;
+}
+
+int
+main(int argc, char *argv[])
+{
+	static const struct option longopts[] = {
+		{ "views", required_argument, NULL, 'v' },
+		{ "size", required_argument, NULL, 's' },
+		{ "type", required_argument, NULL, 'T' },
+		{ "fps", required_argument, NULL, 'F' },
+		{ "frame", required_argument, NULL, 'n' },
+		{ "caption", no_argument, NULL, 'c' },
+		{ "output", required_argument, NULL, 'o' },
+		{ "force", no_argument, NULL, 'f' },
+		{ "help", no_argument, NULL, 'h' },
+		{ "version", no_argument, NULL, 'V' },
+		{ NULL, 0, NULL, 0 }
+	};
+	const char *out = NULL;
+	int c, type = 0, force = 0, status = EXIT_DATA, w = 0, h = 0, i;
+	double fps = 0, dur = 0;
+	long long only = -1;
+	int64_t nout, k, first, last;
+	scene sc;
+	stream st[2];
+	cairo_surface_t *surf = NULL;
+	cairo_t *cr = NULL;
+	tool_out *o = NULL;
+	unsigned char *yb = NULL, *ub = NULL, *vb = NULL;
+
+	tool_init(argc, argv);
+	memset(&sc, 0, sizeof sc);
+	memset(st, 0, sizeof st);
+	sc.nviews = 3;
+	sc.view[0] = V_FRONT;
+	sc.view[1] = V_SIDE;
+	sc.view[2] = V_TOP;
+	while ((c = getopt_long(argc, argv, "v:s:T:F:n:co:fhV", longopts, NULL)) != -1) {
+		switch (c) {
+		case 'v':
+			if (parse_views(optarg, &sc) < 0) {
+				tool_error("invalid value '%s' for --views: not a list of front, side, top", optarg);
+				return EXIT_USAGE;
+			}
+			break;
+		case 's': {
+			char extra;
+
+			if (sscanf(optarg, "%dx%d%c", &w, &h, &extra) != 2 || w < 16 || h < 16 ||
+			    w > MAX_DIM || h > MAX_DIM) {
+				tool_error("invalid value '%s' for --size: not WxH, 16 to %d each", optarg, MAX_DIM);
+				return EXIT_USAGE;
+			}
+			break;
+		}
+		case 'T':
+			type = strcmp(optarg, "png") == 0 ? O_PNG : strcmp(optarg, "svg") == 0 ? O_SVG :
+			    strcmp(optarg, "pdf") == 0 ? O_PDF : strcmp(optarg, "y4m") == 0 ? O_Y4M : -1;
+			if (type < 0) {
+				tool_error("invalid value '%s' for --type: not png, svg, pdf or y4m", optarg);
+				return EXIT_USAGE;
+			}
+			break;
+		case 'F': fps = opt_double("fps", optarg, 0.1, 1000); break;
+		case 'n': only = opt_long("frame", optarg, 0, 1L << 30); break;
+		case 'c': sc.caption = 1; break;
+		case 'o': out = optarg; break;
+		case 'f': force = 1; break;
+		case 'h': usage(stdout, EXIT_SUCCESS); break;
+		case 'V': print_version(); return EXIT_SUCCESS;
+		default: usage(stderr, EXIT_USAGE); break;
+		}
+	}
+	argc -= optind;
+	argv += optind;
+	if (argc < 1 || argc > 2)
+		usage(stderr, EXIT_USAGE);
+	if (type == 0) {
+		const char *ext = out != NULL ? strrchr(out, '.') : NULL;
+
+		type = ext == NULL ? O_Y4M : strcmp(ext, ".png") == 0 ? O_PNG :
+		    strcmp(ext, ".svg") == 0 ? O_SVG : strcmp(ext, ".pdf") == 0 ? O_PDF : O_Y4M;
+	}
+	if (w == 0) {
+		w = 320 * sc.nviews;
+		h = 320;
+	}
+	if (w < 16 * sc.nviews) {
+		tool_error("invalid value '%dx%d' for --size: under 16 pixels per view", w, h);
+		return EXIT_USAGE;
+	}
+	if (type == O_Y4M && (w % 2 || h % 2)) {
+		tool_error("invalid value '%dx%d' for --size: video needs an even width and height", w, h);
+		return EXIT_USAGE;
+	}
+	if (type == O_PNG && (out == NULL || strcmp(out, "-") == 0 || count_conv(out) > 1)) {
+		tool_error("PNG output needs -o FILE, with one %%d unless --frame is given");
+		return EXIT_USAGE;
+	}
+	if (type == O_PNG && count_conv(out) == 1) {
+		char tmp[4096];
+
+		if (png_name(out, 0, tmp, sizeof tmp) < 0) {
+			tool_error("invalid value '%s' for --output: only %%d may be used", out);
+			return EXIT_USAGE;
+		}
+	}
+	if (type == O_PNG && count_conv(out) == 0 && only < 0)
+		only = 0;
+	if (type == O_SVG && only < 0)
+		only = 0;
+	sc.w = w;
+	sc.h = h;
+	for (i = 0; i < argc; i++) {
+		if (load(&st[i], argv[i]) < 0)
+			goto done;
+		sc.s[i] = &st[i];
+		sc.nstreams++;
+	}
+	sc.floor_y = st[0].floor_y;
+	sc.have_floor = st[0].have_floor;
+	/* Without a floor plane or world space, the lowest foot of either stream. */
+	if (sc.nstreams == 2 && st[0].space != KSK_SPACE_WORLD && st[1].have_floor &&
+	    (!sc.have_floor || st[1].floor_y < sc.floor_y)) {
+		sc.floor_y = st[1].floor_y;
+		sc.have_floor = 1;
+	}
+	if (fps == 0)
+		fps = st[0].rate > 0 ? st[0].rate : 30;
+	for (i = 0; i < sc.nstreams; i++)
+		dur = fmax(dur, st[i].f[st[i].n - 1].t);
+	nout = (int64_t)floor(dur * fps + 1e-6) + 1;
+	if (only >= nout) {
+		tool_error("no output frame %lld: there are %lld", only, (long long)nout);
+		goto done;
+	}
+	first = only >= 0 ? only : 0;
+	last = only >= 0 ? only : nout - 1;
+	fit(&sc);
+
+	if (type == O_SVG || type == O_PDF || type == O_Y4M) {
+		o = tool_out_open(out, type == O_Y4M || type == O_PDF, force);
+		if (o == NULL) {
+			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+			goto done;
+		}
+	}
+	if (type == O_SVG)
+		surf = cairo_svg_surface_create_for_stream(write_fp, tool_out_fp(o), w, h);
+	else if (type == O_PDF)
+		surf = cairo_pdf_surface_create_for_stream(write_fp, tool_out_fp(o), w, h);
+	else
+		surf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
+	if (cairo_surface_status(surf) != CAIRO_STATUS_SUCCESS) {
+		tool_error("cannot make a %dx%d picture: %s", w, h,
+		    cairo_status_to_string(cairo_surface_status(surf)));
+		goto done;
+	}
+	cr = cairo_create(surf);
+	if (type == O_Y4M) {
+		yb = malloc((size_t)w * h);
+		ub = malloc((size_t)(w / 2) * (h / 2));
+		vb = malloc((size_t)(w / 2) * (h / 2));
+		if (yb == NULL || ub == NULL || vb == NULL) {
+			tool_error("out of memory");
+			goto done;
+		}
+		if (fabs(fps - floor(fps + 0.5)) < 1e-9)
+			fprintf(tool_out_fp(o), "YUV4MPEG2 W%d H%d F%.0f:1 Ip A1:1 C420jpeg\n", w, h, fps);
+		else
+			fprintf(tool_out_fp(o), "YUV4MPEG2 W%d H%d F%.0f:1000 Ip A1:1 C420jpeg\n", w, h,
+			    fps * 1000);
+	}
+	for (k = first; k <= last; k++) {
+		double t = k / fps;
+
+		for (i = 0; i < sc.nstreams; i++)
+			sample(&st[i], t);
+		draw(cr, &sc, k, t);
+		if (cairo_status(cr) != CAIRO_STATUS_SUCCESS) {
+			tool_error("drawing failed: %s", cairo_status_to_string(cairo_status(cr)));
+			goto done;
+		}
+		if (type == O_PDF) {
+			cairo_show_page(cr);
+		} else if (type == O_Y4M) {
+			if (put_y4m(tool_out_fp(o), surf, w, h, yb, ub, vb) < 0) {
+				tool_syserror("%s: write error", tool_out_name(o));
+				goto done;
+			}
+		} else if (type == O_PNG) {
+			char name[4096];
+			tool_out *po;
+			cairo_status_t cs;
+
+			if (count_conv(out) == 0)
+				snprintf(name, sizeof name, "%s", out);
+			else if (png_name(out, k, name, sizeof name) < 0) {
+				tool_error("invalid value '%s' for --output: only %%d may be used", out);
+				status = EXIT_USAGE;
+				goto done;
+			}
+			if ((po = tool_out_open(name, 1, 1)) == NULL)
+				goto done;
+			cs = cairo_surface_write_to_png_stream(surf, write_fp, tool_out_fp(po));
+			if (cs != CAIRO_STATUS_SUCCESS) {
+				tool_error("%s: %s", name, cairo_status_to_string(cs));
+				tool_out_discard(po);
+				goto done;
+			}
+			if (tool_out_commit(po) < 0)
+				goto done;
+		}
+	}
+	cairo_destroy(cr);
+	cr = NULL;
+	cairo_surface_finish(surf);
+	if (cairo_surface_status(surf) != CAIRO_STATUS_SUCCESS) {
+		tool_error("%s: %s", out != NULL ? out : "<stdout>",
+		    cairo_status_to_string(cairo_surface_status(surf)));
+		goto done;
+	}
+	if (o != NULL) {
+		tool_out *oo = o;
+
+		o = NULL;
+		if (tool_out_commit(oo) < 0)
+			goto done;
+	}
+	status = EXIT_SUCCESS;
+done:
+	if (cr != NULL)
+		cairo_destroy(cr);
+	if (surf != NULL)
+		cairo_surface_destroy(surf);
+	if (o != NULL)
+		tool_out_discard(o);
+	free(yb);
+	free(ub);
+	free(vb);
+	for (i = 0; i < 2; i++) {
+		free(st[i].f);
+		free(st[i].p);
+	}
+	return status;
+}
