@@ -72,14 +72,18 @@ kimp_track_get(kimp_motion *m, uint64_t id)
 	kimp_track *t;
 	int i;
 
-	for (i = 0; i < m->ntracks; i++)
+	for (i = m->ntracks - 1; i >= 0; i--)
 		if (m->t[i].id == id)
 			return &m->t[i];
+	if (m->ntracks == KIMP_MAX_BODIES) {
+		kimp_fail(m, 0, "more than %d bodies", KIMP_MAX_BODIES);
+		return NULL;
+	}
 	if (m->ntracks == m->cap) {
 		int ncap = m->cap ? m->cap * 2 : 4;
 
-		if (ncap > 1 << 20) {
-			kimp_fail(m, 0, "too many bodies");
+		if (ncap > KIMP_MAX_BODIES) {
+			kimp_fail(m, 0, "more than %d bodies", KIMP_MAX_BODIES);
 			return NULL;
 		}
 		t = realloc(m->t, (size_t)ncap * sizeof *t);

@@ -22,6 +22,8 @@ enum {
 	KIMP_CSV
 };
 
+#define KIMP_MAX_BODIES 1024
+
 /* One frame of one body. */
 typedef struct kimp_frame {
 	int64_t src;            /* frame number in the source, from 0 */
