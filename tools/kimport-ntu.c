@@ -75,9 +75,9 @@ count_line(kimp_motion *m, kimp_lines *c, fields *f, const char *what, long max,
 	double v;
 
 	if (!next_line(c, f))
-		return kimp_fail(m, c->line + 1, "unexpected end of file, expected %s", what);
+		return kimp_fail(m, c->line + 1, "unexpected end of file, expected a %s", what);
 	if (f->n != 1 || kimp_number(f->s[0], f->len[0], &v) < 0 || v != floor(v) || v < 0)
-		return kimp_fail(m, c->line, "expected %s, a count", what);
+		return kimp_fail(m, c->line, "expected a %s", what);
 	if (v > max)
 		return kimp_fail(m, c->line, "%s %.0f is over %ld", what, v, max);
 	*out = (long)v;
@@ -97,10 +97,10 @@ kimp_parse_ntu(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 	m->rate = rate;
 	m->unit = unit;
 	kimp_lines_init(&c, data, len);
-	if (count_line(m, &c, &f, "the frame count", 100000000L, &nframes) < 0)
+	if (count_line(m, &c, &f, "frame count", 100000000L, &nframes) < 0)
 		return -1;
 	for (i = 0; i < nframes; i++) {
-		if (count_line(m, &c, &f, "a body count", 64, &nbodies) < 0)
+		if (count_line(m, &c, &f, "body count", 64, &nbodies) < 0)
 			return -1;
 		for (b = 0; b < nbodies; b++) {
 			float pos[NTU_JOINTS][3], conf[NTU_JOINTS];
@@ -121,7 +121,7 @@ kimp_parse_ntu(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 			id = strtoull(buf, &e, 10);
 			if (*e != '\0' || errno == ERANGE)
 				return kimp_fail(m, c.line, "bad body id '%s'", buf);
-			if (count_line(m, &c, &f, "a joint count", 1000, &njoints) < 0)
+			if (count_line(m, &c, &f, "joint count", 1000, &njoints) < 0)
 				return -1;
 			if (njoints != NTU_JOINTS)
 				return kimp_fail(m, c.line, "%ld joints, expected %d", njoints, NTU_JOINTS);
