@@ -118,6 +118,7 @@ hub_frame(const pose *p, int h, double m[3][3])
  * the hub's own body frame (right = from left to right hip or shoulder,
  * up = towards neck or head), so a rigid body is rebuilt exactly; the
  * arms continue the shoulder line (a T-pose) and the legs point down.
+ * The rest pose stands on +Y, faces +Z and has its left on +X.
  */
 static int
 rest_offsets(const pose *ps, size_t n, vec3 off[KSK_NITE_JOINTS])
@@ -156,7 +157,9 @@ rest_offsets(const pose *ps, size_t n, vec3 off[KSK_NITE_JOINTS])
 				}
 				comp[k] = median(buf, m);
 			}
-			off[ch] = v3_scale(v3_unit(v3(comp[0], comp[1], comp[2])), len[ch]);
+			/* Body right to -X, up to +Y: the rest pose faces +Z, its
+			 * left on +X, as BVH rigs usually stand. */
+			off[ch] = v3_scale(v3_unit(v3(-comp[0], comp[1], -comp[2])), len[ch]);
 			if (v3_norm(off[ch]) == 0)
 				off[ch] = v3(0, c == 0 ? len[ch] : 0, 0);
 		}
