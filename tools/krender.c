@@ -656,7 +656,7 @@ main(int argc, char *argv[])
 		{ NULL, 0, NULL, 0 }
 	};
 	const char *out = NULL;
-	int c, type = 0, force = 0, status = EXIT_DATA, w = 0, h = 0, i;
+	int c, type = 0, force = 0, status = EXIT_DATA, w = 0, h = 0, i, native;
 	double fps = 0, dur = 0;
 	long long only = -1;
 	int64_t nout, k, first, last;
@@ -764,11 +764,18 @@ main(int argc, char *argv[])
 		sc.floor_y = st[1].floor_y;
 		sc.have_floor = 1;
 	}
-	if (fps == 0)
+	/* Without --fps, one picture per frame of the first stream. */
+	native = fps == 0;
+	if (native) {
 		fps = st[0].rate > 0 ? st[0].rate : 30;
-	for (i = 0; i < sc.nstreams; i++)
-		dur = fmax(dur, st[i].f[st[i].n - 1].t);
-	nout = (int64_t)floor(dur * fps + 1e-6) + 1;
+		if (fabs(fps - floor(fps + 0.5)) < 1e-3)
+			fps = floor(fps + 0.5);
+		nout = st[0].n;
+	} else {
+		for (i = 0; i < sc.nstreams; i++)
+			dur = fmax(dur, st[i].f[st[i].n - 1].t);
+		nout = (int64_t)floor(dur * fps + 1e-6) + 1;
+	}
 	if (only >= nout) {
 		tool_error("no output frame %lld: there are %lld", only, (long long)nout);
 		goto done;
@@ -804,14 +811,14 @@ main(int argc, char *argv[])
 			tool_error("out of memory");
 			goto done;
 		}
-		if (fabs(fps - floor(fps + 0.5)) < 1e-9)
+		if (fps == floor(fps))
 			fprintf(tool_out_fp(o), "YUV4MPEG2 W%d H%d F%.0f:1 Ip A1:1 C420jpeg\n", w, h, fps);
 		else
 			fprintf(tool_out_fp(o), "YUV4MPEG2 W%d H%d F%.0f:1000 Ip A1:1 C420jpeg\n", w, h,
 			    fps * 1000);
 	}
 	for (k = first; k <= last; k++) {
-		double t = k / fps;
+		double t = native ? st[0].f[k].t : k / fps;
 
 		for (i = 0; i < sc.nstreams; i++)
 			sample(&st[i], t);
