@@ -106,7 +106,7 @@ read_map(kimp_map *map, const char *path)
 	long n = 0;
 
 	if (fp == NULL)
-		exit(EXIT_USAGE);
+		exit(EXIT_DATA);
 	while (fgets(line, sizeof line, fp) != NULL) {
 		char a[128], b[128], extra[2], spec[300];
 		int k;
@@ -114,19 +114,19 @@ read_map(kimp_map *map, const char *path)
 		n++;
 		if (strchr(line, '\n') == NULL && !feof(fp)) {
 			tool_line_error(tool_name(path), n, "line too long");
-			exit(EXIT_USAGE);
+			exit(EXIT_DATA);
 		}
 		k = sscanf(line, "%127s %127s %1s", a, b, extra);
 		if (k <= 0 || a[0] == '#')
 			continue;
 		if (k != 2) {
 			tool_line_error(tool_name(path), n, "expected 'NITE_JOINT SOURCE_NAME'");
-			exit(EXIT_USAGE);
+			exit(EXIT_DATA);
 		}
 		snprintf(spec, sizeof spec, "%s=%s", a, b);
 		if (set_joint(map, spec, strlen(spec)) < 0) {
 			tool_line_error(tool_name(path), n, "unknown NiTE joint or bad name");
-			exit(EXIT_USAGE);
+			exit(EXIT_DATA);
 		}
 	}
 	if (ferror(fp)) {
