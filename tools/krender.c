@@ -3,6 +3,7 @@
 #include <config.h>
 
 #include <ctype.h>
+#include <dlfcn.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -887,6 +888,20 @@ done:
 	for (i = 0; i < 2; i++) {
 		free(st[i].f);
 		free(st[i].p);
+	}
+	/*
+	 * Let go of cairo's font caches and fontconfig's (loaded by cairo,
+	 * so looked up rather than linked), so leak checkers see only ours.
+	 */
+	cairo_debug_reset_static_data();
+	{
+		void *sym = dlsym(RTLD_DEFAULT, "FcFini");
+		void (*fini)(void);
+
+		if (sym != NULL) {
+			memcpy(&fini, &sym, sizeof fini);
+			fini();
+		}
 	}
 	return status;
 }
