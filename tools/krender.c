@@ -21,6 +21,7 @@ enum { O_PNG = 1, O_SVG, O_PDF, O_Y4M };
 enum { V_FRONT, V_SIDE, V_TOP };
 #define MAX_PANELS 3
 #define MAX_DIM 8192
+#define MAX_OUT_FRAMES 10000000      /* 92 hours at 30 Hz */
 
 typedef struct sframe {
 	double t;               /* seconds from the first frame */
@@ -775,6 +776,10 @@ main(int argc, char *argv[])
 	} else {
 		for (i = 0; i < sc.nstreams; i++)
 			dur = fmax(dur, st[i].f[st[i].n - 1].t);
+		if (dur * fps > MAX_OUT_FRAMES) {
+			tool_error("%.0f s at %g Hz would be more than %d frames", dur, fps, MAX_OUT_FRAMES);
+			goto done;
+		}
 		nout = (int64_t)floor(dur * fps + 1e-6) + 1;
 	}
 	if (only >= nout) {
