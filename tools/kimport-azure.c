@@ -51,6 +51,7 @@ typedef struct json {
 typedef struct raw {
 	uint64_t id;
 	int64_t src, time;
+	long line;              /* where the body starts */
 	int nj, nc;
 	float p[AZ_JOINTS][3];
 	float c[AZ_JOINTS];
@@ -317,6 +318,7 @@ parse_body(json *j, state *st, int64_t frame)
 	r = &st->r[st->n];
 	memset(r, 0, sizeof *r);
 	r->src = frame;
+	r->line = j->tokline;
 	while ((rc = object_next(j, &first)) == 1) {
 		if (is_key(j, "body_id")) {
 			if (value_number(j, &v) < 0)
@@ -464,8 +466,8 @@ kimp_parse_azure_json(kimp_motion *m, const char *data, size_t len, const kimp_o
 
 		for (i = 0; i < KSK_NITE_JOINTS; i++)
 			if (idx[i] >= r->nj) {
-				kimp_fail(m, 0, "frame %lld: body %llu has %d joints, too few",
-				    (long long)r->src, (unsigned long long)r->id, r->nj);
+				kimp_fail(m, r->line, "body %llu has %d joints, too few",
+				    (unsigned long long)r->id, r->nj);
 				goto out;
 			}
 		if ((t = kimp_track_get(m, r->id)) == NULL || (fr = kimp_frame_add(m, t)) == NULL)
