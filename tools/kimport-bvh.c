@@ -96,7 +96,7 @@ kimp_parse_bvh(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 		kimp_fail(m, 0, "out of memory");
 		goto out;
 	}
-	m->rate = 1.0 / b.frame_time;
+	m->rate = o != NULL && o->rate > 0 ? o->rate : 1.0 / b.frame_time;
 	m->nsrc = b.nframes;
 	m->unit = o != NULL ? o->unit : 0;
 	if (m->unit <= 0 && b.nframes > 0) {
