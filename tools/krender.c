@@ -59,7 +59,7 @@ static void
 usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-cf] [-v VIEWS] [-s WxH] [-T TYPE] [-F FPS] [-n FRAME] [-o FILE]\n"
-	    "       FILE [FILE2]\n", progname);
+	    "       [FILE [FILE2]]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Draw stick figures of one skeleton stream, or two overlaid.\n\n"
 		    "  -v, --views LIST   front, side and top, comma-separated (default all three)\n"
@@ -714,7 +714,7 @@ main(int argc, char *argv[])
 	}
 	argc -= optind;
 	argv += optind;
-	if (argc < 1 || argc > 2)
+	if (argc > 2)
 		usage(stderr, EXIT_USAGE);
 	if (type == 0) {
 		const char *ext = out != NULL ? strrchr(out, '.') : NULL;
@@ -752,8 +752,8 @@ main(int argc, char *argv[])
 		only = 0;
 	sc.w = w;
 	sc.h = h;
-	for (i = 0; i < argc; i++) {
-		if (load(&st[i], argv[i]) < 0)
+	for (i = 0; i < (argc ? argc : 1); i++) {
+		if (load(&st[i], argc ? argv[i] : "-") < 0)
 			goto done;
 		sc.s[i] = &st[i];
 		sc.nstreams++;
