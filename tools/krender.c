@@ -37,7 +37,7 @@ typedef struct stream {
 	int nj;
 	int parent[KSK_MAX_JOINTS];
 	int side[KSK_MAX_JOINTS];       /* -1 left, 1 right, 0 centre */
-	int lfoot, rfoot, head;
+	int lfoot, rfoot, head, neck, torso, lsh, rsh;
 	int64_t n, cap;
 	sframe *f;
 	float (*p)[KSK_MAX_JOINTS][3];
@@ -86,7 +86,7 @@ load(stream *s, const char *path)
 
 	memset(s, 0, sizeof *s);
 	s->path = path;
-	s->lfoot = s->rfoot = s->head = -1;
+	s->lfoot = s->rfoot = s->head = s->neck = s->torso = s->lsh = s->rsh = -1;
 	if (tool_in_open(&in, path, KSK_KIND_SKELETON) < 0)
 		return -1;
 	s->nj = ksk_header_joints(in.h);
@@ -104,6 +104,14 @@ load(stream *s, const char *path)
 			s->rfoot = j;
 		if (strcmp(nm, "head") == 0)
 			s->head = j;
+		if (strcmp(nm, "neck") == 0)
+			s->neck = j;
+		if (strcmp(nm, "torso") == 0)
+			s->torso = j;
+		if (strcmp(nm, "l_shoulder") == 0)
+			s->lsh = j;
+		if (strcmp(nm, "r_shoulder") == 0)
+			s->rsh = j;
 	}
 	ksk_frame_init(&f, in.h);
 	while ((rc = tool_in_next(&in, &f)) == 1) {
@@ -425,6 +433,39 @@ draw_figure(cairo_t *cr, const scene *sc, int v, const stream *s, const double r
 			cairo_stroke(cr);
 		} else {
 			cairo_fill(cr);
+		}
+	}
+	/*
+	 * A nose: 150 mm from the head the way the figure faces, up x right
+	 * with up from the torso to the neck and right from the left to the
+	 * right shoulder.
+	 */
+	if (s->head >= 0 && s->neck >= 0 && s->torso >= 0 && s->lsh >= 0 && s->rsh >= 0) {
+		double up[3], rt[3], fw[3], n, tip[3];
+		float tipf[3];
+
+		for (k = 0; k < 3; k++) {
+			up[k] = s->cur[s->neck][k] - s->cur[s->torso][k];
+			rt[k] = s->cur[s->rsh][k] - s->cur[s->lsh][k];
+		}
+		fw[0] = up[1] * rt[2] - up[2] * rt[1];
+		fw[1] = up[2] * rt[0] - up[0] * rt[2];
+		fw[2] = up[0] * rt[1] - up[1] * rt[0];
+		n = sqrt(fw[0] * fw[0] + fw[1] * fw[1] + fw[2] * fw[2]);
+		if (n > 1e-6) {
+			for (k = 0; k < 3; k++) {
+				tip[k] = s->cur[s->head][k] + 150 * fw[k] / n;
+				tipf[k] = (float)tip[k];
+			}
+			project(sc->view[v], s->cur[s->head], &hh, &vv);
+			to_px(sc, v, hh, vv, &x0, &y0);
+			project(sc->view[v], tipf, &hh, &vv);
+			to_px(sc, v, hh, vv, &x1, &y1);
+			cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
+			cairo_set_line_width(cr, 2);
+			cairo_move_to(cr, x0, y0);
+			cairo_line_to(cr, x1, y1);
+			cairo_stroke(cr);
 		}
 	}
 	/* Feet in contact: a red disc with the stream's colour around it. */
