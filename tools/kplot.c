@@ -1,0 +1,653 @@
+/* SPDX-License-Identifier: MIT */
+/* kplot.c - figures of metric tables and training logs through gnuplot */
+#include <config.h>
+
+#include <ctype.h>
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "common.h"
+#include "kcorr-table.h"
+#include "stats.h"
+
+#define MAX_SERIES 64
+
+enum { T_SCATTER, T_EPOCHS, T_LONG };
+enum { F_PNG, F_SVG };
+
+struct cmdline {
+	int type, format, script, force, inner, logy;
+	const char *x, *scores, *table, *output, *title;
+	char *ys[MAX_SERIES];
+	size_t nys;
+	int has_xr, has_yr;
+	double xr[2], yr[2];
+	long width, height;
+};
+
+static void
+usage(FILE *fp, int status)
+{
+	fprintf(fp, "usage: %s [-fgiL] [-t TYPE] [-x COL] [-y LIST] [-s SCORES] "
+	    "[-T FORMAT] [-l TITLE] [-X LO:HI] [-Y LO:HI] [-W WxH] [-o FILE] [TABLE]\n",
+	    progname);
+	if (status == EXIT_SUCCESS)
+		fputs("Plot a metric table or a training log as PNG or SVG with gnuplot.\n\n"
+		    "  -t, --type TYPE       scatter (default), epochs or long\n"
+		    "  -x, --x COL           column on the x axis (epochs: default the first)\n"
+		    "  -y, --y LIST          columns on the y axis (long: column prefixes)\n"
+		    "  -s, --scores FILE     scatter: take the y column from these scores\n"
+		    "  -i, --inner           scatter: drop keys missing from either table\n"
+		    "  -T, --format FORMAT   png or svg (default from -o's suffix, else png)\n"
+		    "  -g, --script          write the gnuplot script instead of running it\n"
+		    "  -l, --title TITLE     title of the figure\n"
+		    "  -X, --xrange LO:HI    range of the x axis (either end may be empty)\n"
+		    "  -Y, --yrange LO:HI    range of the y axis\n"
+		    "  -L, --logy            logarithmic y axis\n"
+		    "  -W, --size WxH        size in pixels (default 800x600)\n"
+		    "  -f, --force           write binary data even to a terminal\n"
+		    "  -o, --output FILE     write to FILE instead of standard output\n"
+		    "  -h, --help            display this help and exit\n"
+		    "  -V, --version         output version information and exit\n", fp);
+	exit(status);
+}
+
+static void
+bad_value(const char *opt, const char *arg, const char *why)
+{
+	tool_error("invalid value '%s' for --%s: %s", arg, opt, why);
+	exit(EXIT_USAGE);
+}
+
+/* "LO:HI" with either end empty (then NaN: gnuplot's autoscale). */
+static void
+parse_range(const char *opt, const char *arg, double r[2])
+{
+	char buf[128], *colon;
+
+	if (strlen(arg) >= sizeof buf || (colon = strchr(strcpy(buf, arg), ':')) == NULL)
+		bad_value(opt, arg, "expected LO:HI");
+	*colon = '\0';
+	r[0] = r[1] = NAN;
+	if ((buf[0] != '\0' && ktab_parse_number(buf, &r[0]) < 0) ||
+	    (colon[1] != '\0' && ktab_parse_number(colon + 1, &r[1]) < 0))
+		bad_value(opt, arg, "expected LO:HI");
+	if (!isnan(r[0]) && !isnan(r[1]) && r[0] >= r[1])
+		bad_value(opt, arg, "LO must be below HI");
+}
+
+static void
+parse_command_line(int argc, char *argv[], struct cmdline *cl)
+{
+	static const struct option longopts[] = {
+		{ "type",    required_argument, NULL, 't' },
+		{ "x",       required_argument, NULL, 'x' },
+		{ "y",       required_argument, NULL, 'y' },
+		{ "scores",  required_argument, NULL, 's' },
+		{ "inner",   no_argument,       NULL, 'i' },
+		{ "format",  required_argument, NULL, 'T' },
+		{ "script",  no_argument,       NULL, 'g' },
+		{ "title",   required_argument, NULL, 'l' },
+		{ "xrange",  required_argument, NULL, 'X' },
+		{ "yrange",  required_argument, NULL, 'Y' },
+		{ "logy",    no_argument,       NULL, 'L' },
+		{ "size",    required_argument, NULL, 'W' },
+		{ "force",   no_argument,       NULL, 'f' },
+		{ "output",  required_argument, NULL, 'o' },
+		{ "help",    no_argument,       NULL, 'h' },
+		{ "version", no_argument,       NULL, 'V' },
+		{ NULL, 0, NULL, 0 }
+	};
+	int c, fmt = -1;
+	long k;
+	char *end;
+
+	memset(cl, 0, sizeof *cl);
+	cl->width = 800;
+	cl->height = 600;
+	while ((c = getopt_long(argc, argv, "t:x:y:s:iT:gl:X:Y:LW:fo:hV", longopts, NULL)) != -1) {
+		switch (c) {
+		case 't':
+			if (strcmp(optarg, "scatter") == 0)
+				cl->type = T_SCATTER;
+			else if (strcmp(optarg, "epochs") == 0)
+				cl->type = T_EPOCHS;
+			else if (strcmp(optarg, "long") == 0)
+				cl->type = T_LONG;
+			else
+				bad_value("type", optarg, "expected scatter, epochs or long");
+			break;
+		case 'x': cl->x = optarg; break;
+		case 'y':
+			k = ktab_split_list(optarg, cl->ys + cl->nys, MAX_SERIES - cl->nys);
+			if (k < 0)
+				bad_value("y", optarg, "empty name or too many columns");
+			cl->nys += (size_t)k;
+			break;
+		case 's': cl->scores = optarg; break;
+		case 'i': cl->inner = 1; break;
+		case 'T':
+			if (strcmp(optarg, "png") == 0)
+				fmt = F_PNG;
+			else if (strcmp(optarg, "svg") == 0)
+				fmt = F_SVG;
+			else
+				bad_value("format", optarg, "expected png or svg");
+			break;
+		case 'g': cl->script = 1; break;
+		case 'l': cl->title = optarg; break;
+		case 'X': parse_range("xrange", optarg, cl->xr); cl->has_xr = 1; break;
+		case 'Y': parse_range("yrange", optarg, cl->yr); cl->has_yr = 1; break;
+		case 'L': cl->logy = 1; break;
+		case 'W':
+			errno = 0;
+			cl->width = strtol(optarg, &end, 10);
+			if (end == optarg || *end != 'x' || cl->width < 16 || cl->width > 10000)
+				bad_value("size", optarg, "expected WxH, 16 to 10000 pixels");
+			cl->height = strtol(end + 1, &end, 10);
+			if (*end != '\0' || cl->height < 16 || cl->height > 10000)
+				bad_value("size", optarg, "expected WxH, 16 to 10000 pixels");
+			break;
+		case 'f': cl->force = 1; break;
+		case 'o': cl->output = optarg; break;
+		case 'h': usage(stdout, EXIT_SUCCESS); break;
+		case 'V': print_version(); exit(EXIT_SUCCESS);
+		default: usage(stderr, EXIT_USAGE); break;
+		}
+	}
+	if (argc - optind > 1) {
+		tool_error("more than one table");
+		usage(stderr, EXIT_USAGE);
+	}
+	cl->table = optind < argc ? argv[optind] : "-";
+	if (cl->scores != NULL && strcmp(cl->scores, "-") == 0 && strcmp(cl->table, "-") == 0) {
+		tool_error("the table and the scores cannot both be standard input");
+		exit(EXIT_USAGE);
+	}
+	if (cl->type == T_SCATTER && (cl->x == NULL || cl->nys != 1)) {
+		tool_error("a scatter plot needs -x COL and one -y COL");
+		usage(stderr, EXIT_USAGE);
+	}
+	if (cl->type != T_SCATTER && cl->scores != NULL) {
+		tool_error("-s is for scatter plots");
+		usage(stderr, EXIT_USAGE);
+	}
+	if (cl->type == T_LONG && cl->nys == 0) {
+		tool_error("a long-term plot needs -y with the metric prefixes");
+		usage(stderr, EXIT_USAGE);
+	}
+	if (fmt < 0) {
+		size_t n = cl->output != NULL ? strlen(cl->output) : 0;
+
+		fmt = n > 4 && strcmp(cl->output + n - 4, ".svg") == 0 ? F_SVG : F_PNG;
+	}
+	cl->format = fmt;
+}
+
+static int
+read_table(const char *path, ktab *t)
+{
+	ktab_err e;
+	FILE *fp = tool_fopen_in(path);
+	int rc;
+
+	if (fp == NULL)
+		return -1;
+	rc = ktab_read(t, fp, &e);
+	tool_fclose_in(fp);
+	if (rc < 0) {
+		if (e.line > 0)
+			tool_line_error(tool_name(path), e.line, "%s", e.msg);
+		else
+			tool_frame_error(tool_name(path), -1, "%s", e.msg);
+		ktab_free(t);
+	}
+	return rc;
+}
+
+/* A gnuplot single-quoted string: '' for ', control characters as ?. */
+static void
+gp_string(FILE *fp, const char *s)
+{
+	putc('\'', fp);
+	for (; *s != '\0'; s++) {
+		if (*s == '\'')
+			fputs("''", fp);
+		else
+			putc(iscntrl((unsigned char)*s) ? '?' : *s, fp);
+	}
+	putc('\'', fp);
+}
+
+/* A double-quoted label inside a datablock (no " or \ allowed there). */
+static void
+gp_label(FILE *fp, const char *s)
+{
+	putc('"', fp);
+	for (; *s != '\0'; s++)
+		putc(*s == '"' || *s == '\\' || iscntrl((unsigned char)*s) ? '?' : *s, fp);
+	putc('"', fp);
+}
+
+static void
+gp_number(FILE *fp, double v)
+{
+	char buf[32];
+
+	if (isnan(v)) {
+		fputs("NaN", fp);
+		return;
+	}
+	if (v == 0)
+		v = 0;
+	/* the shortest of %.15g and %.17g that reads back as V */
+	snprintf(buf, sizeof buf, "%.15g", v);
+	if (strtod(buf, NULL) != v)
+		snprintf(buf, sizeof buf, "%.17g", v);
+	fputs(buf, fp);
+}
+
+/* NAME, with " (UNIT)" when there is a unit. */
+static void
+gp_axis(FILE *fp, const char *axis, const char *name, const char *unit)
+{
+	char buf[512];
+
+	if (unit != NULL && *unit != '\0')
+		snprintf(buf, sizeof buf, "%s (%s)", name, unit);
+	else
+		snprintf(buf, sizeof buf, "%s", name);
+	fprintf(fp, "set %s ", axis);
+	gp_string(fp, buf);
+	putc('\n', fp);
+}
+
+static void
+gp_range(FILE *fp, const char *axis, const double r[2])
+{
+	fprintf(fp, "set %s [", axis);
+	if (!isnan(r[0]))
+		gp_number(fp, r[0]);
+	putc(':', fp);
+	if (!isnan(r[1]))
+		gp_number(fp, r[1]);
+	fputs("]\n", fp);
+}
+
+static void
+gp_preamble(FILE *fp, const struct cmdline *cl, const char *what)
+{
+	fprintf(fp, "# kplot: %s of %s; the image goes to standard output\n", what,
+	    tool_name(cl->table));
+	if (cl->format == F_SVG)
+		fprintf(fp, "set terminal svg size %ld,%ld noenhanced font 'sans,12' background '#ffffff'\n",
+		    cl->width, cl->height);
+	else
+		fprintf(fp, "set terminal pngcairo size %ld,%ld noenhanced font 'sans,10' background '#ffffff'\n",
+		    cl->width, cl->height);
+	fputs("set encoding utf8\nset grid\n", fp);
+	if (cl->has_xr)
+		gp_range(fp, "xrange", cl->xr);
+	if (cl->has_yr)
+		gp_range(fp, "yrange", cl->yr);
+	if (cl->logy)
+		fputs("set logscale y\n", fp);
+}
+
+static int
+scatter(FILE *fp, const struct cmdline *cl, const ktab *t, const ktab *s)
+{
+	char *mets[2], *qs[1], title[512];
+	kjoin j;
+	kjoin_err je;
+	double *x = NULL, *y = NULL, r = 0, rho = 0, slope = 0, icept = 0;
+	const char *yname, *yunit;
+	size_t i, n = 0;
+	int rc_r, rc_rho, rc_l, rc = -1;
+	stats_work *w = NULL;
+
+	mets[0] = (char *)cl->x;
+	mets[1] = cl->ys[0];
+	qs[0] = cl->ys[0];
+	if (kjoin_build(&j, t, s, mets, s != NULL ? 1 : 2, qs, s != NULL ? 1 : 0,
+	    cl->inner, &je) < 0) {
+		const char *f = tool_name(je.which == KJOIN_METRICS ? cl->table : cl->scores);
+
+		if (je.e.line > 0)
+			tool_line_error(f, je.e.line, "%s", je.e.msg);
+		else
+			tool_frame_error(f, -1, "%s", je.e.msg);
+		return -1;
+	}
+	yname = s != NULL ? j.sc[0] : j.met[1];
+	yunit = s != NULL ? "" : j.met_unit[1];
+	x = malloc((j.n ? j.n : 1) * sizeof *x);
+	y = malloc((j.n ? j.n : 1) * sizeof *y);
+	w = stats_work_new(j.n ? j.n : 1);
+	if (x == NULL || y == NULL || w == NULL) {
+		tool_error("out of memory");
+		goto out;
+	}
+	gp_preamble(fp, cl, "scatter plot");
+	fputs("$points << EOD\n", fp);
+	for (i = 0; i < j.n; i++) {
+		double xv = j.mv[i * j.nmet], yv = s != NULL ? j.sv[i] : j.mv[i * j.nmet + 1];
+
+		if (isnan(xv) || isnan(yv))
+			continue;
+		x[n] = xv;
+		y[n] = yv;
+		n++;
+		gp_number(fp, xv);
+		putc(' ', fp);
+		gp_number(fp, yv);
+		putc(' ', fp);
+		gp_label(fp, j.key[i]);
+		putc('\n', fp);
+	}
+	fputs("EOD\n", fp);
+	rc_r = stats_pearson(x, y, n, &r);
+	rc_rho = stats_spearman(x, y, n, &rho, w);
+	rc_l = stats_linreg(x, y, n, &slope, &icept);
+	if (cl->title != NULL) {
+		snprintf(title, sizeof title, "%s", cl->title);
+	} else if (rc_r == STATS_OK && rc_rho == STATS_OK) {
+		snprintf(title, sizeof title, "%s against %s: Pearson %.2f, Spearman %.2f, n = %zu",
+		    yname, j.met[0], r == 0 ? 0 : r, rho == 0 ? 0 : rho, n);
+	} else {
+		snprintf(title, sizeof title, "%s against %s: n = %zu", yname, j.met[0], n);
+	}
+	fputs("set title ", fp);
+	gp_string(fp, title);
+	putc('\n', fp);
+	gp_axis(fp, "xlabel", j.met[0], j.met_unit[0]);
+	gp_axis(fp, "ylabel", yname, yunit);
+	fputs("set key bottom left box opaque\n"
+	    "set offsets graph 0.08, graph 0.08, graph 0.12, graph 0.12\n", fp);
+	if (n == 0) {
+		tool_error("%s: no complete points to plot", tool_name(cl->table));
+		goto out;
+	}
+	fputs("plot $points using 1:2 with points pt 7 ps 1.5 lc rgb '#1f77b4' title 'items', \\\n"
+	    "     $points using 1:2:3 with labels offset char 0,1 notitle", fp);
+	if (rc_l == STATS_OK) {
+		char eq[128];
+
+		snprintf(eq, sizeof eq, "y = %.4g %c %.4g x", icept == 0 ? 0 : icept,
+		    slope < 0 ? '-' : '+', fabs(slope));
+		fputs(", \\\n     ", fp);
+		gp_number(fp, icept);
+		fputs(" + ", fp);
+		gp_number(fp, slope);
+		fputs(" * x with lines lw 2 lc rgb '#d62728' title ", fp);
+		gp_string(fp, eq);
+	} else {
+		tool_warn("%s: '%s' is constant or has fewer than 2 points: no regression line",
+		    tool_name(cl->table), j.met[0]);
+	}
+	fputs("\n", fp);
+	rc = 0;
+out:
+	free(x);
+	free(y);
+	stats_work_free(w);
+	kjoin_free(&j);
+	return rc;
+}
+
+/* Columns of a long-term plot: PREFIX followed by one of "._-@" and more. */
+static int
+long_match(const char *name, const char *prefix)
+{
+	size_t n = strlen(prefix);
+
+	return strncmp(name, prefix, n) == 0 && name[n] != '\0' &&
+	    strchr("._-@", name[n]) != NULL && name[n + 1] != '\0';
+}
+
+static int
+curves(FILE *fp, const struct cmdline *cl, const ktab *t)
+{
+	size_t col[KTAB_MAX_COLS], ncol = 0, i, r, k;
+	long xc = 0;
+	const char *label[KTAB_MAX_COLS];
+	char q[48];
+	ktab_err e;
+
+	if (cl->x != NULL && (xc = ktab_col(t, cl->x)) < 0) {
+		tool_line_error(tool_name(cl->table), t->header_line, "no column '%s'",
+		    ktab_quote(cl->x, q, sizeof q));
+		return -1;
+	}
+	if (cl->type == T_EPOCHS && cl->nys == 0) {
+		for (i = 0; i < t->ncols; i++)
+			if ((long)i != xc) {
+				label[ncol] = t->name[i];
+				col[ncol++] = i;
+			}
+	} else if (cl->type == T_EPOCHS) {
+		for (k = 0; k < cl->nys; k++) {
+			long c = ktab_col(t, cl->ys[k]);
+
+			if (c < 0) {
+				tool_line_error(tool_name(cl->table), t->header_line,
+				    "no column '%s'", ktab_quote(cl->ys[k], q, sizeof q));
+				return -1;
+			}
+			label[ncol] = t->name[c];
+			col[ncol++] = (size_t)c;
+		}
+	} else {
+		for (k = 0; k < cl->nys; k++) {
+			size_t before = ncol;
+
+			for (i = 0; i < t->ncols; i++)
+				if ((long)i != xc && long_match(t->name[i], cl->ys[k])) {
+					label[ncol] = cl->nys > 1 ? t->name[i] :
+					    t->name[i] + strlen(cl->ys[k]) + 1;
+					col[ncol++] = i;
+				}
+			if (ncol == before) {
+				tool_line_error(tool_name(cl->table), t->header_line,
+				    "no column is named '%s' and a duration (like %s.20s)",
+				    ktab_quote(cl->ys[k], q, sizeof q), q);
+				return -1;
+			}
+		}
+	}
+	if (ncol == 0) {
+		tool_line_error(tool_name(cl->table), t->header_line, "nothing to plot");
+		return -1;
+	}
+	if (ncol > MAX_SERIES) {
+		tool_error("%s: more than %d curves", tool_name(cl->table), MAX_SERIES);
+		return -1;
+	}
+	gp_preamble(fp, cl, cl->type == T_EPOCHS ? "metrics over epochs" :
+	    "long-term metrics over epochs");
+	fputs("$log << EOD\n", fp);
+	for (r = 0; r < t->nrows; r++) {
+		double v;
+
+		if (ktab_number(t, r, (size_t)xc, &v, &e) < 0) {
+			tool_line_error(tool_name(cl->table), e.line, "%s", e.msg);
+			return -1;
+		}
+		if (isnan(v))
+			continue;
+		gp_number(fp, v);
+		for (k = 0; k < ncol; k++) {
+			if (ktab_number(t, r, col[k], &v, &e) < 0) {
+				tool_line_error(tool_name(cl->table), e.line, "%s", e.msg);
+				return -1;
+			}
+			putc(' ', fp);
+			gp_number(fp, v);
+		}
+		putc('\n', fp);
+	}
+	fputs("EOD\n", fp);
+	fputs("set title ", fp);
+	if (cl->title != NULL) {
+		gp_string(fp, cl->title);
+	} else if (cl->type == T_LONG) {
+		char buf[256];
+
+		snprintf(buf, sizeof buf, "%s over epochs, by duration", cl->ys[0]);
+		gp_string(fp, buf);
+	} else {
+		gp_string(fp, "metrics over epochs");
+	}
+	putc('\n', fp);
+	gp_axis(fp, "xlabel", t->name[xc], t->unit[xc]);
+	if (cl->type == T_LONG && cl->nys == 1)
+		gp_axis(fp, "ylabel", cl->ys[0], t->unit[col[0]]);
+	else if (ncol == 1)
+		gp_axis(fp, "ylabel", t->name[col[0]], t->unit[col[0]]);
+	fputs("set key top right box opaque\nplot ", fp);
+	for (k = 0; k < ncol; k++) {
+		fprintf(fp, "%s$log using 1:%zu with lines lw 2 title ", k ? ", \\\n     " : "",
+		    k + 2);
+		gp_string(fp, label[k]);
+	}
+	fputs("\n", fp);
+	return 0;
+}
+
+/* Runs gnuplot on SCRIPT (LEN bytes) with its standard output on OUT. */
+static int
+run_gnuplot(const char *script, size_t len, FILE *out)
+{
+	const char *prog = getenv("GNUPLOT");
+	struct sigaction ign, old;
+	struct stat st;
+	int fds[2], status;
+	pid_t pid;
+	FILE *in;
+
+	if (prog == NULL || *prog == '\0')
+		prog = "gnuplot";
+	if (fflush(out) != 0) {
+		tool_syserror("write error");
+		return -1;
+	}
+	if (pipe(fds) < 0) {
+		tool_syserror("pipe");
+		return -1;
+	}
+	fflush(stderr);
+	if ((pid = fork()) < 0) {
+		tool_syserror("fork");
+		close(fds[0]);
+		close(fds[1]);
+		return -1;
+	}
+	if (pid == 0) {
+		close(fds[1]);
+		if (dup2(fds[0], 0) < 0 || dup2(fileno(out), 1) < 0)
+			_exit(127);
+		close(fds[0]);
+		execlp(prog, prog, (char *)NULL);
+		tool_syserror("cannot run '%s'", prog);
+		_exit(127);
+	}
+	close(fds[0]);
+	memset(&ign, 0, sizeof ign);
+	ign.sa_handler = SIG_IGN;
+	sigemptyset(&ign.sa_mask);
+	sigaction(SIGPIPE, &ign, &old);
+	if ((in = fdopen(fds[1], "w")) != NULL) {
+		fwrite(script, 1, len, in);
+		fclose(in);
+	} else {
+		close(fds[1]);
+	}
+	sigaction(SIGPIPE, &old, NULL);
+	while (waitpid(pid, &status, 0) < 0)
+		if (errno != EINTR) {
+			tool_syserror("waitpid");
+			return -1;
+		}
+	if (WIFSIGNALED(status)) {
+		tool_error("'%s' was killed by signal %d", prog, WTERMSIG(status));
+		return -1;
+	}
+	if (WEXITSTATUS(status) == 127)
+		return -1;	/* reported by the child */
+	if (WEXITSTATUS(status) != 0) {
+		tool_error("'%s' failed with exit status %d", prog, WEXITSTATUS(status));
+		return -1;
+	}
+	if (fstat(fileno(out), &st) == 0 && S_ISREG(st.st_mode) && st.st_size == 0) {
+		tool_error("'%s' wrote no image", prog);
+		return -1;
+	}
+	return 0;
+}
+
+int
+main(int argc, char *argv[])
+{
+	struct cmdline cl;
+	ktab t, s;
+	tool_out *o = NULL;
+	char *script = NULL;
+	size_t len = 0;
+	FILE *mem;
+	int rc, status = EXIT_DATA;
+
+	tool_init(argc, argv);
+	parse_command_line(argc, argv, &cl);
+	memset(&s, 0, sizeof s);
+	if (read_table(cl.table, &t) < 0)
+		return EXIT_DATA;
+	if (cl.scores != NULL && read_table(cl.scores, &s) < 0) {
+		ktab_free(&t);
+		return EXIT_DATA;
+	}
+	if ((mem = open_memstream(&script, &len)) == NULL) {
+		tool_syserror("open_memstream");
+		goto out;
+	}
+	if (cl.type == T_SCATTER)
+		rc = scatter(mem, &cl, &t, cl.scores != NULL ? &s : NULL);
+	else
+		rc = curves(mem, &cl, &t);
+	if (fclose(mem) != 0 || script == NULL) {
+		tool_error("out of memory");
+		goto out;
+	}
+	if (rc < 0)
+		goto out;
+	if ((o = tool_out_open(cl.output, !cl.script && cl.format == F_PNG, cl.force)) == NULL) {
+		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+		goto out;
+	}
+	if (cl.script)
+		rc = fwrite(script, 1, len, tool_out_fp(o)) == len ? 0 : -1;
+	else
+		rc = run_gnuplot(script, len, tool_out_fp(o));
+	if (rc < 0) {
+		tool_out_discard(o);
+		o = NULL;
+		goto out;
+	}
+	status = tool_out_commit(o) < 0 ? EXIT_DATA : EXIT_SUCCESS;
+	o = NULL;
+out:
+	free(script);
+	ktab_free(&t);
+	ktab_free(&s);
+	if (close_stdout() < 0)
+		status = EXIT_DATA;
+	return status;
+}
