@@ -332,6 +332,34 @@ ktab_col(const ktab *t, const char *name)
 	return -1;
 }
 
+long
+ktab_filter(ktab *t, const char *name, const char *value, ktab_err *e)
+{
+	long c = ktab_col(t, name);
+	size_t r, kept = 0;
+	double want, v;
+	int numeric = ktab_parse_number(value, &want) == 0;
+	char q[48];
+
+	if (c < 0)
+		return fail(e, t->header_line, "no column '%s'", ktab_quote(name, q, sizeof q));
+	for (r = 0; r < t->nrows; r++) {
+		const char *s = ktab_cell(t, r, (size_t)c);
+
+		if (strcmp(s, value) != 0 && !(numeric && ktab_parse_number(s, &v) == 0 &&
+		    v == want))
+			continue;
+		if (kept != r) {
+			memmove(t->cell + kept * t->ncols, t->cell + r * t->ncols,
+			    t->ncols * sizeof *t->cell);
+			t->line[kept] = t->line[r];
+		}
+		kept++;
+	}
+	t->nrows = kept;
+	return (long)kept;
+}
+
 int
 ktab_number(const ktab *t, size_t row, size_t col, double *v, ktab_err *e)
 {

@@ -61,6 +61,12 @@ ktab_cell(const ktab *t, size_t row, size_t col)
 {
 	return t->cell[row * t->ncols + col];
 }
+/*
+ * Keeps only the rows whose column NAME holds VALUE (the same text, or
+ * the same number: "20" matches "20.0").  Returns the rows kept, or -1
+ * with E filled in when there is no such column.
+ */
+long ktab_filter(ktab *t, const char *name, const char *value, ktab_err *e);
 /* Checks that no two rows share a key: 0, or -1 naming both lines. */
 int ktab_unique_keys(const ktab *t, ktab_err *e);
 /* The number in a cell: 1 and *V, 0 for a missing value (*V = NaN), or

@@ -14,11 +14,14 @@
 #include "stats.h"
 
 #define MAX_SELECT 256
+#define MAX_WHERE 8
 
 struct cmdline {
 	const char *scores, *metrics, *output, *agreement;
 	char *mets[MAX_SELECT], *qs[MAX_SELECT];
 	size_t nmets, nqs;
+	char *where[MAX_WHERE], *where_value[MAX_WHERE];
+	size_t nwhere;
 	int inner;
 	long boot, exact, perms;
 	double level;
@@ -28,14 +31,16 @@ struct cmdline {
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s -s SCORES [-i] [-m LIST] [-q LIST] [-a FILE] [-b N] "
-	    "[-c LEVEL] [-e N] [-n N] [-S SEED] [-o FILE] [METRICS]\n", progname);
+	fprintf(fp, "usage: %s -s SCORES [-i] [-w COL=VALUE] [-m LIST] [-q LIST] "
+	    "[-a FILE] [-b N] [-c LEVEL] [-e N] [-n N] [-S SEED] [-o FILE] [METRICS]\n",
+	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Correlate metric columns with human scores: covariance, Pearson,\n"
 		    "Spearman, Kendall, permutation p-values, bootstrap intervals.\n\n"
 		    "  -s, --scores FILE       scores: item, question, rater, score rows, or\n"
 		    "                          a key column and averaged score columns\n"
 		    "  -i, --inner             drop keys missing from either table\n"
+		    "  -w, --where COL=VALUE   use only the metric rows with VALUE in COL\n"
 		    "  -m, --metrics LIST      metric columns to use (default all)\n"
 		    "  -q, --questions LIST    score columns to use (default all)\n"
 		    "  -a, --agreement FILE    write rater agreement (Krippendorff's alpha) to FILE\n"
@@ -69,6 +74,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 	static const struct option longopts[] = {
 		{ "scores",       required_argument, NULL, 's' },
 		{ "inner",        no_argument,       NULL, 'i' },
+		{ "where",        required_argument, NULL, 'w' },
 		{ "metrics",      required_argument, NULL, 'm' },
 		{ "questions",    required_argument, NULL, 'q' },
 		{ "agreement",    required_argument, NULL, 'a' },
@@ -90,10 +96,22 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 	cl->perms = 10000;
 	cl->level = 0.95;
 	cl->seed = 1;
-	while ((c = getopt_long(argc, argv, "s:im:q:a:b:c:e:n:S:o:hV", longopts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "s:iw:m:q:a:b:c:e:n:S:o:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 's': cl->scores = optarg; break;
 		case 'i': cl->inner = 1; break;
+		case 'w':
+			if (cl->nwhere == MAX_WHERE || strchr(optarg, '=') == NULL ||
+			    *optarg == '=') {
+				tool_error("invalid value '%s' for --where: expected COL=VALUE, "
+				    "at most %d", optarg, MAX_WHERE);
+				exit(EXIT_USAGE);
+			}
+			cl->where[cl->nwhere] = optarg;
+			cl->where_value[cl->nwhere] = strchr(optarg, '=') + 1;
+			cl->where_value[cl->nwhere][-1] = '\0';
+			cl->nwhere++;
+			break;
 		case 'm': add_list(optarg, cl->mets, &cl->nmets, "metrics"); break;
 		case 'q': add_list(optarg, cl->qs, &cl->nqs, "questions"); break;
 		case 'a': cl->agreement = optarg; break;
@@ -121,6 +139,45 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 		tool_error("the metrics and the scores cannot both be standard input");
 		exit(EXIT_USAGE);
 	}
+}
+
+/*
+ * Keeps the metric rows that --where selects; without -m, the metrics are
+ * then every column but the key and the --where columns.
+ */
+static int
+apply_where(struct cmdline *cl, ktab *t)
+{
+	ktab_err e;
+	size_t i, c;
+
+	for (i = 0; i < cl->nwhere; i++) {
+		long n = ktab_filter(t, cl->where[i], cl->where_value[i], &e);
+
+		if (n < 0) {
+			tool_line_error(tool_name(cl->metrics), e.line, "%s", e.msg);
+			return -1;
+		}
+		if (n == 0) {
+			tool_frame_error(tool_name(cl->metrics), -1, "no row has %s = %s",
+			    cl->where[i], cl->where_value[i]);
+			return -1;
+		}
+	}
+	if (cl->nwhere == 0 || cl->nmets > 0)
+		return 0;
+	for (c = 1; c < t->ncols && cl->nmets < MAX_SELECT; c++) {
+		for (i = 0; i < cl->nwhere && strcmp(t->name[c], cl->where[i]) != 0; i++)
+			;
+		if (i == cl->nwhere)
+			cl->mets[cl->nmets++] = t->name[c];
+	}
+	if (c < t->ncols) {
+		tool_line_error(tool_name(cl->metrics), t->header_line,
+		    "more than %d metric columns; choose some with -m", MAX_SELECT);
+		return -1;
+	}
+	return 0;
 }
 
 static int
@@ -298,6 +355,9 @@ main(int argc, char *argv[])
 		ktab_free(&mt);
 		return EXIT_DATA;
 	}
+	memset(&j, 0, sizeof j);
+	if (apply_where(&cl, &mt) < 0)
+		goto out;
 	if (kjoin_build(&j, &mt, &st, cl.mets, cl.nmets, cl.qs, cl.nqs, cl.inner, &je) < 0) {
 		const char *f = tool_name(je.which == KJOIN_METRICS ? cl.metrics : cl.scores);
 
@@ -359,7 +419,7 @@ out:
 	kjoin_free(&j);
 	ktab_free(&mt);
 	ktab_free(&st);
-	if (close_stdout() < 0)
+	if (status == EXIT_SUCCESS && close_stdout() < 0)
 		status = EXIT_DATA;
 	return status;
 }

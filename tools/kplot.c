@@ -647,7 +647,7 @@ out:
 	free(script);
 	ktab_free(&t);
 	ktab_free(&s);
-	if (close_stdout() < 0)
+	if (status == EXIT_SUCCESS && close_stdout() < 0)
 		status = EXIT_DATA;
 	return status;
 }

@@ -753,7 +753,7 @@ out:
 	corr_free(&corr);
 	ktab_free(&ct);
 	ktab_free(&at);
-	if (close_stdout() < 0)
+	if (status == EXIT_SUCCESS && close_stdout() < 0)
 		status = EXIT_DATA;
 	return status;
 }
