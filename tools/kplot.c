@@ -20,6 +20,7 @@
 #include "stats.h"
 
 #define MAX_SERIES 64
+#define MAX_WHERE 8
 
 enum { T_SCATTER, T_EPOCHS, T_LONG };
 enum { F_PNG, F_SVG };
@@ -29,6 +30,8 @@ struct cmdline {
 	const char *x, *scores, *table, *output, *title;
 	char *ys[MAX_SERIES];
 	size_t nys;
+	char *where[MAX_WHERE], *where_value[MAX_WHERE];
+	size_t nwhere;
 	int has_xr, has_yr;
 	double xr[2], yr[2];
 	long width, height;
@@ -38,8 +41,8 @@ static void
 usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-fgiL] [-t TYPE] [-x COL] [-y LIST] [-s SCORES] "
-	    "[-T FORMAT] [-l TITLE] [-X LO:HI] [-Y LO:HI] [-W WxH] [-o FILE] [TABLE]\n",
-	    progname);
+	    "[-w COL=VALUE] [-T FORMAT] [-l TITLE] [-X LO:HI] [-Y LO:HI] [-W WxH] "
+	    "[-o FILE] [TABLE]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Plot a metric table or a training log as PNG or SVG with gnuplot.\n\n"
 		    "  -t, --type TYPE       scatter (default), epochs or long\n"
@@ -47,6 +50,7 @@ usage(FILE *fp, int status)
 		    "  -y, --y LIST          columns on the y axis (long: column prefixes)\n"
 		    "  -s, --scores FILE     scatter: take the y column from these scores\n"
 		    "  -i, --inner           scatter: drop keys missing from either table\n"
+		    "  -w, --where COL=VALUE plot only the rows with VALUE in COL\n"
 		    "  -T, --format FORMAT   png or svg (default from -o's suffix, else png)\n"
 		    "  -g, --script          write the gnuplot script instead of running it\n"
 		    "  -l, --title TITLE     title of the figure\n"
@@ -94,6 +98,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 		{ "y",       required_argument, NULL, 'y' },
 		{ "scores",  required_argument, NULL, 's' },
 		{ "inner",   no_argument,       NULL, 'i' },
+		{ "where",   required_argument, NULL, 'w' },
 		{ "format",  required_argument, NULL, 'T' },
 		{ "script",  no_argument,       NULL, 'g' },
 		{ "title",   required_argument, NULL, 'l' },
@@ -114,7 +119,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 	memset(cl, 0, sizeof *cl);
 	cl->width = 800;
 	cl->height = 600;
-	while ((c = getopt_long(argc, argv, "t:x:y:s:iT:gl:X:Y:LW:fo:hV", longopts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "t:x:y:s:iw:T:gl:X:Y:LW:fo:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 't':
 			if (strcmp(optarg, "scatter") == 0)
@@ -135,6 +140,15 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 			break;
 		case 's': cl->scores = optarg; break;
 		case 'i': cl->inner = 1; break;
+		case 'w':
+			if (cl->nwhere == MAX_WHERE || strchr(optarg, '=') == NULL ||
+			    *optarg == '=')
+				bad_value("where", optarg, "expected COL=VALUE, at most 8");
+			cl->where[cl->nwhere] = optarg;
+			cl->where_value[cl->nwhere] = strchr(optarg, '=') + 1;
+			cl->where_value[cl->nwhere][-1] = '\0';
+			cl->nwhere++;
+			break;
 		case 'T':
 			if (strcmp(optarg, "png") == 0)
 				fmt = F_PNG;
@@ -601,7 +615,7 @@ main(int argc, char *argv[])
 	ktab t, s;
 	tool_out *o = NULL;
 	char *script = NULL;
-	size_t len = 0;
+	size_t len = 0, i;
 	FILE *mem;
 	int rc, status = EXIT_DATA;
 
@@ -613,6 +627,20 @@ main(int argc, char *argv[])
 	if (cl.scores != NULL && read_table(cl.scores, &s) < 0) {
 		ktab_free(&t);
 		return EXIT_DATA;
+	}
+	for (i = 0; i < cl.nwhere; i++) {
+		ktab_err e;
+		long n = ktab_filter(&t, cl.where[i], cl.where_value[i], &e);
+
+		if (n < 0) {
+			tool_line_error(tool_name(cl.table), e.line, "%s", e.msg);
+			goto out;
+		}
+		if (n == 0) {
+			tool_frame_error(tool_name(cl.table), -1, "no row has %s = %s",
+			    cl.where[i], cl.where_value[i]);
+			goto out;
+		}
 	}
 	if ((mem = open_memstream(&script, &len)) == NULL) {
 		tool_syserror("open_memstream");

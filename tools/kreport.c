@@ -16,6 +16,7 @@
 #define MAX_TABLES 64
 #define MAX_SELECT 256
 #define MAX_PAIRS 1000000
+#define MAX_WHERE 8
 
 struct cmdline {
 	const char *corr, *agree, *output, *title;
@@ -23,6 +24,8 @@ struct cmdline {
 	size_t nfig;
 	char *cols[MAX_SELECT];
 	size_t ncols;
+	char *where[MAX_WHERE], *where_value[MAX_WHERE];
+	size_t nwhere;
 	long precision;
 	char **tables;
 	size_t ntables;
@@ -31,12 +34,13 @@ struct cmdline {
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-c LIST] [-k FILE] [-a FILE] [-F FIGURE] [-l TITLE] "
-	    "[-p N] [-o FILE] [METRICS ...]\n", progname);
+	fprintf(fp, "usage: %s [-c LIST] [-w COL=VALUE] [-k FILE] [-a FILE] [-F FIGURE] "
+	    "[-l TITLE] [-p N] [-o FILE] [METRICS ...]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Write a Markdown report of an experiment: the metric table per\n"
 		    "movement, the correlations with human scores and the figures.\n\n"
 		    "  -c, --columns LIST      metric columns to show (default all)\n"
+		    "  -w, --where COL=VALUE   show only the metric rows with VALUE in COL\n"
 		    "  -k, --correlations FILE kcorr's output\n"
 		    "  -a, --agreement FILE    kcorr's rater agreement (kcorr -a)\n"
 		    "  -F, --figure PATH[=CAPTION]  link a figure (repeatable)\n"
@@ -53,6 +57,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 {
 	static const struct option longopts[] = {
 		{ "columns",      required_argument, NULL, 'c' },
+		{ "where",        required_argument, NULL, 'w' },
 		{ "correlations", required_argument, NULL, 'k' },
 		{ "agreement",    required_argument, NULL, 'a' },
 		{ "figure",       required_argument, NULL, 'F' },
@@ -71,7 +76,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 	memset(cl, 0, sizeof *cl);
 	cl->precision = 3;
 	cl->title = "Experiment report";
-	while ((c = getopt_long(argc, argv, "c:k:a:F:l:p:o:hV", longopts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "c:w:k:a:F:l:p:o:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'c':
 			k = ktab_split_list(optarg, cl->cols + cl->ncols, MAX_SELECT - cl->ncols);
@@ -81,6 +86,18 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 				exit(EXIT_USAGE);
 			}
 			cl->ncols += (size_t)k;
+			break;
+		case 'w':
+			if (cl->nwhere == MAX_WHERE || strchr(optarg, '=') == NULL ||
+			    *optarg == '=') {
+				tool_error("invalid value '%s' for --where: expected COL=VALUE, "
+				    "at most %d", optarg, MAX_WHERE);
+				exit(EXIT_USAGE);
+			}
+			cl->where[cl->nwhere] = optarg;
+			cl->where_value[cl->nwhere] = strchr(optarg, '=') + 1;
+			cl->where_value[cl->nwhere][-1] = '\0';
+			cl->nwhere++;
 			break;
 		case 'k': cl->corr = optarg; break;
 		case 'a': cl->agree = optarg; break;
@@ -270,6 +287,10 @@ metrics_section(FILE *out, const struct cmdline *cl, ktab *t)
 				for (j = 0; j < ncol && strcmp(col[j], t[i].name[k]) != 0; j++)
 					;
 				if (j < ncol)
+					continue;
+				for (j = 0; j < cl->nwhere && strcmp(cl->where[j], t[i].name[k]) != 0; j++)
+					;
+				if (j < cl->nwhere)
 					continue;
 				if (ncol == KTAB_MAX_COLS) {
 					tool_error("more than %d metric columns", KTAB_MAX_COLS);
@@ -719,9 +740,19 @@ main(int argc, char *argv[])
 		tool_error("out of memory");
 		return EXIT_DATA;
 	}
-	for (nread = 0; nread < cl.ntables; nread++)
+	for (nread = 0; nread < cl.ntables; nread++) {
 		if (read_table(cl.tables[nread], &t[nread]) < 0)
 			goto out;
+		for (i = 0; i < cl.nwhere; i++) {
+			ktab_err e;
+
+			if (ktab_filter(&t[nread], cl.where[i], cl.where_value[i], &e) < 0) {
+				tool_line_error(tool_name(cl.tables[nread]), e.line, "%s", e.msg);
+				nread++;
+				goto out;
+			}
+		}
+	}
 	if (cl.corr != NULL && (read_table(cl.corr, &ct) < 0 ||
 	    corr_index(&corr, &ct, cl.corr) < 0))
 		goto out;
