@@ -572,7 +572,7 @@ corr_section(FILE *out, const struct corr *c)
 	/* significance, intervals and the regression lines */
 	if (c->c_level >= 0 && c->t->nrows > 0)
 		ktab_parse_number(ktab_cell(c->t, 0, (size_t)c->c_level), &level);
-	fputs("### Significance\n\n| metric | score | n | Kendall", out);
+	fputs("### Significance\n\n| metric | score | n | Kendall tau-b", out);
 	for (g = 0; g < 3; g++)
 		if (c->c_p[g] >= 0)
 			fprintf(out, " | p %s", stat_name[g]);
