@@ -3,8 +3,9 @@
  * fuzz-kcorr.c - libFuzzer harness for kcorr's table parser and join.
  * The input is one table, or a metric table and a score table separated
  * by a form feed; every cell is converted and the tables are joined both
- * strictly and as an inner join.  Any crash, leak or sanitizer report is
- * a bug; errors are expected.
+ * strictly and as an inner join; a lone table is also filtered as
+ * --where does.  Any crash, leak or sanitizer report is a bug; errors are
+ * expected.
  */
 #include <config.h>
 
@@ -53,6 +54,9 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	if (ff == NULL) {
 		if (kjoin_build(&j, &m, NULL, NULL, 0, NULL, 0, 0, &e) == 0)
 			kjoin_free(&j);
+		/* keep the rows equal to the first in column 2, as --where does */
+		if (m.ncols > 1 && m.nrows > 0)
+			ktab_filter(&m, m.name[1], ktab_cell(&m, 0, 1), &e.e);
 		ktab_free(&m);
 		return 0;
 	}
