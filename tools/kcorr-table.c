@@ -41,8 +41,14 @@ ktab_quote(const char *text, char *out, size_t n)
 int
 ktab_is_missing(const char *s)
 {
-	return *s == '\0' || strcmp(s, "-") == 0 || strcasecmp(s, "na") == 0 ||
-	    strcasecmp(s, "nan") == 0 || strcmp(s, "undefined") == 0;
+	if (strcmp(s, "-") == 0)
+		return 1;
+	if (*s == '+' || *s == '-')
+		return (strcasecmp(s + 1, "inf") == 0 ||
+		    strcasecmp(s + 1, "infinity") == 0);
+	return *s == '\0' || strcasecmp(s, "na") == 0 || strcasecmp(s, "nan") == 0 ||
+	    strcasecmp(s, "inf") == 0 || strcasecmp(s, "infinity") == 0 ||
+	    strcmp(s, "undefined") == 0;
 }
 
 int

@@ -15,8 +15,8 @@
  *    comment just before it has as many fields, that comment (without the
  *    '#') is the header, as in logs written for gnuplot;
  *  - every row has as many fields as the header; the first is the row's
- *    key; a numeric cell may be missing: empty, "-", "NA", "nan" or
- *    "undefined".
+ *    key; a numeric cell may be missing: empty, "-", "NA", "nan",
+ *    "undefined", or infinite ("inf", "-inf": no use to a correlation).
  */
 #ifndef KSKEL_KCORR_TABLE_H
 #define KSKEL_KCORR_TABLE_H
