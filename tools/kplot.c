@@ -443,11 +443,16 @@ curves(FILE *fp, const struct cmdline *cl, const ktab *t)
 		return -1;
 	}
 	if (cl->type == T_EPOCHS && cl->nys == 0) {
-		for (i = 0; i < t->ncols; i++)
-			if ((long)i != xc) {
-				label[ncol] = t->name[i];
-				col[ncol++] = i;
-			}
+		/* ktrain's log: loss and val_loss, not step, lr and seconds */
+		long cl_loss = ktab_col(t, "loss"), cl_val = ktab_col(t, "val_loss");
+		int losses = (cl_loss > 0 && cl_loss != xc) || (cl_val > 0 && cl_val != xc);
+
+		for (i = 0; i < t->ncols; i++) {
+			if ((long)i == xc || (losses && (long)i != cl_loss && (long)i != cl_val))
+				continue;
+			label[ncol] = t->name[i];
+			col[ncol++] = i;
+		}
 	} else if (cl->type == T_EPOCHS) {
 		for (k = 0; k < cl->nys; k++) {
 			long c = ktab_col(t, cl->ys[k]);
