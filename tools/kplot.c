@@ -27,7 +27,7 @@ enum { F_PNG, F_SVG };
 
 struct cmdline {
 	int type, format, script, force, inner, logy;
-	const char *x, *scores, *table, *output, *title;
+	const char *x, *by, *scores, *table, *output, *title;
 	char *ys[MAX_SERIES];
 	size_t nys;
 	char *where[MAX_WHERE], *where_value[MAX_WHERE];
@@ -40,7 +40,7 @@ struct cmdline {
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-fgiL] [-t TYPE] [-x COL] [-y LIST] [-s SCORES] "
+	fprintf(fp, "usage: %s [-fgiL] [-t TYPE] [-x COL] [-y LIST] [-b COL] [-s SCORES] "
 	    "[-w COL=VALUE] [-T FORMAT] [-l TITLE] [-X LO:HI] [-Y LO:HI] [-W WxH] "
 	    "[-o FILE] [TABLE]\n", progname);
 	if (status == EXIT_SUCCESS)
@@ -48,6 +48,7 @@ usage(FILE *fp, int status)
 		    "  -t, --type TYPE       scatter (default), epochs or long\n"
 		    "  -x, --x COL           column on the x axis (epochs: default the first)\n"
 		    "  -y, --y LIST          columns on the y axis (long: column prefixes)\n"
+		    "  -b, --by COL          epochs: one curve per value of COL\n"
 		    "  -s, --scores FILE     scatter: take the y column from these scores\n"
 		    "  -i, --inner           scatter: drop keys missing from either table\n"
 		    "  -w, --where COL=VALUE plot only the rows with VALUE in COL\n"
@@ -96,6 +97,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 		{ "type",    required_argument, NULL, 't' },
 		{ "x",       required_argument, NULL, 'x' },
 		{ "y",       required_argument, NULL, 'y' },
+		{ "by",      required_argument, NULL, 'b' },
 		{ "scores",  required_argument, NULL, 's' },
 		{ "inner",   no_argument,       NULL, 'i' },
 		{ "where",   required_argument, NULL, 'w' },
@@ -119,7 +121,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 	memset(cl, 0, sizeof *cl);
 	cl->width = 800;
 	cl->height = 600;
-	while ((c = getopt_long(argc, argv, "t:x:y:s:iw:T:gl:X:Y:LW:fo:hV", longopts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "t:x:y:b:s:iw:T:gl:X:Y:LW:fo:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 't':
 			if (strcmp(optarg, "scatter") == 0)
@@ -132,6 +134,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 				bad_value("type", optarg, "expected scatter, epochs or long");
 			break;
 		case 'x': cl->x = optarg; break;
+		case 'b': cl->by = optarg; break;
 		case 'y':
 			k = ktab_split_list(optarg, cl->ys + cl->nys, MAX_SERIES - cl->nys);
 			if (k < 0)
@@ -189,6 +192,10 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 	}
 	if (cl->type == T_SCATTER && (cl->x == NULL || cl->nys != 1)) {
 		tool_error("a scatter plot needs -x COL and one -y COL");
+		usage(stderr, EXIT_USAGE);
+	}
+	if (cl->type != T_EPOCHS && cl->by != NULL) {
+		tool_error("-b is for epochs plots");
 		usage(stderr, EXIT_USAGE);
 	}
 	if (cl->type != T_SCATTER && cl->scores != NULL) {
@@ -431,8 +438,9 @@ long_match(const char *name, const char *prefix)
 static int
 curves(FILE *fp, const struct cmdline *cl, const ktab *t)
 {
-	size_t col[KTAB_MAX_COLS], ncol = 0, i, r, k;
-	long xc = 0;
+	size_t col[KTAB_MAX_COLS], ncol = 0, ng = 1, i, r, k, g;
+	long xc = 0, bc = -1;
+	const char *gval[MAX_SERIES];
 	const char *label[KTAB_MAX_COLS];
 	char q[48];
 	ktab_err e;
@@ -442,13 +450,19 @@ curves(FILE *fp, const struct cmdline *cl, const ktab *t)
 		    ktab_quote(cl->x, q, sizeof q));
 		return -1;
 	}
+	if (cl->by != NULL && ((bc = ktab_col(t, cl->by)) < 0 || bc == xc)) {
+		tool_line_error(tool_name(cl->table), t->header_line, bc < 0 ?
+		    "no column '%s'" : "'%s' is the x column", ktab_quote(cl->by, q, sizeof q));
+		return -1;
+	}
 	if (cl->type == T_EPOCHS && cl->nys == 0) {
 		/* ktrain's log: loss and val_loss, not step, lr and seconds */
 		long cl_loss = ktab_col(t, "loss"), cl_val = ktab_col(t, "val_loss");
 		int losses = (cl_loss > 0 && cl_loss != xc) || (cl_val > 0 && cl_val != xc);
 
 		for (i = 0; i < t->ncols; i++) {
-			if ((long)i == xc || (losses && (long)i != cl_loss && (long)i != cl_val))
+			if (i == 0 || (long)i == xc || (long)i == bc ||
+			    (losses && (long)i != cl_loss && (long)i != cl_val))
 				continue;
 			label[ncol] = t->name[i];
 			col[ncol++] = i;
@@ -491,30 +505,54 @@ curves(FILE *fp, const struct cmdline *cl, const ktab *t)
 		tool_error("%s: more than %d curves", tool_name(cl->table), MAX_SERIES);
 		return -1;
 	}
+	if (bc >= 0) {
+		/* the groups, in order of first appearance */
+		ng = 0;
+		for (r = 0; r < t->nrows; r++) {
+			const char *v = ktab_cell(t, r, (size_t)bc);
+
+			for (g = 0; g < ng && strcmp(gval[g], v) != 0; g++)
+				;
+			if (g < ng)
+				continue;
+			if (ng == MAX_SERIES || (ng + 1) * ncol > MAX_SERIES) {
+				tool_error("%s: more than %d curves", tool_name(cl->table), MAX_SERIES);
+				return -1;
+			}
+			gval[ng++] = v;
+		}
+	}
 	gp_preamble(fp, cl, cl->type == T_EPOCHS ? "metrics over epochs" :
 	    "long-term metrics over epochs");
-	fputs("$log << EOD\n", fp);
-	for (r = 0; r < t->nrows; r++) {
-		double v;
+	for (g = 0; g < ng; g++) {
+		if (bc >= 0)
+			fprintf(fp, "$log%zu << EOD\n", g + 1);
+		else
+			fputs("$log << EOD\n", fp);
+		for (r = 0; r < t->nrows; r++) {
+			double v;
 
-		if (ktab_number(t, r, (size_t)xc, &v, &e) < 0) {
-			tool_line_error(tool_name(cl->table), e.line, "%s", e.msg);
-			return -1;
-		}
-		if (isnan(v))
-			continue;
-		gp_number(fp, v);
-		for (k = 0; k < ncol; k++) {
-			if (ktab_number(t, r, col[k], &v, &e) < 0) {
+			if (bc >= 0 && strcmp(ktab_cell(t, r, (size_t)bc), gval[g]) != 0)
+				continue;
+			if (ktab_number(t, r, (size_t)xc, &v, &e) < 0) {
 				tool_line_error(tool_name(cl->table), e.line, "%s", e.msg);
 				return -1;
 			}
-			putc(' ', fp);
+			if (isnan(v))
+				continue;
 			gp_number(fp, v);
+			for (k = 0; k < ncol; k++) {
+				if (ktab_number(t, r, col[k], &v, &e) < 0) {
+					tool_line_error(tool_name(cl->table), e.line, "%s", e.msg);
+					return -1;
+				}
+				putc(' ', fp);
+				gp_number(fp, v);
+			}
+			putc('\n', fp);
 		}
-		putc('\n', fp);
+		fputs("EOD\n", fp);
 	}
-	fputs("EOD\n", fp);
 	fputs("set title ", fp);
 	if (cl->title != NULL) {
 		gp_string(fp, cl->title);
@@ -533,11 +571,23 @@ curves(FILE *fp, const struct cmdline *cl, const ktab *t)
 	else if (ncol == 1)
 		gp_axis(fp, "ylabel", t->name[col[0]], t->unit[col[0]]);
 	fputs("set key top right box opaque\nplot ", fp);
-	for (k = 0; k < ncol; k++) {
-		fprintf(fp, "%s$log using 1:%zu with lines lw 2 title ", k ? ", \\\n     " : "",
-		    k + 2);
-		gp_string(fp, label[k]);
-	}
+	for (g = 0; g < ng; g++)
+		for (k = 0; k < ncol; k++) {
+			char buf[512];
+
+			fputs(g + k ? ", \\\n     " : "", fp);
+			if (bc < 0) {
+				fprintf(fp, "$log using 1:%zu with lines lw 2 title ", k + 2);
+				gp_string(fp, label[k]);
+				continue;
+			}
+			fprintf(fp, "$log%zu using 1:%zu with lines lw 2 title ", g + 1, k + 2);
+			if (ncol > 1)
+				snprintf(buf, sizeof buf, "%s, %s %s", label[k], t->name[bc], gval[g]);
+			else
+				snprintf(buf, sizeof buf, "%s %s", t->name[bc], gval[g]);
+			gp_string(fp, buf);
+		}
 	fputs("\n", fp);
 	return 0;
 }
