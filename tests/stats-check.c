@@ -262,6 +262,29 @@ main(void)
 		    stats_kalpha_interval(same, 6, 1, &v, NULL), STATS_U_FEW);
 	}
 
+	{
+		/* Shrout and Fleiss (1979), Table 2: 6 targets x 4 judges;
+		 * ICC(2,1) = 0.29 and ICC(2,4) = 0.62 in their Table 4.
+		 * By hand: grand mean 127/24; MSR = 11.24, MSC = 32.49, MSE = 1.02
+		 * (BMS, JMS, EMS): (11.24 - 1.02) / (11.24 + 3 * 1.02 + 4 *
+		 * (32.49 - 1.02) / 6) = 0.290. */
+		static const double sf[] = { 9, 2, 5, 8, 6, 1, 3, 2, 8, 4, 6, 8,
+		    7, 1, 2, 6, 10, 5, 6, 9, 6, 2, 4, 7 };
+		static const double eq[] = { 3, 3, 3, 3 };
+		/* 2 items x 2 raters: (1, 1) (3, 3): perfect agreement, 1 */
+		static const double pf[] = { 1, 1, 3, 3 };
+
+		c = stats_icc2(sf, 6, 4, &v, &v2);
+		near("ICC(2,1) of Shrout and Fleiss' example is 0.290", c, v, 0.2898, 0.0005);
+		near("ICC(2,4) of Shrout and Fleiss' example is 0.620", c, v2, 0.6201, 0.0005);
+		c = stats_icc2(pf, 2, 2, &v, &v2);
+		near("ICC of perfect agreement is 1", c, v, 1, 1e-15);
+		undefined("ICC of equal ratings is undefined", stats_icc2(eq, 2, 2, &v, &v2),
+		    STATS_U_CONST);
+		undefined("ICC of one rater is undefined", stats_icc2(eq, 4, 1, &v, &v2),
+		    STATS_U_FEW);
+	}
+
 	/* the generator is deterministic and unbiased in range */
 	{
 		stats_rng g1, g2;

@@ -299,39 +299,66 @@ correlate(FILE *out, const kjoin *j, const struct cmdline *cl, double *x,
 	}
 }
 
-/* Krippendorff's alpha per question, as comments in OUT and a table in AG. */
+/*
+ * Rater agreement per question, as comments in OUT and a table in AG:
+ * Krippendorff's alpha over every rating, and the ICCs over the items
+ * that every rater of the question rated.  M holds 2 N x NRATERS values.
+ */
 static void
 agreement(FILE *out, FILE *ag, const kjoin *j, double *m)
 {
-	size_t q, i, r;
+	size_t q, i, r, nr = j->nraters;
+	double *c = m + j->n * nr;
 
 	if (ag != NULL)
-		fputs("question\titems\traters\tvalues\talpha\n", ag);
+		fputs("question\titems\traters\tvalues\talpha\ticc_items\ticc\ticc_mean\n", ag);
 	for (q = 0; q < j->nsc; q++) {
-		size_t raters = 0, pairable = 0;
-		double alpha = 0;
-		int code;
-		char nb[32];
+		size_t raters = 0, pairable = 0, complete = 0, k;
+		double alpha = 0, icc1 = 0, icck = 0;
+		int code, icode;
+		char nb[3][32];
+		const char *sa, *s1, *sk;
 
-		for (i = 0; i < j->n * j->nraters; i++)
-			m[i] = j->rv[q * j->n * j->nraters + i];
-		for (r = 0; r < j->nraters; r++)
+		for (i = 0; i < j->n * nr; i++)
+			m[i] = j->rv[q * j->n * nr + i];
+		/* the raters of this question, compacted to the left */
+		for (r = 0; r < nr; r++) {
+			for (i = 0; i < j->n && isnan(m[i * nr + r]); i++)
+				;
+			if (i == j->n)
+				continue;
 			for (i = 0; i < j->n; i++)
-				if (!isnan(m[i * j->nraters + r])) {
-					raters++;
-					break;
-				}
-		code = stats_kalpha_interval(m, j->n, j->nraters, &alpha, &pairable);
+				m[i * nr + raters] = m[i * nr + r];
+			raters++;
+		}
+		for (i = 0; i < j->n; i++)
+			for (r = raters; r < nr; r++)
+				m[i * nr + r] = NAN;
+		code = stats_kalpha_interval(m, j->n, nr, &alpha, &pairable);
+		for (i = 0; i < j->n; i++) {
+			for (k = 0; k < raters && !isnan(m[i * nr + k]); k++)
+				;
+			if (k < raters || raters == 0)
+				continue;
+			memcpy(c + complete * raters, m + i * nr, raters * sizeof *c);
+			complete++;
+		}
+		icode = stats_icc2(c, complete, raters, &icc1, &icck);
 		if (code != STATS_OK)
 			tool_warn("'%s': rater agreement is undefined: %s", j->sc[q],
 			    code == STATS_U_FEW ? "fewer than 2 pairable ratings" :
 			    "all ratings are equal");
+		sa = num(nb[0], alpha, code);
+		s1 = num(nb[1], icc1, icode);
+		sk = num(nb[2], icck, icode);
 		fprintf(out, "# agreement %s: Krippendorff's alpha (interval) %s, "
-		    "%zu items, %zu raters, %zu pairable ratings\n", j->sc[q],
-		    num(nb, alpha, code), j->n, raters, pairable);
+		    "%zu items, %zu raters, %zu pairable ratings\n", j->sc[q], sa, j->n,
+		    raters, pairable);
+		fprintf(out, "# agreement %s: ICC(2,1) %s, ICC(2,%zu) %s, %zu items rated "
+		    "by all %zu raters\n", j->sc[q], s1, raters, sk, complete, raters);
 		if (ag != NULL)
-			fprintf(ag, "%s\t%zu\t%zu\t%zu\t%s\n", j->sc[q], j->n, raters,
-			    pairable, num(nb, alpha, code));
+			fprintf(ag, "%s\t%zu\t%zu\t%zu\t%s\t%zu\t%s\t%s\n", j->sc[q], j->n,
+			    raters, pairable, sa, complete, s1, sk);
 	}
 }
 
@@ -382,7 +409,7 @@ main(int argc, char *argv[])
 	y = malloc(j.n * sizeof *y);
 	buf = malloc((size_t)(cl.boot ? cl.boot : 1) * STATS_NCORR * sizeof *buf);
 	if (j.nraters > 0)
-		m = malloc(j.n * j.nraters * sizeof *m);
+		m = malloc(2 * j.n * j.nraters * sizeof *m);
 	if (w == NULL || x == NULL || y == NULL || buf == NULL ||
 	    (j.nraters > 0 && m == NULL)) {
 		tool_error("out of memory");

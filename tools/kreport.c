@@ -656,7 +656,9 @@ static int
 agreement_section(FILE *out, const ktab *t, const char *path)
 {
 	static const char *need[] = { "question", "items", "raters", "values", "alpha" };
-	long c[5];
+	long c[5], ci = ktab_col(t, "icc_items"), c1 = ktab_col(t, "icc");
+	long ck = ktab_col(t, "icc_mean");
+	int icc = ci >= 0 && c1 >= 0 && ck >= 0;
 	size_t i, r;
 
 	for (i = 0; i < 5; i++)
@@ -666,7 +668,13 @@ agreement_section(FILE *out, const ktab *t, const char *path)
 			return -1;
 		}
 	fputs("## Rater agreement\n\n| question | items | raters | pairable ratings | "
-	    "Krippendorff's alpha (interval) |\n|:---|---:|---:|---:|---:|\n", out);
+	    "Krippendorff's alpha (interval) |", out);
+	if (icc)
+		fputs(" items rated by all | ICC(2,1) | ICC(2,k) |", out);
+	fputs("\n|:---|---:|---:|---:|---:|", out);
+	if (icc)
+		fputs("---:|---:|---:|", out);
+	putc('\n', out);
 	for (r = 0; r < t->nrows; r++) {
 		for (i = 0; i < 4; i++) {
 			fputs("| ", out);
@@ -675,9 +683,19 @@ agreement_section(FILE *out, const ktab *t, const char *path)
 		}
 		fputs("| ", out);
 		md_number(out, ktab_cell(t, r, (size_t)c[4]), "%.3f", 3, 0);
+		if (icc) {
+			fputs(" | ", out);
+			md_text(out, ktab_cell(t, r, (size_t)ci));
+			fputs(" | ", out);
+			md_number(out, ktab_cell(t, r, (size_t)c1), "%.3f", 3, 0);
+			fputs(" | ", out);
+			md_number(out, ktab_cell(t, r, (size_t)ck), "%.3f", 3, 0);
+		}
 		fputs(" |\n", out);
 	}
-	fprintf(out, "\nFrom %s.\n\n", tool_name(path));
+	fprintf(out, "\nFrom %s.%s\n\n", tool_name(path), icc ? " ICC: two-way random "
+	    "effects, absolute agreement, of one rater (2,1) and of the mean of the "
+	    "k raters (2,k), over the items every rater rated." : "");
 	return 0;
 }
 

@@ -673,3 +673,50 @@ stats_kalpha_interval(const double *v, size_t units, size_t coders,
 	*alpha = 1 - d_o / d_e;
 	return STATS_OK;
 }
+
+int
+stats_icc2(const double *v, size_t n, size_t k, double *icc1, double *icck)
+{
+	double gm = 0, ssr = 0, ssc = 0, sst = 0, msr, msc, mse, d1, dk;
+	size_t i, j;
+
+	if (n < 2 || k < 2)
+		return STATS_U_FEW;
+	if (constant(v, n * k))
+		return STATS_U_CONST;
+	for (i = 0; i < n * k; i++)
+		gm += v[i];
+	gm /= (double)(n * k);
+	for (i = 0; i < n; i++) {
+		double m = 0;
+
+		for (j = 0; j < k; j++)
+			m += v[i * k + j];
+		m = m / (double)k - gm;
+		ssr += m * m;
+	}
+	for (j = 0; j < k; j++) {
+		double m = 0;
+
+		for (i = 0; i < n; i++)
+			m += v[i * k + j];
+		m = m / (double)n - gm;
+		ssc += m * m;
+	}
+	for (i = 0; i < n * k; i++)
+		sst += (v[i] - gm) * (v[i] - gm);
+	ssr *= (double)k;
+	ssc *= (double)n;
+	msr = ssr / (double)(n - 1);
+	msc = ssc / (double)(k - 1);
+	mse = (sst - ssr - ssc) / ((double)(n - 1) * (double)(k - 1));
+	if (mse < 0)
+		mse = 0;	/* rounding; the residual sum of squares is >= 0 */
+	d1 = msr + (double)(k - 1) * mse + (double)k * (msc - mse) / (double)n;
+	dk = msr + (msc - mse) / (double)n;
+	if (d1 <= 0 || dk <= 0)
+		return STATS_U_CONST;
+	*icc1 = (msr - mse) / d1;
+	*icck = (msr - mse) / dk;
+	return STATS_OK;
+}

@@ -117,4 +117,17 @@ double stats_quantile(const double *s, size_t n, double p);
 int stats_kalpha_interval(const double *v, size_t units, size_t coders,
     double *alpha, size_t *pairable);
 
+/*
+ * Intraclass correlations of a complete N x K matrix (N items rated by
+ * the same K raters, no NaN), two-way random effects, absolute agreement
+ * (Shrout and Fleiss' ICC(2,1) and ICC(2,K)): with the mean squares of
+ * items MSR, raters MSC and residual MSE,
+ *   ICC(2,1) = (MSR - MSE) / (MSR + (K - 1) MSE + K (MSC - MSE) / N)
+ *   ICC(2,K) = (MSR - MSE) / (MSR + (MSC - MSE) / N).
+ * ICC(2,1) is the reliability of one rater, ICC(2,K) that of the mean of
+ * the K raters.  N or K below 2 is STATS_U_FEW; no variance at all is
+ * STATS_U_CONST.
+ */
+int stats_icc2(const double *v, size_t n, size_t k, double *icc1, double *icck);
+
 #endif
