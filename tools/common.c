@@ -278,7 +278,7 @@ tool_in_close(tool_in *in)
  * it only calls unlink() on strings that are complete before they are
  * published.
  */
-#define MAX_TEMPS 16
+#define MAX_TEMPS 256
 
 struct tool_out {
 	char *path;             /* NULL: stdout */
