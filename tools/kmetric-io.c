@@ -362,7 +362,7 @@ km_rate_name(char *buf, size_t size, double hz)
 {
 	char *p;
 
-	snprintf(buf, size, "%.4f", hz);
+	snprintf(buf, size, "%.2f", hz);
 	p = buf + strlen(buf) - 1;
 	while (p > buf && *p == '0')
 		*p-- = '\0';

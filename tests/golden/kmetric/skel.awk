@@ -8,12 +8,15 @@
 # plus uniform noise of +-d mm on every coordinate.  Optional edit: joint
 # ej (1-based), axis ea (1..3) of frame ef moved by ed mm.
 function joint(name, parent) { print "#joint\t" name "\t" parent }
+# Park and Miller's minimal standard generator: the same numbers in every
+# awk (exact in double precision), unlike rand().
+function urand() { SEED = (SEED * 16807) % 2147483647; return SEED / 2147483647 }
 function rot(cy, cz, y, z, a,   c, s) {
 	c = cos(a); s = sin(a)
 	RY = cy + (y - cy) * c - (z - cz) * s; RZ = cz + (y - cy) * s + (z - cz) * c
 }
 BEGIN {
-	srand(seed + 0)
+	SEED = seed + 1
 	print "#ksk\t1.0\tskeleton"; print "#space\t" (space == "" ? "world" : space)
 	print "#rate\t" rate; print "#views\t1"; print "#fields\tlabels"
 	joint("head", "neck"); joint("neck", "torso"); joint("l_shoulder", "neck")
@@ -45,8 +48,8 @@ BEGIN {
 			if (mode == "slide")
 				X[j] += d * k
 			if (mode == "jitter") {
-				X[j] += d * (2 * rand() - 1); Y[j] += d * (2 * rand() - 1)
-				Z[j] += d * (2 * rand() - 1)
+				X[j] += d * (2 * urand() - 1); Y[j] += d * (2 * urand() - 1)
+				Z[j] += d * (2 * urand() - 1)
 			}
 		}
 		if (k == ef && ej > 0) {
