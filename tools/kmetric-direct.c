@@ -112,9 +112,11 @@ feats_read(km_feats *t, tool_in *in)
 	return 0;
 }
 
-/* Position lookup by frame index: sorted (index, position) pairs. */
+/* Position lookup by frame index and segment: sorted (index, segment,
+ * position) triples. */
 struct ipos {
 	int64_t index;
+	uint32_t segment;
 	long pos;
 };
 
@@ -125,11 +127,13 @@ ipos_cmp(const void *a, const void *b)
 
 	if (x->index != y->index)
 		return x->index < y->index ? -1 : 1;
+	if (x->segment != y->segment)
+		return x->segment < y->segment ? -1 : 1;
 	return x->pos < y->pos ? -1 : x->pos > y->pos;
 }
 
 static struct ipos *
-ipos_build(const int64_t *index, long n)
+ipos_build(const int64_t *index, const uint32_t *segment, long n)
 {
 	struct ipos *v = malloc((size_t)(n > 0 ? n : 1) * sizeof(*v));
 	long i;
@@ -140,26 +144,46 @@ ipos_build(const int64_t *index, long n)
 	}
 	for (i = 0; i < n; i++) {
 		v[i].index = index[i];
+		v[i].segment = segment[i];
 		v[i].pos = i;
 	}
 	qsort(v, (size_t)n, sizeof(*v), ipos_cmp);
 	return v;
 }
 
-/* The first position of frame index K, or -1. */
+/*
+ * The truth frame that prediction frame K of PATH (frame index IDX in
+ * segment SEG) predicts: the first with the same index and segment, else
+ * the only one with the same index (predictions need not keep the
+ * truth's segment numbers).  -1 after a message.
+ */
 static long
-ipos_find(const struct ipos *v, long n, int64_t k)
+ipos_find(const struct ipos *v, long n, int64_t idx, uint32_t seg,
+    const char *path, long k, const char *truth)
 {
-	long lo = 0, hi = n;
+	long lo = 0, hi = n, first, i;
 
 	while (lo < hi) {
 		long mid = lo + (hi - lo) / 2;
-		if (v[mid].index < k)
+		if (v[mid].index < idx)
 			lo = mid + 1;
 		else
 			hi = mid;
 	}
-	return lo < n && v[lo].index == k ? v[lo].pos : -1;
+	first = lo;
+	for (i = first; i < n && v[i].index == idx; i++)
+		if (v[i].segment == seg)
+			return v[i].pos;
+	if (i == first + 1)
+		return v[first].pos;
+	if (i == first)
+		tool_frame_error(path, k, "index %lld is not in '%s'", (long long)idx,
+		    tool_name(truth));
+	else
+		tool_frame_error(path, k, "index %lld of segment %lu is in %ld other "
+		    "segments of '%s'", (long long)idx, (unsigned long)seg, i - first,
+		    tool_name(truth));
+	return -1;
 }
 
 /* Average bone lengths over the tracked frames of T into LEN. */
@@ -240,12 +264,11 @@ direct_skeleton(km_opts *o, km_table *tb, const km_take *truth,
 	}
 	met_direct_init(&m, rate);
 	for (k = 0; k < p.n; k++) {
-		long t = ipos_find(tpos, truth->n, p.index[k]), l;
+		long t = ipos_find(tpos, truth->n, p.index[k], p.segment[k], in->path,
+		    k, truth->path), l;
 		const float (*last)[3] = NULL;
 
 		if (t < 0) {
-			tool_frame_error(in->path, k, "index %lld is not in '%s'",
-			    (long long)p.index[k], tool_name(truth->path));
 			rc = -1;
 			break;
 		}
@@ -505,9 +528,8 @@ direct_features(km_opts *o, km_table *tb, const km_feats *truth,
 		goto out;
 	}
 	for (k = 0; k < p.n; k++)
-		if ((tpos_of[k] = ipos_find(tpos, truth->n, p.index[k])) < 0) {
-			tool_frame_error(in->path, k, "index %lld is not in '%s'",
-			    (long long)p.index[k], tool_name(truth->path));
+		if ((tpos_of[k] = ipos_find(tpos, truth->n, p.index[k], p.segment[k],
+		    in->path, k, truth->path)) < 0) {
 			rc = -1;
 			goto out;
 		}
@@ -597,13 +619,13 @@ km_direct(km_opts *o, int argc, char **argv)
 			tool_in_close(&in);
 			return EXIT_DATA;
 		}
-		tpos = ipos_build(truth.index, truth.n);
+		tpos = ipos_build(truth.index, truth.segment, truth.n);
 	} else if (kind == KSK_KIND_FEATURE) {
 		if (feats_read(&ftruth, &in) < 0) {
 			tool_in_close(&in);
 			return EXIT_DATA;
 		}
-		tpos = ipos_build(ftruth.index, ftruth.n);
+		tpos = ipos_build(ftruth.index, ftruth.segment, ftruth.n);
 	} else {
 		tool_header_error(o->truth, "a model, not a skeleton or feature stream");
 		tool_in_close(&in);
