@@ -93,7 +93,7 @@ run(const char *what, const float *ref, int n, int dim, const float *q, int nq)
 	bme_index *x;
 	double t0, tb, tt, ts, sum_t = 0, sum_s = 0;
 	int64_t visits = 0;
-	int k, same = 1;
+	int k, same = 1, hint;
 
 	t0 = now();
 	x = bme_index_new(ref, n, dim);
@@ -103,9 +103,10 @@ run(const char *what, const float *ref, int n, int dim, const float *q, int nq)
 		exit(1);
 	}
 	t0 = now();
-	for (k = 0; k < nq; k++) {
+	for (k = 0, hint = -1; k < nq; k++) {
 		double d2;
-		bme_index_nearest(x, q + (size_t)k * dim, &d2, &visits);
+		int i = bme_index_nearest_hint(x, q + (size_t)k * dim, hint, &d2, &visits);
+		hint = i + 1;   /* the next query most likely follows on */
 		sum_t += d2;
 	}
 	tt = now() - t0;

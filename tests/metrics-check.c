@@ -316,9 +316,14 @@ test_bme(void)
 			ib = bme_brute_nearest(data, n, dim, q, &d2b);
 			if (d2a != d2b || ia < 0 || ib < 0)
 				same = 0;
+			/* a hint, good or bad, changes nothing */
+			bme_index_nearest_hint(x, q, k * 13 % n, &d2a, NULL);
+			if (d2a != d2b)
+				same = 0;
 		}
 		snprintf(desc, sizeof(desc),
-		    "vp-tree nearest equals brute force exactly (%d-dim, %d queries)", dim, nq);
+		    "vp-tree nearest, with and without a hint, equals brute force exactly "
+		    "(%d-dim, %d queries)", dim, nq);
 		check(same, desc);
 		bme_index_free(x);
 		free(data);

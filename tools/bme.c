@@ -217,12 +217,28 @@ int
 bme_index_nearest(const bme_index *x, const float *q, double *d2,
     int64_t *visits)
 {
+	return bme_index_nearest_hint(x, q, -1, d2, visits);
+}
+
+int
+bme_index_nearest_hint(const bme_index *x, const float *q, int hint,
+    double *d2, int64_t *visits)
+{
 	struct best b;
 
 	b.d2 = INFINITY;
 	b.tau = INFINITY;
 	b.idx = -1;
 	b.visits = 0;
+	/* A likely neighbour first: the search then starts with a small
+	 * radius and prunes more.  It is a real point, so the answer stays
+	 * exact. */
+	if (hint >= 0 && hint < x->n) {
+		b.d2 = bme_dist2(q, x->data + (size_t)hint * x->dim, x->dim);
+		b.tau = sqrt(b.d2);
+		b.idx = hint;
+		b.visits++;
+	}
 	search(x, q, 0, x->n, &b);
 	if (d2 != NULL)
 		*d2 = b.d2;

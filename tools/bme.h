@@ -30,6 +30,11 @@ void bme_index_free(bme_index *x);
  * not NULL it is increased by the number of distances computed. */
 int bme_index_nearest(const bme_index *x, const float *q, double *d2,
     int64_t *visits);
+/* The same, starting from the point HINT (ignored when out of range): a
+ * good guess, such as the neighbour of the previous query in a sequence,
+ * saves distance computations; the answer does not depend on it. */
+int bme_index_nearest_hint(const bme_index *x, const float *q, int hint,
+    double *d2, int64_t *visits);
 /* The same by scanning every point: the reference for tests and the
  * benchmark.  Returns the lowest index of the nearest points. */
 int bme_brute_nearest(const float *data, int n, int dim, const float *q,

@@ -271,7 +271,7 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 	size_t n = (size_t)t->n;
 	double lenref[KSK_MAX_JOINTS], cur[KSK_MAX_JOINTS], sum = 0;
 	long k, L, nstart, *run, cnt = 0;
-	int b, W = rf->W, dim = rf->dim;
+	int b, W = rf->W, dim = rf->dim, hint = -2;
 
 	memset(s, 0, sizeof(*s));
 	s->n = t->n;
@@ -349,8 +349,9 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 		}
 		s->ke[k] = v2 / t->nj;
 		met_reface(&t->skel, p, (float (*)[3])(s->buf + (size_t)k * dim));
-		s->bme[k] = 0;
-		bme_index_nearest(rf->pix, s->buf + (size_t)k * dim, &s->bme[k], NULL);
+		/* the pose after the previous match is a good first guess */
+		hint = bme_index_nearest_hint(rf->pix, s->buf + (size_t)k * dim, hint + 1,
+		    &s->bme[k], NULL);
 		s->bme[k] /= t->nj;
 	}
 	/* a window of W consecutive re-faced rollout poses is contiguous in
@@ -364,7 +365,8 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 		s->match[k] = -1;
 		if (!window_ok(run, k, 1, W))
 			continue;
-		s->match[k] = bme_index_nearest(rf->wix, s->buf + (size_t)k * dim, &d2, NULL);
+		s->match[k] = bme_index_nearest_hint(rf->wix, s->buf + (size_t)k * dim,
+		    k > 0 && s->match[k - 1] >= 0 ? (int)s->match[k - 1] + 1 : -1, &d2, NULL);
 		s->bmew[k] = d2 / ((double)t->nj * W);
 	}
 	free(run);
