@@ -350,7 +350,9 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 		s->ke[k] = v2 / t->nj;
 		met_reface(&t->skel, p, (float (*)[3])(s->buf + (size_t)k * dim));
 		/* the pose after the previous match is a good first guess */
-		hint = bme_index_nearest_hint(rf->pix, s->buf + (size_t)k * dim, hint + 1,
+		hint = o->scan ? bme_brute_nearest(rf->pose, (int)rf->npose, dim,
+		    s->buf + (size_t)k * dim, &s->bme[k]) :
+		    bme_index_nearest_hint(rf->pix, s->buf + (size_t)k * dim, hint + 1,
 		    &s->bme[k], NULL);
 		s->bme[k] /= t->nj;
 	}
@@ -365,7 +367,9 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 		s->match[k] = -1;
 		if (!window_ok(run, k, 1, W))
 			continue;
-		s->match[k] = bme_index_nearest_hint(rf->wix, s->buf + (size_t)k * dim,
+		s->match[k] = o->scan ? bme_brute_nearest(rf->win, (int)rf->nwin, W * dim,
+		    s->buf + (size_t)k * dim, &d2) :
+		    bme_index_nearest_hint(rf->wix, s->buf + (size_t)k * dim,
 		    k > 0 && s->match[k - 1] >= 0 ? (int)s->match[k - 1] + 1 : -1, &d2, NULL);
 		s->bmew[k] = d2 / ((double)t->nj * W);
 	}

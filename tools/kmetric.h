@@ -59,6 +59,7 @@ typedef struct km_opts {
 	double match_window;
 	long start_frames;
 	double deadlock, chaos, cover_mse;
+	int scan;               /* --scan: no tree, a scan of every pose */
 	km_weights weights;
 } km_opts;
 
