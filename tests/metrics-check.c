@@ -331,6 +331,37 @@ test_bme(void)
 	}
 }
 
+/* Trees of one point, of one leaf and just over a leaf. */
+static void
+test_bme_small(void)
+{
+	static const int sizes[4] = { 1, 2, 8, 9 };
+	float data[9 * 6], q[6];
+	int t, i, k, same = 1;
+
+	for (t = 0; t < 4; t++) {
+		int n = sizes[t];
+		bme_index *x;
+
+		for (i = 0; i < n * 6; i++)
+			data[i] = (float)(urand() * 10);
+		if ((x = bme_index_new(data, n, 6)) == NULL)
+			abort();
+		for (k = 0; k < 50; k++) {
+			double a, b;
+			for (i = 0; i < 6; i++)
+				q[i] = (float)(urand() * 10);
+			bme_index_nearest(x, q, &a, NULL);
+			bme_brute_nearest(data, n, 6, q, &b);
+			if (a != b)
+				same = 0;
+		}
+		bme_index_free(x);
+	}
+	check(same, "vp-trees of 1, 2, 8 and 9 points equal brute force");
+	check(bme_index_new(data, 0, 6) == NULL, "no tree of 0 points");
+}
+
 int
 main(void)
 {
@@ -341,6 +372,7 @@ main(void)
 	test_contacts();
 	test_direct();
 	test_bme();
+	test_bme_small();
 	printf("1..%d\n", ntest);
 	return 0;
 }

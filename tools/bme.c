@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "bme.h"
 
@@ -17,10 +18,25 @@
  */
 struct bme_index {
 	const float *data;
+	float *pts;             /* the points in tree order, for locality
+	                         * (NULL for large sets: then via perm) */
 	int n, dim;
 	int *perm;
 	double *mu;
 };
+
+/* Subtrees this small are scanned: cheaper than their bookkeeping. */
+#define LEAF 8
+/* Point sets up to this many bytes are copied into tree order. */
+#define COPY_MAX (64u << 20)
+
+/* Point I of the tree order. */
+static const float *
+point(const bme_index *x, int i)
+{
+	return x->pts != NULL ? x->pts + (size_t)i * x->dim :
+	    x->data + (size_t)x->perm[i] * x->dim;
+}
 
 double
 bme_dist2(const float *a, const float *b, int dim)
@@ -103,7 +119,7 @@ build(bme_index *x, double *d, uint32_t *seed, int lo, int hi)
 	const float *vp;
 	int i, m, pick;
 
-	while (hi - lo > 1) {
+	while (hi - lo > LEAF) {
 		/* A pseudo-random vantage point keeps the tree good on
 		 * ordered data (a take's poses come in time order). */
 		*seed = *seed * 1103515245u + 12345u;
@@ -119,8 +135,8 @@ build(bme_index *x, double *d, uint32_t *seed, int lo, int hi)
 		build(x, d, seed, lo + 1, m);
 		lo = m;
 	}
-	if (hi - lo == 1)
-		x->mu[lo] = 0;
+	for (i = lo; i < hi; i++)
+		x->mu[i] = 0;
 }
 
 bme_index *
@@ -149,6 +165,11 @@ bme_index_new(const float *data, int n, int dim)
 		d[i] = 0;
 	}
 	build(x, d, &seed, 0, n);
+	if ((double)n * dim * sizeof(float) <= COPY_MAX &&
+	    (x->pts = malloc((size_t)n * dim * sizeof(float))) != NULL)
+		for (i = 0; i < n; i++)
+			memcpy(x->pts + (size_t)i * dim, data + (size_t)x->perm[i] * dim,
+			    (size_t)dim * sizeof(float));
 	free(d);
 	return x;
 fail:
@@ -164,6 +185,7 @@ bme_index_free(bme_index *x)
 		return;
 	free(x->perm);
 	free(x->mu);
+	free(x->pts);
 	free(x);
 }
 
@@ -182,21 +204,34 @@ slack(double a, double b)
 }
 
 static void
+consider(const bme_index *x, const float *q, int i, double d2, struct best *b)
+{
+	int p = x->perm[i];
+
+	b->visits++;
+	if (d2 < b->d2 || (d2 == b->d2 && p < b->idx)) {
+		b->d2 = d2;
+		b->idx = p;
+		b->tau = sqrt(d2);
+	}
+}
+
+static void
 search(const bme_index *x, const float *q, int lo, int hi, struct best *b)
 {
 	while (hi - lo > 0) {
-		int p = x->perm[lo], m = (lo + 1 + hi) / 2;
-		double d2 = bme_dist2(q, x->data + (size_t)p * x->dim, x->dim);
-		double dq = sqrt(d2), mu = x->mu[lo];
+		int m = (lo + 1 + hi) / 2;
+		double d2, dq, mu;
 
-		b->visits++;
-		if (d2 < b->d2 || (d2 == b->d2 && p < b->idx)) {
-			b->d2 = d2;
-			b->idx = p;
-			b->tau = sqrt(d2);
-		}
-		if (hi - lo == 1)
+		if (hi - lo <= LEAF) {
+			for (; lo < hi; lo++)
+				consider(x, q, lo, bme_dist2(q, point(x, lo), x->dim), b);
 			return;
+		}
+		d2 = bme_dist2(q, point(x, lo), x->dim);
+		dq = sqrt(d2);
+		mu = x->mu[lo];
+		consider(x, q, lo, d2, b);
 		if (dq <= mu) {
 			/* inside first; outside only if the ball crosses mu */
 			search(x, q, lo + 1, m, b);
