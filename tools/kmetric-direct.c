@@ -650,6 +650,8 @@ km_direct(km_opts *o, int argc, char **argv)
 				goto fail;
 		} else if (mean_bones(&truth, ref) < 0)
 			goto fail;
+		if (o->weights.n > 0)
+			tool_warn("weights apply to feature streams only");
 	} else if (o->bones != NULL) {
 		tool_error("--bones needs skeleton streams");
 		goto fail;
