@@ -20,7 +20,7 @@
 #define KM_MAX_VALUES (1L << 26)
 #define KM_MAX_COLS 64
 /* Values printed smaller than this in magnitude are printed as 0. */
-#define KM_ZERO 1e-9
+#define KM_ZERO 1e-8
 
 /* Channel weights: GLOB=W rules, the last matching one wins, 1 when none
  * does. */
