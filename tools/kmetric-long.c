@@ -558,6 +558,15 @@ km_long(km_opts *o, int argc, char **argv)
 			km_take_free(&t);
 			goto fail;
 		}
+		if (!isnan(o->contact_height)) {
+			long k;
+			int f;
+
+			for (k = 0; k < t.n; k++)
+				for (f = 0; f < 2; f++)
+					t.contact[k][f] = km_pose(&t, k)[t.skel.foot[f]][1] <
+					    o->contact_height ? KSK_CONTACT_YES : KSK_CONTACT_NO;
+		}
 		rate = km_rate(argv[i], t.rate, o->rate);
 		if (rate < 0 || t.n == 0) {
 			if (t.n == 0 && rate > 0)

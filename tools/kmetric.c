@@ -21,6 +21,7 @@ usage(FILE *fp, int status)
 	    "       %s --long --ref FILE [-o FILE] [--name NAME] [--rate HZ]\n"
 	    "               [--window S,...] [--foot-rate HZ,...] [--match-window S]\n"
 	    "               [--start-frames N] [--deadlock X] [--chaos X] [--cover-mse MM2]\n"
+	    "               [--contact-height MM]\n"
 	    "               [--curve FILE] [--scan] [ROLLOUT...]\n", progname, progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Measure predictions against the truth (direct metrics), or generated\n"
@@ -42,6 +43,7 @@ usage(FILE *fp, int status)
 		    "      --deadlock X       flag energy below X times the reference (default 0.1)\n"
 		    "      --chaos X          flag energy above X times the reference (default 4)\n"
 		    "      --cover-mse MM2    count a window match for coverage only up to MM2\n"
+		    "      --contact-height MM  contact is a foot below MM, not the labels\n"
 		    "      --curve FILE       write the energy and body matching curve to FILE\n"
 		    "      --scan             match poses by scanning the reference (slow; a check)\n"
 		    "  -h, --help             display this help and exit\n"
@@ -83,7 +85,7 @@ main(int argc, char *argv[])
 {
 	enum { O_RATE = 256, O_BONES, O_MODEL, O_WEIGHTS, O_WEIGHT, O_FOOT_RATE,
 	    O_MATCH_WINDOW, O_START_FRAMES, O_DEADLOCK, O_CHAOS, O_COVER_MSE,
-	    O_CURVE, O_SCAN };
+	    O_CURVE, O_SCAN, O_CONTACT_HEIGHT };
 	static const struct option longopts[] = {
 		{ "truth",        required_argument, NULL, 't' },
 		{ "long",         no_argument,       NULL, 'l' },
@@ -104,6 +106,7 @@ main(int argc, char *argv[])
 		{ "cover-mse",    required_argument, NULL, O_COVER_MSE },
 		{ "curve",        required_argument, NULL, O_CURVE },
 		{ "scan",         no_argument,       NULL, O_SCAN },
+		{ "contact-height", required_argument, NULL, O_CONTACT_HEIGHT },
 		{ "help",         no_argument,       NULL, 'h' },
 		{ "version",      no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
@@ -124,6 +127,7 @@ main(int argc, char *argv[])
 	o.deadlock = 0.1;
 	o.chaos = 4;
 	o.cover_mse = INFINITY;
+	o.contact_height = NAN;
 	while ((c = getopt_long(argc, argv, "t:lr:o:n:w:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 't': o.truth = optarg; break;
@@ -165,6 +169,9 @@ main(int argc, char *argv[])
 		case O_COVER_MSE: o.cover_mse = opt_double("cover-mse", optarg, 0, 1e12); break;
 		case O_CURVE: o.curve = optarg; break;
 		case O_SCAN: o.scan = 1; break;
+		case O_CONTACT_HEIGHT:
+			o.contact_height = opt_double("contact-height", optarg, 0, 1e6);
+			break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
 		default: usage(stderr, EXIT_USAGE); break;
@@ -188,8 +195,8 @@ main(int argc, char *argv[])
 			tool_error("no truth to compare with: use --truth FILE (or --long)");
 			usage(stderr, EXIT_USAGE);
 		}
-		if (o.nrefs > 0 || o.curve != NULL || o.scan) {
-			tool_error("--ref, --curve and --scan belong to --long");
+		if (o.nrefs > 0 || o.curve != NULL || o.scan || !isnan(o.contact_height)) {
+			tool_error("--ref, --curve, --scan and --contact-height belong to --long");
 			usage(stderr, EXIT_USAGE);
 		}
 	}

@@ -60,6 +60,7 @@ typedef struct km_opts {
 	long start_frames;
 	double deadlock, chaos, cover_mse;
 	int scan;               /* --scan: no tree, a scan of every pose */
+	double contact_height;  /* mm, NaN: contacts from the labels */
 	km_weights weights;
 } km_opts;
 
