@@ -3,7 +3,7 @@
 # kmetric-bench.sh - the Body Matching Error benchmark: kmetric's exact
 # vantage-point tree against a scan of every reference pose.
 #
-#   make check TESTS=   (builds bench/kmetric-bench without running tests)
+#   make check TESTS=   (builds tests/kmetric-bench without running tests)
 #   sh bench/kmetric-bench.sh [BUILDDIR]
 #
 # Two cases: the peers' rate (30 fps: a 60 s rollout against 10 min of
@@ -12,7 +12,7 @@
 # about 30 s on a 2-core build machine; figures vary by +-30% there from
 # run to run, so compare the two columns of one line, not lines of runs.
 b=${1:-.}
-exe=$b/bench/kmetric-bench
+exe=$b/tests/kmetric-bench
 [ -x "$exe" ] || { echo "kmetric-bench.sh: build $exe first (make check TESTS=)" >&2; exit 1; }
 echo "# $(uname -m), $(grep -c ^processor /proc/cpuinfo 2>/dev/null || echo '?') cpus, $(date -u +%Y-%m-%d)"
 echo "# 30 fps: 18000 reference frames, 1800 pose queries, 300 window queries"
