@@ -4,7 +4,9 @@
  * scan of every reference pose, on walking poses like kmetric sees them
  * (re-faced, 15 joints), single poses and 1 s windows.
  *
- *	tests/kmetric-bench [REF_FRAMES [QUERIES [RATE [WINDOW_QUERIES]]]]
+ *	kmetric-bench [REF_FRAMES [QUERIES [RATE [WINDOW_QUERIES]]]]
+ *
+ * (bench/kmetric-bench.sh compiles and runs it.)
  *
  * Defaults: 18000 reference frames (10 min at 30 fps), 1800 queries (a 60 s
  * rollout), 30 fps, 1 s windows with 300 window queries (the scan of

@@ -3,8 +3,11 @@
 # kmetric-bench.sh - the Body Matching Error benchmark: kmetric's exact
 # vantage-point tree against a scan of every reference pose.
 #
-#   make check TESTS=   (builds tests/kmetric-bench without running tests)
 #   sh bench/kmetric-bench.sh [BUILDDIR]
+#
+# BUILDDIR (default .) is a configured build tree, for its config.h; the
+# benchmark is compiled there as kmetric-bench from the sources (not by
+# make: bench/ is distributed whole, so nothing may be built inside it).
 #
 # Two cases: the peers' rate (30 fps: a 60 s rollout against 10 min of
 # reference, single poses and 1 s windows of 30 poses) and the thesis'
@@ -12,8 +15,12 @@
 # about 30 s on a 2-core build machine; figures vary by +-30% there from
 # run to run, so compare the two columns of one line, not lines of runs.
 b=${1:-.}
-exe=$b/tests/kmetric-bench
-[ -x "$exe" ] || { echo "kmetric-bench.sh: build $exe first (make check TESTS=)" >&2; exit 1; }
+src=$(cd "$(dirname "$0")/.." && pwd)
+exe=$b/kmetric-bench
+[ -r "$b/config.h" ] || { echo "kmetric-bench.sh: no config.h in '$b'; run configure there" >&2; exit 1; }
+${CC:-cc} -std=gnu99 -O2 -I"$b" -I"$src/libfmt" -I"$src/tools" -o "$exe" \
+    "$src/bench/kmetric-bench.c" "$src/tools/metrics.c" "$src/tools/bme.c" \
+    "$src"/libfmt/*.c -lz -lm || exit 1
 echo "# $(uname -m), $(grep -c ^processor /proc/cpuinfo 2>/dev/null || echo '?') cpus, $(date -u +%Y-%m-%d)"
 echo "# 30 fps: 18000 reference frames, 1800 pose queries, 300 window queries"
 "$exe" 18000 1800 30 300 || exit 1
