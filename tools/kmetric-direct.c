@@ -604,9 +604,9 @@ km_direct(km_opts *o, int argc, char **argv)
 	struct ipos *tpos = NULL;
 	double ref[KSK_MAX_JOINTS];
 	tool_in in;
-	tool_out *out = NULL;
+	km_sink out;
 	km_table tb;
-	int kind, i, status = EXIT_SUCCESS;
+	int kind, i, status = EXIT_SUCCESS, refused, open_out = 0;
 
 	memset(&truth, 0, sizeof(truth));
 	memset(&ftruth, 0, sizeof(ftruth));
@@ -657,11 +657,11 @@ km_direct(km_opts *o, int argc, char **argv)
 		goto fail;
 	}
 
-	if ((out = tool_out_open(o->output, 0, 0)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((tb.fp = km_sink_open(&out, o->output, &refused)) == NULL) {
+		status = refused ? EXIT_USAGE : EXIT_DATA;
 		goto done;
 	}
-	tb.fp = tool_out_fp(out);
+	open_out = 1;
 	for (i = 0; i < argc; i++) {
 		int rc;
 
@@ -681,15 +681,15 @@ km_direct(km_opts *o, int argc, char **argv)
 		if (rc < 0)
 			goto fail;
 	}
-	if (tool_out_commit(out) < 0)
+	open_out = 0;
+	if (km_sink_commit(&out) < 0)
 		status = EXIT_DATA;
-	out = NULL;
 	goto done;
 fail:
 	status = EXIT_DATA;
 done:
-	if (out != NULL)
-		tool_out_discard(out);
+	if (open_out)
+		km_sink_discard(&out);
 	free(tpos);
 	km_take_free(&truth);
 	feats_free(&ftruth);

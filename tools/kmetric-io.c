@@ -373,6 +373,61 @@ km_rate_name(char *buf, size_t size, double hz)
 			*p = 'p';
 }
 
+FILE *
+km_sink_open(km_sink *s, const char *path, int *refused)
+{
+	memset(s, 0, sizeof(*s));
+	*refused = 0;
+	if ((s->o = tool_out_open(path, 0, 0)) == NULL) {
+		*refused = tool_out_refused();
+		return NULL;
+	}
+	if (path != NULL && strcmp(path, "-") != 0)
+		return tool_out_fp(s->o);
+	if ((s->mem = open_memstream(&s->buf, &s->len)) == NULL) {
+		tool_syserror("cannot buffer the output");
+		tool_out_discard(s->o);
+		s->o = NULL;
+		return NULL;
+	}
+	return s->mem;
+}
+
+int
+km_sink_commit(km_sink *s)
+{
+	int rc = 0;
+
+	if (s->mem != NULL) {
+		if (fclose(s->mem) != 0) {
+			tool_syserror("cannot buffer the output");
+			rc = -1;
+		} else if (s->len > 0 && fwrite(s->buf, 1, s->len, tool_out_fp(s->o)) != s->len)
+			rc = -1;        /* tool_out_commit() reports the write error */
+		s->mem = NULL;
+		free(s->buf);
+		s->buf = NULL;
+	}
+	if (tool_out_commit(s->o) < 0)
+		rc = -1;
+	s->o = NULL;
+	return rc;
+}
+
+void
+km_sink_discard(km_sink *s)
+{
+	if (s->mem != NULL) {
+		fclose(s->mem);
+		free(s->buf);
+		s->mem = NULL;
+		s->buf = NULL;
+	}
+	if (s->o != NULL)
+		tool_out_discard(s->o);
+	s->o = NULL;
+}
+
 void
 km_row_begin(km_table *tb, const char *key)
 {

@@ -401,6 +401,57 @@ mean_over(const double *v, long n, double *mean, double *min, double *max)
 		*max = cnt > 0 ? hi : NAN;
 }
 
+/*
+ * How cyclic the energy curve E[0 .. N-1] is (7.2: "a good quality cyclic
+ * animation will also show a cycle pattern in the energy"): the highest
+ * autocorrelation of E over lags from 0.5 s to 10 s (at most a third of
+ * the curve, and 4096 steps), and that lag in seconds.  Steps that are NaN
+ * (segment starts) are left out of every sum.  NaN when the curve is too
+ * short or constant (a frozen pose).
+ */
+static void
+energy_cycle(const double *e, long n, double rate, double *peak, double *period)
+{
+	double m = 0, var = 0, best = -INFINITY;
+	long k, lag, cnt = 0, lo, hi, at = 0;
+
+	*peak = *period = NAN;
+	for (k = 0; k < n; k++)
+		if (!isnan(e[k])) {
+			m += e[k];
+			cnt++;
+		}
+	if (cnt < 3)
+		return;
+	m /= cnt;
+	for (k = 0; k < n; k++)
+		if (!isnan(e[k]))
+			var += (e[k] - m) * (e[k] - m);
+	lo = lround(0.5 * rate);
+	if (lo < 2)
+		lo = 2;
+	hi = lround(10 * rate);
+	if (hi > n / 3)
+		hi = n / 3;
+	if (hi > 4096)
+		hi = 4096;
+	if (hi < lo || !(var > 1e-12 * (m * m + 1) * cnt))
+		return;
+	for (lag = lo; lag <= hi; lag++) {
+		double c = 0;
+
+		for (k = 0; k + lag < n; k++)
+			if (!isnan(e[k]) && !isnan(e[k + lag]))
+				c += (e[k] - m) * (e[k + lag] - m);
+		if (c / var > best) {
+			best = c / var;
+			at = lag;
+		}
+	}
+	*peak = best;
+	*period = at / rate;
+}
+
 static void
 add_feet(km_table *tb, const km_take *t, long nt, long stride, double rate)
 {
@@ -456,6 +507,9 @@ long_rows(km_table *tb, const km_opts *o, const km_take *t, struct series *s,
 		mean_over(s->smooth, nt, NULL, &emin, &emax);
 		km_row_add(tb, "tbe_min_norm", emin);
 		km_row_add(tb, "tbe_max_norm", emax);
+		energy_cycle(s->energy, nt, rate, &v, &e);
+		km_row_add(tb, "tbe_cycle", v);
+		km_row_add(tb, "tbe_period_s", e);
 		km_row_add(tb, "deadlock", isnan(emin) ? NAN : emin < o->deadlock);
 		km_row_add(tb, "chaos", isnan(emax) ? NAN : emax > o->chaos);
 		mean_over(s->ke, nt, &v, NULL, NULL);
@@ -512,8 +566,10 @@ int
 km_long(km_opts *o, int argc, char **argv)
 {
 	static struct ref rf;
-	tool_out *out = NULL, *curve = NULL;
+	km_sink out, curve;
+	FILE *cfp = NULL;
 	km_table tb;
+	int refused, open_out = 0, open_curve = 0;
 	int i, status = EXIT_SUCCESS, curve_header = 0;
 	double rate0 = 0;
 
@@ -528,14 +584,17 @@ km_long(km_opts *o, int argc, char **argv)
 			goto fail;
 		}
 	}
-	if ((out = tool_out_open(o->output, 0, 0)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((tb.fp = km_sink_open(&out, o->output, &refused)) == NULL) {
+		status = refused ? EXIT_USAGE : EXIT_DATA;
 		goto done;
 	}
-	tb.fp = tool_out_fp(out);
-	if (o->curve != NULL && (curve = tool_out_open(o->curve, 0, 0)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-		goto done;
+	open_out = 1;
+	if (o->curve != NULL) {
+		if ((cfp = km_sink_open(&curve, o->curve, &refused)) == NULL) {
+			status = refused ? EXIT_USAGE : EXIT_DATA;
+			goto done;
+		}
+		open_curve = 1;
 	}
 	for (i = 0; i < argc; i++) {
 		km_take t;
@@ -594,29 +653,30 @@ km_long(km_opts *o, int argc, char **argv)
 		rc = series_compute(&s, &t, &rf, o, rate);
 		if (rc == 0)
 			rc = long_rows(&tb, o, &t, &s, &rf, rate, key);
-		if (rc == 0 && curve != NULL)
-			curve_rows(tool_out_fp(curve), &curve_header, &s, rate, key);
+		if (rc == 0 && cfp != NULL)
+			curve_rows(cfp, &curve_header, &s, rate, key);
 		series_free(&s);
 		km_take_free(&t);
 		if (rc < 0)
 			goto fail;
 	}
-	if (curve != NULL) {
-		if (tool_out_commit(curve) < 0)
-			status = EXIT_DATA;
-		curve = NULL;
+	/* the table goes last: a failed curve leaves no table behind */
+	if (open_curve) {
+		open_curve = 0;
+		if (km_sink_commit(&curve) < 0)
+			goto fail;
 	}
-	if (tool_out_commit(out) < 0)
+	open_out = 0;
+	if (km_sink_commit(&out) < 0)
 		status = EXIT_DATA;
-	out = NULL;
 	goto done;
 fail:
 	status = EXIT_DATA;
 done:
-	if (curve != NULL)
-		tool_out_discard(curve);
-	if (out != NULL)
-		tool_out_discard(out);
+	if (open_curve)
+		km_sink_discard(&curve);
+	if (open_out)
+		km_sink_discard(&out);
 	ref_free(&rf);
 	return status;
 }

@@ -17,7 +17,7 @@ usage(FILE *fp, int status)
 {
 	fprintf(fp,
 	    "usage: %s --truth FILE [-o FILE] [--name NAME] [--rate HZ] [--bones FILE]\n"
-	    "               [--model FILE] [--weights FILE] [--weight GLOB=W] PRED...\n"
+	    "               [--model FILE] [--weights FILE] [--weight GLOB=W] [PRED...]\n"
 	    "       %s --long --ref FILE [-o FILE] [--name NAME] [--rate HZ]\n"
 	    "               [--window S,...] [--foot-rate HZ,...] [--match-window S]\n"
 	    "               [--start-frames N] [--deadlock X] [--chaos X] [--cover-mse MM2]\n"
@@ -199,6 +199,11 @@ main(int argc, char *argv[])
 			tool_error("--ref, --curve, --scan and --contact-height belong to --long");
 			usage(stderr, EXIT_USAGE);
 		}
+	}
+	if (o.curve != NULL && strcmp(o.curve, "-") == 0 &&
+	    (o.output == NULL || strcmp(o.output, "-") == 0)) {
+		tool_error("--curve and the table cannot both go to standard output");
+		usage(stderr, EXIT_USAGE);
 	}
 	if (o.name != NULL && argc > 1) {
 		tool_error("--name names one input, not %d", argc);

@@ -115,6 +115,25 @@ typedef struct km_table {
 	const char *first;      /* input whose row fixed the columns */
 } km_table;
 
+/*
+ * A text output that appears whole or not at all: a named file through
+ * tool_out (temporary file + rename), standard output through a memory
+ * buffer written out on commit.
+ */
+typedef struct km_sink {
+	tool_out *o;
+	FILE *mem;
+	char *buf;
+	size_t len;
+} km_sink;
+
+/* The stream to print to, or NULL after a message (*REFUSED set when the
+ * output was refused rather than failed). */
+FILE *km_sink_open(km_sink *s, const char *path, int *refused);
+/* 0, or -1 after a message; S is closed either way. */
+int km_sink_commit(km_sink *s);
+void km_sink_discard(km_sink *s);
+
 void km_row_begin(km_table *tb, const char *key);
 void km_row_add(km_table *tb, const char *name, double v);
 /* Prints the row (and the header line before the first).  Returns 0, or
