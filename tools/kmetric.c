@@ -21,8 +21,8 @@ usage(FILE *fp, int status)
 	    "       %s --long --ref FILE [-o FILE] [--name NAME] [--rate HZ]\n"
 	    "               [--window S,...] [--foot-rate HZ,...] [--match-window S]\n"
 	    "               [--start-frames N] [--deadlock X] [--chaos X] [--cover-mse MM2]\n"
-	    "               [--contact-height MM]\n"
-	    "               [--curve FILE] [--scan] [ROLLOUT...]\n", progname, progname);
+	    "               [--contact-height MM] [--curve FILE] [--scan] [ROLLOUT...]\n",
+	    progname, progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Measure predictions against the truth (direct metrics), or generated\n"
 		    "motion against reference motion (--long), as a TSV table.\n\n"
@@ -43,7 +43,8 @@ usage(FILE *fp, int status)
 		    "      --deadlock X       flag energy below X times the reference (default 0.1)\n"
 		    "      --chaos X          flag energy above X times the reference (default 4)\n"
 		    "      --cover-mse MM2    count a window match for coverage only up to MM2\n"
-		    "      --contact-height MM  contact is a foot below MM, not the labels\n"
+		    "      --contact-height MM\n"
+		    "                         a foot below MM is in contact (not the labels)\n"
 		    "      --curve FILE       write the energy and body matching curve to FILE\n"
 		    "      --scan             match poses by scanning the reference (slow; a check)\n"
 		    "  -h, --help             display this help and exit\n"
