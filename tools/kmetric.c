@@ -17,11 +17,12 @@ usage(FILE *fp, int status)
 {
 	fprintf(fp,
 	    "usage: %s --truth FILE [-o FILE] [--name NAME] [--rate HZ] [--bones FILE]\n"
-	    "               [--model FILE] [--weights FILE] [--weight GLOB=W] PRED...\n"
+	    "               [--model FILE] [--weights FILE] [--weight GLOB=W] [PRED...]\n"
 	    "       %s --long --ref FILE [-o FILE] [--name NAME] [--rate HZ]\n"
 	    "               [--window S,...] [--foot-rate HZ,...] [--match-window S]\n"
 	    "               [--start-frames N] [--deadlock X] [--chaos X] [--cover-mse MM2]\n"
-	    "               [--curve FILE] [ROLLOUT...]\n", progname, progname);
+	    "               [--contact-height MM] [--curve FILE] [--scan] [ROLLOUT...]\n",
+	    progname, progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Measure predictions against the truth (direct metrics), or generated\n"
 		    "motion against reference motion (--long), as a TSV table.\n\n"
@@ -42,7 +43,10 @@ usage(FILE *fp, int status)
 		    "      --deadlock X       flag energy below X times the reference (default 0.1)\n"
 		    "      --chaos X          flag energy above X times the reference (default 4)\n"
 		    "      --cover-mse MM2    count a window match for coverage only up to MM2\n"
+		    "      --contact-height MM\n"
+		    "                         a foot below MM is in contact (not the labels)\n"
 		    "      --curve FILE       write the energy and body matching curve to FILE\n"
+		    "      --scan             match poses by scanning the reference (slow; a check)\n"
 		    "  -h, --help             display this help and exit\n"
 		    "  -V, --version          output version information and exit\n", fp);
 	exit(status);
@@ -82,7 +86,7 @@ main(int argc, char *argv[])
 {
 	enum { O_RATE = 256, O_BONES, O_MODEL, O_WEIGHTS, O_WEIGHT, O_FOOT_RATE,
 	    O_MATCH_WINDOW, O_START_FRAMES, O_DEADLOCK, O_CHAOS, O_COVER_MSE,
-	    O_CURVE };
+	    O_CURVE, O_SCAN, O_CONTACT_HEIGHT };
 	static const struct option longopts[] = {
 		{ "truth",        required_argument, NULL, 't' },
 		{ "long",         no_argument,       NULL, 'l' },
@@ -102,6 +106,8 @@ main(int argc, char *argv[])
 		{ "chaos",        required_argument, NULL, O_CHAOS },
 		{ "cover-mse",    required_argument, NULL, O_COVER_MSE },
 		{ "curve",        required_argument, NULL, O_CURVE },
+		{ "scan",         no_argument,       NULL, O_SCAN },
+		{ "contact-height", required_argument, NULL, O_CONTACT_HEIGHT },
 		{ "help",         no_argument,       NULL, 'h' },
 		{ "version",      no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
@@ -122,6 +128,7 @@ main(int argc, char *argv[])
 	o.deadlock = 0.1;
 	o.chaos = 4;
 	o.cover_mse = INFINITY;
+	o.contact_height = NAN;
 	while ((c = getopt_long(argc, argv, "t:lr:o:n:w:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 't': o.truth = optarg; break;
@@ -162,6 +169,10 @@ main(int argc, char *argv[])
 		case O_CHAOS: o.chaos = opt_double("chaos", optarg, 0, 1e6); break;
 		case O_COVER_MSE: o.cover_mse = opt_double("cover-mse", optarg, 0, 1e12); break;
 		case O_CURVE: o.curve = optarg; break;
+		case O_SCAN: o.scan = 1; break;
+		case O_CONTACT_HEIGHT:
+			o.contact_height = opt_double("contact-height", optarg, 0, 1e6);
+			break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
 		default: usage(stderr, EXIT_USAGE); break;
@@ -185,10 +196,15 @@ main(int argc, char *argv[])
 			tool_error("no truth to compare with: use --truth FILE (or --long)");
 			usage(stderr, EXIT_USAGE);
 		}
-		if (o.nrefs > 0 || o.curve != NULL) {
-			tool_error("--ref and --curve belong to --long");
+		if (o.nrefs > 0 || o.curve != NULL || o.scan || !isnan(o.contact_height)) {
+			tool_error("--ref, --curve, --scan and --contact-height belong to --long");
 			usage(stderr, EXIT_USAGE);
 		}
+	}
+	if (o.curve != NULL && strcmp(o.curve, "-") == 0 &&
+	    (o.output == NULL || strcmp(o.output, "-") == 0)) {
+		tool_error("--curve and the table cannot both go to standard output");
+		usage(stderr, EXIT_USAGE);
 	}
 	if (o.name != NULL && argc > 1) {
 		tool_error("--name names one input, not %d", argc);
