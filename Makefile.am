@@ -55,7 +55,7 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/tools:$(abs_top_builddir)/tests
 	export SAMPLES TOP_SRCDIR TOP_BUILDDIR CC CXX SHARED_DATA KSKEL_SANITIZED;
 TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
 	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
-	tests/common.test tests/fuzz.test
+	tests/common.test tests/fuzz.test tests/limits.test tests/faults.test
 EXTRA_DIST = $(TESTS) tests/lib.sh tests/golden samples bench README.md HACKING.md \
 	tests/fuzz/corpus
 
