@@ -1,0 +1,969 @@
+/* SPDX-License-Identifier: MIT */
+/* klabel.c - foot-contact and phase labels, from a label file or detected */
+#include <config.h>
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ksk.h"
+#include "common.h"
+#include "klabel.h"
+
+#define MAX_FRAMES (1L << 21)
+#define TWO_PI 6.283185307179586
+
+typedef struct params {
+	double h_on, h_off;	/* mm above the resting height */
+	double v_on, v_off;	/* m/s = mm/ms, horizontal */
+	double min_run;		/* ms */
+	double rest[2];		/* mm; NaN: estimate */
+	double rest_pct;	/* percentile for the estimate */
+	int view;
+} params;
+
+typedef struct take {
+	ksk_frame *f;
+	long n, cap;
+	const ksk_header *h;
+	double period;		/* µs */
+	/* --auto scratch, per frame */
+	double *t;		/* µs */
+	unsigned char *brk;	/* not contiguous with the frame before */
+	unsigned char *ok;	/* view tracked, floor known */
+	double (*plane)[4];
+} take;
+
+typedef struct score {
+	long tp, fp, fn, tn;
+} score;
+
+static void
+usage(FILE *fp, int status)
+{
+	fprintf(fp, "usage: %s [-af] [-l FILE [-p]] [-v VIEW] [-c REF] [--height-on MM]\n"
+	    "              [--height-off MM] [--speed-on MS] [--speed-off MS]\n"
+	    "              [--min-run MS] [--rest MM] [-o FILE] [FILE]\n", progname);
+	if (status == EXIT_SUCCESS)
+		fputs("Label foot contacts and phase, from a label file or detected from the feet.\n\n"
+		    "  -l, --labels FILE     contact intervals and phase keyframes (see klabel(1))\n"
+		    "  -p, --auto-phase      extend the phase of one labelled cycle to the others\n"
+		    "  -a, --auto            detect contacts from foot height and horizontal speed\n"
+		    "  -v, --view VIEW       view the detection uses (default 0)\n"
+		    "      --height-on MM    contact starts below this height (default 30)\n"
+		    "      --height-off MM   contact ends above this height (default 50)\n"
+		    "      --speed-on MS     contact starts below this speed, m/s (default 0.3)\n"
+		    "      --speed-off MS    contact ends above this speed, m/s (default 0.5)\n"
+		    "      --min-run MS      shortest contact or swing, ms (default 100)\n"
+		    "      --rest MM         resting height of the foot joints (default: estimated)\n"
+		    "  -c, --compare REF     report precision, recall and F1 against REF's contacts\n"
+		    "  -o, --output FILE     write to FILE instead of standard output\n"
+		    "  -f, --force           write binary data even to a terminal\n"
+		    "  -h, --help            display this help and exit\n"
+		    "  -V, --version         output version information and exit\n", fp);
+	exit(status);
+}
+
+/* Reads the label file PATH into LF; reports and returns -1 on failure. */
+static int
+read_labels(const char *path, klabel_file *lf)
+{
+	FILE *fp;
+	char *buf = NULL, msg[160];
+	size_t len = 0, cap = 0;
+	long line;
+	int rc;
+
+	memset(lf, 0, sizeof *lf);
+	if ((fp = tool_fopen_in(path)) == NULL)
+		return -1;
+	for (;;) {
+		size_t got;
+
+		if (len == cap) {
+			size_t ncap = cap ? cap * 2 : 4096;
+			char *q;
+
+			if (cap >= KLABEL_MAX_BYTES) {
+				tool_error("%s: label file too large (over %u bytes)",
+				    tool_name(path), KLABEL_MAX_BYTES);
+				goto fail;
+			}
+			if ((q = realloc(buf, ncap)) == NULL) {
+				tool_error("out of memory");
+				goto fail;
+			}
+			buf = q;
+			cap = ncap;
+		}
+		got = fread(buf + len, 1, cap - len, fp);
+		len += got;
+		if (got == 0)
+			break;
+	}
+	if (ferror(fp)) {
+		errno = EIO;
+		tool_syserror("%s: read error", tool_name(path));
+		goto fail;
+	}
+	tool_fclose_in(fp);
+	fp = NULL;
+	rc = klabel_parse(buf, len, lf, &line, msg, sizeof msg);
+	free(buf);
+	if (rc == -2) {
+		tool_error("out of memory");
+		return -1;
+	}
+	if (rc < 0) {
+		tool_line_error(tool_name(path), line, "%s", msg);
+		return -1;
+	}
+	return 0;
+fail:
+	if (fp != NULL)
+		tool_fclose_in(fp);
+	free(buf);
+	return -1;
+}
+
+static int
+load(take *tk, tool_in *in)
+{
+	int rc;
+
+	for (;;) {
+		if (tk->n == tk->cap) {
+			long ncap = tk->cap ? tk->cap * 2 : 256;
+			ksk_frame *q;
+
+			if (tk->n >= MAX_FRAMES) {
+				tool_frame_error(tool_name(in->path), tk->n,
+				    "too many frames (at most %ld)", MAX_FRAMES);
+				return -1;
+			}
+			if (ncap > MAX_FRAMES)
+				ncap = MAX_FRAMES;
+			if ((q = realloc(tk->f, (size_t)ncap * sizeof *q)) == NULL) {
+				tool_error("out of memory");
+				return -1;
+			}
+			tk->f = q;
+			tk->cap = ncap;
+		}
+		rc = tool_in_next(in, &tk->f[tk->n]);
+		if (rc < 0)
+			return -1;
+		if (rc == 0)
+			return 0;
+		tk->n++;
+	}
+}
+
+static int
+cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+
+	return x < y ? -1 : x > y;
+}
+
+/* A frame's time in µs: device clock, host clock where the device clock
+ * did not move, else its position at the nominal rate. */
+static void
+frame_times(take *tk)
+{
+	int timed = (ksk_header_fields(tk->h) & KSK_F_TIME) != 0;
+	long i;
+
+	for (i = 0; i < tk->n; i++) {
+		const ksk_frame *f = &tk->f[i];
+
+		if (!timed)
+			tk->t[i] = (double)i * tk->period;
+		else if (i > 0 && f->device_us == tk->f[i - 1].device_us)
+			tk->t[i] = tk->t[i - 1] + (double)(f->host_us - tk->f[i - 1].host_us);
+		else
+			tk->t[i] = (double)f->device_us;
+	}
+}
+
+/* The nominal period: the header's rate, else the median time step. */
+static int
+find_period(take *tk, const char *name)
+{
+	double *d;
+	long i, nd = 0;
+
+	if (ksk_header_rate(tk->h) > 0) {
+		tk->period = 1e6 / ksk_header_rate(tk->h);
+		return 0;
+	}
+	if (!(ksk_header_fields(tk->h) & KSK_F_TIME)) {
+		tool_header_error(name, "no frame times and no rate");
+		return -1;
+	}
+	if ((d = malloc((size_t)(tk->n + 1) * sizeof *d)) == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	for (i = 1; i < tk->n; i++)
+		if (tk->f[i].device_us > tk->f[i - 1].device_us)
+			d[nd++] = (double)(tk->f[i].device_us - tk->f[i - 1].device_us);
+		else if (tk->f[i].host_us > tk->f[i - 1].host_us)
+			d[nd++] = (double)(tk->f[i].host_us - tk->f[i - 1].host_us);
+	if (nd == 0) {
+		free(d);
+		tool_header_error(name, "no rate, and frame times do not move");
+		return -1;
+	}
+	qsort(d, (size_t)nd, sizeof *d, cmp_double);
+	tk->period = d[nd / 2];
+	free(d);
+	return 0;
+}
+
+/*
+ * Contiguity, tracking and the floor of every frame.  A frame breaks from
+ * the one before on a change of segment or a time step that is not in
+ * (0, 1.5 periods].  The floor is world y = 0 in world space, else the
+ * frame's floor plane when its confidence is above 0, else the nearest
+ * earlier (or, at the start, later) confident plane.
+ */
+static int
+prepare(take *tk, const params *pp, const char *name)
+{
+	int space = ksk_header_space(tk->h);
+	int has_floor = (ksk_header_fields(tk->h) & KSK_F_FLOOR) != 0;
+	long i, first = -1;
+
+	if (space == KSK_SPACE_ROOT) {
+		tool_header_error(name, "root-relative stream: no floor to detect contacts on");
+		return -1;
+	}
+	if (space != KSK_SPACE_WORLD && !has_floor) {
+		tool_header_error(name, "camera-space stream without floor planes (run kfloor)");
+		return -1;
+	}
+	for (i = 0; i < tk->n; i++) {
+		const ksk_frame *f = &tk->f[i];
+		double dt = i > 0 ? tk->t[i] - tk->t[i - 1] : 0;
+
+		tk->brk[i] = i == 0 || f->segment != tk->f[i - 1].segment ||
+		    dt <= 0 || dt > 1.5 * tk->period;
+		tk->ok[i] = f->view[pp->view].state == KSK_STATE_TRACKED;
+		if (space == KSK_SPACE_WORLD) {
+			tk->plane[i][0] = 0;
+			tk->plane[i][1] = 1;
+			tk->plane[i][2] = 0;
+			tk->plane[i][3] = 0;
+		} else if (f->view[pp->view].floor_conf > 0) {
+			const float *p = f->view[pp->view].floor;
+			double nn = sqrt((double)p[0] * p[0] + (double)p[1] * p[1] + (double)p[2] * p[2]);
+
+			if (!(nn > 0) || !isfinite(nn) || !isfinite(p[3])) {
+				tool_frame_error(name, i, "bad floor plane");
+				return -1;
+			}
+			tk->plane[i][0] = p[0] / nn;
+			tk->plane[i][1] = p[1] / nn;
+			tk->plane[i][2] = p[2] / nn;
+			tk->plane[i][3] = p[3] / nn;
+			if (first < 0)
+				first = i;
+		} else if (first >= 0) {
+			memcpy(tk->plane[i], tk->plane[i - 1], sizeof tk->plane[i]);
+		} else {
+			tk->plane[i][0] = NAN;
+		}
+	}
+	if (space != KSK_SPACE_WORLD) {
+		if (first < 0) {
+			tool_header_error(name, "no frame has a floor plane with confidence above 0");
+			return -1;
+		}
+		for (i = 0; i < first; i++)
+			memcpy(tk->plane[i], tk->plane[first], sizeof tk->plane[i]);
+	}
+	return 0;
+}
+
+/*
+ * Detects the contacts of one foot (JOINT, label FOOT) over the take.
+ * H and V are scratch arrays of n doubles.
+ */
+static void
+detect(take *tk, const params *pp, int foot, int joint, double rest, double *hh, double *vv)
+{
+	int view = pp->view;
+	long i, m = (long)floor(pp->min_run * 1000 / tk->period + 0.5);
+	int pass;
+
+	if (m < 1)
+		m = 1;
+	for (i = 0; i < tk->n; i++) {
+		const double *pl = tk->plane[i];
+		const float *p = tk->f[i].view[view].joint[joint];
+
+		hh[i] = pl[0] * p[0] + pl[1] * p[1] + pl[2] * p[2] + pl[3] - rest;
+	}
+	/* Horizontal speed, central difference inside a contiguous run. */
+	for (i = 0; i < tk->n; i++) {
+		long a = i, b = i;
+		double d[3], dn;
+		int k;
+
+		vv[i] = NAN;
+		if (!tk->ok[i])
+			continue;
+		if (i > 0 && !tk->brk[i] && tk->ok[i - 1])
+			a = i - 1;
+		if (i + 1 < tk->n && !tk->brk[i + 1] && tk->ok[i + 1])
+			b = i + 1;
+		if (a == b)
+			continue;
+		for (k = 0; k < 3; k++)
+			d[k] = (double)tk->f[b].view[view].joint[joint][k] -
+			    tk->f[a].view[view].joint[joint][k];
+		dn = d[0] * tk->plane[i][0] + d[1] * tk->plane[i][1] + d[2] * tk->plane[i][2];
+		for (k = 0; k < 3; k++)
+			d[k] -= dn * tk->plane[i][k];
+		/* mm/µs * 1000 = m/s */
+		vv[i] = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * 1000 / (tk->t[b] - tk->t[a]);
+	}
+	/* Hysteresis, restarted after every break. */
+	{
+		int state = -1;
+
+		for (i = 0; i < tk->n; i++) {
+			if (tk->brk[i])
+				state = -1;
+			if (isnan(vv[i]) || !isfinite(hh[i])) {
+				tk->f[i].contact[foot] = KSK_CONTACT_UNKNOWN;
+				state = -1;
+				continue;
+			}
+			if (state == 1)
+				state = hh[i] <= pp->h_off && vv[i] <= pp->v_off;
+			else
+				state = hh[i] < pp->h_on && vv[i] < pp->v_on;
+			tk->f[i].contact[foot] = (int8_t)state;
+		}
+	}
+	/* Runs shorter than M frames between two runs of the other label
+	 * take their neighbours' label; twice, since a flip can leave a new
+	 * short run. */
+	for (pass = 0; pass < 2; pass++) {
+		long s = 0;
+
+		while (s < tk->n) {
+			long e = s;
+			int8_t c = tk->f[s].contact[foot];
+
+			while (e + 1 < tk->n && !tk->brk[e + 1] && tk->f[e + 1].contact[foot] == c)
+				e++;
+			if (c != KSK_CONTACT_UNKNOWN && e - s + 1 < m && s > 0 && !tk->brk[s] &&
+			    e + 1 < tk->n && !tk->brk[e + 1] &&
+			    tk->f[s - 1].contact[foot] == !c && tk->f[e + 1].contact[foot] == !c) {
+				for (i = s; i <= e; i++)
+					tk->f[i].contact[foot] = (int8_t)!c;
+			}
+			s = e + 1;
+		}
+	}
+}
+
+/* The P-th percentile of the finite values of HH at tracked frames. */
+static double
+percentile(const take *tk, const double *hh, double *tmp, double p)
+{
+	long i, n = 0;
+
+	for (i = 0; i < tk->n; i++)
+		if (tk->ok[i] && isfinite(hh[i]))
+			tmp[n++] = hh[i];
+	if (n == 0)
+		return NAN;
+	qsort(tmp, (size_t)n, sizeof *tmp, cmp_double);
+	return tmp[(long)floor(p / 100 * (double)(n - 1) + 0.5)];
+}
+
+static int
+auto_contacts(take *tk, const params *pp, const char *name, double rest_out[2])
+{
+	static const char *const jn[2] = { "l_foot", "r_foot" };
+	double *hh = NULL, *vv = NULL;
+	int foot, status = -1;
+
+	if (pp->view >= ksk_header_views(tk->h)) {
+		tool_header_error(name, "no view %d (the stream has %d)", pp->view, ksk_header_views(tk->h));
+		return -1;
+	}
+	for (foot = 0; foot < 2; foot++)
+		if (ksk_header_find_joint(tk->h, jn[foot]) < 0) {
+			tool_header_error(name, "no '%s' joint", jn[foot]);
+			return -1;
+		}
+	if (tk->n == 0)
+		return 0;
+	tk->t = malloc((size_t)tk->n * sizeof *tk->t);
+	tk->brk = malloc((size_t)tk->n);
+	tk->ok = malloc((size_t)tk->n);
+	tk->plane = malloc((size_t)tk->n * sizeof *tk->plane);
+	hh = malloc((size_t)tk->n * sizeof *hh);
+	vv = malloc((size_t)tk->n * sizeof *vv);
+	if (tk->t == NULL || tk->brk == NULL || tk->ok == NULL || tk->plane == NULL ||
+	    hh == NULL || vv == NULL) {
+		tool_error("out of memory");
+		goto out;
+	}
+	frame_times(tk);
+	if (prepare(tk, pp, name) < 0)
+		goto out;
+	for (foot = 0; foot < 2; foot++) {
+		int j = ksk_header_find_joint(tk->h, jn[foot]);
+		double rest = pp->rest[foot];
+
+		if (isnan(rest)) {
+			detect(tk, pp, foot, j, 0, hh, vv);
+			rest = percentile(tk, hh, vv, pp->rest_pct);
+			if (isnan(rest)) {
+				tool_error("%s: no tracked frame in view %d", name, pp->view);
+				goto out;
+			}
+		}
+		rest_out[foot] = rest;
+		detect(tk, pp, foot, j, rest, hh, vv);
+	}
+	status = 0;
+out:
+	free(hh);
+	free(vv);
+	return status;
+}
+
+/*
+ * --auto-phase: the frames from the first to the last keyframe of the
+ * label file are one cycle (their phases must be equal).  The cycle's
+ * root-relative poses are the template; from each end of the labelled
+ * cycle, the next cycle boundary is the frame, 0.7 to 1.3 cycle lengths
+ * on, whose span matches the template (resampled to its length) with the
+ * least mean squared joint distance.  Propagation stops at a break or when
+ * the best match is worse than half the template's pose variance.  Inside
+ * each found cycle the keyframes keep their relative positions.
+ */
+typedef struct cycle {
+	long s, e;		/* stream positions of the boundaries */
+} cycle;
+
+static double
+pose_dist(const take *tk, int view, int nj, int root, long a, long b)
+{
+	const ksk_view *va = &tk->f[a].view[view], *vb = &tk->f[b].view[view];
+	double sum = 0;
+	int j, k;
+
+	for (j = 0; j < nj; j++)
+		for (k = 0; k < 3; k++) {
+			double d = ((double)va->joint[j][k] - va->joint[root][k]) -
+			    ((double)vb->joint[j][k] - vb->joint[root][k]);
+
+			sum += d * d;
+		}
+	return sum / nj;
+}
+
+static long
+find_pos(const take *tk, int64_t index)
+{
+	long i;
+
+	for (i = 0; i < tk->n; i++)
+		if (tk->f[i].index == index)
+			return i;
+	return -1;
+}
+
+/* Cost of matching the template [ts, te] onto the span [s, e] of the
+ * stream (either direction: e may be before s). */
+static double
+match_cost(const take *tk, int view, int nj, int root, long ts, long te, long s, long e)
+{
+	long L = te - ts, i, step = L > 40 ? L / 40 : 1, cnt = 0;
+	double sum = 0;
+
+	for (i = 0; i <= L; i += step) {
+		double u = (double)i / (double)L;
+		long p = s + (long)floor(u * (double)(e - s) + 0.5);
+
+		sum += pose_dist(tk, view, nj, root, ts + i, p);
+		cnt++;
+	}
+	return sum / (double)cnt;
+}
+
+static int
+contiguous(const take *tk, int view, const unsigned char *brk, long a, long b)
+{
+	long i, lo = a < b ? a : b, hi = a < b ? b : a;
+
+	for (i = lo + 1; i <= hi; i++)
+		if (brk[i] || tk->f[i].view[view].state != KSK_STATE_TRACKED)
+			return 0;
+	return 1;
+}
+
+static int
+auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const char *name,
+    long *ncycles)
+{
+	long ts, te, L, i, cap = 64, nc = 0, c;
+	int nj = ksk_header_joints(tk->h), root = ksk_header_find_joint(tk->h, "torso");
+	double var = 0, *mean;
+	cycle *cy = NULL;
+	unsigned char *brk;
+	int status = -1;
+
+	*ncycles = 0;
+	if (lf->nkey < 2 || fabs(lf->key[0].phase - lf->key[lf->nkey - 1].phase) > 1e-9) {
+		tool_error("%s: --auto-phase needs keyframes of one whole cycle (first and last phase equal)",
+		    lname);
+		return -1;
+	}
+	if (root < 0) {
+		tool_header_error(name, "no 'torso' joint for --auto-phase");
+		return -1;
+	}
+	ts = find_pos(tk, lf->key[0].frame);
+	te = find_pos(tk, lf->key[lf->nkey - 1].frame);
+	if (ts < 0 || te < 0 || te - ts < 4) {
+		tool_error("%s: the labelled cycle (frames %lld-%lld) is not in '%s' or is too short",
+		    lname, (long long)lf->key[0].frame, (long long)lf->key[lf->nkey - 1].frame, name);
+		return -1;
+	}
+	L = te - ts;
+	brk = malloc((size_t)tk->n);
+	mean = calloc((size_t)nj * 3, sizeof *mean);
+	cy = malloc((size_t)cap * sizeof *cy);
+	if (brk == NULL || mean == NULL || cy == NULL) {
+		tool_error("out of memory");
+		goto out;
+	}
+	for (i = 0; i < tk->n; i++) {
+		double dt = i > 0 ? (double)(tk->f[i].device_us - tk->f[i - 1].device_us) : 0;
+		int timed = (ksk_header_fields(tk->h) & KSK_F_TIME) != 0;
+
+		brk[i] = i == 0 || tk->f[i].segment != tk->f[i - 1].segment ||
+		    (timed && dt != 0 && (dt < 0 || dt > 1.5 * tk->period));
+	}
+	if (!contiguous(tk, view, brk, ts, te)) {
+		tool_error("%s: the labelled cycle spans a gap or untracked frames", lname);
+		goto out;
+	}
+	for (i = ts; i <= te; i++)
+		for (int j = 0; j < nj; j++)
+			for (int k = 0; k < 3; k++)
+				mean[j * 3 + k] += (double)tk->f[i].view[view].joint[j][k] -
+				    tk->f[i].view[view].joint[root][k];
+	for (i = 0; i < nj * 3; i++)
+		mean[i] /= (double)(L + 1);
+	for (i = ts; i <= te; i++)
+		for (int j = 0; j < nj; j++)
+			for (int k = 0; k < 3; k++) {
+				double d = (double)tk->f[i].view[view].joint[j][k] -
+				    tk->f[i].view[view].joint[root][k] - mean[j * 3 + k];
+				var += d * d;
+			}
+	var /= (double)(L + 1) * nj;
+	cy[nc].s = ts;
+	cy[nc].e = te;
+	nc++;
+	/* Forward, then backward. */
+	for (int dir = 1; dir >= -1; dir -= 2) {
+		long at = dir > 0 ? te : ts;
+
+		for (;;) {
+			long lo = at + dir * (long)ceil(0.7 * (double)L);
+			long hi = at + dir * (long)floor(1.3 * (double)L);
+			long best = -1, e;
+			double bc = INFINITY;
+
+			for (e = lo; dir > 0 ? e <= hi : e >= hi; e += dir) {
+				double cost;
+
+				if (e < 0 || e >= tk->n || !contiguous(tk, view, brk, at, e))
+					break;
+				cost = dir > 0 ? match_cost(tk, view, nj, root, ts, te, at, e) :
+				    match_cost(tk, view, nj, root, ts, te, e, at);
+				if (cost < bc) {
+					bc = cost;
+					best = e;
+				}
+			}
+			if (best < 0 || !(bc <= 0.5 * var))
+				break;
+			if (nc == cap) {
+				cycle *q;
+
+				cap *= 2;
+				if ((q = realloc(cy, (size_t)cap * sizeof *cy)) == NULL) {
+					tool_error("out of memory");
+					goto out;
+				}
+				cy = q;
+			}
+			cy[nc].s = dir > 0 ? at : best;
+			cy[nc].e = dir > 0 ? best : at;
+			nc++;
+			at = best;
+		}
+	}
+	/* Phase inside each cycle: the keyframes at their relative places. */
+	for (c = 0; c < nc; c++) {
+		long s = cy[c].s, e = cy[c].e;
+
+		for (i = s; i <= e; i++) {
+			double u = (double)(i - s) / (double)(e - s);
+			int64_t virt = lf->key[0].frame + (int64_t)floor(u * (double)L + 0.5);
+			double frac = u * (double)L, ph;
+			size_t k;
+
+			/* Interpolate at the fractional template position. */
+			for (k = 0; k + 1 < lf->nkey && (double)(lf->key[k + 1].frame - lf->key[0].frame) < frac; k++)
+				;
+			if (k + 1 < lf->nkey) {
+				double a = (double)(lf->key[k].frame - lf->key[0].frame);
+				double b = (double)(lf->key[k + 1].frame - lf->key[0].frame);
+				double step = lf->key[k + 1].phase - lf->key[k].phase;
+
+				if (step <= 0)
+					step += TWO_PI;
+				ph = lf->key[k].phase + step * (frac - a) / (b - a);
+			} else {
+				ph = lf->key[lf->nkey - 1].phase;
+			}
+			(void)virt;
+			ph = fmod(ph, TWO_PI);
+			if ((float)ph >= (float)TWO_PI || ph < 0)
+				ph = 0;
+			tk->f[i].phase = (float)ph;
+		}
+	}
+	*ncycles = nc;
+	status = 0;
+out:
+	free(brk);
+	free(mean);
+	free(cy);
+	return status;
+}
+
+typedef struct reflabel {
+	int64_t index;
+	int8_t contact[2];
+} reflabel;
+
+static int
+cmp_ref(const void *a, const void *b)
+{
+	const reflabel *x = a, *y = b;
+
+	return x->index < y->index ? -1 : x->index > y->index;
+}
+
+/* Compares the contacts of TK with REF's, matching frames by index. */
+static int
+compare(const take *tk, const char *refpath)
+{
+	tool_in in;
+	reflabel *rl = NULL;
+	long n = 0, cap = 0, i;
+	ksk_frame f;
+	score sc[2];
+	int rc, foot;
+	static const char *const fname[2] = { "left", "right" };
+
+	if (tool_in_open(&in, refpath, KSK_KIND_SKELETON) < 0)
+		return -1;
+	if (!(ksk_header_fields(in.h) & KSK_F_LABELS)) {
+		tool_header_error(tool_name(refpath), "no labels to compare with");
+		tool_in_close(&in);
+		return -1;
+	}
+	while ((rc = tool_in_next(&in, &f)) > 0) {
+		if (n == cap) {
+			long ncap = cap ? cap * 2 : 1024;
+			reflabel *q;
+
+			if (n >= MAX_FRAMES * 4) {
+				tool_frame_error(tool_name(refpath), n, "too many frames");
+				rc = -1;
+				break;
+			}
+			if ((q = realloc(rl, (size_t)ncap * sizeof *q)) == NULL) {
+				tool_error("out of memory");
+				rc = -1;
+				break;
+			}
+			rl = q;
+			cap = ncap;
+		}
+		rl[n].index = f.index;
+		rl[n].contact[0] = f.contact[0];
+		rl[n].contact[1] = f.contact[1];
+		n++;
+	}
+	tool_in_close(&in);
+	if (rc < 0) {
+		free(rl);
+		return -1;
+	}
+	if (n > 0)
+		qsort(rl, (size_t)n, sizeof *rl, cmp_ref);
+	memset(sc, 0, sizeof sc);
+	for (i = 0; i < tk->n; i++) {
+		reflabel key, *r;
+
+		key.index = tk->f[i].index;
+		r = n > 0 ? bsearch(&key, rl, (size_t)n, sizeof *rl, cmp_ref) : NULL;
+		if (r == NULL)
+			continue;
+		for (foot = 0; foot < 2; foot++) {
+			int p = tk->f[i].contact[foot], t = r->contact[foot];
+
+			if (p == KSK_CONTACT_UNKNOWN || t == KSK_CONTACT_UNKNOWN)
+				continue;
+			if (p && t)
+				sc[foot].tp++;
+			else if (p)
+				sc[foot].fp++;
+			else if (t)
+				sc[foot].fn++;
+			else
+				sc[foot].tn++;
+		}
+	}
+	free(rl);
+	for (foot = 0; foot < 2; foot++) {
+		const score *s = &sc[foot];
+		long tot = s->tp + s->fp + s->fn + s->tn;
+		double prec = s->tp + s->fp ? (double)s->tp / (double)(s->tp + s->fp) : 1;
+		double rec = s->tp + s->fn ? (double)s->tp / (double)(s->tp + s->fn) : 1;
+		double f1 = prec + rec > 0 ? 2 * prec * rec / (prec + rec) : 0;
+
+		if (tot == 0) {
+			tool_error("%s foot: no frame with known contacts matches '%s'", fname[foot],
+			    tool_name(refpath));
+			continue;
+		}
+		tool_error("%s foot: f1 %.3f precision %.3f recall %.3f accuracy %.3f (%ld frames)",
+		    fname[foot], f1, prec, rec, (double)(s->tp + s->tn) / (double)tot, tot);
+	}
+	return 0;
+}
+
+static void
+apply_file(take *tk, const klabel_file *lf)
+{
+	long i;
+	int foot;
+
+	for (i = 0; i < tk->n; i++) {
+		ksk_frame *f = &tk->f[i];
+		int in = klabel_in_range(lf, f->index);
+
+		for (foot = 0; foot < 2; foot++)
+			if (lf->has_foot[foot])
+				f->contact[foot] = !in ? KSK_CONTACT_UNKNOWN :
+				    klabel_in_contact(lf, foot, f->index) ? KSK_CONTACT_YES : KSK_CONTACT_NO;
+		if (lf->nkey > 0) {
+			double ph = in ? klabel_phase(lf, f->index) : NAN;
+
+			if (!isnan(ph) && (float)ph >= (float)TWO_PI)
+				ph = 0;
+			f->phase = (float)ph;
+		}
+	}
+}
+
+static double
+opt_num(const char *name, double min, double max)
+{
+	return opt_double(name, optarg, min, max);
+}
+
+int
+main(int argc, char *argv[])
+{
+	enum { O_HON = 256, O_HOFF, O_VON, O_VOFF, O_MINRUN, O_REST };
+	static const struct option longopts[] = {
+		{ "labels",     required_argument, NULL, 'l' },
+		{ "auto-phase", no_argument,       NULL, 'p' },
+		{ "auto",       no_argument,       NULL, 'a' },
+		{ "view",       required_argument, NULL, 'v' },
+		{ "height-on",  required_argument, NULL, O_HON },
+		{ "height-off", required_argument, NULL, O_HOFF },
+		{ "speed-on",   required_argument, NULL, O_VON },
+		{ "speed-off",  required_argument, NULL, O_VOFF },
+		{ "min-run",    required_argument, NULL, O_MINRUN },
+		{ "rest",       required_argument, NULL, O_REST },
+		{ "compare",    required_argument, NULL, 'c' },
+		{ "output",     required_argument, NULL, 'o' },
+		{ "force",      no_argument,       NULL, 'f' },
+		{ "help",       no_argument,       NULL, 'h' },
+		{ "version",    no_argument,       NULL, 'V' },
+		{ NULL, 0, NULL, 0 }
+	};
+	params pp;
+	take tk;
+	tool_in in;
+	tool_out *o = NULL;
+	ksk_writer *w = NULL;
+	ksk_header *h = NULL;
+	klabel_file lf;
+	const char *path = "-", *outpath = "-", *lpath = NULL, *refpath = NULL;
+	int c, force = 0, autoc = 0, autoph = 0, status = EXIT_DATA, in_open = 0;
+	double rest_used[2] = { NAN, NAN };
+	long ncycles = 0, i;
+	char buf[256];
+
+	tool_init(argc, argv);
+	memset(&tk, 0, sizeof tk);
+	memset(&lf, 0, sizeof lf);
+	pp.h_on = 30;
+	pp.h_off = 50;
+	pp.v_on = 0.3;
+	pp.v_off = 0.5;
+	pp.min_run = 100;
+	pp.rest[0] = pp.rest[1] = NAN;
+	pp.rest_pct = 5;
+	pp.view = 0;
+	while ((c = getopt_long(argc, argv, "l:pav:c:o:fhV", longopts, NULL)) != -1) {
+		switch (c) {
+		case 'l': lpath = optarg; break;
+		case 'p': autoph = 1; break;
+		case 'a': autoc = 1; break;
+		case 'v': pp.view = (int)opt_long("view", optarg, 0, KSK_MAX_VIEWS - 1); break;
+		case O_HON: pp.h_on = opt_num("height-on", -1000, 1000); break;
+		case O_HOFF: pp.h_off = opt_num("height-off", -1000, 1000); break;
+		case O_VON: pp.v_on = opt_num("speed-on", 0, 100); break;
+		case O_VOFF: pp.v_off = opt_num("speed-off", 0, 100); break;
+		case O_MINRUN: pp.min_run = opt_num("min-run", 0, 1e6); break;
+		case O_REST: pp.rest[0] = pp.rest[1] = opt_num("rest", -1000, 1000); break;
+		case 'c': refpath = optarg; break;
+		case 'o': outpath = optarg; break;
+		case 'f': force = 1; break;
+		case 'h': usage(stdout, EXIT_SUCCESS); break;
+		case 'V': print_version(); return EXIT_SUCCESS;
+		default:  usage(stderr, EXIT_USAGE); break;
+		}
+	}
+	argc -= optind;
+	argv += optind;
+	if (argc > 1)
+		usage(stderr, EXIT_USAGE);
+	if (argc == 1)
+		path = argv[0];
+	if (lpath == NULL && !autoc) {
+		tool_error("nothing to do: give --labels FILE or --auto");
+		return EXIT_USAGE;
+	}
+	if (autoph && lpath == NULL) {
+		tool_error("--auto-phase needs --labels FILE");
+		return EXIT_USAGE;
+	}
+	if (pp.h_off < pp.h_on || pp.v_off < pp.v_on) {
+		tool_error("the 'off' thresholds must not be below the 'on' ones");
+		return EXIT_USAGE;
+	}
+	if (lpath != NULL && ((strcmp(lpath, "-") == 0 && strcmp(path, "-") == 0) ||
+	    (refpath != NULL && strcmp(lpath, "-") == 0 && strcmp(refpath, "-") == 0))) {
+		tool_error("only one input can be standard input");
+		return EXIT_USAGE;
+	}
+	if (refpath != NULL && strcmp(refpath, "-") == 0 && strcmp(path, "-") == 0) {
+		tool_error("only one input can be standard input");
+		return EXIT_USAGE;
+	}
+
+	if ((o = tool_out_open(outpath, 1, force)) == NULL)
+		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if (lpath != NULL && read_labels(lpath, &lf) < 0)
+		goto out;
+	if (tool_in_open(&in, path, KSK_KIND_SKELETON) < 0)
+		goto out;
+	in_open = 1;
+	tk.h = in.h;
+	if (load(&tk, &in) < 0)
+		goto out;
+	if ((autoc || autoph) && tk.n > 0 && find_period(&tk, tool_name(path)) < 0)
+		goto out;
+	if (autoc && auto_contacts(&tk, &pp, tool_name(path), rest_used) < 0)
+		goto out;
+	if (lpath != NULL)
+		apply_file(&tk, &lf);
+	if (autoph && auto_phase(&tk, &lf, pp.view, tool_name(lpath), tool_name(path), &ncycles) < 0)
+		goto out;
+
+	if ((h = ksk_header_dup(in.h)) == NULL ||
+	    ksk_header_set_fields(h, ksk_header_fields(in.h) | KSK_F_LABELS) != KSK_OK) {
+		tool_error("out of memory");
+		goto out;
+	}
+	if (autoc) {
+		snprintf(buf, sizeof buf, "view %d height-on %g height-off %g speed-on %g speed-off %g "
+		    "min-run %g rest %.1f %.1f", pp.view, pp.h_on, pp.h_off, pp.v_on, pp.v_off,
+		    pp.min_run, rest_used[0], rest_used[1]);
+		if (ksk_header_set_meta(h, "label.auto", buf) != KSK_OK) {
+			tool_error("out of memory");
+			goto out;
+		}
+	}
+	if (lpath != NULL) {
+		if (ksk_header_set_meta(h, "label.file", tool_name(lpath)) != KSK_OK) {
+			tool_error("out of memory");
+			goto out;
+		}
+	}
+	if (autoph) {
+		snprintf(buf, sizeof buf, "%ld", ncycles);
+		if (ksk_header_set_meta(h, "label.cycles", buf) != KSK_OK) {
+			tool_error("out of memory");
+			goto out;
+		}
+	}
+	if (refpath != NULL && compare(&tk, refpath) < 0)
+		goto out;
+	if ((w = tool_writer_open(o, h, 0)) == NULL) {
+		o = NULL;
+		goto out;
+	}
+	for (i = 0; i < tk.n; i++)
+		if (tool_writer_put(w, o, &tk.f[i]) < 0) {
+			tool_writer_discard(w, o);
+			o = NULL;
+			goto out;
+		}
+	if (tool_writer_finish(w, o) < 0) {
+		o = NULL;
+		goto out;
+	}
+	o = NULL;
+	status = EXIT_SUCCESS;
+out:
+	if (o != NULL)
+		tool_out_discard(o);
+	if (h != NULL)
+		ksk_header_free(h);
+	if (in_open)
+		tool_in_close(&in);
+	klabel_file_free(&lf);
+	free(tk.f);
+	free(tk.t);
+	free(tk.brk);
+	free(tk.ok);
+	free(tk.plane);
+	return status;
+}

@@ -1,0 +1,270 @@
+/* SPDX-License-Identifier: MIT */
+/* ksmooth.c - smooth joint positions with a centred sliding window */
+#include <config.h>
+
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ksk.h"
+#include "common.h"
+
+#define MAX_WIDTH 255
+
+typedef struct slot {
+	ksk_frame f;
+	int brk;		/* not contiguous with the frame before */
+} slot;
+
+typedef struct smoother {
+	int half;		/* window half-width k: width 2k+1 */
+	int median;
+	int njoints;
+	int nviews;
+	int timed;		/* the stream carries times */
+	double max_gap;		/* µs; 0 = no time test */
+	slot *ring;		/* 2k+1 slots, frame n in ring[n % width] */
+	int width;
+	float *buf;		/* MAX_WIDTH values for the median */
+	ksk_frame out;
+} smoother;
+
+static void
+usage(FILE *fp, int status)
+{
+	fprintf(fp, "usage: %s [-f] [-m] [-w WIDTH] [-g US] [-o FILE] [FILE]\n", progname);
+	if (status == EXIT_SUCCESS)
+		fputs("Smooth joint positions with a centred sliding window.\n\n"
+		    "  -w, --width WIDTH  odd window width in frames, 1..255 (default 3)\n"
+		    "  -m, --median       per-coordinate median instead of the mean\n"
+		    "  -g, --max-gap US   a longer time step breaks the window\n"
+		    "                     (default 1.5 frame periods of the nominal rate)\n"
+		    "  -o, --output FILE  write to FILE instead of standard output\n"
+		    "  -f, --force        write binary data even to a terminal\n"
+		    "  -h, --help         display this help and exit\n"
+		    "  -V, --version      output version information and exit\n", fp);
+	exit(status);
+}
+
+static slot *
+at(smoother *s, int64_t n)
+{
+	return &s->ring[n % s->width];
+}
+
+/* The frame's clock: device time, or host time where the device clock
+ * did not move (sources without one). */
+static int
+is_break(const smoother *s, const ksk_frame *prev, const ksk_frame *f)
+{
+	int64_t dt;
+
+	if (f->segment != prev->segment)
+		return 1;
+	if (!s->timed)
+		return 0;
+	dt = f->device_us - prev->device_us;
+	if (dt == 0)
+		dt = f->host_us - prev->host_us;
+	if (dt <= 0)
+		return 1;
+	return s->max_gap > 0 && (double)dt > s->max_gap;
+}
+
+static int
+tracked(const ksk_frame *f, int v)
+{
+	return f->view[v].state == KSK_STATE_TRACKED;
+}
+
+static void
+sort_floats(float *a, int n)
+{
+	int i, j;
+
+	for (i = 1; i < n; i++) {
+		float x = a[i];
+
+		for (j = i; j > 0 && a[j - 1] > x; j--)
+			a[j] = a[j - 1];
+		a[j] = x;
+	}
+}
+
+/* Smooths frame I of the frames 0..LAST read so far into s->out. */
+static const ksk_frame *
+smooth_one(smoother *s, int64_t i, int64_t last)
+{
+	const ksk_frame *fi = &at(s, i)->f;
+	int v, j, a;
+	int64_t lo, hi, k;
+
+	s->out = *fi;
+	for (v = 0; v < s->nviews; v++) {
+		if (!tracked(fi, v))
+			continue;
+		lo = hi = i;
+		while (lo > i - s->half && lo > 0 && !at(s, lo)->brk &&
+		    tracked(&at(s, lo - 1)->f, v))
+			lo--;
+		while (hi < i + s->half && hi < last && !at(s, hi + 1)->brk &&
+		    tracked(&at(s, hi + 1)->f, v))
+			hi++;
+		if (lo == hi)
+			continue;
+		for (j = 0; j < s->njoints; j++) {
+			for (a = 0; a < 3; a++) {
+				if (s->median) {
+					int n = 0;
+
+					for (k = lo; k <= hi; k++)
+						s->buf[n++] = at(s, k)->f.view[v].joint[j][a];
+					sort_floats(s->buf, n);
+					s->out.view[v].joint[j][a] = n % 2 ? s->buf[n / 2] :
+					    (float)(((double)s->buf[n / 2 - 1] + s->buf[n / 2]) / 2);
+				} else {
+					double sum = 0;
+
+					for (k = lo; k <= hi; k++)
+						sum += at(s, k)->f.view[v].joint[j][a];
+					s->out.view[v].joint[j][a] = (float)(sum / (double)(hi - lo + 1));
+				}
+			}
+		}
+	}
+	return &s->out;
+}
+
+static int
+run(smoother *s, tool_in *in, ksk_writer *w, tool_out *o)
+{
+	int64_t n = 0, i = 0;
+	int rc;
+
+	for (;;) {
+		slot *sl = at(s, n);
+
+		rc = tool_in_next(in, &sl->f);
+		if (rc < 0)
+			return -1;
+		if (rc == 0)
+			break;
+		sl->brk = n == 0 || is_break(s, &at(s, n - 1)->f, &sl->f);
+		/* Frame n is in: frame n - k has its whole window. */
+		if (n - s->half >= 0) {
+			i = n - s->half;
+			if (tool_writer_put(w, o, smooth_one(s, i, n)) < 0)
+				return -1;
+			i++;
+		}
+		n++;
+	}
+	for (; i < n; i++)
+		if (tool_writer_put(w, o, smooth_one(s, i, n - 1)) < 0)
+			return -1;
+	return 0;
+}
+
+int
+main(int argc, char *argv[])
+{
+	static const struct option longopts[] = {
+		{ "width",   required_argument, NULL, 'w' },
+		{ "median",  no_argument,       NULL, 'm' },
+		{ "max-gap", required_argument, NULL, 'g' },
+		{ "output",  required_argument, NULL, 'o' },
+		{ "force",   no_argument,       NULL, 'f' },
+		{ "help",    no_argument,       NULL, 'h' },
+		{ "version", no_argument,       NULL, 'V' },
+		{ NULL, 0, NULL, 0 }
+	};
+	smoother s;
+	tool_in in;
+	tool_out *o;
+	ksk_writer *w;
+	ksk_header *h;
+	const char *path = "-", *outpath = "-";
+	double max_gap = -1;
+	long width = 3;
+	int c, force = 0;
+	char val[32];
+
+	tool_init(argc, argv);
+	memset(&s, 0, sizeof s);
+	while ((c = getopt_long(argc, argv, "w:mg:o:fhV", longopts, NULL)) != -1) {
+		switch (c) {
+		case 'w':
+			width = opt_long("width", optarg, 1, MAX_WIDTH);
+			if (width % 2 == 0) {
+				tool_error("invalid value '%s' for --width: must be odd", optarg);
+				return EXIT_USAGE;
+			}
+			break;
+		case 'm': s.median = 1; break;
+		case 'g': max_gap = opt_double("max-gap", optarg, 1, 1e12); break;
+		case 'o': outpath = optarg; break;
+		case 'f': force = 1; break;
+		case 'h': usage(stdout, EXIT_SUCCESS); break;
+		case 'V': print_version(); return EXIT_SUCCESS;
+		default:  usage(stderr, EXIT_USAGE); break;
+		}
+	}
+	argc -= optind;
+	argv += optind;
+	if (argc > 1)
+		usage(stderr, EXIT_USAGE);
+	if (argc == 1)
+		path = argv[0];
+
+	if ((o = tool_out_open(outpath, 1, force)) == NULL)
+		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if (tool_in_open(&in, path, KSK_KIND_SKELETON) < 0) {
+		tool_out_discard(o);
+		return EXIT_DATA;
+	}
+	s.half = (int)(width / 2);
+	s.width = (int)width;
+	s.njoints = ksk_header_joints(in.h);
+	s.nviews = ksk_header_views(in.h);
+	s.timed = (ksk_header_fields(in.h) & KSK_F_TIME) != 0;
+	if (max_gap > 0)
+		s.max_gap = max_gap;
+	else if (ksk_header_rate(in.h) > 0)
+		s.max_gap = 1.5e6 / ksk_header_rate(in.h);
+	s.ring = calloc((size_t)s.width, sizeof *s.ring);
+	s.buf = calloc(MAX_WIDTH, sizeof *s.buf);
+	h = ksk_header_dup(in.h);
+	if (s.ring == NULL || s.buf == NULL || h == NULL) {
+		tool_error("out of memory");
+		goto fail;
+	}
+	snprintf(val, sizeof val, "%s %ld", s.median ? "median" : "mean", width);
+	if (ksk_header_set_meta(h, "smooth", val) != KSK_OK) {
+		tool_error("out of memory");
+		goto fail;
+	}
+	if ((w = tool_writer_open(o, h, 0)) == NULL)
+		goto fail_out;
+	if (run(&s, &in, w, o) < 0) {
+		tool_writer_discard(w, o);
+		goto fail_out;
+	}
+	if (tool_writer_finish(w, o) < 0)
+		goto fail_out;
+	if (h != NULL)
+		ksk_header_free(h);
+	tool_in_close(&in);
+	free(s.ring);
+	free(s.buf);
+	return EXIT_SUCCESS;
+fail:
+	tool_out_discard(o);
+fail_out:
+	if (h != NULL)
+		ksk_header_free(h);
+	tool_in_close(&in);
+	free(s.ring);
+	free(s.buf);
+	return EXIT_DATA;
+}

@@ -1,0 +1,675 @@
+/* SPDX-License-Identifier: MIT */
+/* ksync.c - pair two single-view streams into one two-view stream */
+#include <config.h>
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ksk.h"
+#include "common.h"
+
+#define MAX_FRAMES (1L << 22)
+#define GRID_US 10000.0		/* step of the speed signals for --estimate-offset */
+#define MAX_GRID (1L << 23)
+
+/* A frame of a single-view input, without the unused views. */
+typedef struct sframe {
+	int64_t index, device_us, host_us;
+	uint32_t segment;
+	int8_t contact[2];
+	float phase;
+	ksk_view view;
+} sframe;
+
+typedef struct stream {
+	tool_in in;
+	int open;
+	sframe *f;
+	long n, cap;
+	long *cand;		/* the tracked frames, in order */
+	long ncand;
+	double period;		/* µs */
+	double shift;		/* added to host times: the clock offset */
+} stream;
+
+typedef struct pair {
+	long a, b;		/* frames of stream 0 and 1 */
+	uint32_t segment;
+} pair;
+
+static void
+usage(FILE *fp, int status)
+{
+	fprintf(fp, "usage: %s [-fq] [-r HZ] [-t US | -e] [-m US] [-o FILE] FILE0 FILE1\n",
+	    progname);
+	if (status == EXIT_SUCCESS)
+		fputs("Pair two single-view streams into one two-view stream at a fixed rate.\n\n"
+		    "  -r, --rate HZ          output rate (default 5)\n"
+		    "  -t, --offset US        add US to the host times of FILE1 (default 0)\n"
+		    "  -e, --estimate-offset  estimate the offset by cross-correlating joint speed\n"
+		    "  -m, --max-offset US    search offsets within +-US only (with -e)\n"
+		    "  -q, --quiet            do not report ticks and skips on stderr\n"
+		    "  -o, --output FILE      write to FILE instead of standard output\n"
+		    "  -f, --force            write binary data even to a terminal\n"
+		    "  -h, --help             display this help and exit\n"
+		    "  -V, --version          output version information and exit\n", fp);
+	exit(status);
+}
+
+static int
+cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+
+	return x < y ? -1 : x > y;
+}
+
+/* Reads all of S's frames; checks its header against REF (stream 0). */
+static int
+load(stream *s, const char *path, const ksk_header *ref)
+{
+	ksk_frame fr;
+	const ksk_header *h;
+	int rc, j;
+
+	if (tool_in_open(&s->in, path, KSK_KIND_SKELETON) < 0)
+		return -1;
+	s->open = 1;
+	h = s->in.h;
+	if (ksk_header_views(h) != 1) {
+		tool_header_error(tool_name(path), "has %d views; ksync needs single-view streams",
+		    ksk_header_views(h));
+		return -1;
+	}
+	if (ref != NULL) {
+		if (ksk_header_joints(h) != ksk_header_joints(ref)) {
+			tool_header_error(tool_name(path), "joint set differs from the first stream's (%d joints, not %d)",
+			    ksk_header_joints(h), ksk_header_joints(ref));
+			return -1;
+		}
+		for (j = 0; j < ksk_header_joints(h); j++)
+			if (strcmp(ksk_header_joint_name(h, j), ksk_header_joint_name(ref, j)) != 0 ||
+			    ksk_header_joint_parent(h, j) != ksk_header_joint_parent(ref, j)) {
+				tool_header_error(tool_name(path), "joint set differs from the first stream's (joint %d is '%s', not '%s')",
+				    j, ksk_header_joint_name(h, j), ksk_header_joint_name(ref, j));
+				return -1;
+			}
+		if (ksk_header_space(h) != ksk_header_space(ref)) {
+			tool_header_error(tool_name(path), "coordinate space differs from the first stream's");
+			return -1;
+		}
+	}
+	if (!(ksk_header_fields(h) & KSK_F_TIME)) {
+		tool_header_error(tool_name(path), "no frame times; ksync pairs frames by host time");
+		return -1;
+	}
+	while ((rc = tool_in_next(&s->in, &fr)) > 0) {
+		sframe *sf;
+
+		if (s->n == s->cap) {
+			long ncap = s->cap ? s->cap * 2 : 1024;
+			sframe *q;
+
+			if (s->n >= MAX_FRAMES) {
+				tool_frame_error(tool_name(path), s->n, "too many frames (at most %ld)", MAX_FRAMES);
+				return -1;
+			}
+			if (ncap > MAX_FRAMES)
+				ncap = MAX_FRAMES;
+			if ((q = realloc(s->f, (size_t)ncap * sizeof *q)) == NULL) {
+				tool_error("out of memory");
+				return -1;
+			}
+			s->f = q;
+			s->cap = ncap;
+		}
+		if (s->n > 0 && fr.host_us < s->f[s->n - 1].host_us) {
+			tool_frame_error(tool_name(path), s->n, "host time goes backwards (%lld after %lld us)",
+			    (long long)fr.host_us, (long long)s->f[s->n - 1].host_us);
+			return -1;
+		}
+		sf = &s->f[s->n++];
+		sf->index = fr.index;
+		sf->device_us = fr.device_us;
+		sf->host_us = fr.host_us;
+		sf->segment = fr.segment;
+		sf->contact[0] = fr.contact[0];
+		sf->contact[1] = fr.contact[1];
+		sf->phase = fr.phase;
+		sf->view = fr.view[0];
+	}
+	if (rc < 0)
+		return -1;
+	if ((s->cand = malloc((size_t)(s->n > 0 ? s->n : 1) * sizeof *s->cand)) == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	for (long i = 0; i < s->n; i++)
+		if (s->f[i].view.state == KSK_STATE_TRACKED)
+			s->cand[s->ncand++] = i;
+	if (s->ncand < 2) {
+		tool_error("%s: fewer than 2 tracked frames", tool_name(path));
+		return -1;
+	}
+	if (ksk_header_rate(h) > 0) {
+		s->period = 1e6 / ksk_header_rate(h);
+	} else {
+		/* The median frame step, which dropped frames do not move. */
+		double *d = malloc((size_t)s->n * sizeof *d);
+		long nd = 0;
+
+		if (d == NULL) {
+			tool_error("out of memory");
+			return -1;
+		}
+		for (long i = 1; i < s->n; i++)
+			if (s->f[i].host_us > s->f[i - 1].host_us)
+				d[nd++] = (double)(s->f[i].host_us - s->f[i - 1].host_us);
+		if (nd == 0) {
+			free(d);
+			tool_error("%s: cannot tell the frame rate (no rate, host times do not move)",
+			    tool_name(path));
+			return -1;
+		}
+		qsort(d, (size_t)nd, sizeof *d, cmp_double);
+		s->period = d[nd / 2];
+		free(d);
+	}
+	return 0;
+}
+
+static double
+ctime_of(const stream *s, long c)
+{
+	return (double)s->f[s->cand[c]].host_us + s->shift;
+}
+
+/*
+ * In-place iterative radix-2 FFT of N (a power of 2) complex values
+ * RE, IM; INV: inverse, unscaled.
+ */
+static void
+fft(double *re, double *im, long n, int inv)
+{
+	long i, j, k, len;
+
+	for (i = 1, j = 0; i < n; i++) {
+		long bit = n >> 1;
+
+		for (; j & bit; bit >>= 1)
+			j ^= bit;
+		j ^= bit;
+		if (i < j) {
+			double t = re[i]; re[i] = re[j]; re[j] = t;
+			t = im[i]; im[i] = im[j]; im[j] = t;
+		}
+	}
+	for (len = 2; len <= n; len <<= 1) {
+		double ang = 2 * M_PI / (double)len * (inv ? 1 : -1);
+		double wr = cos(ang), wi = sin(ang);
+
+		for (i = 0; i < n; i += len) {
+			double cr = 1, ci = 0;
+
+			for (k = 0; k < len / 2; k++) {
+				long a = i + k, b = i + k + len / 2;
+				double xr = re[b] * cr - im[b] * ci;
+				double xi = re[b] * ci + im[b] * cr;
+				double t;
+
+				re[b] = re[a] - xr;
+				im[b] = im[a] - xi;
+				re[a] += xr;
+				im[a] += xi;
+				t = cr * wr - ci * wi;
+				ci = cr * wi + ci * wr;
+				cr = t;
+			}
+		}
+	}
+}
+
+/*
+ * The summed joint speed of S (mm/µs, which no rotation between the
+ * cameras changes) on a grid of GRID_US from time T0 (S's own clock),
+ * NG samples, mean removed; OUT[k] = 0 where no pair of consecutive
+ * tracked frames spans the grid point.
+ */
+static void
+speed_signal(const stream *s, int njoints, double t0, long ng, double *out)
+{
+	long c, k = 0;
+	double sum = 0, prev_t = 0, prev_v = 0;
+	long nvalid = 0;
+	int have_prev = 0;
+
+	for (k = 0; k < ng; k++)
+		out[k] = NAN;
+	k = 0;
+	for (c = 1; c < s->ncand; c++) {
+		const sframe *a = &s->f[s->cand[c - 1]], *b = &s->f[s->cand[c]];
+		double dt = (double)(b->host_us - a->host_us), v = 0, t;
+		int j;
+
+		if (dt <= 0 || dt > 2.5 * s->period || a->segment != b->segment) {
+			have_prev = 0;
+			continue;
+		}
+		for (j = 0; j < njoints; j++) {
+			double dx = b->view.joint[j][0] - a->view.joint[j][0];
+			double dy = b->view.joint[j][1] - a->view.joint[j][1];
+			double dz = b->view.joint[j][2] - a->view.joint[j][2];
+
+			v += sqrt(dx * dx + dy * dy + dz * dz);
+		}
+		v /= dt;
+		t = ((double)a->host_us + (double)b->host_us) / 2;
+		if (!isfinite(v)) {
+			have_prev = 0;
+			continue;
+		}
+		if (have_prev) {
+			/* Linear interpolation between the speed samples. */
+			long k0 = (long)ceil((prev_t - t0) / GRID_US);
+			long k1 = (long)floor((t - t0) / GRID_US);
+
+			if (k0 < 0)
+				k0 = 0;
+			for (k = k0; k <= k1 && k < ng; k++) {
+				double tk = t0 + (double)k * GRID_US;
+
+				out[k] = prev_v + (v - prev_v) * (tk - prev_t) / (t - prev_t);
+			}
+		}
+		prev_t = t;
+		prev_v = v;
+		have_prev = 1;
+	}
+	for (k = 0; k < ng; k++)
+		if (!isnan(out[k])) {
+			sum += out[k];
+			nvalid++;
+		}
+	for (k = 0; k < ng; k++)
+		out[k] = isnan(out[k]) ? 0 : out[k] - sum / (double)(nvalid ? nvalid : 1);
+}
+
+/*
+ * Estimates the offset to add to stream 1's host times: the lag that
+ * maximises the normalised cross-correlation of the two speed signals,
+ * over lags where the signals overlap by at least half the shorter one,
+ * refined to a fraction of the grid by a parabola through the peak.
+ */
+static int
+estimate_offset(stream *s, int njoints, double max_offset, double *offset, double *corr)
+{
+	double a0 = (double)s[0].f[s[0].cand[0]].host_us;
+	double b0 = (double)s[1].f[s[1].cand[0]].host_us;
+	double da = (double)s[0].f[s[0].cand[s[0].ncand - 1]].host_us - a0;
+	double db = (double)s[1].f[s[1].cand[s[1].ncand - 1]].host_us - b0;
+	long na = (long)(da / GRID_US) + 1, nb = (long)(db / GRID_US) + 1, n = 1, L, best = 0;
+	double *xr, *xi, *yr, *yi, *px, *py, bestr = -2, rm = 0, rp = 0;
+	long minover;
+	int found = 0;
+
+	if (na + nb > MAX_GRID) {
+		tool_error("streams too long for --estimate-offset (%.0f s)", (da + db) / 1e6);
+		return -1;
+	}
+	while (n < na + nb)
+		n <<= 1;
+	xr = calloc((size_t)n, sizeof *xr);
+	xi = calloc((size_t)n, sizeof *xi);
+	yr = calloc((size_t)n, sizeof *yr);
+	yi = calloc((size_t)n, sizeof *yi);
+	px = calloc((size_t)n + 1, sizeof *px);
+	py = calloc((size_t)n + 1, sizeof *py);
+	if (xr == NULL || xi == NULL || yr == NULL || yi == NULL || px == NULL || py == NULL) {
+		tool_error("out of memory");
+		free(xr); free(xi); free(yr); free(yi); free(px); free(py);
+		return -1;
+	}
+	speed_signal(&s[0], njoints, a0, na, xr);
+	speed_signal(&s[1], njoints, b0, nb, yr);
+	for (long k = 0; k < n; k++) {
+		px[k + 1] = px[k] + xr[k] * xr[k];
+		py[k + 1] = py[k] + yr[k] * yr[k];
+	}
+	fft(xr, xi, n, 0);
+	fft(yr, yi, n, 0);
+	for (long k = 0; k < n; k++) {
+		/* X conj(Y): c[L] = sum_m x[m + L] y[m]. */
+		double r = xr[k] * yr[k] + xi[k] * yi[k];
+		double i = xi[k] * yr[k] - xr[k] * yi[k];
+
+		xr[k] = r;
+		xi[k] = i;
+	}
+	fft(xr, xi, n, 1);
+	minover = (na < nb ? na : nb) / 2;
+	if (minover < 2)
+		minover = 2;
+	/* xi now holds r(L) for L = -(nb-1) .. na-1 at index L mod n. */
+	for (L = -(nb - 1); L <= na - 1; L++) {
+		long m0 = L < 0 ? -L : 0, m1 = nb < na - L ? nb : na - L;
+		double sx, sy, r;
+
+		if (m1 - m0 < minover)
+			continue;
+		if (max_offset > 0 && fabs(a0 - b0 + (double)L * GRID_US) > max_offset)
+			continue;
+		sx = px[m1 + L] - px[m0 + L];
+		sy = py[m1] - py[m0];
+		r = sx > 0 && sy > 0 ? xr[(L % n + n) % n] / (double)n / sqrt(sx * sy) : 0;
+		xi[(L % n + n) % n] = r;
+		if (r > bestr) {
+			bestr = r;
+			best = L;
+			found = 1;
+		}
+	}
+	if (!found) {
+		tool_error("no offset to try: the streams overlap too little%s",
+		    max_offset > 0 ? " within --max-offset" : "");
+		free(xr); free(xi); free(yr); free(yi); free(px); free(py);
+		return -1;
+	}
+	{
+		long lm = best - 1, lp = best + 1;
+		double frac = 0;
+
+		if (lm >= -(nb - 1) && lp <= na - 1) {
+			rm = xi[(lm % n + n) % n];
+			rp = xi[(lp % n + n) % n];
+			if (rm - 2 * bestr + rp < 0)
+				frac = 0.5 * (rm - rp) / (rm - 2 * bestr + rp);
+			if (frac > 0.5 || frac < -0.5)
+				frac = 0;
+		}
+		*offset = a0 - b0 + ((double)best + frac) * GRID_US;
+	}
+	*corr = bestr;
+	free(xr); free(xi); free(yr); free(yi); free(px); free(py);
+	return 0;
+}
+
+/* The candidate of S nearest to T from *J on (ties go later). */
+static long
+nearest(const stream *s, long *j, double t)
+{
+	if (*j >= s->ncand)
+		return -1;
+	while (*j + 1 < s->ncand && fabs(ctime_of(s, *j + 1) - t) <= fabs(ctime_of(s, *j) - t))
+		(*j)++;
+	return *j;
+}
+
+/* Adds S's metadata to H under the rules of ksync(1). */
+static int
+merge_meta(ksk_header *h, const ksk_header *src, const ksk_header *base)
+{
+	int i, n = ksk_header_meta_count(src);
+	char key[KSK_MAX_NAME + 1];
+
+	for (i = 0; i < n; i++) {
+		const char *k = ksk_header_meta_key(src, i);
+		const char *v = ksk_header_meta_value(src, i);
+		const char *old = strcmp(k, "history") == 0 ? NULL : ksk_header_get_meta(base, k);
+
+		if (strcmp(k, "history") != 0 && old == NULL) {
+			if (ksk_header_set_meta(h, k, v) != KSK_OK)
+				return -1;
+			continue;
+		}
+		if (old != NULL && strcmp(old, v) == 0)
+			continue;
+		if ((size_t)snprintf(key, sizeof key, "view1.%s", k) >= sizeof key) {
+			tool_warn("dropped metadata key '%s' of the second stream: name too long", k);
+			continue;
+		}
+		if (ksk_header_set_meta(h, key, v) != KSK_OK)
+			return -1;
+	}
+	return 0;
+}
+
+/* "sensor.N.pose" is a pose key: N of the only one in H, or -1. */
+static long
+sensor_of(const ksk_header *h)
+{
+	int i, n = ksk_header_meta_count(h), found = 0;
+	long id = -1;
+
+	for (i = 0; i < n; i++) {
+		const char *k = ksk_header_meta_key(h, i);
+		char *end;
+		long v;
+
+		if (strncmp(k, "sensor.", 7) != 0 || k[7] < '0' || k[7] > '9')
+			continue;
+		v = strtol(k + 7, &end, 10);
+		if (strcmp(end, ".pose") != 0)
+			continue;
+		id = v;
+		found++;
+	}
+	return found == 1 ? id : -1;
+}
+
+static int
+set_meta_num(ksk_header *h, const char *key, const char *fmt, double v)
+{
+	char buf[64];
+
+	snprintf(buf, sizeof buf, fmt, v);
+	return ksk_header_set_meta(h, key, buf) == KSK_OK ? 0 : -1;
+}
+
+int
+main(int argc, char *argv[])
+{
+	static const struct option longopts[] = {
+		{ "rate",            required_argument, NULL, 'r' },
+		{ "offset",          required_argument, NULL, 't' },
+		{ "estimate-offset", no_argument,       NULL, 'e' },
+		{ "max-offset",      required_argument, NULL, 'm' },
+		{ "quiet",           no_argument,       NULL, 'q' },
+		{ "output",          required_argument, NULL, 'o' },
+		{ "force",           no_argument,       NULL, 'f' },
+		{ "help",            no_argument,       NULL, 'h' },
+		{ "version",         no_argument,       NULL, 'V' },
+		{ NULL, 0, NULL, 0 }
+	};
+	stream s[2];
+	tool_out *o = NULL;
+	ksk_writer *w = NULL;
+	ksk_header *h = NULL;
+	pair *pr = NULL;
+	const char *outpath = "-";
+	double rate = 5, offset = 0, max_offset = 0, corr = 0, period, t0, t1;
+	long npair = 0, ntick = 0, skipped = 0, skip_v[2] = { 0, 0 }, ja = 0, jb = 0, maxtick;
+	int c, force = 0, estimate = 0, given = 0, quiet = 0, status = EXIT_DATA, v, gap = 0;
+	uint32_t seg = 0;
+	long sensor[2];
+	char vbuf[32];
+
+	tool_init(argc, argv);
+	memset(s, 0, sizeof s);
+	while ((c = getopt_long(argc, argv, "r:t:em:qo:fhV", longopts, NULL)) != -1) {
+		switch (c) {
+		case 'r': rate = opt_double("rate", optarg, 0.001, 1000); break;
+		case 't': offset = opt_double("offset", optarg, -1e15, 1e15); given = 1; break;
+		case 'e': estimate = 1; break;
+		case 'm': max_offset = opt_double("max-offset", optarg, 1, 1e15); break;
+		case 'q': quiet = 1; break;
+		case 'o': outpath = optarg; break;
+		case 'f': force = 1; break;
+		case 'h': usage(stdout, EXIT_SUCCESS); break;
+		case 'V': print_version(); return EXIT_SUCCESS;
+		default:  usage(stderr, EXIT_USAGE); break;
+		}
+	}
+	argc -= optind;
+	argv += optind;
+	if (argc != 2)
+		usage(stderr, EXIT_USAGE);
+	if (given && estimate) {
+		tool_error("--offset and --estimate-offset exclude each other");
+		return EXIT_USAGE;
+	}
+	if (strcmp(argv[0], "-") == 0 && strcmp(argv[1], "-") == 0) {
+		tool_error("only one input can be standard input");
+		return EXIT_USAGE;
+	}
+	if ((o = tool_out_open(outpath, 1, force)) == NULL)
+		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if (load(&s[0], argv[0], NULL) < 0 || load(&s[1], argv[1], s[0].in.h) < 0)
+		goto out;
+
+	if (estimate) {
+		if (estimate_offset(s, ksk_header_joints(s[0].in.h), max_offset, &offset, &corr) < 0)
+			goto out;
+		if (!quiet)
+			tool_error("estimated offset %+.0f us (correlation %.3f)", offset, corr);
+	}
+	s[1].shift = offset;
+
+	/* The ticks: regular, over the time both streams cover. */
+	period = 1e6 / rate;
+	t0 = fmax(ctime_of(&s[0], 0), ctime_of(&s[1], 0));
+	t1 = fmin(ctime_of(&s[0], s[0].ncand - 1), ctime_of(&s[1], s[1].ncand - 1));
+	if (t1 < t0) {
+		tool_error("the streams do not overlap in time (offset %+.0f us)", offset);
+		goto out;
+	}
+	maxtick = (long)floor((t1 - t0) / period) + 1;
+	if ((pr = malloc((size_t)maxtick * sizeof *pr)) == NULL) {
+		tool_error("out of memory");
+		goto out;
+	}
+	for (ntick = 0; ntick < maxtick; ntick++) {
+		double t = t0 + (double)ntick * period;
+		long a = nearest(&s[0], &ja, t), b = nearest(&s[1], &jb, t);
+		int far0, far1;
+
+		if (a < 0 || b < 0)
+			break;
+		far0 = fabs(ctime_of(&s[0], a) - t) > s[0].period / 2;
+		far1 = fabs(ctime_of(&s[1], b) - t) > s[1].period / 2;
+		if (far0 || far1) {
+			skipped++;
+			skip_v[0] += far0;
+			skip_v[1] += far1;
+			gap = 1;
+			continue;
+		}
+		a = s[0].cand[a];
+		b = s[1].cand[b];
+		/* A new segment after skipped ticks or a change of take. */
+		if (npair > 0 && (gap ||
+		    s[0].f[a].segment != s[0].f[pr[npair - 1].a].segment ||
+		    s[1].f[b].segment != s[1].f[pr[npair - 1].b].segment))
+			seg++;
+		gap = 0;
+		pr[npair].a = a;
+		pr[npair].b = b;
+		pr[npair].segment = seg;
+		npair++;
+		/* Never the same frame twice. */
+		ja++;
+		jb++;
+	}
+
+	if ((h = ksk_header_dup(s[0].in.h)) == NULL ||
+	    ksk_header_set_views(h, 2) != KSK_OK ||
+	    ksk_header_set_fields(h, ksk_header_fields(s[0].in.h) |
+	    ksk_header_fields(s[1].in.h) | KSK_F_TIME) != KSK_OK ||
+	    ksk_header_set_rate(h, rate) != KSK_OK ||
+	    merge_meta(h, s[1].in.h, s[0].in.h) < 0 ||
+	    set_meta_num(h, "sync.rate", "%g", rate) < 0 ||
+	    set_meta_num(h, "sync.period_us", "%.0f", period) < 0 ||
+	    set_meta_num(h, "sync.start_us", "%.0f", t0) < 0 ||
+	    set_meta_num(h, "sync.offset_us", "%.0f", offset) < 0 ||
+	    ksk_header_set_meta(h, "sync.offset", estimate ? "estimated" : given ? "given" : "none") != KSK_OK ||
+	    (estimate && set_meta_num(h, "sync.correlation", "%.3f", corr) < 0) ||
+	    set_meta_num(h, "sync.ticks", "%.0f", (double)ntick) < 0 ||
+	    set_meta_num(h, "sync.pairs", "%.0f", (double)npair) < 0 ||
+	    set_meta_num(h, "sync.skipped", "%.0f", (double)skipped) < 0 ||
+	    set_meta_num(h, "sync.skipped.0", "%.0f", (double)skip_v[0]) < 0 ||
+	    set_meta_num(h, "sync.skipped.1", "%.0f", (double)skip_v[1]) < 0) {
+		tool_error("out of memory");
+		goto out;
+	}
+	sensor[0] = sensor_of(s[0].in.h);
+	sensor[1] = sensor_of(s[1].in.h);
+	for (v = 0; v < 2; v++) {
+		char key[32];
+
+		if (sensor[v] < 0)
+			continue;
+		snprintf(key, sizeof key, "view.%d.sensor", v);
+		snprintf(vbuf, sizeof vbuf, "%ld", sensor[v]);
+		if (ksk_header_set_meta(h, key, vbuf) != KSK_OK) {
+			tool_error("out of memory");
+			goto out;
+		}
+	}
+	if ((w = tool_writer_open(o, h, 0)) == NULL) {
+		o = NULL;
+		goto out;
+	}
+	{
+		int labels0 = (ksk_header_fields(s[0].in.h) & KSK_F_LABELS) != 0;
+		int labels1 = (ksk_header_fields(s[1].in.h) & KSK_F_LABELS) != 0;
+		ksk_frame f;
+
+		ksk_frame_init(&f, ksk_writer_header(w));
+		for (long i = 0; i < npair; i++) {
+			const sframe *a = &s[0].f[pr[i].a], *b = &s[1].f[pr[i].b];
+			const sframe *l = labels0 || !labels1 ? a : b;
+
+			f.index = a->index;
+			f.device_us = a->device_us;
+			f.host_us = a->host_us;
+			f.segment = pr[i].segment;
+			f.contact[0] = l->contact[0];
+			f.contact[1] = l->contact[1];
+			f.phase = l->phase;
+			f.view[0] = a->view;
+			f.view[1] = b->view;
+			if (tool_writer_put(w, o, &f) < 0) {
+				tool_writer_discard(w, o);
+				w = NULL;
+				o = NULL;
+				goto out;
+			}
+		}
+	}
+	if (tool_writer_finish(w, o) < 0) {
+		w = NULL;
+		o = NULL;
+		goto out;
+	}
+	w = NULL;
+	o = NULL;
+	if (!quiet)
+		tool_error("%ld ticks at %g Hz: %ld pairs, %ld skipped (view 0: %ld, view 1: %ld)",
+		    ntick, rate, npair, skipped, skip_v[0], skip_v[1]);
+	status = EXIT_SUCCESS;
+out:
+	if (o != NULL)
+		tool_out_discard(o);
+	if (h != NULL)
+		ksk_header_free(h);
+	free(pr);
+	for (v = 0; v < 2; v++) {
+		if (s[v].open)
+			tool_in_close(&s[v].in);
+		free(s[v].f);
+		free(s[v].cand);
+	}
+	return status;
+}
