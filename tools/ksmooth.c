@@ -33,7 +33,7 @@ typedef struct smoother {
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-f] [-m] [-w WIDTH] [-g US] [-o FILE] [FILE]\n", progname);
+	fprintf(fp, "usage: %s [-fm] [-g US] [-o FILE] [-w WIDTH] [FILE]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Smooth joint positions with a centred sliding window.\n\n"
 		    "  -w, --width WIDTH  odd window width in frames, 1..255 (default 3)\n"
