@@ -44,7 +44,7 @@ typedef struct score {
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-af] [-l FILE [-p]] [-v VIEW] [-c REF] [--height-on MM]\n"
+	fprintf(fp, "usage: %s [-af] [-l LABELS [-p]] [-v VIEW] [-c REF] [--height-on MM]\n"
 	    "              [--height-off MM] [--speed-on MS] [--speed-off MS]\n"
 	    "              [--min-run MS] [--rest MM] [-o FILE] [FILE]\n", progname);
 	if (status == EXIT_SUCCESS)
@@ -450,8 +450,11 @@ out:
  * root-relative poses are the template; from each end of the labelled
  * cycle, the next cycle boundary is the frame, 0.7 to 1.3 cycle lengths
  * on, whose span matches the template (resampled to its length) with the
- * least mean squared joint distance.  Propagation stops at a break or when
- * the best match is worse than half the template's pose variance.  Inside
+ * least mean squared joint distance.  Propagation stops at a break, when
+ * the best match lies at a search window cut short by a break or the end,
+ * or when it is worse than a quarter of the template's pose variance.
+ * The partial cycles at both ends of the take (or of the run of tracked,
+ * contiguous frames) are given the length of their neighbours.  Inside
  * each found cycle the keyframes keep their relative positions.
  */
 typedef struct cycle {
@@ -519,7 +522,7 @@ static int
 auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const char *name,
     long *ncycles)
 {
-	long ts, te, L, i, cap = 64, nc = 0, c;
+	long ts, te, L, i, cap = 64, nc = 0, c, lo_clip = 0, hi_clip = -1;
 	int nj = ksk_header_joints(tk->h), root = ksk_header_find_joint(tk->h, "torso");
 	double var = 0, *mean;
 	cycle *cy = NULL;
@@ -587,22 +590,28 @@ auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const c
 		for (;;) {
 			long lo = at + dir * (long)ceil(0.7 * (double)L);
 			long hi = at + dir * (long)floor(1.3 * (double)L);
-			long best = -1, e;
+			long best = -1, e, last = -1;
 			double bc = INFINITY;
+			int cut = 0;
 
 			for (e = lo; dir > 0 ? e <= hi : e >= hi; e += dir) {
 				double cost;
 
-				if (e < 0 || e >= tk->n || !contiguous(tk, view, brk, at, e))
+				if (e < 0 || e >= tk->n || !contiguous(tk, view, brk, at, e)) {
+					cut = 1;
 					break;
+				}
 				cost = dir > 0 ? match_cost(tk, view, nj, root, ts, te, at, e) :
 				    match_cost(tk, view, nj, root, ts, te, e, at);
+				last = e;
 				if (cost < bc) {
 					bc = cost;
 					best = e;
 				}
 			}
-			if (best < 0 || !(bc <= 0.5 * var))
+			/* A best match at a window cut short by the end of the
+			 * take or a break may lie beyond it: stop there. */
+			if (best < 0 || (cut && best == last) || !(bc <= 0.25 * var))
 				break;
 			if (nc == cap) {
 				cycle *q;
@@ -620,11 +629,44 @@ auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const c
 			at = best;
 		}
 	}
+	*ncycles = nc;
+	/* The partial cycles before the first and after the last found one,
+	 * as long as their neighbours, clipped to the contiguous block. */
+	{
+		long first = 0, lastc = 0, bs = ts, be = te;
+
+		for (c = 1; c < nc; c++) {
+			if (cy[c].s < cy[first].s)
+				first = c;
+			if (cy[c].e > cy[lastc].e)
+				lastc = c;
+		}
+		while (bs > 0 && !brk[bs] && tk->f[bs - 1].view[view].state == KSK_STATE_TRACKED)
+			bs--;
+		while (be + 1 < tk->n && !brk[be + 1] && tk->f[be + 1].view[view].state == KSK_STATE_TRACKED)
+			be++;
+		if (nc + 2 > cap) {
+			cycle *q = realloc(cy, (size_t)(nc + 2) * sizeof *cy);
+
+			if (q == NULL) {
+				tool_error("out of memory");
+				goto out;
+			}
+			cy = q;
+		}
+		cy[nc].s = cy[first].s - (cy[first].e - cy[first].s);
+		cy[nc].e = cy[first].s;
+		cy[nc + 1].s = cy[lastc].e;
+		cy[nc + 1].e = cy[lastc].e + (cy[lastc].e - cy[lastc].s);
+		nc += 2;
+		lo_clip = bs;
+		hi_clip = be;
+	}
 	/* Phase inside each cycle: the keyframes at their relative places. */
 	for (c = 0; c < nc; c++) {
 		long s = cy[c].s, e = cy[c].e;
 
-		for (i = s; i <= e; i++) {
+		for (i = s < lo_clip ? lo_clip : s; i <= e && i <= hi_clip; i++) {
 			double u = (double)(i - s) / (double)(e - s);
 			int64_t virt = lf->key[0].frame + (int64_t)floor(u * (double)L + 0.5);
 			double frac = u * (double)L, ph;
@@ -651,7 +693,6 @@ auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const c
 			tk->f[i].phase = (float)ph;
 		}
 	}
-	*ncycles = nc;
 	status = 0;
 out:
 	free(brk);
