@@ -490,7 +490,7 @@ main(int argc, char *argv[])
 	pair *pr = NULL;
 	const char *outpath = "-";
 	double rate = 5, offset = 0, max_offset = 0, corr = 0, period, t0, t1;
-	long npair = 0, ntick = 0, skipped = 0, skip_v[2] = { 0, 0 }, ja = 0, jb = 0, maxtick;
+	long npair = 0, ntick = 0, skipped = 0, skip_v[2] = { 0, 0 }, ja = 0, jb = 0, maxtick, maxpair;
 	int c, force = 0, estimate = 0, given = 0, quiet = 0, status = EXIT_DATA, v, gap = 0;
 	uint32_t seg = 0;
 	long sensor[2];
@@ -546,7 +546,9 @@ main(int argc, char *argv[])
 		goto out;
 	}
 	maxtick = (long)floor((t1 - t0) / period) + 1;
-	if ((pr = malloc((size_t)maxtick * sizeof *pr)) == NULL) {
+	/* At most one pair per tracked frame of the shorter stream. */
+	maxpair = s[0].ncand < s[1].ncand ? s[0].ncand : s[1].ncand;
+	if ((pr = malloc((size_t)maxpair * sizeof *pr)) == NULL) {
 		tool_error("out of memory");
 		goto out;
 	}
@@ -559,6 +561,33 @@ main(int argc, char *argv[])
 			break;
 		far0 = fabs(ctime_of(&s[0], a) - t) > s[0].period / 2;
 		far1 = fabs(ctime_of(&s[1], b) - t) > s[1].period / 2;
+		if (far0 && far1) {
+			/* Neither stream has a frame here: jump to the first
+			 * tick that could reach the next unused frame of
+			 * either, so that a long hole costs no time. */
+			double next = INFINITY;
+			long jump;
+
+			for (v = 0; v < 2; v++) {
+				long j = v == 0 ? a : b;
+
+				if (ctime_of(&s[v], j) < t && j + 1 < s[v].ncand)
+					j++;
+				if (ctime_of(&s[v], j) >= t)
+					next = fmin(next, ctime_of(&s[v], j) - s[v].period / 2);
+			}
+			jump = isfinite(next) ? (long)ceil((next - t0) / period) : maxtick;
+			if (jump > maxtick)
+				jump = maxtick;
+			if (jump <= ntick)
+				jump = ntick + 1;
+			skipped += jump - ntick;
+			skip_v[0] += jump - ntick;
+			skip_v[1] += jump - ntick;
+			gap = 1;
+			ntick = jump - 1;
+			continue;
+		}
 		if (far0 || far1) {
 			skipped++;
 			skip_v[0] += far0;
