@@ -20,6 +20,7 @@ typedef struct params {
 	double h_on, h_off;	/* mm above the resting height */
 	double v_on, v_off;	/* m/s = mm/ms, horizontal */
 	double min_run;		/* ms */
+	double span;		/* ms each side of a frame for its speed */
 	double rest[2];		/* mm; NaN: estimate */
 	double rest_pct;	/* percentile for the estimate */
 	int view;
@@ -299,7 +300,11 @@ detect(take *tk, const params *pp, int foot, int joint, double rest, double *hh,
 {
 	int view = pp->view;
 	long i, m = (long)floor(pp->min_run * 1000 / tk->period + 0.5);
+	long span = (long)floor(pp->span * 1000 / tk->period + 0.5);
 	int pass;
+
+	if (span < 1)
+		span = 1;
 
 	if (m < 1)
 		m = 1;
@@ -309,7 +314,8 @@ detect(take *tk, const params *pp, int foot, int joint, double rest, double *hh,
 
 		hh[i] = pl[0] * p[0] + pl[1] * p[1] + pl[2] * p[2] + pl[3] - rest;
 	}
-	/* Horizontal speed, central difference inside a contiguous run. */
+	/* Horizontal speed: central difference over SPAN frames each side,
+	 * fewer where a contiguous run ends. */
 	for (i = 0; i < tk->n; i++) {
 		long a = i, b = i;
 		double d[3], dn;
@@ -318,10 +324,10 @@ detect(take *tk, const params *pp, int foot, int joint, double rest, double *hh,
 		vv[i] = NAN;
 		if (!tk->ok[i])
 			continue;
-		if (i > 0 && !tk->brk[i] && tk->ok[i - 1])
-			a = i - 1;
-		if (i + 1 < tk->n && !tk->brk[i + 1] && tk->ok[i + 1])
-			b = i + 1;
+		while (a > 0 && i - a < span && !tk->brk[a] && tk->ok[a - 1])
+			a--;
+		while (b + 1 < tk->n && b - i < span && !tk->brk[b + 1] && tk->ok[b + 1])
+			b++;
 		if (a == b)
 			continue;
 		for (k = 0; k < 3; k++)
@@ -878,6 +884,7 @@ main(int argc, char *argv[])
 	pp.v_on = 0.3;
 	pp.v_off = 0.5;
 	pp.min_run = 100;
+	pp.span = 66.7;
 	pp.rest[0] = pp.rest[1] = NAN;
 	pp.rest_pct = 5;
 	pp.view = 0;

@@ -299,9 +299,10 @@ speed_signal(const stream *s, int njoints, double t0, long ng, double *out)
 
 /*
  * Estimates the offset to add to stream 1's host times: the lag that
- * maximises the normalised cross-correlation of the two speed signals,
- * over lags where the signals overlap by at least half the shorter one,
- * refined to a fraction of the grid by a parabola through the peak.
+ * maximises the cross-correlation of the two speed signals (divided by
+ * their whole energies), over lags where the signals overlap by at least
+ * half the shorter one, refined to a fraction of the grid by a parabola
+ * through the peak.
  */
 static int
 estimate_offset(stream *s, int njoints, double max_offset, double *offset, double *corr)
@@ -311,7 +312,7 @@ estimate_offset(stream *s, int njoints, double max_offset, double *offset, doubl
 	double da = (double)s[0].f[s[0].cand[s[0].ncand - 1]].host_us - a0;
 	double db = (double)s[1].f[s[1].cand[s[1].ncand - 1]].host_us - b0;
 	long na = (long)(da / GRID_US) + 1, nb = (long)(db / GRID_US) + 1, n = 1, L, best = 0;
-	double *xr, *xi, *yr, *yi, *px, *py, bestr = -2, rm = 0, rp = 0;
+	double *xr, *xi, *yr, *yi, *px, *py, bestr = -2, bestc = 0, rm = 0, rp = 0, ex, ey;
 	long minover;
 	int found = 0;
 
@@ -338,6 +339,8 @@ estimate_offset(stream *s, int njoints, double max_offset, double *offset, doubl
 		px[k + 1] = px[k] + xr[k] * xr[k];
 		py[k + 1] = py[k] + yr[k] * yr[k];
 	}
+	ex = px[na];
+	ey = py[nb];
 	fft(xr, xi, n, 0);
 	fft(yr, yi, n, 0);
 	for (long k = 0; k < n; k++) {
@@ -361,14 +364,19 @@ estimate_offset(stream *s, int njoints, double max_offset, double *offset, doubl
 			continue;
 		if (max_offset > 0 && fabs(a0 - b0 + (double)L * GRID_US) > max_offset)
 			continue;
-		sx = px[m1 + L] - px[m0 + L];
-		sy = py[m1] - py[m0];
-		r = sx > 0 && sy > 0 ? xr[(L % n + n) % n] / (double)n / sqrt(sx * sy) : 0;
+		/* The score divides by the whole signals' energies, so that of
+		 * two equally good matches (a periodic motion) the one with the
+		 * larger overlap wins; the correlation reported divides by the
+		 * energies over the overlap. */
+		r = ex > 0 && ey > 0 ? xr[(L % n + n) % n] / (double)n / sqrt(ex * ey) : 0;
 		xi[(L % n + n) % n] = r;
 		if (r > bestr) {
+			sx = px[m1 + L] - px[m0 + L];
+			sy = py[m1] - py[m0];
 			bestr = r;
 			best = L;
 			found = 1;
+			bestc = sx > 0 && sy > 0 ? xr[(L % n + n) % n] / (double)n / sqrt(sx * sy) : 0;
 		}
 	}
 	if (!found) {
@@ -391,7 +399,7 @@ estimate_offset(stream *s, int njoints, double max_offset, double *offset, doubl
 		}
 		*offset = a0 - b0 + ((double)best + frac) * GRID_US;
 	}
-	*corr = bestr;
+	*corr = bestc;
 	free(xr); free(xi); free(yr); free(yi); free(px); free(py);
 	return 0;
 }
@@ -436,13 +444,18 @@ merge_meta(ksk_header *h, const ksk_header *src, const ksk_header *base)
 	return 0;
 }
 
-/* "sensor.N.pose" is a pose key: N of the only one in H, or -1. */
+/* The sensor a single-view stream came from: its "kcap.sensor", else N of
+ * its only "sensor.N.pose" key, else -1. */
 static long
 sensor_of(const ksk_header *h)
 {
 	int i, n = ksk_header_meta_count(h), found = 0;
+	const char *ks = ksk_header_get_meta(h, "kcap.sensor");
 	long id = -1;
 
+	if (ks != NULL && parse_long(ks, &id) == 0 && id >= 0)
+		return id;
+	id = -1;
 	for (i = 0; i < n; i++) {
 		const char *k = ksk_header_meta_key(h, i);
 		char *end;
