@@ -13,7 +13,7 @@
 
 #define MAX_FRAMES (1L << 22)
 #define GRID_US 10000.0		/* step of the speed signals for --estimate-offset */
-#define MAX_GRID (1L << 23)
+#define MAX_GRID (1L << 21)	/* 5.8 hours of both streams together */
 
 /* A frame of a single-view input, without the unused views. */
 typedef struct sframe {
