@@ -14,6 +14,18 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
+static void
+probe(const klabel_file *lf, int64_t f)
+{
+	double ph = klabel_phase(lf, f);
+
+	if (!isnan(ph) && !(ph >= 0 && ph < 6.2831853071795865))
+		abort();
+	(void)klabel_in_contact(lf, 0, f);
+	(void)klabel_in_contact(lf, 1, f);
+	(void)klabel_in_range(lf, f);
+}
+
 int
 LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -37,15 +49,21 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 			for (size_t j = 1; j < lf.niv[i]; j++)
 				if (lf.iv[i][j].first <= lf.iv[i][j - 1].last + 1)
 					abort();
-		for (f = 0; f < 64; f++) {
-			double ph = klabel_phase(&lf, f);
-
-			if (!isnan(ph) && !(ph >= 0 && ph < 6.2831853071795865))
-				abort();
-			(void)klabel_in_contact(&lf, 0, f);
-			(void)klabel_in_contact(&lf, 1, f);
-			(void)klabel_in_range(&lf, f);
-		}
+		for (f = 0; f < 64; f++)
+			probe(&lf, f);
+		/* Around every keyframe and interval end, where the lookups
+		 * switch. */
+		for (i = 0; i < lf.nkey && i < 256; i++)
+			for (f = -1; f <= 1; f++)
+				probe(&lf, lf.key[i].frame + f);
+		for (int foot = 0; foot < 2; foot++)
+			for (i = 0; i < lf.niv[foot] && i < 256; i++) {
+				if (!klabel_in_contact(&lf, foot, lf.iv[foot][i].first) ||
+				    !klabel_in_contact(&lf, foot, lf.iv[foot][i].last) ||
+				    klabel_in_contact(&lf, foot, lf.iv[foot][i].last + 1))
+					abort();
+				probe(&lf, lf.iv[foot][i].first - 1);
+			}
 	}
 	klabel_file_free(&lf);
 	return 0;
