@@ -47,7 +47,8 @@ usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-af] [-l LABELS [-p]] [-v VIEW] [-c REF] [--height-on MM]\n"
 	    "              [--height-off MM] [--speed-on MS] [--speed-off MS]\n"
-	    "              [--min-run MS] [--rest MM] [-o FILE] [FILE]\n", progname);
+	    "              [--speed-span MS] [--min-run MS] [--rest MM] [-o FILE] [FILE]\n",
+	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Label foot contacts and phase, from a label file or detected from the feet.\n\n"
 		    "  -l, --labels FILE     contact intervals and phase keyframes (see klabel(1))\n"
@@ -58,6 +59,7 @@ usage(FILE *fp, int status)
 		    "      --height-off MM   contact ends above this height (default 50)\n"
 		    "      --speed-on MS     contact starts below this speed, m/s (default 0.3)\n"
 		    "      --speed-off MS    contact ends above this speed, m/s (default 0.5)\n"
+		    "      --speed-span MS   speed over MS ms each side of a frame (default 66.7)\n"
 		    "      --min-run MS      shortest contact or swing, ms (default 100)\n"
 		    "      --rest MM         resting height of the foot joints (default: estimated)\n"
 		    "  -c, --compare REF     report precision, recall and F1 against REF's contacts\n"
@@ -844,7 +846,7 @@ opt_num(const char *name, double min, double max)
 int
 main(int argc, char *argv[])
 {
-	enum { O_HON = 256, O_HOFF, O_VON, O_VOFF, O_MINRUN, O_REST };
+	enum { O_HON = 256, O_HOFF, O_VON, O_VOFF, O_MINRUN, O_REST, O_SPAN };
 	static const struct option longopts[] = {
 		{ "labels",     required_argument, NULL, 'l' },
 		{ "auto-phase", no_argument,       NULL, 'p' },
@@ -855,6 +857,7 @@ main(int argc, char *argv[])
 		{ "speed-on",   required_argument, NULL, O_VON },
 		{ "speed-off",  required_argument, NULL, O_VOFF },
 		{ "min-run",    required_argument, NULL, O_MINRUN },
+		{ "speed-span", required_argument, NULL, O_SPAN },
 		{ "rest",       required_argument, NULL, O_REST },
 		{ "compare",    required_argument, NULL, 'c' },
 		{ "output",     required_argument, NULL, 'o' },
@@ -899,6 +902,7 @@ main(int argc, char *argv[])
 		case O_VON: pp.v_on = opt_num("speed-on", 0, 100); break;
 		case O_VOFF: pp.v_off = opt_num("speed-off", 0, 100); break;
 		case O_MINRUN: pp.min_run = opt_num("min-run", 0, 1e6); break;
+		case O_SPAN: pp.span = opt_num("speed-span", 0, 1e6); break;
 		case O_REST: pp.rest[0] = pp.rest[1] = opt_num("rest", -1000, 1000); break;
 		case 'c': refpath = optarg; break;
 		case 'o': outpath = optarg; break;
