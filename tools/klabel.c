@@ -966,8 +966,8 @@ main(int argc, char *argv[])
 	}
 	if (autoc) {
 		snprintf(buf, sizeof buf, "view %d height-on %g height-off %g speed-on %g speed-off %g "
-		    "min-run %g rest %.1f %.1f", pp.view, pp.h_on, pp.h_off, pp.v_on, pp.v_off,
-		    pp.min_run, rest_used[0], rest_used[1]);
+		    "speed-span %g min-run %g rest %.1f %.1f", pp.view, pp.h_on, pp.h_off, pp.v_on,
+		    pp.v_off, pp.span, pp.min_run, rest_used[0], rest_used[1]);
 		if (ksk_header_set_meta(h, "label.auto", buf) != KSK_OK) {
 			tool_error("out of memory");
 			goto out;
