@@ -515,15 +515,12 @@ match_cost(const take *tk, int view, int nj, int root, long ts, long te, long s,
 	return sum / (double)cnt;
 }
 
+/* Whether frames A and B lie in one run of contiguous tracked frames:
+ * RUN[i] counts the breaks and untracked frames up to frame i. */
 static int
-contiguous(const take *tk, int view, const unsigned char *brk, long a, long b)
+contiguous(const long *run, long a, long b)
 {
-	long i, lo = a < b ? a : b, hi = a < b ? b : a;
-
-	for (i = lo + 1; i <= hi; i++)
-		if (brk[i] || tk->f[i].view[view].state != KSK_STATE_TRACKED)
-			return 0;
-	return 1;
+	return run[a] == run[b];
 }
 
 static int
@@ -535,6 +532,7 @@ auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const c
 	double var = 0, *mean;
 	cycle *cy = NULL;
 	unsigned char *brk;
+	long *run;
 	int status = -1;
 
 	*ncycles = 0;
@@ -556,9 +554,10 @@ auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const c
 	}
 	L = te - ts;
 	brk = malloc((size_t)tk->n);
+	run = malloc((size_t)tk->n * sizeof *run);
 	mean = calloc((size_t)nj * 3, sizeof *mean);
 	cy = malloc((size_t)cap * sizeof *cy);
-	if (brk == NULL || mean == NULL || cy == NULL) {
+	if (brk == NULL || run == NULL || mean == NULL || cy == NULL) {
 		tool_error("out of memory");
 		goto out;
 	}
@@ -568,8 +567,10 @@ auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const c
 
 		brk[i] = i == 0 || tk->f[i].segment != tk->f[i - 1].segment ||
 		    (timed && dt != 0 && (dt < 0 || dt > 1.5 * tk->period));
+		run[i] = (i > 0 ? run[i - 1] : 0) +
+		    (i > 0 && (brk[i] || tk->f[i].view[view].state != KSK_STATE_TRACKED));
 	}
-	if (!contiguous(tk, view, brk, ts, te)) {
+	if (!contiguous(run, ts, te)) {
 		tool_error("%s: the labelled cycle spans a gap or untracked frames", lname);
 		goto out;
 	}
@@ -605,7 +606,7 @@ auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const c
 			for (e = lo; dir > 0 ? e <= hi : e >= hi; e += dir) {
 				double cost;
 
-				if (e < 0 || e >= tk->n || !contiguous(tk, view, brk, at, e)) {
+				if (e < 0 || e >= tk->n || !contiguous(run, at, e)) {
 					cut = 1;
 					break;
 				}
@@ -676,13 +677,19 @@ auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const c
 
 		for (i = s < lo_clip ? lo_clip : s; i <= e && i <= hi_clip; i++) {
 			double u = (double)(i - s) / (double)(e - s);
-			int64_t virt = lf->key[0].frame + (int64_t)floor(u * (double)L + 0.5);
 			double frac = u * (double)L, ph;
-			size_t k;
+			size_t k = 0, hi = lf->nkey - 1;
 
-			/* Interpolate at the fractional template position. */
-			for (k = 0; k + 1 < lf->nkey && (double)(lf->key[k + 1].frame - lf->key[0].frame) < frac; k++)
-				;
+			/* Interpolate at the fractional template position: K is
+			 * the last keyframe at or before it (binary search). */
+			while (hi - k > 1) {
+				size_t mid = k + (hi - k) / 2;
+
+				if ((double)(lf->key[mid].frame - lf->key[0].frame) <= frac)
+					k = mid;
+				else
+					hi = mid;
+			}
 			if (k + 1 < lf->nkey) {
 				double a = (double)(lf->key[k].frame - lf->key[0].frame);
 				double b = (double)(lf->key[k + 1].frame - lf->key[0].frame);
@@ -694,7 +701,6 @@ auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const c
 			} else {
 				ph = lf->key[lf->nkey - 1].phase;
 			}
-			(void)virt;
 			ph = fmod(ph, TWO_PI);
 			if ((float)ph >= (float)TWO_PI || ph < 0)
 				ph = 0;
@@ -704,6 +710,7 @@ auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const c
 	status = 0;
 out:
 	free(brk);
+	free(run);
 	free(mean);
 	free(cy);
 	return status;
