@@ -46,7 +46,7 @@ static void
 usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-af] [-l LABELS [-p]] [-v VIEW] [-c REF] [--height-on MM]\n"
-	    "              [--height-off MM] [--speed-on MS] [--speed-off MS]\n"
+	    "              [--height-off MM] [--speed-on MPS] [--speed-off MPS]\n"
 	    "              [--speed-span MS] [--min-run MS] [--rest MM] [-o FILE] [FILE]\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
@@ -57,8 +57,8 @@ usage(FILE *fp, int status)
 		    "  -v, --view VIEW       view the detection uses (default 0)\n"
 		    "      --height-on MM    contact starts below this height (default 30)\n"
 		    "      --height-off MM   contact ends above this height (default 50)\n"
-		    "      --speed-on MS     contact starts below this speed, m/s (default 0.3)\n"
-		    "      --speed-off MS    contact ends above this speed, m/s (default 0.5)\n"
+		    "      --speed-on MPS    contact starts below this speed, m/s (default 0.3)\n"
+		    "      --speed-off MPS   contact ends above this speed, m/s (default 0.5)\n"
 		    "      --speed-span MS   speed over MS ms each side of a frame (default 66.7)\n"
 		    "      --min-run MS      shortest contact or swing, ms (default 100)\n"
 		    "      --rest MM         resting height of the foot joints (default: estimated)\n"
