@@ -78,11 +78,24 @@ tracked(const ksk_frame *f, int v)
 	return f->view[v].state == KSK_STATE_TRACKED;
 }
 
+static int
+cmp_float(const void *a, const void *b)
+{
+	float x = *(const float *)a, y = *(const float *)b;
+
+	return x < y ? -1 : x > y;
+}
+
+/* Insertion sort for the usual small windows, qsort for wide ones. */
 static void
 sort_floats(float *a, int n)
 {
 	int i, j;
 
+	if (n > 16) {
+		qsort(a, (size_t)n, sizeof *a, cmp_float);
+		return;
+	}
 	for (i = 1; i < n; i++) {
 		float x = a[i];
 
