@@ -44,6 +44,9 @@ struct pair {
 	int converged;
 	int valid;		/* both views tracked, finite, weight > 0 */
 	int rejected;
+	/* Rejected pairs: per joint -1 (mean of the views), or the view
+	 * used alone because the other strays from the nearest good frame. */
+	signed char pick[KSK_MAX_JOINTS];
 };
 
 static void
@@ -285,7 +288,7 @@ set_meta_num(ksk_header *h, const char *key, const char *fmt, double x)
 /* Writes the combined frame I into F. */
 static void
 combine(const struct fbuf *s, size_t i, const struct result *r, int use_conf,
-    ksk_frame *f)
+    const signed char *pick, ksk_frame *f)
 {
 	const struct fbuf_meta *m = &s->meta[i];
 	const struct fbuf_view *v0 = fbuf_view(s, i, 0), *v1 = fbuf_view(s, i, 1);
@@ -319,7 +322,10 @@ combine(const struct fbuf *s, size_t i, const struct result *r, int use_conf,
 			w0 = 0;
 		if (!(w1 >= 0))
 			w1 = 0;
-		if (ok0 && ok1) {
+		if (ok0 && ok1 && pick && pick[j] >= 0) {
+			p = pick[j] ? b : a;
+			c = pick[j] ? c1[j] : c0[j];
+		} else if (ok0 && ok1) {
 			if (w0 + w1 > 0)
 				p = v3_scale(v3_add(v3_scale(a, w0), v3_scale(b, w1)), 1 / (w0 + w1));
 			else
@@ -430,6 +436,79 @@ write_report(FILE *fp, const struct fbuf *s, const ksk_header *h,
 	return ferror(fp) ? -1 : 0;
 }
 
+/*
+ * A rejected pair usually has one view wrong in a few joints (a folded
+ * leg, swapped legs), and averaging would carry the error into the
+ * output.  Each joint on which the aligned root-relative views disagree by
+ * more than K times that joint's RMS disagreement (at least K * 10 mm) is
+ * taken from the view nearer to the joint in the nearest accepted frame
+ * (the mean of its aligned views); the other joints are averaged.
+ */
+static int
+repairs(const struct fbuf *s, const ksk_header *h, const char *name,
+    const struct opts *o, struct pair *pr, const struct result *r,
+    const struct jstat *js)
+{
+	vec3 a[KSK_MAX_JOINTS], b[KSK_MAX_JOINTS], ra[KSK_MAX_JOINTS], rb[KSK_MAX_JOINTS];
+	int root = ksk_header_find_joint(h, o->root);
+	size_t i, k, last = SIZE_MAX, *near;
+	int j;
+
+	if (r->rejected == 0)
+		return 0;
+	if (!(near = malloc(s->n * sizeof *near))) {
+		tool_error("out of memory");
+		return -1;
+	}
+	for (i = 0; i < s->n; i++) {
+		if (pr[i].valid && !pr[i].rejected)
+			last = i;
+		near[i] = last;
+	}
+	last = SIZE_MAX;
+	for (i = s->n; i-- > 0;) {
+		if (pr[i].valid && !pr[i].rejected)
+			last = i;
+		if (last != SIZE_MAX && (near[i] == SIZE_MAX || last - i < i - near[i]))
+			near[i] = last;
+	}
+	for (i = 0; i < s->n; i++) {
+		struct pair *p = &pr[i];
+		char list[256];
+		size_t len = 0;
+
+		if (!p->rejected)
+			continue;
+		memset(p->pick, -1, sizeof p->pick);
+		list[0] = '\0';
+		k = near[i];
+		pair_relative(s, i, root, a, b);
+		if (k != SIZE_MAX)
+			pair_relative(s, k, root, ra, rb);
+		for (j = 0; k != SIZE_MAX && j < s->nj; j++) {
+			double lim = js[j].n ? o->reject * sqrt(js[j].rel_sq / (double)js[j].n) : 0;
+			vec3 x0 = a[j], x1 = quat_rotate(r->q, b[j]);
+			vec3 ref = v3_scale(v3_add(ra[j], quat_rotate(r->q, rb[j])), 0.5);
+
+			if (lim < o->reject * 10)
+				lim = o->reject * 10;
+			if (j == root || v3_dist(x0, x1) <= lim)
+				continue;
+			p->pick[j] = v3_dist(x1, ref) < v3_dist(x0, ref);
+			if (len < sizeof list - KSK_MAX_NAME - 16)
+				len += (size_t)snprintf(list + len, sizeof list - len, "%s'%s' from view %d",
+				    len ? ", " : "", ksk_header_joint_name(h, j), p->pick[j]);
+		}
+		if (!o->quiet)
+			tool_frame_error(name, (int64_t)i,
+			    "pair rejected: residual %.1f mm is above %.1f mm (%.1f times the median)%s%s",
+			    p->res, r->threshold, r->median > 0 ? p->res / r->median : INFINITY,
+			    len ? "; " : "", list);
+	}
+	free(near);
+	return 0;
+}
+
 static int
 align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *o,
     struct pair *pr, struct result *r, struct jstat *js)
@@ -505,10 +584,6 @@ align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *
 		if (p->res > r->threshold) {
 			p->rejected = 1;
 			r->rejected++;
-			if (!o->quiet)
-				tool_frame_error(name, (int64_t)i,
-				    "pair rejected: residual %.1f mm is above %.1f mm (%.1f times the median)",
-				    p->res, r->threshold, r->median > 0 ? p->res / r->median : INFINITY);
 			continue;
 		}
 		qs[na] = p->q;
@@ -652,7 +727,7 @@ align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *
 	free(res);
 	free(qs);
 	free(qh);
-	return 0;
+	return repairs(s, h, name, o, pr, r, js);
 }
 
 static void
@@ -856,7 +931,7 @@ main(int argc, char *argv[])
 	for (i = 0; i < s.n; i++) {
 		if (o.drop && pr[i].rejected)
 			continue;
-		combine(&s, i, &r, o.use_conf, &f);
+		combine(&s, i, &r, o.use_conf, pr[i].rejected ? pr[i].pick : NULL, &f);
 		if (tool_writer_put(w, out, &f) < 0)
 			goto fail_in;
 	}
