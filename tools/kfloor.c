@@ -46,6 +46,7 @@ struct fit {
 	double ratio;		/* second to first singular value */
 	double flat;		/* third to second singular value */
 	double rms;		/* distance of the (inlier) points from the plane */
+	double tilt_sd;		/* standard error of the normal across the line, deg */
 	size_t npoints, inliers;
 	int dynamic;		/* the plane came from the dynamic fit */
 	int fallback;		/* dynamic was asked for, static was used */
@@ -68,7 +69,7 @@ usage(FILE *fp, int status)
 		    "      --ransac-iterations N RANSAC samples (500)\n"
 		    "      --seed N              RANSAC random seed (1)\n"
 		    "      --line-ratio R        fall back to static below this singular value\n"
-		    "                            ratio (0.1)\n"
+		    "                            ratio (0.2)\n"
 		    "      --foot-offset MM      height of the foot joint above the sole (0)\n"
 		    "  -w, --world               transform into the floor frame (+Y up, y = 0)\n"
 		    "      --max-frames N        refuse streams longer than N frames (100000)\n"
@@ -232,7 +233,7 @@ main(int argc, char *argv[])
 	};
 	struct opts o = {
 		.method = M_DYNAMIC, .contacts = C_AUTO, .ransac_tol = 20,
-		.ransac_iters = 500, .seed = 1, .line_ratio = 0.1, .max_frames = 100000
+		.ransac_iters = 500, .seed = 1, .line_ratio = 0.2, .max_frames = 100000
 	};
 	const char *inpath, *src = "";
 	struct fbuf b;
@@ -444,6 +445,7 @@ main(int argc, char *argv[])
 		ft.ratio = sv[0] > 0 ? sv[1] / sv[0] : 0;
 		ft.flat = sv[1] > 0 ? sv[2] / sv[1] : 1;
 		ft.rms = sv[2];
+		ft.tilt_sd = sv[1] > 0 ? atan(sv[2] / (sv[1] * sqrt((double)m))) * RAD2DEG : 90;
 		ft.dynamic = ft.ratio >= o.line_ratio;
 		ft.fallback = !ft.dynamic;
 		ft.conf = (1 - ft.flat) * (double)m / (double)np;
@@ -485,8 +487,8 @@ main(int argc, char *argv[])
 		    ft.dynamic ? (o.ransac ? "ransac" : "dynamic") : "static", np, src,
 		    ft.fallback ? " (fallback)" : "", ft.pl.n.x, ft.pl.n.y, ft.pl.n.z, ft.pl.d, ft.conf);
 		if (ft.dynamic)
-			tool_frame_error(inpath, -1, "%zu inliers, %.1f mm rms off the plane, singular value ratios %.3f and %.3f",
-			    ft.inliers, ft.rms, ft.ratio, ft.flat);
+			tool_frame_error(inpath, -1, "%zu inliers, %.1f mm rms off the plane, singular value ratios %.3f and %.3f, normal uncertain by %.2f deg",
+			    ft.inliers, ft.rms, ft.ratio, ft.flat, ft.tilt_sd);
 		if (have_sensor)
 			tool_frame_error(inpath, -1, "sensor floor: normal %.2f deg away, height %.1f mm",
 			    acos(fmin(1, fmax(-1, v3_dot(ft.pl.n, sensor.n)))) * RAD2DEG, sensor.d);
