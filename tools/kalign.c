@@ -13,6 +13,7 @@
 #include "common.h"
 #include "geom.h"
 #include "kalign-buf.h"
+#include "kalign-out.h"
 
 #define RAD2DEG (180.0 / M_PI)
 
@@ -550,6 +551,10 @@ align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *
 		}
 		p->res = residual(s->nj, a, b, w, p->q);
 		p->horn_deg = quat_angle_between(p->q, p->qh) * RAD2DEG;
+		if (o->method == M_DESCENT && p->horn_deg > 1 && !o->quiet)
+			tool_frame_error(name, (int64_t)i,
+			    "descent ended %.2f deg from horn's solution (residual %.1f mm against %.1f mm)",
+			    p->horn_deg, p->res, residual(s->nj, a, b, w, p->qh));
 		if (!isfinite(p->res))
 			continue;
 		p->valid = 1;
@@ -761,6 +766,17 @@ summarise(const char *name, const struct fbuf *s, const ksk_header *h,
 	if (worst >= 0)
 		tool_frame_error(name, -1, "views disagree most at '%s': %.1f mm rms",
 		    ksk_header_joint_name(h, worst), wv);
+	{
+		char line[KSK_MAX_JOINTS * (KSK_MAX_NAME + 16)];
+		size_t len = 0;
+
+		line[0] = '\0';
+		for (j = 0; j < s->nj && len < sizeof line; j++)
+			len += (size_t)snprintf(line + len, sizeof line - len, "%s%s %.1f",
+			    j ? ", " : "", ksk_header_joint_name(h, j),
+			    js[j].n ? sqrt(js[j].abs_sq / (double)js[j].n) : 0.0);
+		tool_frame_error(name, -1, "disagreement per joint (mm rms): %s", line);
+	}
 }
 
 int
@@ -840,7 +856,13 @@ main(int argc, char *argv[])
 		usage(stderr, EXIT_USAGE);
 	}
 	inpath = optind < argc ? argv[optind] : "-";
+	if (o.report && strcmp(o.report, "-") == 0 && (!o.out || strcmp(o.out, "-") == 0)) {
+		tool_error("the report and the stream cannot both go to standard output");
+		usage(stderr, EXIT_USAGE);
+	}
 
+	if (o.out && !(o.out = out_path_in_place(o.out)))
+		return EXIT_DATA;
 	if (!(out = tool_out_open(o.out, 1, o.force)))
 		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 	if (tool_in_open(&in, inpath, KSK_KIND_SKELETON) < 0) {
@@ -897,7 +919,20 @@ main(int argc, char *argv[])
 	if (!o.quiet)
 		summarise(inpath, &s, in.h, &r, js, &o);
 
-	if (o.report) {
+	if (o.report && out_is_special(o.report)) {
+		/* A device or FIFO is written in place (see kalign-out.h). */
+		FILE *fp = fopen(o.report, "w");
+
+		if (!fp) {
+			tool_syserror("%s", o.report);
+			goto fail_in;
+		}
+		rc = write_report(fp, &s, in.h, pr, &r, js, &o);
+		if (fclose(fp) != 0 || rc < 0) {
+			tool_syserror("%s: write error", o.report);
+			goto fail_in;
+		}
+	} else if (o.report) {
 		if (!(rep = tool_out_open(o.report, 0, 1)))
 			goto fail_in;
 		if (write_report(tool_out_fp(rep), &s, in.h, pr, &r, js, &o) < 0) {
