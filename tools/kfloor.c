@@ -461,7 +461,10 @@ main(int argc, char *argv[])
 		double e = 0;
 
 		if (!have_sensor) {
-			tool_frame_error(inpath, -1, "no floor plane from the sensor for the static fit");
+			if (ft.fallback)
+				tool_frame_error(inpath, -1, "no floor plane from the sensor to fall back on (--line-ratio 0 keeps the dynamic plane)");
+			else
+				tool_frame_error(inpath, -1, "no floor plane from the sensor for the static fit");
 			goto fail;
 		}
 		for (i = 0; i < np; i++)
