@@ -595,6 +595,13 @@ align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *
 		qh[na] = p->qh;
 		na++;
 	}
+	if (na == 0) {
+		tool_frame_error(name, -1, "every pair was rejected (raise --reject)");
+		free(res);
+		free(qs);
+		free(qh);
+		return -1;
+	}
 	r->q = canon(quat_average((int)na, qs, NULL));
 	r->q_horn = canon(quat_average((int)na, qh, NULL));
 
