@@ -13,7 +13,6 @@
 #include "common.h"
 #include "geom.h"
 #include "kalign-buf.h"
-#include "kalign-out.h"
 
 #define RAD2DEG (180.0 / M_PI)
 
@@ -868,8 +867,6 @@ main(int argc, char *argv[])
 		usage(stderr, EXIT_USAGE);
 	}
 
-	if (o.out && !(o.out = out_path_in_place(o.out)))
-		return EXIT_DATA;
 	if (!(out = tool_out_open(o.out, 1, o.force)))
 		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 	if (tool_in_open(&in, inpath, KSK_KIND_SKELETON) < 0) {
@@ -926,20 +923,7 @@ main(int argc, char *argv[])
 	if (!o.quiet)
 		summarise(inpath, &s, in.h, &r, js, &o);
 
-	if (o.report && out_is_special(o.report)) {
-		/* A device or FIFO is written in place (see kalign-out.h). */
-		FILE *fp = fopen(o.report, "w");
-
-		if (!fp) {
-			tool_syserror("%s", o.report);
-			goto fail_in;
-		}
-		rc = write_report(fp, &s, in.h, pr, &r, js, &o);
-		if (fclose(fp) != 0 || rc < 0) {
-			tool_syserror("%s: write error", o.report);
-			goto fail_in;
-		}
-	} else if (o.report) {
+	if (o.report) {
 		if (!(rep = tool_out_open(o.report, 0, 1)))
 			goto fail_in;
 		if (write_report(tool_out_fp(rep), &s, in.h, pr, &r, js, &o) < 0) {

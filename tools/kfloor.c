@@ -13,7 +13,6 @@
 #include "common.h"
 #include "geom.h"
 #include "kalign-buf.h"
-#include "kalign-out.h"
 
 #define RAD2DEG (180.0 / M_PI)
 
@@ -301,8 +300,6 @@ main(int argc, char *argv[])
 	}
 	inpath = optind < argc ? argv[optind] : "-";
 
-	if (o.out && !(o.out = out_path_in_place(o.out)))
-		return EXIT_DATA;
 	if (!(out = tool_out_open(o.out, 1, o.force)))
 		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 	if (tool_in_open(&in, inpath, KSK_KIND_SKELETON) < 0) {
