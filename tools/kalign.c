@@ -926,7 +926,9 @@ main(int argc, char *argv[])
 	if (o.report) {
 		if (!(rep = tool_out_open(o.report, 0, 1)))
 			goto fail_in;
-		if (write_report(tool_out_fp(rep), &s, in.h, pr, &r, js, &o) < 0) {
+		/* Flushed now, so that a failing report leaves no stream behind. */
+		if (write_report(tool_out_fp(rep), &s, in.h, pr, &r, js, &o) < 0 ||
+		    fflush(tool_out_fp(rep)) != 0) {
 			tool_syserror("%s: write error", tool_out_name(rep));
 			goto fail_in;
 		}
