@@ -18,6 +18,8 @@
 
 enum { M_STATIC, M_DYNAMIC };
 enum { C_AUTO, C_LABELS, C_LOWEST };
+enum { F_NONE, F_LINE, F_FEW, F_RANSAC };
+static const char *const fallback_name[] = { "no", "collinear", "few", "ransac" };
 
 struct opts {
 	const char *out;
@@ -49,7 +51,7 @@ struct fit {
 	double tilt_sd;		/* standard error of the normal across the line, deg */
 	size_t npoints, inliers;
 	int dynamic;		/* the plane came from the dynamic fit */
-	int fallback;		/* dynamic was asked for, static was used */
+	int fallback;		/* why static was used where dynamic was asked for */
 };
 
 static void
@@ -429,37 +431,44 @@ main(int argc, char *argv[])
 		size_t m;
 
 		if (np < 3) {
-			tool_frame_error(inpath, -1, "%zu foot contacts: a dynamic fit needs at least 3", np);
-			goto fail;
+			ft.fallback = F_FEW;
+			if (!o.quiet)
+				tool_frame_error(inpath, -1, "%zu foot contact%s, too few for a plane: static plane instead",
+				    np, np == 1 ? "" : "s");
+		} else {
+			if (o.ransac)
+				m = ransac_plane(np, pts, use, up, &o, &ft.pl, sv);
+			else
+				m = ls_plane(np, pts, NULL, up, &ft.pl, sv);
+			if (m < 3) {
+				ft.fallback = F_RANSAC;
+				if (!o.quiet)
+					tool_frame_error(inpath, -1, "no plane through 3 or more foot contacts within %g mm: static plane instead",
+					    o.ransac_tol);
+			} else {
+				ft.inliers = m;
+				ft.ratio = sv[0] > 0 ? sv[1] / sv[0] : 0;
+				ft.flat = sv[1] > 0 ? sv[2] / sv[1] : 1;
+				ft.rms = sv[2];
+				ft.tilt_sd = sv[1] > 0 ? atan(sv[2] / (sv[1] * sqrt((double)m))) * RAD2DEG : 90;
+				ft.dynamic = ft.ratio >= o.line_ratio;
+				ft.fallback = ft.dynamic ? F_NONE : F_LINE;
+				ft.conf = (1 - ft.flat) * (double)m / (double)np;
+				if (ft.fallback && !o.quiet)
+					tool_frame_error(inpath, -1, "contact points lie near a line (singular value ratio %.3f below %.3f): static plane instead",
+					    ft.ratio, o.line_ratio);
+			}
 		}
-		if (o.ransac)
-			m = ransac_plane(np, pts, use, up, &o, &ft.pl, sv);
-		else
-			m = ls_plane(np, pts, NULL, up, &ft.pl, sv);
-		if (m < 3) {
-			tool_frame_error(inpath, -1, "no plane through 3 or more foot contacts within %g mm",
-			    o.ransac_tol);
-			goto fail;
-		}
-		ft.inliers = m;
-		ft.ratio = sv[0] > 0 ? sv[1] / sv[0] : 0;
-		ft.flat = sv[1] > 0 ? sv[2] / sv[1] : 1;
-		ft.rms = sv[2];
-		ft.tilt_sd = sv[1] > 0 ? atan(sv[2] / (sv[1] * sqrt((double)m))) * RAD2DEG : 90;
-		ft.dynamic = ft.ratio >= o.line_ratio;
-		ft.fallback = !ft.dynamic;
-		ft.conf = (1 - ft.flat) * (double)m / (double)np;
-		if (ft.fallback && !o.quiet)
-			tool_frame_error(inpath, -1, "contact points lie near a line (singular value ratio %.3f below %.3f): static plane instead",
-			    ft.ratio, o.line_ratio);
 	}
 	if (!ft.dynamic) {
 		vec3 cen = v3(0, 0, 0);
 		double e = 0;
 
 		if (!have_sensor) {
-			if (ft.fallback)
+			if (ft.fallback == F_LINE)
 				tool_frame_error(inpath, -1, "no floor plane from the sensor to fall back on (--line-ratio 0 keeps the dynamic plane)");
+			else if (ft.fallback)
+				tool_frame_error(inpath, -1, "no floor plane from the sensor to fall back on");
 			else
 				tool_frame_error(inpath, -1, "no floor plane from the sensor for the static fit");
 			goto fail;
@@ -506,7 +515,7 @@ main(int argc, char *argv[])
 	fmt_plane(buf, sizeof buf, &ft.pl);
 	rc |= ksk_header_set_meta(oh, "floor.plane", buf);
 	rc |= ksk_header_set_meta(oh, "floor.method", ft.dynamic ? (o.ransac ? "ransac" : "dynamic") : "static");
-	rc |= ksk_header_set_meta(oh, "floor.fallback", ft.fallback ? "collinear" : "no");
+	rc |= ksk_header_set_meta(oh, "floor.fallback", fallback_name[ft.fallback]);
 	rc |= ksk_header_set_meta(oh, "floor.contacts", src);
 	snprintf(buf, sizeof buf, "%.4f", ft.conf);
 	rc |= ksk_header_set_meta(oh, "floor.confidence", buf);
