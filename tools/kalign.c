@@ -61,7 +61,7 @@ usage(FILE *fp, int status)
 		    "  -o, --output FILE     write the combined stream to FILE\n"
 		    "      --report FILE     write the quality report (TSV) to FILE\n"
 		    "      --root NAME       root joint of the relative poses (torso)\n"
-		    "      --step S          descent step, a fraction of a Newton step (1)\n"
+		    "      --step S          descent step in units of the largest safe step (1)\n"
 		    "      --iterations N    descent iterations at most (1000)\n"
 		    "      --tolerance RAD   stop when a step turns less than RAD (1e-9)\n"
 		    "      --reject K        reject pairs above K times the median residual\n"
