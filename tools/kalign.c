@@ -514,7 +514,7 @@ align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *
     struct pair *pr, struct result *r, struct jstat *js)
 {
 	vec3 a[KSK_MAX_JOINTS], b[KSK_MAX_JOINTS];
-	double w[KSK_MAX_JOINTS];
+	double w[KSK_MAX_JOINTS] = { 0 };
 	int root = ksk_header_find_joint(h, o->root);
 	double *res, sumit = 0;
 	quat *qs, *qh;

@@ -251,7 +251,7 @@ main(int argc, char *argv[])
 	ksk_header *oh = NULL;
 	ksk_writer *w = NULL;
 	ksk_frame f;
-	quat qw = quat_identity();
+	quat qw;
 	char buf[256];
 
 	tool_init(argc, argv);
