@@ -4,7 +4,8 @@
 # the lists defined here with +=.
 ACLOCAL_AMFLAGS = -I m4
 
-AM_CPPFLAGS = -I$(top_srcdir)/libfmt -I$(top_srcdir)/tools
+AM_CPPFLAGS = -I$(top_srcdir)/libfmt -I$(top_srcdir)/tools/lib -I$(top_srcdir)/tools/kcap \
+	-I$(top_srcdir)/tools/kimport -I$(top_srcdir)/tools/klabel -I$(top_srcdir)/tools/kmetric
 AM_CFLAGS = $(WARN_CFLAGS)
 
 # libksk: the format library.
@@ -20,15 +21,15 @@ pkgconfig_DATA = libfmt/ksk.pc
 
 # Code shared by the tools: messages, files, options, geometry.
 noinst_LTLIBRARIES = tools/libcommon.la
-tools_libcommon_la_SOURCES = tools/common.c tools/common.h tools/geom.c tools/geom.h \
-	tools/dumpfmt.c tools/dumpfmt.h
+tools_libcommon_la_SOURCES = tools/lib/common.c tools/lib/common.h tools/lib/geom.c tools/lib/geom.h \
+	tools/lib/dumpfmt.c tools/lib/dumpfmt.h
 LDADD = tools/libcommon.la libfmt/libksk.la $(LIBM)
 
-bin_PROGRAMS = tools/kinfo tools/kdump tools/kpack tools/kcat
-tools_kinfo_SOURCES = tools/kinfo.c
-tools_kdump_SOURCES = tools/kdump.c
-tools_kpack_SOURCES = tools/kpack.c
-tools_kcat_SOURCES = tools/kcat.c
+bin_PROGRAMS = bin/kinfo bin/kdump bin/kpack bin/kcat
+bin_kinfo_SOURCES = tools/kinfo.c
+bin_kdump_SOURCES = tools/kdump.c
+bin_kpack_SOURCES = tools/kpack.c
+bin_kcat_SOURCES = tools/kcat.c
 
 dist_man1_MANS = man/kinfo.1 man/kdump.1 man/kpack.1 man/kcat.1
 dist_man3_MANS = man/libksk.3
@@ -47,7 +48,7 @@ check_SCRIPTS =
 
 TEST_EXTENSIONS = .test
 TEST_LOG_DRIVER = env AM_TAP_AWK='$(AWK)' $(SHELL) $(top_srcdir)/build-aux/tap-driver.sh
-AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/tools:$(abs_top_builddir)/tests:'"$$PATH"; export PATH; \
+AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/bin:$(abs_top_builddir)/tests:'"$$PATH"; export PATH; \
 	SAMPLES='$(abs_top_srcdir)/samples'; TOP_SRCDIR='$(abs_top_srcdir)'; \
 	TOP_BUILDDIR='$(abs_top_builddir)'; CC='$(CC)'; CXX='$(CXX)'; \
 	SHARED_DATA='$(abs_top_srcdir)/../shared/data'; \
@@ -56,7 +57,8 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/tools:$(abs_top_builddir)/tests
 TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
 	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
 	tests/common.test tests/fuzz.test tests/limits.test tests/faults.test
-EXTRA_DIST = $(TESTS) tests/lib.sh tests/golden samples bench README.md HACKING.md \
+EXTRA_DIST = $(TESTS) tests/lib.sh tests/golden samples README.md HACKING.md \
+	bench/README bench/soak.sh bench/kmetric-bench.c bench/kmetric-bench.sh \
 	tests/fuzz/corpus
 
 # Golden files: `make regen-golden` rewrites them; review the diff.
@@ -86,7 +88,7 @@ CLEANFILES = $(FUZZERS)
 # The README's main job: the reduced study of experiments/experiment.mk on
 # the simulator, with this build's tools, in ./demo.
 demo: all
-	PATH='$(abs_top_builddir)/tools:'"$$PATH" $(MAKE) -f $(abs_top_srcdir)/experiments/experiment.mk \
+	PATH='$(abs_top_builddir)/bin:'"$$PATH" $(MAKE) -f $(abs_top_srcdir)/experiments/experiment.mk \
 	    SAMPLES='$(abs_top_srcdir)/samples' OUT=demo demo
 
 # The tool groups.  Each fragment owns its tools, pages, tests and samples.

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * features-check.c - checks of tools/featmap.c on hand-built skeletons with
+ * features-check.c - checks of tools/lib/featmap.c on hand-built skeletons with
  * known answers.  Prints one line per check, "PASS what" or "FAIL what:
  * detail", for tests/kfeat.test to turn into TAP; exits 1 if any failed.
  */

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * metrics-check.c - unit tests of tools/metrics.c and tools/bme.c on poses
+ * metrics-check.c - unit tests of tools/lib/metrics.c and tools/lib/bme.c on poses
  * built by hand, with the answers worked out by hand.  Prints TAP.
  */
 #include <config.h>

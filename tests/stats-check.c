@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * stats-check.c - tools/stats.c against cases worked out by hand (the
+ * stats-check.c - tools/lib/stats.c against cases worked out by hand (the
  * arithmetic is in the comments).  Prints one "ok - DESC" or
  * "not ok - DESC # DIAGNOSIS" line per check; tests/kcorr.test relays
  * them as TAP.  Exits 0 when every check passed.

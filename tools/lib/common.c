@@ -389,7 +389,10 @@ tool_out_open(const char *path, int binary, int force)
 		tool_error("out of memory");
 		goto fail;
 	}
-	sprintf(o->tmp, "%s.tmpXXXXXX", path);
+	/* mkstemp's template: PATH.tmp followed by six 'X' it replaces. */
+	sprintf(o->tmp, "%s.tmp", path);
+	memset(o->tmp + strlen(o->tmp), 'X', 6);
+	o->tmp[strlen(path) + 10] = '\0';
 	set_handlers();
 	for (i = 0; i < MAX_TEMPS && temps[i] != NULL; i++)
 		;
