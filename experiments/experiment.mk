@@ -69,14 +69,15 @@ MOVES := $(MOVEMENTS:%=$(OUT)/%)
 all: $(OUT)/report.md
 	@echo "experiment: report in $(OUT)/report.md"
 
-# The reduced study behind `make demo`: short takes, tiny nets, a grid of
-# 2 + 2 + 2 configurations and 2 folds, 20 s rollouts.
+# The reduced study behind `make demo`: short takes, tiny nets with a
+# learning rate 30 times the thesis' (so they learn in a few epochs), a grid
+# of 2 + 2 + 2 configurations and 2 folds, 20 s rollouts.
 demo:
 	@$(MAKE) -f $(lastword $(MAKEFILE_LIST)) OUT=$(OUT) \
 	    SIM_SECONDS=40 FOLDS=2 ROLLOUT_SECONDS=20 WINDOWS=5,10,20 \
 	    GRID1='cell=gru,lstm' GRID2='units=32,64' GRID3='dropout=0.1,0.3' \
-	    TRAIN_OPTS='--layers 1 --units 32 --dense-layers 1 --dense-units 32 --epochs 8 --patience 3' \
-	    AUGMENT_OPTS='-n 4 -d 1' all
+	    TRAIN_OPTS='--layers 1 --units 32 --dense-layers 1 --dense-units 32 --epochs 8 --patience 3 --lr 0.003' \
+	    FINAL_OPTS='--epochs 30 --patience 8' AUGMENT_OPTS='-n 4 -d 1' all
 
 # ---- recording ------------------------------------------------------------
 ifeq ($(DATA),)
@@ -170,7 +171,22 @@ $(OUT)/%/epochs.png: $(OUT)/%/net.ksm
 $(OUT)/%/rollout.mp4: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
 	krender -T y4m -F $(FPS) $^ | ffmpeg -loglevel error -y -f yuv4mpegpipe -i - $@.tmp.mp4 && mv $@.tmp.mp4 $@
 
+$(OUT)/%/curve.png: $(OUT)/%/long.tsv
+	kplot -t epochs -x t_s -y bme_mm2,lle_mm2,tbe_mm2 -l '$*: rollout against its reference' $(M)/curve.tsv -o $@
+
 VIDEOS = $(if $(RENDER),$(MOVES:%=%/rollout.mp4))
+
+# Figures 11.1-11.3: the metric that predicts each human score best.
+$(OUT)/fig11-1.png: $(SCORED_METRICS) $(SCORES)
+	@mkdir -p $(OUT)
+	kplot -x BME -y sim -s $(SCORES) -l 'Similarity score' $(SCORED_METRICS) -o $@
+$(OUT)/fig11-2.png: $(SCORED_METRICS) $(SCORES)
+	@mkdir -p $(OUT)
+	kplot -x FSE_XY -y slide -s $(SCORES) -l 'Foot slide score' $(SCORED_METRICS) -o $@
+$(OUT)/fig11-3.png: $(SCORED_METRICS) $(SCORES)
+	@mkdir -p $(OUT)
+	kplot -x BME -y nat -s $(SCORES) -l 'Naturalness score' $(SCORED_METRICS) -o $@
+FIGURES = $(OUT)/fig11-1.png $(OUT)/fig11-2.png $(OUT)/fig11-3.png
 
 # ---- the tables and the report -----------------------------------------------
 $(OUT)/metrics.tsv: $(MOVES:%=%/long.tsv)
@@ -178,9 +194,14 @@ $(OUT)/metrics.tsv: $(MOVES:%=%/long.tsv)
 $(OUT)/correlations.tsv: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
 	kcorr -s $(SCORES) $(SCORED_METRICS) -o $@
-$(OUT)/report.md: $(OUT)/metrics.tsv $(OUT)/correlations.tsv $(MOVES:%=%/epochs.png) $(VIDEOS)
+$(OUT)/report.md: $(OUT)/metrics.tsv $(OUT)/correlations.tsv $(MOVES:%=%/epochs.png) \
+	    $(MOVES:%=%/curve.png) $(FIGURES) $(VIDEOS)
 	kreport -l 'kskel experiment' -k $(OUT)/correlations.tsv -w window_s=$(REPORT_WINDOW) \
-	    $(foreach m,$(MOVEMENTS),-F $(m)/epochs.png='$(m): loss per epoch') \
+	    $(foreach m,$(MOVEMENTS),-F $(m)/epochs.png='$(m): loss per epoch' \
+	        -F $(m)/curve.png='$(m): body matching, limb length and energy over the rollout') \
+	    -F fig11-1.png='Figure 11.1: body matching error against the similarity score' \
+	    -F fig11-2.png='Figure 11.2: front-view foot slide against the foot slide score' \
+	    -F fig11-3.png='Figure 11.3: body matching error against the naturalness score' \
 	    $(if $(RENDER),$(foreach m,$(MOVEMENTS),-F $(m)/rollout.mp4='$(m): rollout over its reference')) \
 	    $(OUT)/metrics.tsv -o $@
 

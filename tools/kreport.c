@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "common.h"
 #include "kcorr-table.h"
@@ -699,6 +700,20 @@ agreement_section(FILE *out, const ktab *t, const char *path)
 	return 0;
 }
 
+static int
+is_video(const char *path, size_t len)
+{
+	static const char *const ext[] = { ".mp4", ".webm", ".mkv", ".y4m", ".avi" };
+	size_t i, n;
+
+	for (i = 0; i < sizeof(ext) / sizeof(ext[0]); i++) {
+		n = strlen(ext[i]);
+		if (len >= n && strncasecmp(path + len - n, ext[i], n) == 0)
+			return 1;
+	}
+	return 0;
+}
+
 static void
 figures_section(FILE *out, const struct cmdline *cl)
 {
@@ -712,7 +727,8 @@ figures_section(FILE *out, const struct cmdline *cl)
 		const char *base, *dot;
 		size_t plen = eq != NULL ? (size_t)(eq - arg) : strlen(arg), k;
 
-		fputs("![", out);
+		/* Markdown shows images inline; a video can only be linked. */
+		fputs(is_video(arg, plen) ? "[" : "![", out);
 		if (eq != NULL && eq[1] != '\0') {
 			for (k = 1; eq[k] != '\0'; k++) {
 				if (eq[k] == '[' || eq[k] == ']' || eq[k] == '\\')
