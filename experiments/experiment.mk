@@ -41,6 +41,9 @@ AUGMENT_OPTS ?=
 # options for the final net only.
 TRAIN_OPTS ?=
 FINAL_OPTS ?=
+# The final net keeps this part of its windows aside to report validation
+# metrics per epoch (Table 9.1's short-term columns).
+VALIDATION ?= --validation-split 0.2
 FOLDS ?= 3
 GRID1 ?= stage1
 GRID2 ?= stage2
@@ -155,7 +158,7 @@ $(OUT)/%/stage3.best: $(OUT)/%/stage3.jobs
 # The final net, on all of the movement's data, resumable from its
 # checkpoint after an interruption.
 $(OUT)/%/net.ksm: $(OUT)/%/stage3.best $(OUT)/%/train.ksf
-	ktrain -s $(SEED) $(TRAIN_OPTS) $$(cat $<) $(FINAL_OPTS) --log $(M)/train-log.tsv \
+	ktrain -s $(SEED) $(TRAIN_OPTS) $$(cat $<) $(FINAL_OPTS) $(VALIDATION) --log $(M)/train-log.tsv \
 	    --checkpoint $(M)/net.ckpt $$(test -f $(M)/net.ckpt && echo --resume $(M)/net.ckpt) \
 	    $(M)/train.ksf -o $@
 
@@ -191,19 +194,27 @@ FIGURES = $(OUT)/fig11-1.png $(OUT)/fig11-2.png $(OUT)/fig11-3.png
 # ---- the tables and the report -----------------------------------------------
 $(OUT)/metrics.tsv: $(MOVES:%=%/long.tsv)
 	{ head -n 1 $<; for f in $^; do tail -n +2 $$f; done; } > $@.tmp && mv $@.tmp $@
+# Table 9.1: the final epoch's validation metrics beside the long-term
+# ones over REPORT_WINDOW seconds, one row per movement.
+$(OUT)/%/table91.tsv: $(OUT)/%/long.tsv $(OUT)/%/net.ksm
+	awk -v name=$* -v w=$(REPORT_WINDOW) -f $(EXPERIMENTS)/table91.awk \
+	    $(M)/train-log.tsv $< > $@.tmp && mv $@.tmp $@
+$(OUT)/table91.tsv: $(MOVES:%=%/table91.tsv)
+	{ head -n 1 $<; for f in $^; do tail -n +2 $$f; done; } > $@.tmp && mv $@.tmp $@
+
 $(OUT)/correlations.tsv: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
 	kcorr -s $(SCORES) $(SCORED_METRICS) -o $@
-$(OUT)/report.md: $(OUT)/metrics.tsv $(OUT)/correlations.tsv $(MOVES:%=%/epochs.png) \
+$(OUT)/report.md: $(OUT)/table91.tsv $(OUT)/metrics.tsv $(OUT)/correlations.tsv $(MOVES:%=%/epochs.png) \
 	    $(MOVES:%=%/curve.png) $(FIGURES) $(VIDEOS)
-	kreport -l 'kskel experiment' -k $(OUT)/correlations.tsv -w window_s=$(REPORT_WINDOW) \
+	kreport -l 'kskel experiment' -k $(OUT)/correlations.tsv \
 	    $(foreach m,$(MOVEMENTS),-F $(m)/epochs.png='$(m): loss per epoch' \
 	        -F $(m)/curve.png='$(m): body matching, limb length and energy over the rollout') \
 	    -F fig11-1.png='Figure 11.1: body matching error against the similarity score' \
 	    -F fig11-2.png='Figure 11.2: front-view foot slide against the foot slide score' \
 	    -F fig11-3.png='Figure 11.3: body matching error against the naturalness score' \
 	    $(if $(RENDER),$(foreach m,$(MOVEMENTS),-F $(m)/rollout.mp4='$(m): rollout over its reference')) \
-	    $(OUT)/metrics.tsv -o $@
+	    $(OUT)/table91.tsv -o $@
 
 clean:
 	rm -rf $(OUT)
