@@ -180,26 +180,6 @@ apply_where(struct cmdline *cl, ktab *t)
 	return 0;
 }
 
-static int
-read_table(const char *path, ktab *t)
-{
-	ktab_err e;
-	FILE *fp = tool_fopen_in(path);
-	int rc;
-
-	if (fp == NULL)
-		return -1;
-	rc = ktab_read(t, fp, &e);
-	tool_fclose_in(fp);
-	if (rc < 0) {
-		if (e.line > 0)
-			tool_line_error(tool_name(path), e.line, "%s", e.msg);
-		else
-			tool_frame_error(tool_name(path), -1, "%s", e.msg);
-		ktab_free(t);
-	}
-	return rc;
-}
 
 /* A number as kcorr prints it: %.6g, "undefined" when CODE says so. */
 static const char *
@@ -376,9 +356,9 @@ main(int argc, char *argv[])
 
 	tool_init(argc, argv);
 	parse_command_line(argc, argv, &cl);
-	if (read_table(cl.metrics, &mt) < 0)
+	if (ktab_read_path(cl.metrics, &mt) < 0)
 		return EXIT_DATA;
-	if (read_table(cl.scores, &st) < 0) {
+	if (ktab_read_path(cl.scores, &st) < 0) {
 		ktab_free(&mt);
 		return EXIT_DATA;
 	}

@@ -214,26 +214,6 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 	cl->format = fmt;
 }
 
-static int
-read_table(const char *path, ktab *t)
-{
-	ktab_err e;
-	FILE *fp = tool_fopen_in(path);
-	int rc;
-
-	if (fp == NULL)
-		return -1;
-	rc = ktab_read(t, fp, &e);
-	tool_fclose_in(fp);
-	if (rc < 0) {
-		if (e.line > 0)
-			tool_line_error(tool_name(path), e.line, "%s", e.msg);
-		else
-			tool_frame_error(tool_name(path), -1, "%s", e.msg);
-		ktab_free(t);
-	}
-	return rc;
-}
 
 /* A gnuplot single-quoted string: '' for ', control characters as ?. */
 static void
@@ -677,9 +657,9 @@ main(int argc, char *argv[])
 	tool_init(argc, argv);
 	parse_command_line(argc, argv, &cl);
 	memset(&s, 0, sizeof s);
-	if (read_table(cl.table, &t) < 0)
+	if (ktab_read_path(cl.table, &t) < 0)
 		return EXIT_DATA;
-	if (cl.scores != NULL && read_table(cl.scores, &s) < 0) {
+	if (cl.scores != NULL && ktab_read_path(cl.scores, &s) < 0) {
 		ktab_free(&t);
 		return EXIT_DATA;
 	}

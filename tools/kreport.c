@@ -141,27 +141,6 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 	}
 }
 
-static int
-read_table(const char *path, ktab *t)
-{
-	ktab_err e;
-	FILE *fp = tool_fopen_in(path);
-	int rc;
-
-	memset(t, 0, sizeof *t);
-	if (fp == NULL)
-		return -1;
-	rc = ktab_read(t, fp, &e);
-	tool_fclose_in(fp);
-	if (rc < 0) {
-		if (e.line > 0)
-			tool_line_error(tool_name(path), e.line, "%s", e.msg);
-		else
-			tool_frame_error(tool_name(path), -1, "%s", e.msg);
-		ktab_free(t);
-	}
-	return rc;
-}
 
 /* A table cell: '|' escaped, control characters as '?'. */
 static void
@@ -775,7 +754,7 @@ main(int argc, char *argv[])
 		return EXIT_DATA;
 	}
 	for (nread = 0; nread < cl.ntables; nread++) {
-		if (read_table(cl.tables[nread], &t[nread]) < 0)
+		if (ktab_read_path(cl.tables[nread], &t[nread]) < 0)
 			goto out;
 		for (i = 0; i < cl.nwhere; i++) {
 			ktab_err e;
@@ -787,10 +766,10 @@ main(int argc, char *argv[])
 			}
 		}
 	}
-	if (cl.corr != NULL && (read_table(cl.corr, &ct) < 0 ||
+	if (cl.corr != NULL && (ktab_read_path(cl.corr, &ct) < 0 ||
 	    corr_index(&corr, &ct, cl.corr) < 0))
 		goto out;
-	if (cl.agree != NULL && read_table(cl.agree, &at) < 0)
+	if (cl.agree != NULL && ktab_read_path(cl.agree, &at) < 0)
 		goto out;
 	if ((o = tool_out_open(cl.output, 0, 0)) == NULL) {
 		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;

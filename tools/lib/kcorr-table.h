@@ -52,6 +52,9 @@ int ktab_parse(ktab *t, char *buf, size_t len, ktab_err *e);
 /* Reads FP to its end (at most KTAB_MAX_BYTES) and parses it.  An I/O
  * error gives -1 with E->line 0 and errno kept. */
 int ktab_read(ktab *t, FILE *fp, ktab_err *e);
+/* ktab_read() of the file PATH ("-": stdin), reporting a failure with
+ * the tools' messages (ktab-file.c, needs common.c); 0 or -1. */
+int ktab_read_path(const char *path, ktab *t);
 void ktab_free(ktab *t);
 
 /* Index of column NAME, or -1. */
