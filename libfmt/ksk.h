@@ -292,10 +292,12 @@ typedef struct ksk_writer ksk_writer;
 #define KSK_WRITE_LIVE    0x02  /* one chunk and an fflush per frame */
 
 /* Writes the prologue and a copy of header H to FP.  Frames are buffered
- * into chunks of about 64 KiB; a chunk is also written, and FP flushed,
- * when 100 ms have passed since its first frame, so a reader at the other
- * end of a pipe sees frames within 0.2 s of a steady producer.  Returns
- * NULL only when out of memory; otherwise check ksk_writer_error(). */
+ * into chunks of about 64 KiB.  When FP is not a regular file (a pipe, a
+ * terminal, a socket), a chunk is also written, and FP flushed, when
+ * 50 ms have passed since its first frame, so a reader at the other end of
+ * a pipe sees the frames of a steady producer within 0.2 s; to a regular
+ * file chunks are cut by size alone, so equal frames give equal bytes.
+ * Returns NULL only when out of memory; otherwise check ksk_writer_error(). */
 ksk_writer *ksk_writer_open(FILE *fp, const ksk_header *h, unsigned flags);
 /* The writer's copy of the header. */
 const ksk_header *ksk_writer_header(const ksk_writer *w);

@@ -3,7 +3,7 @@
  * writer.c - writing a KSK stream: prologue, header chunk, frame or tensor
  * chunks, end marker.  Frames are collected into chunks of about 64 KiB so
  * the CRC and chunk overhead stay small, but a chunk is also cut when it
- * has waited 100 ms, so that a live capture reaches the next tool in a
+ * has waited 50 ms, so that a live capture reaches the next tool in a
  * pipe promptly.
  */
 #include <config.h>
@@ -13,18 +13,20 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <zlib.h>
 
 #include "ksk-internal.h"
 
 #define CHUNK_TARGET (64u * 1024)
-#define CHUNK_WAIT_US 100000
+#define CHUNK_WAIT_US 50000
 
 struct ksk_writer {
 	FILE *fp;
 	ksk_header *h;
 	unsigned flags;
+	int timed;              /* cut chunks by time too (not a regular file) */
 	int err;
 	char msg[256];
 	size_t frame_size;
@@ -127,6 +129,12 @@ ksk_writer_open(FILE *fp, const ksk_header *h, unsigned flags)
 		return NULL;
 	w->fp = fp;
 	w->flags = flags;
+	{
+		struct stat st;
+		int fd = fileno(fp);
+
+		w->timed = fd >= 0 && fstat(fd, &st) == 0 && !S_ISREG(st.st_mode);
+	}
 	w->h = ksk_header_dup(h);
 	if (w->h == NULL) {
 		free(w);
@@ -192,7 +200,7 @@ ksk_writer_put(ksk_writer *w, const ksk_frame *f)
 	if (w->pending++ == 0)
 		w->first_us = now_us();
 	w->count++;
-	t = (w->flags & KSK_WRITE_LIVE) ? 0 : now_us();
+	t = w->timed && !(w->flags & KSK_WRITE_LIVE) ? now_us() : w->first_us;
 	if ((w->flags & KSK_WRITE_LIVE) || w->frames.len >= CHUNK_TARGET ||
 	    w->frames.len + w->frame_size > KSK_MAX_CHUNK - 8 ||
 	    t - w->first_us >= CHUNK_WAIT_US)
