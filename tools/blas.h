@@ -1,0 +1,36 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * blas.h - the matrix products of ktrain and krollout.  Row-major GEMM
+ * through the CBLAS found by configure (HAVE_CBLAS), or a plain C loop
+ * when there is none, so that the engine and the model loader build
+ * everywhere (slowly without a BLAS).
+ */
+#ifndef KSKEL_BLAS_H
+#define KSKEL_BLAS_H
+
+/* C = alpha op(A) op(B) + beta C, row-major; TA/TB nonzero transpose. */
+void blas_sgemm(int ta, int tb, int m, int n, int k, float alpha,
+    const float *a, int lda, const float *b, int ldb, float beta, float *c,
+    int ldc);
+void blas_dgemm(int ta, int tb, int m, int n, int k, double alpha,
+    const double *a, int lda, const double *b, int ldb, double beta,
+    double *c, int ldc);
+
+/* Sets the BLAS's thread count (no-op without one that has threads). */
+void blas_set_threads(int n);
+/* "openblas (SkylakeX kernels)", "cblas", "built-in loops". */
+const char *blas_describe(void);
+
+/*
+ * OpenBLAS on a CPU it does not recognise falls back to generic kernels
+ * (Prescott on these Xeons), 5-7x slower than the ones the CPU can run.
+ * blas_fix_kernels() is called first thing in main(): when OpenBLAS chose
+ * generic kernels, the CPU has AVX-512 or AVX2 and OPENBLAS_CORETYPE is not
+ * set, it sets OPENBLAS_CORETYPE to the matching kernels and re-executes
+ * the program (OpenBLAS reads it only when it is loaded).  When it cannot
+ * (the variable was set by the user, or KSKEL_BLAS_FIX=0), it warns once
+ * on stderr with the fix.  Does nothing for other BLAS libraries.
+ */
+void blas_fix_kernels(char *argv[]);
+
+#endif

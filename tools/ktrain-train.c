@@ -1,0 +1,805 @@
+/* SPDX-License-Identifier: MIT */
+/* ktrain-train.c - ktrain's dataset, training loop, model and checkpoint files */
+#include <config.h>
+
+#include <fnmatch.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "common.h"
+#include "ktrain.h"
+#include "nn.h"
+
+/* Values a dataset may hold in memory (1 GiB of floats). */
+#define KT_MAX_VALUES (1u << 28)
+
+void
+kt_data_free(kt_data *d)
+{
+	if (d->h != NULL)
+		ksk_header_free(d->h);
+	free(d->v);
+	free(d->seg);
+	free(d->in_ch);
+	free(d->out_ch);
+	free(d->in_src);
+	free(d->win);
+	memset(d, 0, sizeof *d);
+}
+
+static int
+layout(kt_data *d)
+{
+	const ksk_header *h = d->h;
+	int i, j, n = ksk_header_channels(h), nin = 0, nout = 0;
+
+	d->nch = n;
+	d->in_ch = malloc((size_t)(n ? n : 1) * sizeof *d->in_ch);
+	d->out_ch = malloc((size_t)(n ? n : 1) * sizeof *d->out_ch);
+	d->in_src = malloc((size_t)(n ? n : 1) * sizeof *d->in_src);
+	if (d->in_ch == NULL || d->out_ch == NULL || d->in_src == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	for (i = 0; i < n; i++) {
+		const char *name = ksk_header_channel_name(h, i);
+		if (strncmp(name, "in.", 3) == 0)
+			d->in_ch[nin++] = i;
+		else
+			d->out_ch[nout++] = i;
+	}
+	if (nout == 0) {
+		tool_header_error(d->path, "no target channels (all start with 'in.')");
+		return -1;
+	}
+	if (nin == 0) {
+		for (i = 0; i < nout; i++) {
+			d->in_ch[i] = d->out_ch[i];
+			d->in_src[i] = i;
+		}
+		nin = nout;
+	} else {
+		for (i = 0; i < nin; i++) {
+			const char *name = ksk_header_channel_name(h, d->in_ch[i]) + 3;
+			for (j = 0; j < nout; j++)
+				if (strcmp(ksk_header_channel_name(h, d->out_ch[j]), name) == 0)
+					break;
+			if (j == nout) {
+				tool_header_error(d->path, "input channel 'in.%s' has no "
+				    "target channel '%s'", name, name);
+				return -1;
+			}
+			d->in_src[i] = j;
+		}
+	}
+	d->nin = nin;
+	d->nout = nout;
+	return 0;
+}
+
+int
+kt_data_load(kt_data *d, const char *path, int steps)
+{
+	tool_in in;
+	ksk_frame f;
+	size_t cap = 0;
+	int rc, i;
+
+	memset(d, 0, sizeof *d);
+	d->path = path;
+	d->steps = steps;
+	if (tool_in_open(&in, path, KSK_KIND_FEATURE) < 0)
+		return -1;
+	if ((d->h = ksk_header_dup(in.h)) == NULL) {
+		tool_error("out of memory");
+		goto bad;
+	}
+	if (ksk_header_channels(d->h) == 0) {
+		tool_header_error(path, "no channels");
+		goto bad;
+	}
+	if (layout(d) < 0)
+		goto bad;
+	ksk_frame_init(&f, in.h);
+	while ((rc = tool_in_next(&in, &f)) == 1) {
+		if ((size_t)d->nframes >= cap) {
+			size_t ncap = cap ? 2 * cap : 1024;
+			float *v;
+			uint32_t *s;
+			if (ncap * (size_t)d->nch > KT_MAX_VALUES) {
+				ncap = KT_MAX_VALUES / (size_t)d->nch;
+				if (ncap <= cap) {
+					tool_frame_error(path, d->nframes,
+					    "more data than ktrain holds in memory");
+					goto bad;
+				}
+			}
+			v = realloc(d->v, ncap * d->nch * sizeof *v);
+			if (v != NULL)
+				d->v = v;
+			s = realloc(d->seg, ncap * sizeof *s);
+			if (s != NULL)
+				d->seg = s;
+			if (v == NULL || s == NULL) {
+				tool_error("out of memory");
+				goto bad;
+			}
+			cap = ncap;
+		}
+		for (i = 0; i < d->nch; i++)
+			if (!isfinite(f.values[i])) {
+				tool_frame_error(path, d->nframes, "channel '%s' is "
+				    "not finite", ksk_header_channel_name(d->h, i));
+				goto bad;
+			}
+		memcpy(d->v + (size_t)d->nframes * d->nch, f.values,
+		    (size_t)d->nch * sizeof *d->v);
+		d->seg[d->nframes++] = f.segment;
+	}
+	if (rc < 0)
+		goto bad;
+	tool_in_close(&in);
+	/* Windows: STEPS input frames and the target frame, one segment. */
+	d->win = malloc((size_t)(d->nframes ? d->nframes : 1) * sizeof *d->win);
+	if (d->win == NULL) {
+		tool_error("out of memory");
+		kt_data_free(d);
+		return -1;
+	}
+	for (i = 0; i + steps < d->nframes; i++) {
+		int k;
+		for (k = 1; k <= steps; k++)
+			if (d->seg[i + k] != d->seg[i])
+				break;
+		if (k > steps)
+			d->win[d->nwin++] = i;
+	}
+	return 0;
+bad:
+	tool_in_close(&in);
+	kt_data_free(d);
+	return -1;
+}
+
+int
+kt_data_same_layout(const kt_data *a, const kt_data *b)
+{
+	int i;
+
+	if (a->nin != b->nin || a->nout != b->nout)
+		goto differ;
+	for (i = 0; i < a->nout; i++)
+		if (strcmp(ksk_header_channel_name(a->h, a->out_ch[i]),
+		    ksk_header_channel_name(b->h, b->out_ch[i])) != 0)
+			goto differ;
+	for (i = 0; i < a->nin; i++)
+		if (a->in_src[i] != b->in_src[i])
+			goto differ;
+	return 0;
+differ:
+	tool_header_error(b->path, "channels differ from those of '%s'",
+	    tool_name(a->path));
+	return -1;
+}
+
+/* Thesis 8.2: the root's rotation and translation and the feet weigh
+ * more; the weight 5 is ours (the thesis gives none). */
+static const char *const default_weights[] = { "root.*=5", "rootvel.*=5",
+    "*.l_foot.*=5", "*.r_foot.*=5" };
+#define NDEFAULT (int)(sizeof default_weights / sizeof default_weights[0])
+
+int
+kt_loss_weights(const kt_opts *o, const kt_data *d, float *w)
+{
+	int i, j;
+
+	for (j = 0; j < d->nout; j++)
+		w[j] = 1;
+	for (i = 0; i < NDEFAULT + o->nweights; i++) {
+		const char *spec = i < NDEFAULT ? default_weights[i] :
+		    o->weights[i - NDEFAULT];
+		const char *eq = strrchr(spec, '=');
+		char glob[256];
+		double v;
+		size_t n;
+
+		if (eq == NULL || (n = (size_t)(eq - spec)) == 0 ||
+		    n >= sizeof glob || parse_double(eq + 1, &v) < 0 || v < 0) {
+			tool_error("invalid value '%s' for --weight: expected GLOB=W "
+			    "with W >= 0", spec);
+			return -1;
+		}
+		memcpy(glob, spec, n);
+		glob[n] = '\0';
+		for (j = 0; j < d->nout; j++)
+			if (fnmatch(glob, ksk_header_channel_name(d->h, d->out_ch[j]),
+			    0) == 0)
+				w[j] = (float)v;
+	}
+	return 0;
+}
+
+void
+kt_state_free(kt_state *st)
+{
+	free(st->history);
+	memset(st, 0, sizeof *st);
+}
+
+static void
+state_reset(kt_state *st, uint64_t seed)
+{
+	free(st->history);
+	memset(st, 0, sizeof *st);
+	nn_rng_seed(&st->rng, seed);
+	st->best = INFINITY;
+	st->loss = st->val_loss = NAN;
+}
+
+static int
+history_add(kt_state *st, const char *line)
+{
+	size_t n = strlen(line);
+
+	if (st->hlen + n + 2 > st->hcap) {
+		size_t cap = 2 * (st->hcap + n + 64);
+		char *p = realloc(st->history, cap);
+		if (p == NULL)
+			return -1;
+		st->history = p;
+		st->hcap = cap;
+	}
+	memcpy(st->history + st->hlen, line, n);
+	st->hlen += n;
+	st->history[st->hlen++] = '\n';
+	st->history[st->hlen] = '\0';
+	return 0;
+}
+
+/* Mean and standard deviation of the marked frames' channels. */
+static void
+stats(const kt_data *d, const unsigned char *mark, const int *ch, int nch,
+    float *mean, float *sd)
+{
+	int i, j;
+	double n = 0;
+
+	for (j = 0; j < nch; j++) {
+		double s = 0, s2 = 0, mu;
+		n = 0;
+		for (i = 0; i < d->nframes; i++)
+			if (mark[i]) {
+				s += d->v[(size_t)i * d->nch + ch[j]];
+				n++;
+			}
+		mu = n > 0 ? s / n : 0;
+		for (i = 0; i < d->nframes; i++)
+			if (mark[i]) {
+				double e = d->v[(size_t)i * d->nch + ch[j]] - mu;
+				s2 += e * e;
+			}
+		mean[j] = (float)mu;
+		sd[j] = n > 0 && sqrt(s2 / n) > 1e-6 ? (float)sqrt(s2 / n) : 1;
+	}
+}
+
+static ksk_header *
+model_header(const kt_data *d)
+{
+	ksk_header *h = ksk_header_new(KSK_KIND_MODEL);
+	const char *names[KSK_MAX_JOINTS];
+	int parents[KSK_MAX_JOINTS], i, n;
+
+	if (h == NULL)
+		return NULL;
+	ksk_header_set_rate(h, ksk_header_rate(d->h));
+	ksk_header_set_space(h, ksk_header_space(d->h));
+	n = ksk_header_joints(d->h);
+	for (i = 0; i < n; i++) {
+		names[i] = ksk_header_joint_name(d->h, i);
+		parents[i] = ksk_header_joint_parent(d->h, i);
+	}
+	if (n > 0 && ksk_header_set_joints(h, n, names, parents) < 0)
+		goto bad;
+	for (i = 0; i < d->nout; i++)
+		if (ksk_header_add_channel(h,
+		    ksk_header_channel_name(d->h, d->out_ch[i]),
+		    ksk_header_channel_unit(d->h, d->out_ch[i])) < 0)
+			goto bad;
+	for (i = 0; i < ksk_header_meta_count(d->h); i++) {
+		const char *k = ksk_header_meta_key(d->h, i);
+		const char *v = ksk_header_meta_value(d->h, i);
+		if (strcmp(k, "history") == 0) {
+			char line[4096];
+			while (*v != '\0') {
+				size_t l = strcspn(v, "\n");
+				if (l >= sizeof line)
+					l = sizeof line - 1;
+				memcpy(line, v, l);
+				line[l] = '\0';
+				if (l > 0 && ksk_header_add_history(h, line) < 0)
+					goto bad;
+				v += strcspn(v, "\n");
+				if (*v == '\n')
+					v++;
+			}
+		} else if (strncmp(k, "model.", 6) != 0 && strncmp(k, "train.", 6) != 0 &&
+		    strncmp(k, "ckpt.", 5) != 0 && ksk_header_set_meta(h, k, v) < 0)
+			goto bad;
+	}
+	return h;
+bad:
+	ksk_header_free(h);
+	return NULL;
+}
+
+int
+kt_model_new(nn_model *m, kt_state *st, const kt_opts *o, nn_config c,
+    const kt_data *d, const int32_t *tw, int ntw)
+{
+	unsigned char *mi = NULL, *mo = NULL;
+	int i, k;
+
+	memset(m, 0, sizeof *m);
+	c.nin = d->nin;
+	c.nout = d->nout;
+	c.steps = d->steps;
+	state_reset(st, o->seed);
+	if (nn_net_init(&m->net, &c, o->batch) < 0 || nn_net_adam_init(&m->net) < 0 ||
+	    (m->h = model_header(d)) == NULL ||
+	    nn_config_to_header(&c, m->h) < 0)
+		goto nomem;
+	m->in_src = malloc((size_t)c.nin * sizeof *m->in_src);
+	m->in_mean = malloc((size_t)c.nin * sizeof *m->in_mean);
+	m->in_std = malloc((size_t)c.nin * sizeof *m->in_std);
+	m->out_mean = malloc((size_t)c.nout * sizeof *m->out_mean);
+	m->out_std = malloc((size_t)c.nout * sizeof *m->out_std);
+	m->loss_w = malloc((size_t)c.nout * sizeof *m->loss_w);
+	mi = calloc((size_t)d->nframes + 1, 1);
+	mo = calloc((size_t)d->nframes + 1, 1);
+	if (m->in_src == NULL || m->in_mean == NULL || m->in_std == NULL ||
+	    m->out_mean == NULL || m->out_std == NULL || m->loss_w == NULL ||
+	    mi == NULL || mo == NULL)
+		goto nomem;
+	memcpy(m->in_src, d->in_src, (size_t)c.nin * sizeof *m->in_src);
+	for (i = 0; i < ntw; i++) {
+		for (k = 0; k < d->steps; k++)
+			mi[tw[i] + k] = 1;
+		mo[tw[i] + d->steps] = 1;
+	}
+	stats(d, mi, d->in_ch, d->nin, m->in_mean, m->in_std);
+	stats(d, mo, d->out_ch, d->nout, m->out_mean, m->out_std);
+	free(mi);
+	free(mo);
+	if (kt_loss_weights(o, d, m->loss_w) < 0) {
+		nn_model_free(m);
+		return -1;
+	}
+	nn_net_init_weights(&m->net, &st->rng);
+	return 0;
+nomem:
+	free(mi);
+	free(mo);
+	nn_model_free(m);
+	tool_error("out of memory for the net");
+	return -1;
+}
+
+/* The standardised inputs and targets of every frame of D. */
+typedef struct kt_std {
+	nn_real *x, *y, *w;
+} kt_std;
+
+static int
+std_make(kt_std *s, const nn_model *m, const kt_data *d)
+{
+	size_t i;
+	int j;
+
+	s->x = malloc(((size_t)d->nframes * d->nin + 1) * sizeof *s->x);
+	s->y = malloc(((size_t)d->nframes * d->nout + 1) * sizeof *s->y);
+	s->w = malloc((size_t)d->nout * sizeof *s->w);
+	if (s->x == NULL || s->y == NULL || s->w == NULL) {
+		free(s->x);
+		free(s->y);
+		free(s->w);
+		tool_error("out of memory");
+		return -1;
+	}
+	for (i = 0; i < (size_t)d->nframes; i++) {
+		const float *v = d->v + i * d->nch;
+		for (j = 0; j < d->nin; j++)
+			s->x[i * d->nin + j] = (v[d->in_ch[j]] - m->in_mean[j]) /
+			    m->in_std[j];
+		for (j = 0; j < d->nout; j++)
+			s->y[i * d->nout + j] = (v[d->out_ch[j]] - m->out_mean[j]) /
+			    m->out_std[j];
+	}
+	for (j = 0; j < d->nout; j++)
+		s->w[j] = m->loss_w[j];
+	return 0;
+}
+
+static void
+std_free(kt_std *s)
+{
+	free(s->x);
+	free(s->y);
+	free(s->w);
+}
+
+/* Copies windows IDX[0..B) into the net's input and TARGET. */
+static void
+gather(nn_net *net, const kt_std *s, const kt_data *d, const int32_t *idx,
+    int b, nn_real *target)
+{
+	int t, w, T = d->steps;
+
+	for (t = 0; t < T; t++)
+		for (w = 0; w < b; w++)
+			memcpy(nn_input_row(net, b, t, w),
+			    s->x + (size_t)(idx[w] + t) * d->nin,
+			    (size_t)d->nin * sizeof *s->x);
+	for (w = 0; w < b; w++)
+		memcpy(target + (size_t)w * d->nout,
+		    s->y + (size_t)(idx[w] + T) * d->nout,
+		    (size_t)d->nout * sizeof *s->y);
+}
+
+static double
+eval_std(nn_model *m, const kt_std *s, const kt_data *d, const int32_t *vw,
+    int nvw, nn_real *target)
+{
+	nn_net *net = &m->net;
+	double sum = 0;
+	int i, b;
+
+	if (nvw == 0)
+		return NAN;
+	nn_no_masks(net);
+	for (i = 0; i < nvw; i += b) {
+		b = nvw - i < net->bmax ? nvw - i : net->bmax;
+		gather(net, s, d, vw + i, b, target);
+		nn_forward(net, b);
+		sum += nn_loss(net, b, target, s->w, NULL) * b;
+	}
+	return sum / nvw;
+}
+
+double
+kt_eval(nn_model *m, const kt_data *d, const int32_t *vw, int nvw)
+{
+	kt_std s;
+	nn_real *target;
+	double r;
+
+	if ((target = malloc((size_t)m->net.bmax * d->nout * sizeof *target)) == NULL)
+		return NAN;
+	if (std_make(&s, m, d) < 0) {
+		free(target);
+		return NAN;
+	}
+	r = eval_std(m, &s, d, vw, nvw, target);
+	std_free(&s);
+	free(target);
+	return r;
+}
+
+static void
+clock_text(char *buf, size_t n, double s)
+{
+	long t = s > 0 && s < 1e8 ? (long)(s + 0.5) : 0;
+
+	snprintf(buf, n, "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
+}
+
+static int
+write_log(const kt_opts *o, const kt_state *st)
+{
+	tool_out *out = tool_out_open(o->log, 0, 1);
+
+	if (out == NULL)
+		return -1;
+	fputs("epoch\tstep\tlr\tloss\tval_loss\tseconds\n", tool_out_fp(out));
+	if (st->history != NULL)
+		fputs(st->history, tool_out_fp(out));
+	return tool_out_commit(out);
+}
+
+int
+kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
+    const int32_t *tw, int ntw, const kt_data *vd, const int32_t *vw, int nvw)
+{
+	nn_net *net = &m->net;
+	int32_t *perm = NULL;
+	nn_real *target = NULL, *dy = NULL;
+	kt_std s, vs;
+	int rc = -1, i, b, nb;
+	double t0, tlast = 0;
+	int64_t done = 0;
+
+	if (ntw == 0) {
+		tool_error("%s: no training windows", tool_name(d->path));
+		return -1;
+	}
+	if (std_make(&s, m, d) < 0)
+		return -1;
+	if (vd != NULL && vd != d && std_make(&vs, m, vd) < 0) {
+		std_free(&s);
+		return -1;
+	}
+	perm = malloc((size_t)ntw * sizeof *perm);
+	target = malloc((size_t)net->bmax * d->nout * sizeof *target);
+	dy = malloc((size_t)net->bmax * d->nout * sizeof *dy);
+	if (perm == NULL || target == NULL || dy == NULL) {
+		tool_error("out of memory");
+		goto out;
+	}
+	nb = (ntw + net->bmax - 1) / net->bmax;
+	t0 = tool_now();
+	while (st->epoch < o->epochs && !st->stopped) {
+		double sum = 0, e0 = tool_now();
+		char line[256];
+
+		for (i = 0; i < ntw; i++)
+			perm[i] = tw[i];
+		for (i = ntw - 1; i > 0; i--) {
+			int j = (int)(nn_rng_next(&st->rng) % (uint64_t)(i + 1));
+			int32_t tmp = perm[i];
+			perm[i] = perm[j];
+			perm[j] = tmp;
+		}
+		for (i = 0; i < ntw; i += b) {
+			double l;
+			b = ntw - i < net->bmax ? ntw - i : net->bmax;
+			nn_draw_masks(net, b, &st->rng);
+			gather(net, &s, d, perm + i, b, target);
+			nn_forward(net, b);
+			l = nn_loss(net, b, target, s.w, dy);
+			nn_backward(net, b, dy);
+			nn_adam_step(net, &o->adam, st->step);
+			st->step++;
+			sum += l * b;
+			done += b;
+			if (o->progress && tool_now() - tlast > 0.5) {
+				double el = tool_now() - t0, rate = done / (el > 0 ? el : 1);
+				double left = ((double)(o->epochs - st->epoch) * ntw -
+				    (i + b)) / rate;
+				char eta[32];
+				clock_text(eta, sizeof eta, left);
+				fprintf(stderr, "\r%s: epoch %d/%d batch %d/%d loss %.5g "
+				    "%.0f samples/s eta %s  ", progname, st->epoch + 1,
+				    o->epochs, i / net->bmax + 1, nb, sum / (i + b),
+				    rate, eta);
+				tlast = tool_now();
+			}
+		}
+		st->loss = sum / ntw;
+		if (vd != NULL && vd != d)
+			st->val_loss = eval_std(m, &vs, vd, vw, nvw, target);
+		else
+			st->val_loss = eval_std(m, &s, d, vw, nvw, target);
+		if (!isfinite(st->loss)) {
+			if (o->progress)
+				fputc('\n', stderr);
+			tool_error("epoch %d: the loss is not finite (%g); lower "
+			    "--lr", st->epoch + 1, st->loss);
+			goto out;
+		}
+		st->epoch++;
+		snprintf(line, sizeof line, "%d\t%" PRId64 "\t%.9g\t%.9g\t%.9g\t%.3f",
+		    st->epoch, st->step, nn_adam_lr(&o->adam, st->step - 1),
+		    st->loss, st->val_loss, tool_now() - e0);
+		if (history_add(st, line) < 0) {
+			tool_error("out of memory");
+			goto out;
+		}
+		/* EarlyStopping on the training loss, Keras' rule. */
+		if (st->loss < st->best - o->min_delta) {
+			st->best = st->loss;
+			st->wait = 0;
+		} else if (++st->wait >= o->patience)
+			st->stopped = 1;
+		if (o->log != NULL && write_log(o, st) < 0)
+			goto out;
+		if (o->checkpoint != NULL &&
+		    kt_model_save(m, st, o, o->checkpoint, 1, 1) < 0)
+			goto out;
+	}
+	rc = 0;
+out:
+	if (o->progress && done > 0)
+		fputc('\n', stderr);
+	std_free(&s);
+	if (vd != NULL && vd != d)
+		std_free(&vs);
+	free(perm);
+	free(target);
+	free(dy);
+	return rc;
+}
+
+static int
+set_meta_fmt(ksk_header *h, const char *key, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+static int
+set_meta_fmt(ksk_header *h, const char *key, const char *fmt, ...)
+{
+	char buf[256];
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(buf, sizeof buf, fmt, ap);
+	va_end(ap);
+	return ksk_header_set_meta(h, key, buf);
+}
+
+int
+kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
+    const char *path, int force, int ckpt)
+{
+	ksk_header *h = ksk_header_dup(m->h);
+	tool_out *out;
+	ksk_writer *w;
+	int rc = 0, i;
+	char wbuf[4096];
+	size_t wl = 0;
+
+	if (h == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	rc |= set_meta_fmt(h, "train.batch", "%d", o->batch);
+	rc |= set_meta_fmt(h, "train.epochs", "%d", o->epochs);
+	rc |= set_meta_fmt(h, "train.patience", "%d", o->patience);
+	rc |= set_meta_fmt(h, "train.min_delta", "%.17g", o->min_delta);
+	rc |= set_meta_fmt(h, "train.lr", "%.17g", o->adam.lr);
+	rc |= set_meta_fmt(h, "train.decay_rate", "%.17g", o->adam.decay_rate);
+	rc |= set_meta_fmt(h, "train.decay_steps", "%.17g", o->adam.decay_steps);
+	rc |= set_meta_fmt(h, "train.beta1", "%.17g", o->adam.beta1);
+	rc |= set_meta_fmt(h, "train.beta2", "%.17g", o->adam.beta2);
+	rc |= set_meta_fmt(h, "train.epsilon", "%.17g", o->adam.eps);
+	rc |= set_meta_fmt(h, "train.seed", "%" PRIu64, o->seed);
+	rc |= set_meta_fmt(h, "train.epochs_run", "%d", st->epoch);
+	rc |= set_meta_fmt(h, "train.steps_run", "%" PRId64, st->step);
+	rc |= set_meta_fmt(h, "train.loss", "%.9g", st->loss);
+	rc |= set_meta_fmt(h, "train.val_loss", "%.9g", st->val_loss);
+	rc |= set_meta_fmt(h, "train.early_stopped", "%d", st->stopped);
+	for (i = 0; i < o->nweights; i++) {
+		int n = snprintf(wbuf + wl, sizeof wbuf - wl, "%s%s",
+		    i ? " " : "", o->weights[i]);
+		if (n < 0 || (size_t)n >= sizeof wbuf - wl)
+			break;
+		wl += (size_t)n;
+	}
+	wbuf[wl] = '\0';
+	rc |= ksk_header_set_meta(h, "train.weights", wbuf);
+	rc |= ksk_header_set_meta(h, "train.history", st->history ? st->history : "");
+	if (ckpt) {
+		rc |= set_meta_fmt(h, "ckpt.epoch", "%d", st->epoch);
+		rc |= set_meta_fmt(h, "ckpt.step", "%" PRId64, st->step);
+		rc |= set_meta_fmt(h, "ckpt.rng", "%016" PRIx64 " %016" PRIx64
+		    " %016" PRIx64 " %016" PRIx64, st->rng.s[0], st->rng.s[1],
+		    st->rng.s[2], st->rng.s[3]);
+		rc |= set_meta_fmt(h, "ckpt.best", "%a", st->best);
+		rc |= set_meta_fmt(h, "ckpt.wait", "%d", st->wait);
+		rc |= set_meta_fmt(h, "ckpt.stopped", "%d", st->stopped);
+		rc |= set_meta_fmt(h, "ckpt.loss", "%a", st->loss);
+		rc |= set_meta_fmt(h, "ckpt.val_loss", "%a", st->val_loss);
+	}
+	if (rc < 0) {
+		ksk_header_free(h);
+		tool_error("cannot set the model's metadata");
+		return -1;
+	}
+	if ((out = tool_out_open(path, 1, force)) == NULL) {
+		ksk_header_free(h);
+		return -1;
+	}
+	if ((w = tool_writer_open(out, h, 0)) == NULL) {
+		ksk_header_free(h);
+		tool_out_discard(out);
+		return -1;
+	}
+	ksk_header_free(h);
+	if (nn_model_write_tensors(m, w, ckpt) != KSK_OK) {
+		tool_writer_error(tool_out_name(out), w);
+		tool_writer_discard(w, out);
+		return -1;
+	}
+	return tool_writer_finish(w, out);
+}
+
+static int
+ckpt_meta(const ksk_header *h, const char *key, const char **v,
+    const char *path)
+{
+	if ((*v = ksk_header_get_meta(h, key)) == NULL) {
+		tool_header_error(path, "not a checkpoint: no '%s'", key);
+		return -1;
+	}
+	return 0;
+}
+
+int
+kt_checkpoint_load(nn_model *m, kt_state *st, const char *path, int bmax)
+{
+	tool_in in;
+	char why[256];
+	const char *v;
+	const ksk_header *h;
+	long x;
+	char *end;
+
+	memset(st, 0, sizeof *st);
+	if (tool_in_open(&in, path, KSK_KIND_MODEL) < 0)
+		return -1;
+	h = in.h;
+	if (ckpt_meta(h, "ckpt.epoch", &v, path) < 0)
+		goto bad;
+	if (parse_long(v, &x) < 0 || x < 0 || x > 1000000)
+		goto badval;
+	st->epoch = (int)x;
+	if (ckpt_meta(h, "ckpt.step", &v, path) < 0)
+		goto bad;
+	if (parse_long(v, &x) < 0 || x < 0)
+		goto badval;
+	st->step = x;
+	if (ckpt_meta(h, "ckpt.wait", &v, path) < 0)
+		goto bad;
+	if (parse_long(v, &x) < 0 || x < 0)
+		goto badval;
+	st->wait = (int)x;
+	if (ckpt_meta(h, "ckpt.stopped", &v, path) < 0)
+		goto bad;
+	st->stopped = strcmp(v, "1") == 0;
+	if (ckpt_meta(h, "ckpt.rng", &v, path) < 0)
+		goto bad;
+	if (sscanf(v, "%" SCNx64 " %" SCNx64 " %" SCNx64 " %" SCNx64,
+	    &st->rng.s[0], &st->rng.s[1], &st->rng.s[2], &st->rng.s[3]) != 4)
+		goto badval;
+	if (ckpt_meta(h, "ckpt.best", &v, path) < 0)
+		goto bad;
+	st->best = strtod(v, &end);
+	if (end == v)
+		goto badval;
+	if ((v = ksk_header_get_meta(h, "ckpt.loss")) != NULL)
+		st->loss = strtod(v, NULL);
+	if ((v = ksk_header_get_meta(h, "ckpt.val_loss")) != NULL)
+		st->val_loss = strtod(v, NULL);
+	if ((v = ksk_header_get_meta(h, "train.history")) != NULL && *v != '\0') {
+		size_t n = strlen(v);
+		if ((st->history = malloc(n + 1)) == NULL) {
+			tool_error("out of memory");
+			goto bad;
+		}
+		memcpy(st->history, v, n + 1);
+		st->hlen = n;
+		st->hcap = n + 1;
+	}
+	if (nn_model_read(m, in.r, bmax, why, sizeof why) < 0) {
+		if (why[0] != '\0')
+			tool_frame_error(path, ksk_reader_frame(in.r), "%s", why);
+		else
+			tool_reader_error(path, in.r);
+		goto bad;
+	}
+	if (!m->have_adam) {
+		tool_header_error(path, "not a checkpoint: no adam state");
+		nn_model_free(m);
+		goto bad;
+	}
+	tool_in_close(&in);
+	return 0;
+badval:
+	tool_header_error(path, "bad checkpoint value '%.40s'", v);
+bad:
+	tool_in_close(&in);
+	kt_state_free(st);
+	return -1;
+}

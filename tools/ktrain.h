@@ -1,0 +1,83 @@
+/* SPDX-License-Identifier: MIT */
+/* ktrain.h - what ktrain's files share: the dataset and one training run */
+#ifndef KSKEL_KTRAIN_H
+#define KSKEL_KTRAIN_H
+
+#include <stdint.h>
+
+#include "ksk.h"
+#include "nn.h"
+
+/* A feature stream in memory, with its inputs, targets and windows. */
+typedef struct kt_data {
+	const char *path;
+	ksk_header *h;
+	int nframes, nch;
+	float *v;		/* nframes x nch */
+	uint32_t *seg;
+	int nin, nout;
+	int *in_ch, *out_ch;	/* stream channel of each input / output */
+	int *in_src;		/* output index of each input */
+	int steps;
+	int nwin;
+	int32_t *win;		/* first frame of each window */
+} kt_data;
+
+/* Reads PATH; 0 or -1 after a message. */
+int kt_data_load(kt_data *d, const char *path, int steps);
+/* 0 if B has the same inputs and outputs as A, else -1 after a message. */
+int kt_data_same_layout(const kt_data *a, const kt_data *b);
+void kt_data_free(kt_data *d);
+
+typedef struct kt_opts {
+	int batch, epochs, patience;
+	double min_delta;
+	nn_adam adam;
+	uint64_t seed;
+	int nweights;
+	const char **weights;	/* GLOB=W, in order */
+	const char *log, *checkpoint;
+	int progress;
+} kt_opts;
+
+/* What a checkpoint keeps besides the model. */
+typedef struct kt_state {
+	int epoch;		/* epochs done */
+	int64_t step;		/* batches done */
+	nn_rng rng;
+	double best;		/* best epoch loss so far */
+	int wait;		/* epochs since it improved */
+	int stopped;		/* early stopping ended the run */
+	double loss, val_loss;	/* of the last epoch */
+	char *history;		/* per-epoch TSV lines */
+	size_t hlen, hcap;
+} kt_state;
+
+/* Loss weights for D's outputs from the GLOB=W list of O into W (nout);
+ * 0 or -1 after a message. */
+int kt_loss_weights(const kt_opts *o, const kt_data *d, float *w);
+
+/* A fresh model of configuration C for D (c->nin and c->nout are set
+ * here), standardised on the training windows TW[NTW], weights drawn
+ * from O's seed; state ST reset.  0 or -1 after a message. */
+int kt_model_new(nn_model *m, kt_state *st, const kt_opts *o, nn_config c,
+    const kt_data *d, const int32_t *tw, int ntw);
+/* Trains M from ST's epoch to the end (O->epochs or early stopping) on
+ * the windows TW of D and validates on the windows VW of VD (NULL: D;
+ * NVW may be 0).  Writes a checkpoint
+ * after each epoch when O->checkpoint is set.  0 or -1 after a message. */
+int kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
+    const int32_t *tw, int ntw, const kt_data *vd, const int32_t *vw,
+    int nvw);
+/* Weighted MSE of M on windows VW of D (standardised units, no dropout). */
+double kt_eval(nn_model *m, const kt_data *d, const int32_t *vw, int nvw);
+/* Writes M (with Adam state and ST when CKPT) to PATH ("-": stdout);
+ * 0 or -1 after a message. */
+int kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
+    const char *path, int force, int ckpt);
+/* Loads a checkpoint: M (buffers for batches of BMAX), and ST from its
+ * ckpt.* metadata; 0 or -1 after a message. */
+int kt_checkpoint_load(nn_model *m, kt_state *st, const char *path, int bmax);
+void kt_state_free(kt_state *st);
+
+#endif

@@ -1,0 +1,1241 @@
+/* SPDX-License-Identifier: MIT */
+/* nn.c - recurrent nets: forward, backward, Adam, Keras initialisers, model I/O */
+#include <config.h>
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "blas.h"
+#include "nn.h"
+
+#ifdef NN_DOUBLE
+#define GEMM blas_dgemm
+#define REXP exp
+#define RTANH tanh
+#define RSQRT sqrt
+#else
+#define GEMM blas_sgemm
+#define REXP expf
+#define RTANH tanhf
+#define RSQRT sqrtf
+#endif
+
+const char *
+nn_cell_name(int cell)
+{
+	return cell == NN_LSTM ? "lstm" : cell == NN_GRU ? "gru" : "rnn";
+}
+
+const char *
+nn_act_name(int act)
+{
+	return act == NN_RELU ? "relu" : "tanh";
+}
+
+int
+nn_parse_cell(const char *s)
+{
+	if (strcmp(s, "rnn") == 0 || strcmp(s, "simplernn") == 0)
+		return NN_RNN;
+	if (strcmp(s, "lstm") == 0)
+		return NN_LSTM;
+	if (strcmp(s, "gru") == 0)
+		return NN_GRU;
+	return -1;
+}
+
+int
+nn_parse_act(const char *s)
+{
+	if (strcmp(s, "tanh") == 0)
+		return NN_TANH;
+	if (strcmp(s, "relu") == 0)
+		return NN_RELU;
+	return -1;
+}
+
+int
+nn_gates(int cell)
+{
+	return cell == NN_LSTM ? 4 : cell == NN_GRU ? 3 : 1;
+}
+
+const char *
+nn_config_check(const nn_config *c)
+{
+	if (c->cell < NN_RNN || c->cell > NN_GRU)
+		return "unknown cell type";
+	if (c->act != NN_TANH && c->act != NN_RELU)
+		return "unknown activation";
+	if (c->layers < 1 || c->layers > NN_MAX_REC)
+		return "recurrent layers must be 1 or 2";
+	if (c->dense_layers < 1 || c->dense_layers > NN_MAX_DENSE)
+		return "dense layers must be 1 or 2";
+	if (c->units < 1 || c->units > NN_MAX_UNITS ||
+	    c->dense_units < 1 || c->dense_units > NN_MAX_UNITS)
+		return "units out of range";
+	if (!(c->dropout >= 0 && c->dropout < 1) ||
+	    !(c->rdropout >= 0 && c->rdropout < 1))
+		return "dropout must be in [0, 1)";
+	if (c->steps < 1 || c->steps > NN_MAX_STEPS)
+		return "window length out of range";
+	if (c->nin < 1 || c->nin > KSK_MAX_CHANNELS ||
+	    c->nout < 1 || c->nout > KSK_MAX_CHANNELS)
+		return "feature count out of range";
+	return NULL;
+}
+
+/*
+ * Random numbers: xoshiro256** (Blackman and Vigna), seeded by splitmix64.
+ */
+void
+nn_rng_seed(nn_rng *r, uint64_t seed)
+{
+	int i;
+
+	for (i = 0; i < 4; i++) {
+		uint64_t z = (seed += 0x9e3779b97f4a7c15u);
+		z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
+		z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
+		r->s[i] = z ^ (z >> 31);
+	}
+}
+
+static uint64_t
+rotl(uint64_t x, int k)
+{
+	return (x << k) | (x >> (64 - k));
+}
+
+uint64_t
+nn_rng_next(nn_rng *r)
+{
+	uint64_t *s = r->s;
+	uint64_t res = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
+
+	s[2] ^= s[0];
+	s[3] ^= s[1];
+	s[1] ^= s[2];
+	s[0] ^= s[3];
+	s[2] ^= t;
+	s[3] = rotl(s[3], 45);
+	return res;
+}
+
+double
+nn_rng_uniform(nn_rng *r)
+{
+	return (double)(nn_rng_next(r) >> 11) * 0x1.0p-53;
+}
+
+double
+nn_rng_normal(nn_rng *r)
+{
+	double u = nn_rng_uniform(r), v = nn_rng_uniform(r);
+
+	return sqrt(-2 * log(1 - u)) * cos(2 * M_PI * v);
+}
+
+/*
+ * Allocation.
+ */
+static nn_real *
+zalloc(size_t n, int *fail)
+{
+	nn_real *p;
+
+	if (n == 0)
+		return NULL;
+	p = calloc(n, sizeof *p);
+	if (p == NULL)
+		*fail = 1;
+	return p;
+}
+
+static void
+add_tensor(nn_net *net, const char *name, size_t *off, int ndim, int rows,
+    int cols)
+{
+	nn_tensor *t = &net->tensor[net->ntensor++];
+
+	snprintf(t->name, sizeof t->name, "%s", name);
+	t->off = *off;
+	t->ndim = ndim;
+	t->rows = rows;
+	t->cols = cols;
+	*off += (size_t)rows * cols;
+}
+
+int
+nn_net_init(nn_net *net, const nn_config *c, int bmax)
+{
+	int l, k, fail = 0, G = nn_gates(c->cell), H = c->units, T = c->steps;
+	size_t off = 0, n;
+	char name[32];
+
+	memset(net, 0, sizeof *net);
+	if (nn_config_check(c) != NULL || bmax < 1 || bmax > NN_MAX_BATCH)
+		return -1;
+	net->c = *c;
+	net->bmax = bmax;
+	n = (size_t)T * bmax;
+	for (l = 0; l < c->layers; l++) {
+		int in = l == 0 ? c->nin : H;
+		net->rec[l].in = in;
+		snprintf(name, sizeof name, "rec%d.kernel", l);
+		add_tensor(net, name, &off, 2, in, G * H);
+		snprintf(name, sizeof name, "rec%d.recurrent_kernel", l);
+		add_tensor(net, name, &off, 2, H, G * H);
+		snprintf(name, sizeof name, "rec%d.bias", l);
+		if (c->cell == NN_GRU)
+			add_tensor(net, name, &off, 2, 2, G * H);
+		else
+			add_tensor(net, name, &off, 1, 1, G * H);
+	}
+	for (k = 0; k <= c->dense_layers; k++) {
+		int in = k == 0 ? H : c->dense_units;
+		int out = k == c->dense_layers ? c->nout : c->dense_units;
+		net->dense[k].in = in;
+		net->dense[k].out = out;
+		if (k == c->dense_layers)
+			snprintf(name, sizeof name, "out.kernel");
+		else
+			snprintf(name, sizeof name, "dense%d.kernel", k);
+		add_tensor(net, name, &off, 2, in, out);
+		if (k == c->dense_layers)
+			snprintf(name, sizeof name, "out.bias");
+		else
+			snprintf(name, sizeof name, "dense%d.bias", k);
+		add_tensor(net, name, &off, 1, 1, out);
+	}
+	net->nparam = off;
+	net->theta = zalloc(off, &fail);
+	net->grad = zalloc(off, &fail);
+	if (fail)
+		goto bad;
+	for (l = 0, k = 0; l < c->layers; l++, k += 3) {
+		nn_rec *r = &net->rec[l];
+		struct nn_recwork *w = &net->rw[l];
+		r->W = net->theta + net->tensor[k].off;
+		r->U = net->theta + net->tensor[k + 1].off;
+		r->b = net->theta + net->tensor[k + 2].off;
+		r->gW = net->grad + net->tensor[k].off;
+		r->gU = net->grad + net->tensor[k + 1].off;
+		r->gb = net->grad + net->tensor[k + 2].off;
+		if (l == 0)
+			w->x = zalloc(n * r->in, &fail);
+		if (c->dropout > 0) {
+			w->xm = zalloc(G * n * r->in, &fail);
+			w->mx = zalloc((size_t)G * bmax * r->in, &fail);
+		}
+		if (c->rdropout > 0) {
+			w->hm = zalloc(G * n * H, &fail);
+			w->mh = zalloc((size_t)G * bmax * H, &fail);
+		}
+		w->a = zalloc(n * G * H, &fail);
+		w->dz = zalloc(n * G * H, &fail);
+		if (c->cell == NN_GRU) {
+			w->rz = zalloc(n * G * H, &fail);
+			w->drz = zalloc(n * G * H, &fail);
+		}
+		if (c->cell == NN_LSTM)
+			w->c = zalloc((n + bmax) * H, &fail);
+		w->h = zalloc((n + bmax) * H, &fail);
+		w->dhin = zalloc(n * H, &fail);
+		w->dh = zalloc((size_t)bmax * H, &fail);
+		w->dc = zalloc((size_t)bmax * H, &fail);
+		w->tmp = zalloc((size_t)bmax * H, &fail);
+	}
+	for (k = 0; k <= c->dense_layers; k++, l++) {
+		int t = 3 * c->layers + 2 * k;
+		nn_dense *d = &net->dense[k];
+		d->W = net->theta + net->tensor[t].off;
+		d->b = net->theta + net->tensor[t + 1].off;
+		d->gW = net->grad + net->tensor[t].off;
+		d->gb = net->grad + net->tensor[t + 1].off;
+		net->z[k + 1] = zalloc((size_t)bmax * d->out, &fail);
+		net->dzd[k + 1] = zalloc((size_t)bmax * d->out, &fail);
+	}
+	net->dzd[0] = zalloc((size_t)bmax * H, &fail);
+	net->y = net->z[c->dense_layers + 1];
+	if (fail)
+		goto bad;
+	return 0;
+bad:
+	nn_net_free(net);
+	return -1;
+}
+
+int
+nn_net_adam_init(nn_net *net)
+{
+	int fail = 0;
+
+	if (net->adam_m == NULL) {
+		net->adam_m = zalloc(net->nparam, &fail);
+		net->adam_v = zalloc(net->nparam, &fail);
+	}
+	return fail ? -1 : 0;
+}
+
+void
+nn_net_free(nn_net *net)
+{
+	int l, k;
+
+	free(net->theta);
+	free(net->grad);
+	free(net->adam_m);
+	free(net->adam_v);
+	for (l = 0; l < NN_MAX_REC; l++) {
+		struct nn_recwork *w = &net->rw[l];
+		if (l == 0)
+			free(w->x);
+		free(w->xm);
+		free(w->mx);
+		free(w->hm);
+		free(w->mh);
+		free(w->a);
+		free(w->dz);
+		free(w->rz);
+		free(w->drz);
+		free(w->c);
+		free(w->h);
+		free(w->dhin);
+		free(w->dh);
+		free(w->dc);
+		free(w->tmp);
+	}
+	for (k = 1; k < NN_MAX_DENSE + 2; k++) {
+		free(net->z[k]);
+		free(net->dzd[k]);
+	}
+	free(net->dzd[0]);
+	memset(net, 0, sizeof *net);
+}
+
+int
+nn_find_tensor(const nn_net *net, const char *name)
+{
+	int i;
+
+	for (i = 0; i < net->ntensor; i++)
+		if (strcmp(net->tensor[i].name, name) == 0)
+			return i;
+	return -1;
+}
+
+/*
+ * Initialisers.
+ */
+static void
+glorot(nn_real *w, int rows, int cols, nn_rng *rng)
+{
+	double lim = sqrt(6.0 / (rows + cols));
+	size_t i, n = (size_t)rows * cols;
+
+	for (i = 0; i < n; i++)
+		w[i] = (nn_real)((2 * nn_rng_uniform(rng) - 1) * lim);
+}
+
+/*
+ * Keras' Orthogonal for a (H, GH) kernel: the QR factor of a normal
+ * (GH, H) matrix with sign(diag R) folded in, transposed.  Modified
+ * Gram-Schmidt on the H vectors of length GH gives that factor (R's
+ * diagonal is positive by construction); vector i becomes row i.
+ */
+static int
+orthogonal(nn_real *u, int rows, int cols, nn_rng *rng)
+{
+	double *q = malloc((size_t)rows * cols * sizeof *q);
+	size_t i, j, k, n = (size_t)cols;
+
+	if (q == NULL)
+		return -1;
+	for (i = 0; i < (size_t)rows * cols; i++)
+		q[i] = nn_rng_normal(rng);
+	for (i = 0; i < (size_t)rows; i++) {
+		double *qi = q + i * n, norm = 0;
+		for (j = 0; j < i && j < n; j++) {
+			const double *qj = q + j * n;
+			double d = 0;
+			for (k = 0; k < n; k++)
+				d += qi[k] * qj[k];
+			for (k = 0; k < n; k++)
+				qi[k] -= d * qj[k];
+		}
+		for (k = 0; k < n; k++)
+			norm += qi[k] * qi[k];
+		norm = sqrt(norm);
+		for (k = 0; k < n; k++)
+			qi[k] = norm > 0 ? qi[k] / norm : 0;
+	}
+	for (i = 0; i < (size_t)rows * cols; i++)
+		u[i] = (nn_real)q[i];
+	free(q);
+	return 0;
+}
+
+void
+nn_net_init_weights(nn_net *net, nn_rng *rng)
+{
+	const nn_config *c = &net->c;
+	int l, k, j, G = nn_gates(c->cell), H = c->units;
+
+	memset(net->theta, 0, net->nparam * sizeof *net->theta);
+	for (l = 0; l < c->layers; l++) {
+		nn_rec *r = &net->rec[l];
+		glorot(r->W, r->in, G * H, rng);
+		if (orthogonal(r->U, H, G * H, rng) < 0)
+			glorot(r->U, H, G * H, rng);
+		if (c->cell == NN_LSTM)
+			for (j = 0; j < H; j++)
+				r->b[H + j] = 1;
+	}
+	for (k = 0; k <= c->dense_layers; k++)
+		glorot(net->dense[k].W, net->dense[k].in, net->dense[k].out, rng);
+}
+
+/*
+ * Dropout masks: inverted (kept units scaled by 1 / (1 - p)), one per gate,
+ * shape (batch, width), drawn once per batch.
+ */
+static void
+draw(nn_real *m, size_t n, double p, nn_rng *rng)
+{
+	nn_real keep = (nn_real)(1 / (1 - p));
+	size_t i;
+
+	for (i = 0; i < n; i++)
+		m[i] = nn_rng_uniform(rng) < p ? 0 : keep;
+}
+
+void
+nn_draw_masks(nn_net *net, int b, nn_rng *rng)
+{
+	const nn_config *c = &net->c;
+	int l, G = nn_gates(c->cell);
+
+	for (l = 0; l < c->layers; l++) {
+		struct nn_recwork *w = &net->rw[l];
+		w->masked_x = c->dropout > 0;
+		w->masked_h = c->rdropout > 0;
+		if (w->masked_x)
+			draw(w->mx, (size_t)G * b * net->rec[l].in, c->dropout, rng);
+		if (w->masked_h)
+			draw(w->mh, (size_t)G * b * c->units, c->rdropout, rng);
+	}
+}
+
+void
+nn_no_masks(nn_net *net)
+{
+	int l;
+
+	for (l = 0; l < NN_MAX_REC; l++)
+		net->rw[l].masked_x = net->rw[l].masked_h = 0;
+}
+
+nn_real *
+nn_input_row(nn_net *net, int b, int t, int w)
+{
+	return net->rw[0].x + ((size_t)t * b + w) * net->c.nin;
+}
+
+static nn_real
+sigm(nn_real x)
+{
+	return 1 / (1 + REXP(-x));
+}
+
+static nn_real
+act(int a, nn_real x)
+{
+	return a == NN_RELU ? (x > 0 ? x : 0) : RTANH(x);
+}
+
+/* Derivative of the activation from its output Y. */
+static nn_real
+dact_out(int a, nn_real y)
+{
+	return a == NN_RELU ? (y > 0 ? 1 : 0) : 1 - y * y;
+}
+
+static nn_real *
+layer_input(nn_net *net, int l, int b)
+{
+	return l == 0 ? net->rw[0].x : net->rw[l - 1].h + (size_t)b * net->c.units;
+}
+
+static void
+forward_rec(nn_net *net, int l, int b)
+{
+	const nn_config *c = &net->c;
+	nn_rec *r = &net->rec[l];
+	struct nn_recwork *w = &net->rw[l];
+	int G = nn_gates(c->cell), H = c->units, GH = G * H, T = c->steps;
+	int in = r->in, n = T * b, g, t, i, j;
+	const nn_real *X = layer_input(net, l, b);
+	nn_real *A = w->a;
+
+	/* Input projections of all steps, one product (per gate if masked). */
+	if (w->masked_x) {
+		for (g = 0; g < G; g++) {
+			nn_real *xg = w->xm + (size_t)g * n * in;
+			const nn_real *mg = w->mx + (size_t)g * b * in;
+			for (i = 0; i < n; i++) {
+				const nn_real *xi = X + (size_t)i * in;
+				const nn_real *mi = mg + (size_t)(i % b) * in;
+				nn_real *o = xg + (size_t)i * in;
+				for (j = 0; j < in; j++)
+					o[j] = xi[j] * mi[j];
+			}
+			GEMM(0, 0, n, H, in, 1, xg, in, r->W + g * H, GH, 0,
+			    A + g * H, GH);
+		}
+	} else
+		GEMM(0, 0, n, GH, in, 1, X, in, r->W, GH, 0, A, GH);
+	for (i = 0; i < n; i++) {
+		nn_real *ai = A + (size_t)i * GH;
+		for (j = 0; j < GH; j++)
+			ai[j] += r->b[j];
+	}
+	memset(w->h, 0, (size_t)b * H * sizeof *w->h);
+	if (w->c != NULL)
+		memset(w->c, 0, (size_t)b * H * sizeof *w->c);
+	for (t = 0; t < T; t++) {
+		nn_real *hp = w->h + (size_t)t * b * H;
+		nn_real *hn = hp + (size_t)b * H;
+		nn_real *At = A + (size_t)t * b * GH;
+		nn_real *dst = c->cell == NN_GRU ? w->rz + (size_t)t * b * GH : At;
+		nn_real beta = c->cell == NN_GRU ? 0 : 1;
+
+		if (w->masked_h) {
+			for (g = 0; g < G; g++) {
+				nn_real *hg = w->hm + ((size_t)g * T + t) * b * H;
+				const nn_real *mg = w->mh + (size_t)g * b * H;
+				if (t == 0) {
+					memset(hg, 0, (size_t)b * H * sizeof *hg);
+					continue;
+				}
+				for (i = 0; i < b * H; i++)
+					hg[i] = hp[i] * mg[i];
+				GEMM(0, 0, b, H, H, 1, hg, H, r->U + g * H, GH,
+				    beta, dst + g * H, GH);
+			}
+		} else if (t > 0)
+			GEMM(0, 0, b, GH, H, 1, hp, H, r->U, GH, beta, dst, GH);
+		if (c->cell == NN_GRU) {
+			const nn_real *rb = r->b + GH;
+			for (i = 0; i < b; i++) {
+				nn_real *ri = dst + (size_t)i * GH;
+				if (t == 0)
+					for (j = 0; j < GH; j++)
+						ri[j] = rb[j];
+				else
+					for (j = 0; j < GH; j++)
+						ri[j] += rb[j];
+			}
+		}
+		for (i = 0; i < b; i++) {
+			nn_real *ai = At + (size_t)i * GH;
+			nn_real *hpi = hp + (size_t)i * H, *hni = hn + (size_t)i * H;
+			if (c->cell == NN_RNN) {
+				for (j = 0; j < H; j++)
+					hni[j] = ai[j] = act(c->act, ai[j]);
+			} else if (c->cell == NN_LSTM) {
+				nn_real *cp = w->c + ((size_t)t * b + i) * H;
+				nn_real *cn = cp + (size_t)b * H;
+				for (j = 0; j < H; j++) {
+					nn_real ig = sigm(ai[j]);
+					nn_real fg = sigm(ai[H + j]);
+					nn_real gg = act(c->act, ai[2 * H + j]);
+					nn_real og = sigm(ai[3 * H + j]);
+					nn_real cc = fg * cp[j] + ig * gg;
+					ai[j] = ig;
+					ai[H + j] = fg;
+					ai[2 * H + j] = gg;
+					ai[3 * H + j] = og;
+					cn[j] = cc;
+					hni[j] = og * act(c->act, cc);
+				}
+			} else {
+				const nn_real *ri = dst + (size_t)i * GH;
+				for (j = 0; j < H; j++) {
+					nn_real zg = sigm(ai[j] + ri[j]);
+					nn_real rg = sigm(ai[H + j] + ri[H + j]);
+					nn_real hh = act(c->act, ai[2 * H + j] + rg * ri[2 * H + j]);
+					ai[j] = zg;
+					ai[H + j] = rg;
+					ai[2 * H + j] = hh;
+					hni[j] = zg * hpi[j] + (1 - zg) * hh;
+				}
+			}
+		}
+	}
+}
+
+static void
+dense_forward(int m, int in, int out, const nn_real *x, const nn_real *W,
+    const nn_real *bias, nn_real *y, int relu)
+{
+	int i, j;
+
+	GEMM(0, 0, m, out, in, 1, x, in, W, out, 0, y, out);
+	for (i = 0; i < m; i++) {
+		nn_real *yi = y + (size_t)i * out;
+		for (j = 0; j < out; j++) {
+			nn_real v = yi[j] + bias[j];
+			yi[j] = relu && v < 0 ? 0 : v;
+		}
+	}
+}
+
+const nn_real *
+nn_forward(nn_net *net, int b)
+{
+	const nn_config *c = &net->c;
+	int l, k;
+
+	for (l = 0; l < c->layers; l++)
+		forward_rec(net, l, b);
+	net->z[0] = net->rw[c->layers - 1].h + (size_t)c->steps * b * c->units;
+	for (k = 0; k <= c->dense_layers; k++) {
+		nn_dense *d = &net->dense[k];
+		dense_forward(b, d->in, d->out, net->z[k], d->W, d->b,
+		    net->z[k + 1], k < c->dense_layers);
+	}
+	return net->y;
+}
+
+double
+nn_loss(const nn_net *net, int b, const nn_real *target, const nn_real *w,
+    nn_real *dy)
+{
+	int i, j, m = net->c.nout;
+	double sum = 0, norm = 1.0 / ((double)b * m);
+
+	for (i = 0; i < b; i++) {
+		const nn_real *yi = net->y + (size_t)i * m;
+		const nn_real *ti = target + (size_t)i * m;
+		for (j = 0; j < m; j++) {
+			double e = (double)yi[j] - ti[j];
+			sum += w[j] * e * e;
+			if (dy != NULL)
+				dy[(size_t)i * m + j] = (nn_real)(2 * w[j] * e * norm);
+		}
+	}
+	return sum * norm;
+}
+
+static void
+colsum_add(nn_real *acc, const nn_real *m, int rows, int cols, int ld)
+{
+	int i, j;
+
+	for (i = 0; i < rows; i++) {
+		const nn_real *mi = m + (size_t)i * ld;
+		for (j = 0; j < cols; j++)
+			acc[j] += mi[j];
+	}
+}
+
+static void
+backward_rec(nn_net *net, int l, int b, const nn_real *dtop)
+{
+	const nn_config *c = &net->c;
+	nn_rec *r = &net->rec[l];
+	struct nn_recwork *w = &net->rw[l];
+	int G = nn_gates(c->cell), H = c->units, GH = G * H, T = c->steps;
+	int in = r->in, n = T * b, g, t, i, j, top = l == c->layers - 1;
+	const nn_real *X = layer_input(net, l, b);
+	nn_real *dh = w->dh, *dc = w->dc;
+	nn_real *RZ = c->cell == NN_GRU ? w->drz : w->dz;
+
+	memset(dh, 0, (size_t)b * H * sizeof *dh);
+	memset(dc, 0, (size_t)b * H * sizeof *dc);
+	for (t = T - 1; t >= 0; t--) {
+		const nn_real *At = w->a + (size_t)t * b * GH;
+		nn_real *dzt = w->dz + (size_t)t * b * GH;
+		nn_real *drzt = RZ + (size_t)t * b * GH;
+		const nn_real *hp = w->h + (size_t)t * b * H;
+		const nn_real *hn = hp + (size_t)b * H;
+
+		if (top) {
+			if (t == T - 1)
+				for (i = 0; i < b * H; i++)
+					dh[i] += dtop[i];
+		} else {
+			const nn_real *din = w->dhin + (size_t)t * b * H;
+			for (i = 0; i < b * H; i++)
+				dh[i] += din[i];
+		}
+		for (i = 0; i < b; i++) {
+			const nn_real *ai = At + (size_t)i * GH;
+			nn_real *dzi = dzt + (size_t)i * GH, *dhi = dh + (size_t)i * H;
+			if (c->cell == NN_RNN) {
+				const nn_real *hni = hn + (size_t)i * H;
+				for (j = 0; j < H; j++)
+					dzi[j] = dhi[j] * dact_out(c->act, hni[j]);
+			} else if (c->cell == NN_LSTM) {
+				const nn_real *cp = w->c + ((size_t)t * b + i) * H;
+				const nn_real *cn = cp + (size_t)b * H;
+				nn_real *dci = dc + (size_t)i * H;
+				for (j = 0; j < H; j++) {
+					nn_real ig = ai[j], fg = ai[H + j];
+					nn_real gg = ai[2 * H + j], og = ai[3 * H + j];
+					nn_real ac = act(c->act, cn[j]);
+					nn_real dC = dci[j] + dhi[j] * og * dact_out(c->act, ac);
+					nn_real dO = dhi[j] * ac;
+					dzi[j] = dC * gg * ig * (1 - ig);
+					dzi[H + j] = dC * cp[j] * fg * (1 - fg);
+					dzi[2 * H + j] = dC * ig * dact_out(c->act, gg);
+					dzi[3 * H + j] = dO * og * (1 - og);
+					dci[j] = dC * fg;
+				}
+			} else {
+				const nn_real *hpi = hp + (size_t)i * H;
+				const nn_real *ri = w->rz + ((size_t)t * b + i) * GH;
+				nn_real *drzi = drzt + (size_t)i * GH;
+				for (j = 0; j < H; j++) {
+					nn_real zg = ai[j], rg = ai[H + j], hh = ai[2 * H + j];
+					nn_real dZ = dhi[j] * (hpi[j] - hh);
+					nn_real dn = dhi[j] * (1 - zg) * dact_out(c->act, hh);
+					nn_real dr = dn * ri[2 * H + j];
+					dzi[j] = drzi[j] = dZ * zg * (1 - zg);
+					dzi[H + j] = drzi[H + j] = dr * rg * (1 - rg);
+					dzi[2 * H + j] = dn;
+					drzi[2 * H + j] = dn * rg;
+					dhi[j] *= zg;	/* the direct path z h_{t-1} */
+				}
+			}
+		}
+		if (t == 0)
+			break;
+		/* Gradient at h_{t-1} through the recurrent kernel. */
+		if (w->masked_h) {
+			if (c->cell != NN_GRU)
+				memset(dh, 0, (size_t)b * H * sizeof *dh);
+			for (g = 0; g < G; g++) {
+				const nn_real *mg = w->mh + (size_t)g * b * H;
+				GEMM(0, 1, b, H, H, 1, drzt + g * H, GH, r->U + g * H,
+				    GH, 0, w->tmp, H);
+				for (i = 0; i < b * H; i++)
+					dh[i] += w->tmp[i] * mg[i];
+			}
+		} else
+			GEMM(0, 1, b, H, GH, 1, drzt, GH, r->U, GH,
+			    c->cell == NN_GRU ? 1 : 0, dh, H);
+	}
+	/* Parameter gradients over all steps at once. */
+	colsum_add(r->gb, w->dz, n, GH, GH);
+	if (c->cell == NN_GRU)
+		colsum_add(r->gb + GH, w->drz, n, GH, GH);
+	if (w->masked_x) {
+		for (g = 0; g < G; g++)
+			GEMM(1, 0, in, H, n, 1, w->xm + (size_t)g * n * in, in,
+			    w->dz + g * H, GH, 1, r->gW + g * H, GH);
+	} else
+		GEMM(1, 0, in, GH, n, 1, X, in, w->dz, GH, 1, r->gW, GH);
+	if (w->masked_h) {
+		for (g = 0; g < G; g++)
+			GEMM(1, 0, H, H, n, 1, w->hm + (size_t)g * n * H, H,
+			    RZ + g * H, GH, 1, r->gU + g * H, GH);
+	} else
+		GEMM(1, 0, H, GH, n, 1, w->h, H, RZ, GH, 1, r->gU, GH);
+	/* Gradient at this layer's input: the lower layer's states. */
+	if (l > 0) {
+		nn_real *dx = net->rw[l - 1].dhin;
+		if (w->masked_x) {
+			memset(dx, 0, (size_t)n * in * sizeof *dx);
+			for (g = 0; g < G; g++) {
+				nn_real *tg = w->xm + (size_t)g * n * in;
+				const nn_real *mg = w->mx + (size_t)g * b * in;
+				GEMM(0, 1, n, in, H, 1, w->dz + g * H, GH,
+				    r->W + g * H, GH, 0, tg, in);
+				for (i = 0; i < n; i++) {
+					const nn_real *mi = mg + (size_t)(i % b) * in;
+					nn_real *ti = tg + (size_t)i * in;
+					nn_real *di = dx + (size_t)i * in;
+					for (j = 0; j < in; j++)
+						di[j] += ti[j] * mi[j];
+				}
+			}
+		} else
+			GEMM(0, 1, n, in, GH, 1, w->dz, GH, r->W, GH, 0, dx, in);
+	}
+}
+
+void
+nn_backward(nn_net *net, int b, const nn_real *dy)
+{
+	const nn_config *c = &net->c;
+	int k, l, i;
+
+	memset(net->grad, 0, net->nparam * sizeof *net->grad);
+	memcpy(net->dzd[c->dense_layers + 1], dy,
+	    (size_t)b * c->nout * sizeof *dy);
+	for (k = c->dense_layers; k >= 0; k--) {
+		nn_dense *d = &net->dense[k];
+		nn_real *dout = net->dzd[k + 1], *din = net->dzd[k];
+		GEMM(1, 0, d->in, d->out, b, 1, net->z[k], d->in, dout, d->out,
+		    1, d->gW, d->out);
+		colsum_add(d->gb, dout, b, d->out, d->out);
+		GEMM(0, 1, b, d->in, d->out, 1, dout, d->out, d->W, d->out, 0,
+		    din, d->in);
+		if (k > 0)
+			for (i = 0; i < b * d->in; i++)
+				if (net->z[k][i] <= 0)
+					din[i] = 0;
+	}
+	for (l = c->layers - 1; l >= 0; l--)
+		backward_rec(net, l, b, net->dzd[0]);
+}
+
+double
+nn_adam_lr(const nn_adam *a, int64_t step)
+{
+	if (a->decay_steps <= 0 || a->decay_rate == 1)
+		return a->lr;
+	return a->lr * pow(a->decay_rate, (double)step / a->decay_steps);
+}
+
+void
+nn_adam_step(nn_net *net, const nn_adam *a, int64_t step)
+{
+	double t = (double)step + 1;
+	double lrt = nn_adam_lr(a, step) * sqrt(1 - pow(a->beta2, t)) /
+	    (1 - pow(a->beta1, t));
+	nn_real b1 = (nn_real)a->beta1, b2 = (nn_real)a->beta2;
+	nn_real c1 = (nn_real)(1 - a->beta1), c2 = (nn_real)(1 - a->beta2);
+	nn_real lr = (nn_real)lrt, eps = (nn_real)a->eps;
+	nn_real *th = net->theta, *g = net->grad, *m = net->adam_m, *v = net->adam_v;
+	size_t i, n = net->nparam;
+
+	for (i = 0; i < n; i++) {
+		nn_real gi = g[i];
+		nn_real mi = b1 * m[i] + c1 * gi;
+		nn_real vi = b2 * v[i] + c2 * gi * gi;
+		m[i] = mi;
+		v[i] = vi;
+		th[i] -= lr * mi / (RSQRT(vi) + eps);
+	}
+}
+
+double
+nn_config_params(const nn_config *c)
+{
+	double n = 0, G = nn_gates(c->cell), H = c->units, D = c->dense_units;
+	int l, k;
+
+	for (l = 0; l < c->layers; l++)
+		n += G * H * ((l == 0 ? c->nin : H) + H + (c->cell == NN_GRU ? 2 : 1));
+	for (k = 0; k <= c->dense_layers; k++) {
+		double in = k == 0 ? H : D, out = k == c->dense_layers ? c->nout : D;
+		n += (in + 1) * out;
+	}
+	return n;
+}
+
+double
+nn_forward_flops(const nn_config *c)
+{
+	double f = 0, H = c->units, D = c->dense_units;
+	int l, k;
+
+	for (l = 0; l < c->layers; l++) {
+		double in = l == 0 ? c->nin : H;
+		f += 2.0 * nn_gates(c->cell) * H * (in + H) * c->steps;
+	}
+	for (k = 0; k <= c->dense_layers; k++) {
+		double in = k == 0 ? H : D, out = k == c->dense_layers ? c->nout : D;
+		f += 2 * in * out;
+	}
+	return f;
+}
+
+/*
+ * Model files.
+ */
+static void
+why_set(char *why, size_t n, const char *fmt, ...)
+{
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(why, n, fmt, ap);
+	va_end(ap);
+}
+
+int
+nn_config_to_header(const nn_config *c, ksk_header *h)
+{
+	char buf[64];
+	int rc = 0;
+
+#define SETI(key, v) (snprintf(buf, sizeof buf, "%d", (v)), \
+	rc |= ksk_header_set_meta(h, key, buf))
+#define SETD(key, v) (snprintf(buf, sizeof buf, "%.17g", (v)), \
+	rc |= ksk_header_set_meta(h, key, buf))
+	rc |= ksk_header_set_meta(h, "model.cell", nn_cell_name(c->cell));
+	rc |= ksk_header_set_meta(h, "model.activation", nn_act_name(c->act));
+	SETI("model.layers", c->layers);
+	SETI("model.units", c->units);
+	SETI("model.dense_layers", c->dense_layers);
+	SETI("model.dense_units", c->dense_units);
+	SETD("model.dropout", c->dropout);
+	SETD("model.recurrent_dropout", c->rdropout);
+	SETI("model.steps", c->steps);
+	SETI("model.inputs", c->nin);
+#undef SETI
+#undef SETD
+	return rc < 0 ? -1 : 0;
+}
+
+static int
+meta_long(const ksk_header *h, const char *key, long min, long max, int *out,
+    char *why, size_t wl)
+{
+	const char *v = ksk_header_get_meta(h, key);
+	char *end;
+	long x;
+
+	if (v == NULL) {
+		why_set(why, wl, "no '%s' in the metadata", key);
+		return -1;
+	}
+	errno = 0;
+	x = strtol(v, &end, 10);
+	if (errno || end == v || *end != '\0' || x < min || x > max) {
+		why_set(why, wl, "bad '%s' value '%.40s'", key, v);
+		return -1;
+	}
+	*out = (int)x;
+	return 0;
+}
+
+static int
+meta_double(const ksk_header *h, const char *key, double *out, char *why,
+    size_t wl)
+{
+	const char *v = ksk_header_get_meta(h, key);
+	char *end;
+
+	if (v == NULL) {
+		why_set(why, wl, "no '%s' in the metadata", key);
+		return -1;
+	}
+	errno = 0;
+	*out = strtod(v, &end);
+	if (errno || end == v || *end != '\0' || !isfinite(*out)) {
+		why_set(why, wl, "bad '%s' value '%.40s'", key, v);
+		return -1;
+	}
+	return 0;
+}
+
+static int
+config_from_header(const ksk_header *h, nn_config *c, char *why, size_t wl)
+{
+	const char *s;
+	const char *bad;
+
+	memset(c, 0, sizeof *c);
+	if ((s = ksk_header_get_meta(h, "model.cell")) == NULL ||
+	    (c->cell = nn_parse_cell(s)) < 0) {
+		why_set(why, wl, "no valid 'model.cell' in the metadata");
+		return -1;
+	}
+	if ((s = ksk_header_get_meta(h, "model.activation")) == NULL ||
+	    (c->act = nn_parse_act(s)) < 0) {
+		why_set(why, wl, "no valid 'model.activation' in the metadata");
+		return -1;
+	}
+	if (meta_long(h, "model.layers", 1, NN_MAX_REC, &c->layers, why, wl) < 0 ||
+	    meta_long(h, "model.units", 1, NN_MAX_UNITS, &c->units, why, wl) < 0 ||
+	    meta_long(h, "model.dense_layers", 1, NN_MAX_DENSE, &c->dense_layers, why, wl) < 0 ||
+	    meta_long(h, "model.dense_units", 1, NN_MAX_UNITS, &c->dense_units, why, wl) < 0 ||
+	    meta_long(h, "model.steps", 1, NN_MAX_STEPS, &c->steps, why, wl) < 0 ||
+	    meta_long(h, "model.inputs", 1, KSK_MAX_CHANNELS, &c->nin, why, wl) < 0 ||
+	    meta_double(h, "model.dropout", &c->dropout, why, wl) < 0 ||
+	    meta_double(h, "model.recurrent_dropout", &c->rdropout, why, wl) < 0)
+		return -1;
+	c->nout = ksk_header_channels(h);
+	if ((bad = nn_config_check(c)) != NULL) {
+		why_set(why, wl, "bad model configuration: %s", bad);
+		return -1;
+	}
+	return 0;
+}
+
+/* Model-file vectors other than the net's tensors. */
+enum { V_LAYOUT, V_IN_MEAN, V_IN_STD, V_OUT_MEAN, V_OUT_STD, V_LOSS, V_ADAM_M,
+    V_ADAM_V, NV };
+static const char *const vec_name[NV] = { "layout.inputs", "norm.in.mean",
+    "norm.in.std", "norm.out.mean", "norm.out.std", "loss.weights",
+    "adam.m", "adam.v" };
+
+void
+nn_model_free(nn_model *m)
+{
+	nn_net_free(&m->net);
+	if (m->h != NULL)
+		ksk_header_free(m->h);
+	free(m->in_src);
+	free(m->in_mean);
+	free(m->in_std);
+	free(m->out_mean);
+	free(m->out_std);
+	free(m->loss_w);
+	memset(m, 0, sizeof *m);
+}
+
+int
+nn_model_read(nn_model *m, ksk_reader *r, int bmax, char *why, size_t wl)
+{
+	const ksk_header *h = ksk_reader_header(r);
+	nn_config c;
+	size_t vlen[NV];
+	float *vec[NV] = { NULL };
+	unsigned char *seen = NULL;
+	ksk_tensor t;
+	int i, rc, nseen = 0;
+
+	memset(m, 0, sizeof *m);
+	why[0] = '\0';
+	if (h == NULL)
+		return -1;
+	if (ksk_header_kind(h) != KSK_KIND_MODEL) {
+		why_set(why, wl, "not a model stream");
+		return -1;
+	}
+	if (config_from_header(h, &c, why, wl) < 0)
+		return -1;
+	if (nn_config_params(&c) > NN_MAX_PARAMS) {
+		why_set(why, wl, "model of %.0f parameters is over the limit of %d",
+		    nn_config_params(&c), NN_MAX_PARAMS);
+		return -1;
+	}
+	if ((m->h = ksk_header_dup(h)) == NULL ||
+	    nn_net_init(&m->net, &c, bmax) < 0) {
+		why_set(why, wl, "out of memory");
+		goto bad;
+	}
+	vlen[V_LAYOUT] = vlen[V_IN_MEAN] = vlen[V_IN_STD] = (size_t)c.nin;
+	vlen[V_OUT_MEAN] = vlen[V_OUT_STD] = vlen[V_LOSS] = (size_t)c.nout;
+	vlen[V_ADAM_M] = vlen[V_ADAM_V] = m->net.nparam;
+	if ((seen = calloc(m->net.ntensor + NV, 1)) == NULL) {
+		why_set(why, wl, "out of memory");
+		goto bad;
+	}
+	while ((rc = ksk_reader_next_tensor(r, &t)) == 1) {
+		size_t size = ksk_tensor_size(&t), k;
+		int ti = nn_find_tensor(&m->net, t.name), v = -1;
+
+		if (ti < 0)
+			for (i = 0; i < NV; i++)
+				if (strcmp(t.name, vec_name[i]) == 0)
+					v = i;
+		if (ti < 0 && v < 0)
+			continue;	/* tensors of later versions */
+		if (seen[ti >= 0 ? ti : m->net.ntensor + v]) {
+			why_set(why, wl, "tensor '%s' twice", t.name);
+			goto bad;
+		}
+		seen[ti >= 0 ? ti : m->net.ntensor + v] = 1;
+		nseen++;
+		if (ti >= 0) {
+			const nn_tensor *nt = &m->net.tensor[ti];
+			int rows = t.ndim == 2 ? (int)t.dim[0] : 1;
+			if (t.ndim != nt->ndim || size != (size_t)nt->rows * nt->cols ||
+			    rows != nt->rows) {
+				why_set(why, wl, "tensor '%s' has the wrong shape",
+				    t.name);
+				goto bad;
+			}
+			for (k = 0; k < size; k++) {
+				if (!isfinite(t.data[k])) {
+					why_set(why, wl, "tensor '%s' is not finite",
+					    t.name);
+					goto bad;
+				}
+				m->net.theta[nt->off + k] = t.data[k];
+			}
+		} else {
+			if (t.ndim != 1 || size != vlen[v]) {
+				why_set(why, wl, "tensor '%s' has the wrong shape",
+				    t.name);
+				goto bad;
+			}
+			if ((vec[v] = malloc(size * sizeof *vec[v])) == NULL) {
+				why_set(why, wl, "out of memory");
+				goto bad;
+			}
+			memcpy(vec[v], t.data, size * sizeof *vec[v]);
+		}
+	}
+	if (rc < 0)
+		goto bad;
+	for (i = 0; i < m->net.ntensor; i++)
+		if (!seen[i]) {
+			why_set(why, wl, "no tensor '%s'", m->net.tensor[i].name);
+			goto bad;
+		}
+	for (i = 0; i < V_ADAM_M; i++)
+		if (vec[i] == NULL) {
+			why_set(why, wl, "no tensor '%s'", vec_name[i]);
+			goto bad;
+		}
+	if ((m->in_src = malloc((size_t)c.nin * sizeof *m->in_src)) == NULL) {
+		why_set(why, wl, "out of memory");
+		goto bad;
+	}
+	for (i = 0; i < c.nin; i++) {
+		float s = vec[V_LAYOUT][i];
+		if (!(s >= 0 && s < c.nout) || s != (int)s) {
+			why_set(why, wl, "bad 'layout.inputs' entry %d", i);
+			goto bad;
+		}
+		m->in_src[i] = (int)s;
+		if (!(vec[V_IN_STD][i] > 0) || !isfinite(vec[V_IN_MEAN][i])) {
+			why_set(why, wl, "bad input standardisation");
+			goto bad;
+		}
+	}
+	for (i = 0; i < c.nout; i++)
+		if (!(vec[V_OUT_STD][i] > 0) || !isfinite(vec[V_OUT_MEAN][i]) ||
+		    !(vec[V_LOSS][i] >= 0) || !isfinite(vec[V_LOSS][i])) {
+			why_set(why, wl, "bad output standardisation or loss weights");
+			goto bad;
+		}
+	if (vec[V_ADAM_M] != NULL && vec[V_ADAM_V] != NULL) {
+		size_t k;
+		if (nn_net_adam_init(&m->net) < 0) {
+			why_set(why, wl, "out of memory");
+			goto bad;
+		}
+		for (k = 0; k < m->net.nparam; k++) {
+			m->net.adam_m[k] = vec[V_ADAM_M][k];
+			m->net.adam_v[k] = vec[V_ADAM_V][k];
+		}
+		m->have_adam = 1;
+	}
+	free(vec[V_LAYOUT]);
+	free(vec[V_ADAM_M]);
+	free(vec[V_ADAM_V]);
+	m->in_mean = vec[V_IN_MEAN];
+	m->in_std = vec[V_IN_STD];
+	m->out_mean = vec[V_OUT_MEAN];
+	m->out_std = vec[V_OUT_STD];
+	m->loss_w = vec[V_LOSS];
+	free(seen);
+	return 0;
+bad:
+	for (i = 0; i < NV; i++)
+		free(vec[i]);
+	free(seen);
+	nn_model_free(m);
+	return -1;
+}
+
+static int
+put_vec(ksk_writer *w, const char *name, const float *data, size_t n)
+{
+	ksk_tensor t;
+
+	memset(&t, 0, sizeof t);
+	snprintf(t.name, sizeof t.name, "%s", name);
+	t.ndim = 1;
+	t.dim[0] = (uint32_t)n;
+	t.data = data;
+	return ksk_writer_put_tensor(w, &t);
+}
+
+/* A float copy of N reals (the data itself in single precision). */
+static const float *
+as_float(const nn_real *x, size_t n, float **tmp)
+{
+#ifdef NN_DOUBLE
+	size_t i;
+
+	free(*tmp);
+	if ((*tmp = malloc((n ? n : 1) * sizeof **tmp)) == NULL)
+		return NULL;
+	for (i = 0; i < n; i++)
+		(*tmp)[i] = (float)x[i];
+	return *tmp;
+#else
+	(void)tmp;
+	(void)n;
+	return x;
+#endif
+}
+
+int
+nn_model_write_tensors(const nn_model *m, ksk_writer *w, int adam)
+{
+	const nn_net *net = &m->net;
+	float *tmp = NULL, *layout;
+	const float *d;
+	ksk_tensor t;
+	int i, rc = KSK_OK;
+
+	for (i = 0; i < net->ntensor && rc == KSK_OK; i++) {
+		const nn_tensor *nt = &net->tensor[i];
+		memset(&t, 0, sizeof t);
+		snprintf(t.name, sizeof t.name, "%s", nt->name);
+		t.ndim = nt->ndim;
+		if (nt->ndim == 2) {
+			t.dim[0] = (uint32_t)nt->rows;
+			t.dim[1] = (uint32_t)nt->cols;
+		} else
+			t.dim[0] = (uint32_t)nt->cols;
+		d = as_float(net->theta + nt->off, (size_t)nt->rows * nt->cols, &tmp);
+		if (d == NULL) {
+			rc = KSK_E_NOMEM;
+			break;
+		}
+		t.data = d;
+		rc = ksk_writer_put_tensor(w, &t);
+	}
+	if (rc != KSK_OK) {
+		free(tmp);
+		return rc;
+	}
+	if ((layout = malloc((size_t)net->c.nin * sizeof *layout)) == NULL) {
+		free(tmp);
+		return KSK_E_NOMEM;
+	}
+	for (i = 0; i < net->c.nin; i++)
+		layout[i] = (float)m->in_src[i];
+	rc = put_vec(w, "layout.inputs", layout, (size_t)net->c.nin);
+	free(layout);
+	if (rc == KSK_OK)
+		rc = put_vec(w, "norm.in.mean", m->in_mean, (size_t)net->c.nin);
+	if (rc == KSK_OK)
+		rc = put_vec(w, "norm.in.std", m->in_std, (size_t)net->c.nin);
+	if (rc == KSK_OK)
+		rc = put_vec(w, "norm.out.mean", m->out_mean, (size_t)net->c.nout);
+	if (rc == KSK_OK)
+		rc = put_vec(w, "norm.out.std", m->out_std, (size_t)net->c.nout);
+	if (rc == KSK_OK)
+		rc = put_vec(w, "loss.weights", m->loss_w, (size_t)net->c.nout);
+	if (rc == KSK_OK && adam && net->adam_m != NULL) {
+		if ((d = as_float(net->adam_m, net->nparam, &tmp)) == NULL)
+			rc = KSK_E_NOMEM;
+		else
+			rc = put_vec(w, "adam.m", d, net->nparam);
+		if (rc == KSK_OK) {
+			if ((d = as_float(net->adam_v, net->nparam, &tmp)) == NULL)
+				rc = KSK_E_NOMEM;
+			else
+				rc = put_vec(w, "adam.v", d, net->nparam);
+		}
+	}
+	free(tmp);
+	return rc;
+}

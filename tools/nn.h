@@ -1,0 +1,209 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * nn.h - the recurrent-net engine of ktrain and krollout, and the model
+ * file (.ksm) that ktrain writes and krollout and kmetric load.
+ *
+ * The net (Keras semantics, see ktrain(1)): 1-2 recurrent layers of one
+ * type (SimpleRNN, LSTM, GRU with reset_after), activation tanh or relu,
+ * sigmoid gates, the last one returning only its final state; 1-2 dense
+ * relu layers; a linear output layer.  Dropout masks the input of each
+ * recurrent layer and recurrent dropout its previous state, one inverted
+ * mask per gate, drawn once per batch and kept over the time steps.
+ *
+ * Layouts are Keras': a kernel is (inputs, gates * units) row-major with
+ * gate blocks [i f c o] (LSTM), [z r h] (GRU); a GRU bias is (2, 3 units),
+ * input bias then recurrent bias.
+ *
+ * Compiled with NN_DOUBLE defined, nn_real is double and the products use
+ * dgemm: tests/nn-check builds it that way for its gradient checks.
+ */
+#ifndef KSKEL_NN_H
+#define KSKEL_NN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ksk.h"
+
+#ifdef NN_DOUBLE
+typedef double nn_real;
+#else
+typedef float nn_real;
+#endif
+
+enum { NN_RNN, NN_LSTM, NN_GRU };
+enum { NN_TANH, NN_RELU };
+
+#define NN_MAX_REC 2
+#define NN_MAX_DENSE 2
+#define NN_MAX_UNITS 8192
+#define NN_MAX_STEPS 64
+#define NN_MAX_BATCH 4096
+
+typedef struct nn_config {
+	int cell;		/* NN_RNN, NN_LSTM, NN_GRU */
+	int act;		/* NN_TANH, NN_RELU */
+	int layers;		/* recurrent layers, 1..NN_MAX_REC */
+	int units;		/* units of each recurrent layer */
+	int dense_layers;	/* 1..NN_MAX_DENSE */
+	int dense_units;	/* units of each dense layer */
+	double dropout;		/* on each recurrent layer's input, [0, 1) */
+	double rdropout;	/* on its previous state, [0, 1) */
+	int steps;		/* window length (5) */
+	int nin, nout;		/* input and output features */
+} nn_config;
+
+/* "lstm", "gru", "rnn" / "tanh", "relu"; parse: index or -1. */
+const char *nn_cell_name(int cell);
+const char *nn_act_name(int act);
+int nn_parse_cell(const char *s);
+int nn_parse_act(const char *s);
+/* Gates of a cell: 1, 4, 3. */
+int nn_gates(int cell);
+/* NULL if C is a valid configuration, otherwise why not. */
+const char *nn_config_check(const nn_config *c);
+
+/* A deterministic generator (xoshiro256**, seeded through splitmix64). */
+typedef struct nn_rng {
+	uint64_t s[4];
+} nn_rng;
+void nn_rng_seed(nn_rng *r, uint64_t seed);
+uint64_t nn_rng_next(nn_rng *r);
+double nn_rng_uniform(nn_rng *r);	/* [0, 1) */
+double nn_rng_normal(nn_rng *r);	/* standard normal (Box-Muller) */
+
+/* One named parameter tensor: a view into the flat parameter vector. */
+typedef struct nn_tensor {
+	char name[32];
+	size_t off;
+	int rows, cols;		/* rows 1 and ndim 1 for vectors */
+	int ndim;
+} nn_tensor;
+
+#define NN_MAX_TENSORS 16
+
+typedef struct nn_rec {
+	int in;			/* input width */
+	nn_real *W, *U, *b;	/* b: G*H, or 2*3H for GRU (b then rb) */
+	nn_real *gW, *gU, *gb;
+} nn_rec;
+
+typedef struct nn_dense {
+	int in, out;
+	nn_real *W, *b, *gW, *gb;
+} nn_dense;
+
+/*
+ * A net with its buffers for batches of up to bmax windows.  All memory is
+ * allocated by nn_net_init(); forward, backward and Adam allocate nothing.
+ */
+typedef struct nn_net {
+	nn_config c;
+	int bmax;
+	size_t nparam;
+	nn_real *theta, *grad, *adam_m, *adam_v;
+	int ntensor;
+	nn_tensor tensor[NN_MAX_TENSORS];
+	nn_rec rec[NN_MAX_REC];
+	nn_dense dense[NN_MAX_DENSE + 1];	/* the last is the output layer */
+	/* Work buffers (see nn.c). */
+	struct nn_recwork {
+		nn_real *x;	/* input sequence T x B x in (layer 0: the batch) */
+		nn_real *xm;	/* masked input copies, G x T x B x in */
+		nn_real *mx;	/* input masks, G x B x in */
+		nn_real *mh;	/* recurrent masks, G x B x H */
+		nn_real *hm;	/* masked previous states, G x T x B x H */
+		nn_real *a;	/* gate values, T x B x GH */
+		nn_real *rz;	/* GRU: h U + rb per step, T x B x GH */
+		nn_real *c;	/* LSTM cells, (T+1) x B x H */
+		nn_real *h;	/* states, (T+1) x B x H; row block 0 is 0 */
+		nn_real *dz;	/* input-side gradient, T x B x GH */
+		nn_real *drz;	/* GRU recurrent-side gradient, T x B x GH */
+		nn_real *dhin;	/* gradient arriving at each h_t, T x B x H */
+		nn_real *dh, *dc, *tmp;	/* B x H each; tmp B x H */
+		int masked_x, masked_h;
+	} rw[NN_MAX_REC];
+	nn_real *z[NN_MAX_DENSE + 2];	/* dense inputs/outputs, B x width */
+	nn_real *dzd[NN_MAX_DENSE + 2];
+	nn_real *y;			/* outputs, B x nout */
+	int adam_ready;
+} nn_net;
+
+/* Allocates NET for configuration C and batches of up to BMAX.  Returns 0
+ * or -1 (out of memory or bad configuration; NET is then empty). */
+int nn_net_init(nn_net *net, const nn_config *c, int bmax);
+void nn_net_free(nn_net *net);
+/* Allocates the Adam moments (zero); 0 or -1. */
+int nn_net_adam_init(nn_net *net);
+/* Keras initialisers: Glorot-uniform kernels, orthogonal recurrent
+ * kernels, zero biases, LSTM forget bias 1. */
+void nn_net_init_weights(nn_net *net, nn_rng *rng);
+/* Index of the tensor called NAME, or -1. */
+int nn_find_tensor(const nn_net *net, const char *name);
+
+/* Draws fresh dropout masks for a batch of B (training); nn_no_masks()
+ * turns dropout off (inference). */
+void nn_draw_masks(nn_net *net, int b, nn_rng *rng);
+void nn_no_masks(nn_net *net);
+
+/* Input of window w at step t: a row of c.nin in net->rw[0].x. */
+nn_real *nn_input_row(nn_net *net, int b, int t, int w);
+/* Forward pass over a batch of B windows already in nn_input_row()s;
+ * returns the outputs (B x nout, owned by NET). */
+const nn_real *nn_forward(nn_net *net, int b);
+/* Weighted MSE of the last forward against TARGET (B x nout), weights W
+ * per output: sum_b sum_j w_j (y - t)^2 / (B nout).  With DY non-NULL,
+ * stores d loss / d y there (B x nout). */
+double nn_loss(const nn_net *net, int b, const nn_real *target,
+    const nn_real *w, nn_real *dy);
+/* Backward pass of the last forward from DY; sets net->grad. */
+void nn_backward(nn_net *net, int b, const nn_real *dy);
+
+/* Keras' Adam.  STEP counts the batches before this one (0 first). */
+typedef struct nn_adam {
+	double lr, beta1, beta2, eps;
+	double decay_rate;	/* ExponentialDecay: lr * rate^(step / steps) */
+	double decay_steps;
+} nn_adam;
+/* Learning rate for batch STEP (0 = the first batch). */
+double nn_adam_lr(const nn_adam *a, int64_t step);
+void nn_adam_step(nn_net *net, const nn_adam *a, int64_t step);
+
+/*
+ * Model files.  A model stream (KSK_KIND_MODEL) has as channels the
+ * output features (names and units, the target layout), metadata
+ * model.* with the configuration and train.* with the training settings
+ * and per-epoch history, and tensors: the net's (rec0.kernel, ...,
+ * out.bias), layout.inputs (for each input, the index of the output
+ * channel it is a noisy copy of), norm.in.mean, norm.in.std,
+ * norm.out.mean, norm.out.std (standardisation: the net sees
+ * (x - mean) / std) and loss.weights.  A checkpoint adds adam.m, adam.v
+ * and metadata ckpt.*.
+ */
+typedef struct nn_model {
+	nn_net net;
+	ksk_header *h;		/* channels = outputs; all metadata */
+	int *in_src;		/* nin: output channel of each input */
+	float *in_mean, *in_std, *out_mean, *out_std, *loss_w;
+	int have_adam;
+} nn_model;
+
+/* Reads a model from R (header already read).  Returns 0, or -1 with a
+ * lower-case reason in WHY; a reader error is left in R (WHY says "").
+ * BMAX sizes the net's buffers. */
+int nn_model_read(nn_model *m, ksk_reader *r, int bmax, char *why,
+    size_t whylen);
+/* Writes M's tensors (and the Adam moments when ADAM) to W. */
+int nn_model_write_tensors(const nn_model *m, ksk_writer *w, int adam);
+/* Fills H's model.* metadata from C. */
+int nn_config_to_header(const nn_config *c, ksk_header *h);
+void nn_model_free(nn_model *m);
+
+/* Parameters of a net of configuration C; models over NN_MAX_PARAMS are
+ * refused (the thesis' largest net has 14 million). */
+#define NN_MAX_PARAMS (1 << 26)
+double nn_config_params(const nn_config *c);
+/* FLOPs of one forward pass of one window (2 per multiply-add). */
+double nn_forward_flops(const nn_config *c);
+
+#endif
