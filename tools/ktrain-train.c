@@ -227,13 +227,13 @@ void
 kt_state_free(kt_state *st)
 {
 	free(st->history);
+	free(st->log);
 	memset(st, 0, sizeof *st);
 }
 
 static void
 state_reset(kt_state *st, uint64_t seed)
 {
-	free(st->history);
 	memset(st, 0, sizeof *st);
 	nn_rng_seed(&st->rng, seed);
 	st->best = INFINITY;
@@ -241,22 +241,35 @@ state_reset(kt_state *st, uint64_t seed)
 }
 
 static int
-history_add(kt_state *st, const char *line)
+text_add(char **text, size_t *len, size_t *cap, const char *line)
 {
 	size_t n = strlen(line);
 
-	if (st->hlen + n + 2 > st->hcap) {
-		size_t cap = 2 * (st->hcap + n + 64);
-		char *p = realloc(st->history, cap);
+	if (*len + n + 2 > *cap) {
+		size_t ncap = 2 * (*cap + n + 64);
+		char *p = realloc(*text, ncap);
 		if (p == NULL)
 			return -1;
-		st->history = p;
-		st->hcap = cap;
+		*text = p;
+		*cap = ncap;
 	}
-	memcpy(st->history + st->hlen, line, n);
-	st->hlen += n;
-	st->history[st->hlen++] = '\n';
-	st->history[st->hlen] = '\0';
+	memcpy(*text + *len, line, n);
+	*len += n;
+	(*text)[(*len)++] = '\n';
+	(*text)[*len] = '\0';
+	return 0;
+}
+
+static int
+text_set(char **text, size_t *len, size_t *cap, const char *v)
+{
+	size_t n = strlen(v);
+
+	if ((*text = malloc(n + 1)) == NULL)
+		return -1;
+	memcpy(*text, v, n + 1);
+	*len = n;
+	*cap = n + 1;
 	return 0;
 }
 
@@ -505,8 +518,8 @@ write_log(const kt_opts *o, const kt_state *st)
 	if (out == NULL)
 		return -1;
 	fputs("epoch\tstep\tlr\tloss\tval_loss\tseconds\n", tool_out_fp(out));
-	if (st->history != NULL)
-		fputs(st->history, tool_out_fp(out));
+	if (st->log != NULL)
+		fputs(st->log, tool_out_fp(out));
 	return tool_out_commit(out);
 }
 
@@ -543,7 +556,7 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 	t0 = tool_now();
 	while (st->epoch < o->epochs && !st->stopped) {
 		double sum = 0, e0 = tool_now();
-		char line[256];
+		char line[256], lline[300];
 
 		for (i = 0; i < ntw; i++)
 			perm[i] = tw[i];
@@ -591,10 +604,12 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 			goto out;
 		}
 		st->epoch++;
-		snprintf(line, sizeof line, "%d\t%" PRId64 "\t%.9g\t%.9g\t%.9g\t%.3f",
+		snprintf(line, sizeof line, "%d\t%" PRId64 "\t%.9g\t%.9g\t%.9g",
 		    st->epoch, st->step, nn_adam_lr(&o->adam, st->step - 1),
-		    st->loss, st->val_loss, tool_now() - e0);
-		if (history_add(st, line) < 0) {
+		    st->loss, st->val_loss);
+		snprintf(lline, sizeof lline, "%s\t%.3f", line, tool_now() - e0);
+		if (text_add(&st->history, &st->hlen, &st->hcap, line) < 0 ||
+		    text_add(&st->log, &st->llen, &st->lcap, lline) < 0) {
 			tool_error("out of memory");
 			goto out;
 		}
@@ -654,6 +669,13 @@ kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
 		tool_error("out of memory");
 		return -1;
 	}
+	/* A resumed run's header still has the checkpoint's state. */
+	for (i = ksk_header_meta_count(h) - 1; i >= 0; i--) {
+		char key[KSK_MAX_NAME + 1];
+		snprintf(key, sizeof key, "%s", ksk_header_meta_key(h, i));
+		if (strncmp(key, "ckpt.", 5) == 0)
+			rc |= ksk_header_set_meta(h, key, NULL);
+	}
 	rc |= set_meta_fmt(h, "train.batch", "%d", o->batch);
 	rc |= set_meta_fmt(h, "train.epochs", "%d", o->epochs);
 	rc |= set_meta_fmt(h, "train.patience", "%d", o->patience);
@@ -681,6 +703,7 @@ kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
 	rc |= ksk_header_set_meta(h, "train.weights", wbuf);
 	rc |= ksk_header_set_meta(h, "train.history", st->history ? st->history : "");
 	if (ckpt) {
+		rc |= ksk_header_set_meta(h, "ckpt.log", st->log ? st->log : "");
 		rc |= set_meta_fmt(h, "ckpt.epoch", "%d", st->epoch);
 		rc |= set_meta_fmt(h, "ckpt.step", "%" PRId64, st->step);
 		rc |= set_meta_fmt(h, "ckpt.rng", "%016" PRIx64 " %016" PRIx64
@@ -772,15 +795,12 @@ kt_checkpoint_load(nn_model *m, kt_state *st, const char *path, int bmax)
 		st->loss = strtod(v, NULL);
 	if ((v = ksk_header_get_meta(h, "ckpt.val_loss")) != NULL)
 		st->val_loss = strtod(v, NULL);
-	if ((v = ksk_header_get_meta(h, "train.history")) != NULL && *v != '\0') {
-		size_t n = strlen(v);
-		if ((st->history = malloc(n + 1)) == NULL) {
-			tool_error("out of memory");
-			goto bad;
-		}
-		memcpy(st->history, v, n + 1);
-		st->hlen = n;
-		st->hcap = n + 1;
+	if (((v = ksk_header_get_meta(h, "train.history")) != NULL &&
+	    text_set(&st->history, &st->hlen, &st->hcap, v) < 0) ||
+	    ((v = ksk_header_get_meta(h, "ckpt.log")) != NULL &&
+	    text_set(&st->log, &st->llen, &st->lcap, v) < 0)) {
+		tool_error("out of memory");
+		goto bad;
 	}
 	if (nn_model_read(m, in.r, bmax, why, sizeof why) < 0) {
 		if (why[0] != '\0')

@@ -49,8 +49,10 @@ typedef struct kt_state {
 	int wait;		/* epochs since it improved */
 	int stopped;		/* early stopping ended the run */
 	double loss, val_loss;	/* of the last epoch */
-	char *history;		/* per-epoch TSV lines */
+	char *history;		/* per-epoch TSV lines, deterministic */
 	size_t hlen, hcap;
+	char *log;		/* the same with each epoch's seconds */
+	size_t llen, lcap;
 } kt_state;
 
 /* Loss weights for D's outputs from the GLOB=W list of O into W (nout);
