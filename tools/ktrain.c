@@ -784,7 +784,16 @@ main(int argc, char *argv[])
 		case OPT_BETA2: cl.o.adam.beta2 = opt_double("beta2", optarg, 0, 0.999999999); break;
 		case OPT_EPS: cl.o.adam.eps = opt_double("epsilon", optarg, 1e-30, 1); break;
 		case 's': cl.o.seed = (uint64_t)opt_long("seed", optarg, 0, 0x7fffffffL); break;
-		case 'w': cl.o.weights[cl.o.nweights++] = optarg; break;
+		case 'w': {
+			const char *eq = strrchr(optarg, '=');
+			double v;
+			if (eq == NULL || eq == optarg || eq - optarg > 255 ||
+			    parse_double(eq + 1, &v) < 0 || v < 0)
+				usage_error("invalid value '%s' for --weight: expected "
+				    "GLOB=W with W >= 0%s", optarg, "");
+			cl.o.weights[cl.o.nweights++] = optarg;
+			break;
+		}
 		case OPT_VAL: cl.validation = optarg; break;
 		case OPT_VSPLIT: cl.vsplit = opt_double("validation-split", optarg, 0, 0.99); break;
 		case OPT_LOG: cl.o.log = optarg; break;
