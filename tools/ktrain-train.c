@@ -539,6 +539,7 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 		tool_error("%s: no training windows", tool_name(d->path));
 		return -1;
 	}
+	net->threads = o->threads;
 	if (std_make(&s, m, d) < 0)
 		return -1;
 	if (vd != NULL && vd != d && std_make(&vs, m, vd) < 0) {

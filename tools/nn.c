@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -344,39 +345,63 @@ glorot(nn_real *w, int rows, int cols, nn_rng *rng)
 
 /*
  * Keras' Orthogonal for a (H, GH) kernel: the QR factor of a normal
- * (GH, H) matrix with sign(diag R) folded in, transposed.  Modified
- * Gram-Schmidt on the H vectors of length GH gives that factor (R's
- * diagonal is positive by construction); vector i becomes row i.
+ * (GH, H) matrix with sign(diag R) folded in, transposed.  Gram-Schmidt on
+ * the H vectors of length GH gives that factor (R's diagonal is positive
+ * by construction); vector i becomes row i.  Blocks of 32 vectors are
+ * orthogonalised against the ones before with two passes of classical
+ * Gram-Schmidt through dgemm (CGS2, as accurate as modified Gram-Schmidt),
+ * then among themselves by modified Gram-Schmidt, twice.
  */
 static int
 orthogonal(nn_real *u, int rows, int cols, nn_rng *rng)
 {
+	enum { NB = 32 };
 	double *q = malloc((size_t)rows * cols * sizeof *q);
-	size_t i, j, k, n = (size_t)cols;
+	double *c = malloc((size_t)NB * rows * sizeof *c);
+	size_t i, k, n = (size_t)cols;
+	int j0, j, pass;
 
-	if (q == NULL)
+	if (q == NULL || c == NULL) {
+		free(q);
+		free(c);
 		return -1;
+	}
 	for (i = 0; i < (size_t)rows * cols; i++)
 		q[i] = nn_rng_normal(rng);
-	for (i = 0; i < (size_t)rows; i++) {
-		double *qi = q + i * n, norm = 0;
-		for (j = 0; j < i && j < n; j++) {
-			const double *qj = q + j * n;
-			double d = 0;
-			for (k = 0; k < n; k++)
-				d += qi[k] * qj[k];
-			for (k = 0; k < n; k++)
-				qi[k] -= d * qj[k];
+	for (j0 = 0; j0 < rows; j0 += NB) {
+		int nb = rows - j0 < NB ? rows - j0 : NB;
+		double *v = q + (size_t)j0 * n;
+		for (pass = 0; pass < 2 && j0 > 0; pass++) {
+			blas_dgemm(0, 1, nb, j0, cols, 1, v, cols, q, cols, 0, c, j0);
+			blas_dgemm(0, 0, nb, cols, j0, -1, c, j0, q, cols, 1, v, cols);
 		}
-		for (k = 0; k < n; k++)
-			norm += qi[k] * qi[k];
-		norm = sqrt(norm);
-		for (k = 0; k < n; k++)
-			qi[k] = norm > 0 ? qi[k] / norm : 0;
+		for (j = 0; j < nb; j++) {
+			double *qi = v + (size_t)j * n;
+			for (pass = 0; pass < 2; pass++) {
+				int l;
+				for (l = 0; l < j; l++) {
+					const double *ql = v + (size_t)l * n;
+					double d = 0;
+					for (k = 0; k < n; k++)
+						d += qi[k] * ql[k];
+					for (k = 0; k < n; k++)
+						qi[k] -= d * ql[k];
+				}
+			}
+			{
+				double norm = 0;
+				for (k = 0; k < n; k++)
+					norm += qi[k] * qi[k];
+				norm = sqrt(norm);
+				for (k = 0; k < n; k++)
+					qi[k] = norm > 0 ? qi[k] / norm : 0;
+			}
+		}
 	}
 	for (i = 0; i < (size_t)rows * cols; i++)
 		u[i] = (nn_real)q[i];
 	free(q);
+	free(c);
 	return 0;
 }
 
@@ -804,25 +829,73 @@ nn_adam_lr(const nn_adam *a, int64_t step)
 	return a->lr * pow(a->decay_rate, (double)step / a->decay_steps);
 }
 
+/* One thread's share of the Adam update: elements [lo, hi). */
+struct adam_part {
+	nn_real *th, *g, *m, *v;
+	size_t lo, hi;
+	nn_real b1, b2, c1, c2, lr, eps;
+};
+
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("O3", "no-math-errno")))
+#endif
+static void *
+adam_part_run(void *arg)
+{
+	const struct adam_part *p = arg;
+	nn_real *restrict th = p->th, *restrict m = p->m, *restrict v = p->v;
+	const nn_real *restrict g = p->g;
+	size_t i;
+
+	for (i = p->lo; i < p->hi; i++) {
+		nn_real gi = g[i];
+		nn_real mi = p->b1 * m[i] + p->c1 * gi;
+		nn_real vi = p->b2 * v[i] + p->c2 * gi * gi;
+		m[i] = mi;
+		v[i] = vi;
+		th[i] -= p->lr * mi / (RSQRT(vi) + p->eps);
+	}
+	return NULL;
+}
+
 void
 nn_adam_step(nn_net *net, const nn_adam *a, int64_t step)
 {
+	enum { MAXT = 16 };
 	double t = (double)step + 1;
 	double lrt = nn_adam_lr(a, step) * sqrt(1 - pow(a->beta2, t)) /
 	    (1 - pow(a->beta1, t));
-	nn_real b1 = (nn_real)a->beta1, b2 = (nn_real)a->beta2;
-	nn_real c1 = (nn_real)(1 - a->beta1), c2 = (nn_real)(1 - a->beta2);
-	nn_real lr = (nn_real)lrt, eps = (nn_real)a->eps;
-	nn_real *th = net->theta, *g = net->grad, *m = net->adam_m, *v = net->adam_v;
-	size_t i, n = net->nparam;
+	struct adam_part part[MAXT];
+	pthread_t tid[MAXT];
+	int started[MAXT] = { 0 };
+	int k, nt = net->threads < 1 ? 1 : net->threads > MAXT ? MAXT : net->threads;
+	size_t n = net->nparam;
 
-	for (i = 0; i < n; i++) {
-		nn_real gi = g[i];
-		nn_real mi = b1 * m[i] + c1 * gi;
-		nn_real vi = b2 * v[i] + c2 * gi * gi;
-		m[i] = mi;
-		v[i] = vi;
-		th[i] -= lr * mi / (RSQRT(vi) + eps);
+	if (n < 65536)
+		nt = 1;
+	for (k = 0; k < nt; k++) {
+		struct adam_part *p = &part[k];
+		p->th = net->theta;
+		p->g = net->grad;
+		p->m = net->adam_m;
+		p->v = net->adam_v;
+		p->lo = n / nt * k;
+		p->hi = k == nt - 1 ? n : n / nt * (k + 1);
+		p->b1 = (nn_real)a->beta1;
+		p->b2 = (nn_real)a->beta2;
+		p->c1 = (nn_real)(1 - a->beta1);
+		p->c2 = (nn_real)(1 - a->beta2);
+		p->lr = (nn_real)lrt;
+		p->eps = (nn_real)a->eps;
+	}
+	for (k = 1; k < nt; k++)
+		started[k] = pthread_create(&tid[k], NULL, adam_part_run, &part[k]) == 0;
+	adam_part_run(&part[0]);
+	for (k = 1; k < nt; k++) {
+		if (started[k])
+			pthread_join(tid[k], NULL);
+		else
+			adam_part_run(&part[k]);
 	}
 }
 

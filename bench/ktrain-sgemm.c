@@ -1,0 +1,87 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * ktrain-sgemm.c - the rate the BLAS reaches on the matrix products of one
+ * ktrain batch: for a net (cell, H, D) and batch 32, 5 steps, 100
+ * features, it times every sgemm shape ktrain calls in one training step
+ * (forward, backward; no dropout) and prints the FLOP-weighted GFLOP/s.
+ *
+ *	cc -O2 $(pkg-config --cflags openblas) ktrain-sgemm.c \
+ *	    $(pkg-config --libs openblas) -o ktrain-sgemm
+ *	./ktrain-sgemm lstm 1024 512
+ */
+#include <cblas.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static double
+now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static float *A, *B, *C;
+static double flops, secs;
+
+/* Times C = op(A) op(B) of M x N x K, REP times. */
+static void
+shape(int ta, int tb, int m, int n, int k, int rep)
+{
+	double t0;
+	int i;
+
+	t0 = now();
+	for (i = 0; i < rep; i++)
+		cblas_sgemm(CblasRowMajor, ta ? CblasTrans : CblasNoTrans,
+		    tb ? CblasTrans : CblasNoTrans, m, n, k, 1, A, ta ? m : k,
+		    B, tb ? k : n, 0, C, n);
+	secs += now() - t0;
+	flops += 2.0 * m * n * k * rep;
+}
+
+int
+main(int argc, char **argv)
+{
+	int G, H, D, nin = 100, nout = 100, Bt = 32, T = 5, L = 2, l, rep, r;
+	size_t big;
+
+	if (argc != 4) {
+		fprintf(stderr, "usage: ktrain-sgemm lstm|gru|rnn H D\n");
+		return 2;
+	}
+	G = strcmp(argv[1], "lstm") == 0 ? 4 : strcmp(argv[1], "gru") == 0 ? 3 : 1;
+	H = atoi(argv[2]);
+	D = atoi(argv[3]);
+	big = (size_t)(G * H + 1024) * (G * H + 1024) + 4096 * 160;
+	A = calloc(big, sizeof *A);
+	B = calloc(big, sizeof *B);
+	C = calloc(big, sizeof *C);
+	if (A == NULL || B == NULL || C == NULL)
+		return 1;
+	rep = H >= 1024 ? 1 : H >= 512 ? 3 : 20;
+	shape(0, 0, Bt, G * H, H, 1);	/* warm up */
+	flops = secs = 0;
+	for (r = 0; r < 3; r++) {
+		for (l = 0; l < L; l++) {
+			int in = l == 0 ? nin : H;
+			shape(0, 0, T * Bt, G * H, in, rep);		/* input projection */
+			shape(0, 0, Bt, G * H, H, rep * (T - 1));	/* recurrent steps */
+			shape(0, 1, Bt, H, G * H, rep * (T - 1));	/* dh_{t-1} */
+			shape(1, 0, in, G * H, T * Bt, rep);		/* dW */
+			shape(1, 0, H, G * H, T * Bt, rep);		/* dU */
+			if (l > 0)
+				shape(0, 1, T * Bt, in, G * H, rep);	/* dx */
+		}
+		shape(0, 0, Bt, D, H, rep);
+		shape(0, 0, Bt, D, D, rep);
+		shape(0, 0, Bt, nout, D, rep);
+		shape(1, 0, H, D, Bt, rep);
+		shape(0, 1, Bt, H, D, rep);
+	}
+	printf("%.1f\n", flops / secs * 1e-9);
+	return 0;
+}

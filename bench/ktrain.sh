@@ -1,0 +1,63 @@
+#!/bin/sh
+# SPDX-License-Identifier: MIT
+# bench/ktrain.sh - training samples per second and GFLOP/s of ktrain for
+# the issue's shapes, beside the sgemm rate of the same products and
+# PyTorch (Debian's python3-torch) when it is installed, in the default
+# environment and with OpenBLAS' fast kernels selected for both.
+#
+#	bench/ktrain.sh [BUILDDIR]       (default: _build)
+#	NETS='lstm 128 64,gru 512 256' bench/ktrain.sh   (only these nets)
+#
+# Not a test: it takes a few minutes and its figures depend on the load.
+set -u
+top=$(cd "$(dirname "$0")/.." && pwd)
+build=$(cd "${1:-$top/_build}" && pwd) || exit 1
+PATH=$build/tools:$PATH
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/ktrain-bench.XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT
+cd "$tmp" || exit 1
+cc -O2 $(pkg-config --cflags openblas) "$top/bench/ktrain-sgemm.c" \
+	$(pkg-config --libs openblas) -o sgemm || exit 1
+if python3 -c 'import torch' 2>/dev/null; then torch=yes; else torch=no; fi
+# 100 channels, 400 frames of one segment: 395 windows, 13 batches.
+awk 'BEGIN { OFS = "\t"; print "#ksk\t1.0\tfeature"; print "#rate\t5"
+	for (c = 0; c < 100; c++) print "#channel\tf" c ".x\t1"
+	for (i = 0; i < 400; i++) { l = i "\t0\t" i * 200000
+		for (c = 0; c < 100; c++) l = l "\t" sin(0.3 * i + c); print l } }' |
+	kpack -o data.ksf || exit 1
+# Forward FLOPs of one window (the issue's count: 2 G H (in + H) per
+# recurrent layer step, plus the dense layers); training = 3 x forward.
+flops() {
+	awk -v c="$1" -v H="$2" -v D="$3" 'BEGIN { G = c == "lstm" ? 4 : c == "gru" ? 3 : 1
+		f = 5 * 2 * G * H * (100 + H) + 5 * 2 * G * H * (H + H) + 2 * (H * D + D * D + D * 100)
+		print 3 * f }'
+}
+echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
+printf 'env\tnet\tktrain samples/s\tGFLOP/s\tsgemm GFLOP/s\t%% of sgemm\tpytorch samples/s\tratio\n'
+for env in default fast; do
+	# default: nothing set (ktrain then picks OpenBLAS' fast kernels by
+	# itself, PyTorch does not); fast: both told to use them.
+	if [ $env = fast ]; then set -- env OPENBLAS_CORETYPE=SkylakeX OMP_WAIT_POLICY=passive
+	else set -- env; fi
+	old=$IFS; IFS=,
+	for net in ${NETS:-lstm 1024 512,lstm 512 256,lstm 128 64,gru 512 256,rnn 512 256}; do
+		IFS=$old
+		c=${net%% *}; rest=${net#* }; H=${rest% *}; D=${rest#* }
+		case $H in 1024) e=3 ;; 512) e=4 ;; *) e=10 ;; esac
+		"$@" ktrain --cell "$c" --units "$H" --dense-units "$D" -e $e --patience 100 \
+			--log log.tsv -o /dev/null -f data.ksf 2>/dev/null || { echo "ktrain failed"; continue; }
+		# Epochs after the first (which pays for start-up effects).
+		sps=$(awk -F'\t' 'NR > 2 { s += $6; n++ } END { printf "%.1f", n * 395 / s }' log.tsv)
+		gf=$(awk -v s="$sps" -v f="$(flops "$c" "$H" "$D")" 'BEGIN { printf "%.1f", s * f * 1e-9 }')
+		# The BLAS rate with the kernels ktrain runs in both environments.
+		sg=$(OPENBLAS_CORETYPE=SkylakeX ./sgemm "$c" "$H" "$D")
+		pct=$(awk -v a="$gf" -v b="$sg" 'BEGIN { printf "%.0f", 100 * a / b }')
+		if [ $torch = yes ]; then
+			case $H in 1024) nb=6 ;; 512) nb=15 ;; *) nb=60 ;; esac
+			pt=$("$@" python3 "$top/bench/ktrain-torch.py" train "$c" "$H" "$D" $nb)
+			ratio=$(awk -v a="$sps" -v b="$pt" 'BEGIN { printf "%.1f", a / b }')
+		else pt="-"; ratio="-"; fi
+		printf '%s\t%s %s/%s\t%s\t%s\t%s\t%s\t%s\t%s\n' $env "$c" "$H" "$D" "$sps" "$gf" "$sg" "$pct" "$pt" "$ratio"
+	done
+done
+[ $torch = yes ] || echo "pytorch: python3-torch is not installed, its columns are skipped"
