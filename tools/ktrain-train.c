@@ -273,6 +273,24 @@ text_set(char **text, size_t *len, size_t *cap, const char *v)
 	return 0;
 }
 
+/*
+ * The spread below which a channel counts as constant (standard deviation
+ * 1): what a float's rounding or a sensor's resolution produces, not
+ * motion.  Standardising such a channel would turn its noise into unit
+ * variance that no net can predict.  Per unit: 0.01 mm, 0.01 mm per
+ * 200 ms frame, 1e-5 rad, 1e-5 rad per 200 ms; 1e-6 otherwise; and never
+ * below 1e-5 of the channel's mean magnitude.
+ */
+static double
+spread_floor(const char *unit, double mean)
+{
+	double f = strcmp(unit, "mm") == 0 ? 1e-2 : strcmp(unit, "mm/ms") == 0 ?
+	    5e-5 : strcmp(unit, "rad") == 0 ? 1e-5 : strcmp(unit, "rad/ms") == 0 ?
+	    5e-8 : 1e-6;
+
+	return fmax(f, 1e-5 * fabs(mean));
+}
+
 /* Mean and standard deviation of the marked frames' channels. */
 static void
 stats(const kt_data *d, const unsigned char *mark, const int *ch, int nch,
@@ -282,7 +300,7 @@ stats(const kt_data *d, const unsigned char *mark, const int *ch, int nch,
 	double n = 0;
 
 	for (j = 0; j < nch; j++) {
-		double s = 0, s2 = 0, mu;
+		double s = 0, s2 = 0, mu, sigma;
 		n = 0;
 		for (i = 0; i < d->nframes; i++)
 			if (mark[i]) {
@@ -295,8 +313,10 @@ stats(const kt_data *d, const unsigned char *mark, const int *ch, int nch,
 				double e = d->v[(size_t)i * d->nch + ch[j]] - mu;
 				s2 += e * e;
 			}
+		sigma = n > 0 ? sqrt(s2 / n) : 0;
 		mean[j] = (float)mu;
-		sd[j] = n > 0 && sqrt(s2 / n) > 1e-6 ? (float)sqrt(s2 / n) : 1;
+		sd[j] = sigma > spread_floor(ksk_header_channel_unit(d->h, ch[j]), mu) ?
+		    (float)sigma : 1;
 	}
 }
 
@@ -702,6 +722,28 @@ kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
 	}
 	wbuf[wl] = '\0';
 	rc |= ksk_header_set_meta(h, "train.weights", wbuf);
+	{
+		/* The weights as GLOB=W lines, one per channel (kmetric --model). */
+		size_t cap = 64, len = 0;
+		char *lw = malloc(cap);
+		for (i = 0; lw != NULL && i < m->net.c.nout; i++) {
+			const char *name = ksk_header_channel_name(m->h, i);
+			size_t need = strlen(name) + 40;
+			if (len + need > cap) {
+				char *p = realloc(lw, cap = 2 * (len + need));
+				if (p == NULL) {
+					free(lw);
+					lw = NULL;
+					break;
+				}
+				lw = p;
+			}
+			len += (size_t)snprintf(lw + len, cap - len, "%s=%.9g\n", name,
+			    m->loss_w[i]);
+		}
+		rc |= lw == NULL ? -1 : ksk_header_set_meta(h, "loss.weights", lw);
+		free(lw);
+	}
 	rc |= ksk_header_set_meta(h, "train.history", st->history ? st->history : "");
 	if (ckpt) {
 		rc |= ksk_header_set_meta(h, "ckpt.log", st->log ? st->log : "");
