@@ -11,7 +11,9 @@
 #include <string.h>
 
 #include "common.h"
+#include "featmap.h"
 #include "ktrain.h"
+#include "metrics.h"
 #include "nn.h"
 
 /* Values a dataset may hold in memory (1 GiB of floats). */
@@ -483,22 +485,135 @@ gather(nn_net *net, const kt_std *s, const kt_data *d, const int32_t *idx,
 		    (size_t)d->nout * sizeof *s->y);
 }
 
+/*
+ * The direct metrics of thesis 7.1 on the validation windows, when the
+ * targets are kfeat's features: each of the last input frame, the
+ * prediction and the truth is rebuilt into a skeleton on its own (root
+ * and yaw from the absolute channels, joints from the positions), and
+ * metrics.h compares them.  Bone lengths for LLE are the validation
+ * truths' average.
+ */
+typedef struct kt_metrics {
+	int ok;
+	feat_layout L;
+	met_skel sk;
+	double rate;
+	double ref[KSK_MAX_JOINTS];
+	int have_ref;
+	float *pv;			/* nout: a destandardised prediction */
+	ksk_frame fl, fp, ft;
+	met_direct_result r;
+} kt_metrics;
+
+static void
+metrics_init(kt_metrics *mt, const nn_model *m)
+{
+	ksk_header *sh;
+
+	memset(mt, 0, sizeof *mt);
+	mt->r.accuracy = mt->r.fse = mt->r.lle = mt->r.tbmse = mt->r.tbe = NAN;
+	if (feat_layout_from_header(&mt->L, m->h, "", NULL) != FEAT_OK ||
+	    (sh = feat_skeleton_header(&mt->L, 5)) == NULL)
+		return;
+	if (met_skel_from_header(&mt->sk, sh) == 0 &&
+	    (mt->pv = malloc((size_t)m->net.c.nout * sizeof *mt->pv)) != NULL) {
+		ksk_frame_init(&mt->fl, sh);
+		ksk_frame_init(&mt->fp, sh);
+		ksk_frame_init(&mt->ft, sh);
+		mt->rate = ksk_header_rate(m->h) > 0 ? ksk_header_rate(m->h) : 5;
+		mt->ok = 1;
+	}
+	ksk_header_free(sh);
+}
+
+static int
+rebuild(const feat_layout *L, const float *v, ksk_frame *f)
+{
+	static const feat_blend abs_blend = { 1, 1, 1 };
+	feat_inv inv;
+
+	feat_inv_init(&inv, L, &abs_blend);
+	feat_inv_start(&inv, v3(0, 0, 0), 0);
+	return feat_inverse(&inv, v, 0, 0, f);
+}
+
+static const float *
+out_row(const kt_data *d, int frame, float *buf)
+{
+	int j;
+
+	for (j = 0; j < d->nout; j++)
+		buf[j] = d->v[(size_t)frame * d->nch + d->out_ch[j]];
+	return buf;
+}
+
+/* Average bone lengths of the truths of windows VW. */
+static void
+metrics_ref(kt_metrics *mt, const kt_data *d, const int32_t *vw, int nvw)
+{
+	double len[KSK_MAX_JOINTS];
+	int i, b, n = 0;
+
+	memset(mt->ref, 0, sizeof mt->ref);
+	for (i = 0; i < nvw; i++) {
+		if (rebuild(&mt->L, out_row(d, vw[i] + d->steps, mt->pv), &mt->ft) != FEAT_OK)
+			continue;
+		met_bone_lengths(&mt->sk, (const float (*)[3])mt->ft.view[0].joint, len);
+		for (b = 0; b < mt->sk.nbones; b++)
+			mt->ref[b] += len[b];
+		n++;
+	}
+	for (b = 0; b < mt->sk.nbones; b++)
+		mt->ref[b] = n > 0 ? mt->ref[b] / n : 0;
+	mt->have_ref = n > 0;
+}
+
 static double
 eval_std(nn_model *m, const kt_std *s, const kt_data *d, const int32_t *vw,
-    int nvw, nn_real *target)
+    int nvw, nn_real *target, kt_metrics *mt)
 {
 	nn_net *net = &m->net;
+	met_direct md;
+	float *lastv = NULL;
 	double sum = 0;
-	int i, b;
+	int i, b, w, j;
 
+	if (mt != NULL)
+		mt->r.accuracy = mt->r.fse = mt->r.lle = mt->r.tbmse = mt->r.tbe = NAN;
 	if (nvw == 0)
 		return NAN;
+	if (mt != NULL && mt->ok) {
+		if (!mt->have_ref)
+			metrics_ref(mt, d, vw, nvw);
+		met_direct_init(&md, mt->rate);
+		lastv = malloc((size_t)d->nout * sizeof *lastv);
+	}
 	nn_no_masks(net);
 	for (i = 0; i < nvw; i += b) {
 		b = nvw - i < net->bmax ? nvw - i : net->bmax;
 		gather(net, s, d, vw + i, b, target);
 		nn_forward(net, b);
 		sum += nn_loss(net, b, target, s->w, NULL) * b;
+		for (w = 0; lastv != NULL && w < b; w++) {
+			const nn_real *y = net->y + (size_t)w * d->nout;
+			for (j = 0; j < d->nout; j++)
+				mt->pv[j] = (float)(y[j] * m->out_std[j] + m->out_mean[j]);
+			if (rebuild(&mt->L, mt->pv, &mt->fp) != FEAT_OK ||
+			    rebuild(&mt->L, out_row(d, vw[i + w] + d->steps - 1, lastv),
+			    &mt->fl) != FEAT_OK ||
+			    rebuild(&mt->L, out_row(d, vw[i + w] + d->steps, lastv),
+			    &mt->ft) != FEAT_OK)
+				continue;
+			met_direct_add_pose(&md, &mt->sk,
+			    (const float (*)[3])mt->fl.view[0].joint, mt->fl.contact,
+			    (const float (*)[3])mt->fp.view[0].joint, mt->fp.contact,
+			    (const float (*)[3])mt->ft.view[0].joint, mt->ft.contact,
+			    mt->have_ref ? mt->ref : NULL);
+		}
+	}
+	if (lastv != NULL) {
+		met_direct_result_get(&md, &mt->r);
+		free(lastv);
 	}
 	return sum / nvw;
 }
@@ -516,7 +631,7 @@ kt_eval(nn_model *m, const kt_data *d, const int32_t *vw, int nvw)
 		free(target);
 		return NAN;
 	}
-	r = eval_std(m, &s, d, vw, nvw, target);
+	r = eval_std(m, &s, d, vw, nvw, target, NULL);
 	std_free(&s);
 	free(target);
 	return r;
@@ -537,7 +652,8 @@ write_log(const kt_opts *o, const kt_state *st)
 
 	if (out == NULL)
 		return -1;
-	fputs("epoch\tstep\tlr\tloss\tval_loss\tseconds\n", tool_out_fp(out));
+	fputs("epoch\tstep\tlr\tloss\tval_loss\tcontact_acc\tfse_mm2\t"
+	    "lle_mm2\ttbmse_mm2\ttbe_mm2\tseconds\n", tool_out_fp(out));
 	if (st->log != NULL)
 		fputs(st->log, tool_out_fp(out));
 	return tool_out_commit(out);
@@ -551,6 +667,7 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 	int32_t *perm = NULL;
 	nn_real *target = NULL, *dy = NULL;
 	kt_std s, vs;
+	kt_metrics mt;
 	int rc = -1, i, b, nb;
 	double t0, tlast = 0;
 	int64_t done = 0;
@@ -560,8 +677,11 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 		return -1;
 	}
 	net->threads = o->threads;
-	if (std_make(&s, m, d) < 0)
+	metrics_init(&mt, m);
+	if (std_make(&s, m, d) < 0) {
+		free(mt.pv);
 		return -1;
+	}
 	if (vd != NULL && vd != d && std_make(&vs, m, vd) < 0) {
 		std_free(&s);
 		return -1;
@@ -614,9 +734,9 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 		}
 		st->loss = sum / ntw;
 		if (vd != NULL && vd != d)
-			st->val_loss = eval_std(m, &vs, vd, vw, nvw, target);
+			st->val_loss = eval_std(m, &vs, vd, vw, nvw, target, &mt);
 		else
-			st->val_loss = eval_std(m, &s, d, vw, nvw, target);
+			st->val_loss = eval_std(m, &s, d, vw, nvw, target, &mt);
 		if (!isfinite(st->loss)) {
 			if (o->progress)
 				fputc('\n', stderr);
@@ -625,9 +745,10 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 			goto out;
 		}
 		st->epoch++;
-		snprintf(line, sizeof line, "%d\t%" PRId64 "\t%.9g\t%.9g\t%.9g",
-		    st->epoch, st->step, nn_adam_lr(&o->adam, st->step - 1),
-		    st->loss, st->val_loss);
+		snprintf(line, sizeof line, "%d\t%" PRId64 "\t%.9g\t%.9g\t%.9g"
+		    "\t%.6g\t%.6g\t%.6g\t%.6g\t%.6g", st->epoch, st->step,
+		    nn_adam_lr(&o->adam, st->step - 1), st->loss, st->val_loss,
+		    mt.r.accuracy, mt.r.fse, mt.r.lle, mt.r.tbmse, mt.r.tbe);
 		snprintf(lline, sizeof lline, "%s\t%.3f", line, tool_now() - e0);
 		if (text_add(&st->history, &st->hlen, &st->hcap, line) < 0 ||
 		    text_add(&st->log, &st->llen, &st->lcap, lline) < 0) {
@@ -653,6 +774,7 @@ out:
 	std_free(&s);
 	if (vd != NULL && vd != d)
 		std_free(&vs);
+	free(mt.pv);
 	free(perm);
 	free(target);
 	free(dy);
