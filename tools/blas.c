@@ -14,11 +14,41 @@
 #include <cblas.h>
 #endif
 
+#ifdef HAVE_OPENBLAS
+extern char *openblas_get_corename(void);
+extern void openblas_set_num_threads(int);
+#endif
+
+/*
+ * Threads for one product.  Sharing a product between threads costs a
+ * synchronisation that small ones (a batch of 32 through 128 units) do
+ * not repay: they run on one thread, products of at least BLAS_MT_WORK
+ * multiply-adds on all.
+ */
+#define BLAS_MT_WORK (1 << 22)
+static int threads_max = 1, threads_now = -1;
+
 #ifdef HAVE_CBLAS
+static void
+pick_threads(double work)
+{
+#ifdef HAVE_OPENBLAS
+	int want = work >= BLAS_MT_WORK ? threads_max : 1;
+
+	if (want != threads_now) {
+		openblas_set_num_threads(want);
+		threads_now = want;
+	}
+#else
+	(void)work;
+#endif
+}
+
 void
 blas_sgemm(int ta, int tb, int m, int n, int k, float alpha, const float *a,
     int lda, const float *b, int ldb, float beta, float *c, int ldc)
 {
+	pick_threads((double)m * n * k);
 	cblas_sgemm(CblasRowMajor, ta ? CblasTrans : CblasNoTrans,
 	    tb ? CblasTrans : CblasNoTrans, m, n, k, alpha, a, lda, b, ldb,
 	    beta, c, ldc);
@@ -29,6 +59,7 @@ blas_dgemm(int ta, int tb, int m, int n, int k, double alpha,
     const double *a, int lda, const double *b, int ldb, double beta,
     double *c, int ldc)
 {
+	pick_threads((double)m * n * k);
 	cblas_dgemm(CblasRowMajor, ta ? CblasTrans : CblasNoTrans,
 	    tb ? CblasTrans : CblasNoTrans, m, n, k, alpha, a, lda, b, ldb,
 	    beta, c, ldc);
@@ -64,19 +95,11 @@ GEMM_LOOPS(float, blas_sgemm)
 GEMM_LOOPS(double, blas_dgemm)
 #endif
 
-#ifdef HAVE_OPENBLAS
-extern char *openblas_get_corename(void);
-extern void openblas_set_num_threads(int);
-#endif
-
 void
 blas_set_threads(int n)
 {
-#ifdef HAVE_OPENBLAS
-	openblas_set_num_threads(n);
-#else
-	(void)n;
-#endif
+	threads_max = n < 1 ? 1 : n;
+	threads_now = -1;
 }
 
 const char *

@@ -871,7 +871,7 @@ nn_adam_step(nn_net *net, const nn_adam *a, int64_t step)
 	int k, nt = net->threads < 1 ? 1 : net->threads > MAXT ? MAXT : net->threads;
 	size_t n = net->nparam;
 
-	if (n < 65536)
+	if (n < (1u << 20))	/* below 4 MB a thread costs more than it saves */
 		nt = 1;
 	for (k = 0; k < nt; k++) {
 		struct adam_part *p = &part[k];
