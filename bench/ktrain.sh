@@ -18,7 +18,12 @@ trap 'rm -rf "$tmp"' EXIT
 cd "$tmp" || exit 1
 cc -O2 $(pkg-config --cflags openblas) "$top/bench/ktrain-sgemm.c" \
 	$(pkg-config --libs openblas) -o sgemm || exit 1
-if python3 -c 'import torch' 2>/dev/null; then torch=yes; else torch=no; fi
+# Debian's python3-torch lives in /usr/bin/python3's path, which a pyenv
+# or venv python3 earlier in PATH does not see.
+torch=no
+for py in ${PYTHON:-} /usr/bin/python3 python3; do
+	if "$py" -c 'import torch' 2>/dev/null; then torch=yes; break; fi
+done
 # 100 channels, 400 frames of one segment: 395 windows, 13 batches.
 awk 'BEGIN { OFS = "\t"; print "#ksk\t1.0\tfeature"; print "#rate\t5"
 	for (c = 0; c < 100; c++) print "#channel\tf" c ".x\t1"
@@ -54,7 +59,7 @@ for env in default fast; do
 		pct=$(awk -v a="$gf" -v b="$sg" 'BEGIN { printf "%.0f", 100 * a / b }')
 		if [ $torch = yes ]; then
 			case $H in 1024) nb=6 ;; 512) nb=15 ;; *) nb=60 ;; esac
-			pt=$("$@" python3 "$top/bench/ktrain-torch.py" train "$c" "$H" "$D" $nb)
+			pt=$("$@" "$py" "$top/bench/ktrain-torch.py" train "$c" "$H" "$D" $nb)
 			ratio=$(awk -v a="$sps" -v b="$pt" 'BEGIN { printf "%.1f", a / b }')
 		else pt="-"; ratio="-"; fi
 		printf '%s\t%s %s/%s\t%s\t%s\t%s\t%s\t%s\t%s\n' $env "$c" "$H" "$D" "$sps" "$gf" "$sg" "$pct" "$pt" "$ratio"

@@ -1,0 +1,65 @@
+#!/bin/sh
+# SPDX-License-Identifier: MIT
+# bench/krollout.sh - rollout steps per second of krollout (batch 1, a
+# fresh 5-step window per prediction, skeletons rebuilt and written) for
+# the issue's nets, beside the same rollout of the same net in PyTorch
+# (Debian's python3-torch) when it is installed.
+#
+#	bench/krollout.sh [BUILDDIR]     (default: _build)
+#	NETS='lstm 1024 512' bench/krollout.sh
+set -u
+top=$(cd "$(dirname "$0")/.." && pwd)
+build=$(cd "${1:-$top/_build}" && pwd) || exit 1
+PATH=$build/tools:$PATH
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/krollout-bench.XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT
+cd "$tmp" || exit 1
+# Debian's python3-torch lives in /usr/bin/python3's path, which a pyenv
+# or venv python3 earlier in PATH does not see.
+torch=no
+for py in ${PYTHON:-} /usr/bin/python3 python3; do
+	if "$py" -c 'import torch' 2>/dev/null; then torch=yes; break; fi
+done
+# A 40 s take at 5 fps: stepping in place, one 2 s cycle.
+awk -v N=200 'BEGIN {
+	split("head neck l_shoulder r_shoulder l_elbow r_elbow l_hand r_hand torso l_hip r_hip l_knee r_knee l_foot r_foot", J, " ")
+	split("neck torso neck neck l_shoulder r_shoulder l_elbow r_elbow - torso torso l_hip r_hip l_knee r_knee", P, " ")
+	split("0 450 0  0 300 0  170 280 0  -170 280 0  190 20 0  -190 20 0  200 -220 0  -200 -220 0  0 0 0  100 -200 0  -100 -200 0  100 -600 0  -100 -600 0  100 -1000 0  -100 -1000 0", B, " ")
+	print "#ksk\t1.0\tskeleton"; print "#space\tworld"; print "#rate\t5"
+	print "#views\t1"; print "#fields\ttime,labels"
+	for (j = 1; j <= 15; j++) print "#joint\t" J[j] "\t" P[j]
+	for (i = 0; i < N; i++) {
+		k = i % 10; ph = 2 * 3.141592653589793 * k / 10; s = sin(ph)
+		line = i "\t0\t" i * 200000 "\t" i * 200000 "\t" (k == 0 || k >= 5) "\t" (k <= 5) "\t" ph
+		for (j = 1; j <= 15; j++) {
+			x = B[3*j-2]; y = B[3*j-1]; z = B[3*j]
+			if (J[j] == "l_hand") z += 150 * s; if (J[j] == "r_hand") z -= 150 * s
+			if (J[j] == "l_foot") y += 80 * (s > 0 ? s : 0); if (J[j] == "r_foot") y += 80 * (s < 0 ? -s : 0)
+			line = line sprintf("\t%.3f\t%.3f\t%.3f", x, 1000 + y, 2000 + z)
+		}
+		print line
+	} }' | kpack -o take.ksk && kfeat take.ksk -o take.ksf || exit 1
+echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
+printf 'env\tnet\tkrollout steps/s\tpytorch windows/s\tratio\n'
+for env in default fast; do
+	if [ $env = fast ]; then set -- env OPENBLAS_CORETYPE=SkylakeX OMP_WAIT_POLICY=passive
+	else set -- env; fi
+	old=$IFS; IFS=,
+	for net in ${NETS:-lstm 1024 512,lstm 512 256,lstm 128 64,gru 512 256,rnn 512 256}; do
+		IFS=$old
+		c=${net%% *}; rest=${net#* }; H=${rest% *}; D=${rest#* }
+		[ -f "net-$c-$H.ksm" ] || ktrain --cell "$c" --units "$H" --dense-units "$D" -e 1 \
+			-o "net-$c-$H.ksm" take.ksf 2>/dev/null || { echo "ktrain failed"; continue; }
+		case $H in 1024) n=300 ;; 512) n=1000 ;; *) n=5000 ;; esac
+		t0=$(date +%s.%N)
+		"$@" krollout -n $n -o gen.ksk "net-$c-$H.ksm" take.ksk || { echo "krollout failed"; continue; }
+		t1=$(date +%s.%N)
+		sps=$(awk -v a="$t0" -v b="$t1" -v n=$n 'BEGIN { printf "%.1f", n / (b - a) }')
+		if [ $torch = yes ]; then
+			pt=$("$@" "$py" "$top/bench/ktrain-torch.py" rollout "$c" "$H" "$D" $((n / 2)))
+			ratio=$(awk -v a="$sps" -v b="$pt" 'BEGIN { printf "%.1f", a / b }')
+		else pt="-"; ratio="-"; fi
+		printf '%s\t%s %s/%s\t%s\t%s\t%s\n' $env "$c" "$H" "$D" "$sps" "$pt" "$ratio"
+	done
+done
+[ $torch = yes ] || echo "pytorch: python3-torch is not installed, its columns are skipped"
