@@ -52,7 +52,7 @@ for env in default fast; do
 		"$@" ktrain --cell "$c" --units "$H" --dense-units "$D" -e $e --patience 100 \
 			--log log.tsv -o /dev/null -f data.ksf 2>/dev/null || { echo "ktrain failed"; continue; }
 		# Epochs after the first (which pays for start-up effects).
-		sps=$(awk -F'\t' 'NR > 2 { s += $6; n++ } END { printf "%.1f", n * 395 / s }' log.tsv)
+		sps=$(awk -F'\t' 'NR > 2 { s += $NF; n++ } END { printf "%.1f", n * 395 / s }' log.tsv)
 		gf=$(awk -v s="$sps" -v f="$(flops "$c" "$H" "$D")" 'BEGIN { printf "%.1f", s * f * 1e-9 }')
 		# The BLAS rate with the kernels ktrain runs in both environments.
 		sg=$(OPENBLAS_CORETYPE=SkylakeX ./sgemm "$c" "$H" "$D")

@@ -49,6 +49,16 @@ blas_sgemm(int ta, int tb, int m, int n, int k, float alpha, const float *a,
     int lda, const float *b, int ldb, float beta, float *c, int ldc)
 {
 	pick_threads((double)m * n * k);
+	if (m == 1) {
+		/* A row vector: gemv reads B once, where gemm would pack it. */
+		if (tb)
+			cblas_sgemv(CblasRowMajor, CblasNoTrans, n, k, alpha, b, ldb,
+			    a, ta ? lda : 1, beta, c, 1);
+		else
+			cblas_sgemv(CblasRowMajor, CblasTrans, k, n, alpha, b, ldb,
+			    a, ta ? lda : 1, beta, c, 1);
+		return;
+	}
 	cblas_sgemm(CblasRowMajor, ta ? CblasTrans : CblasNoTrans,
 	    tb ? CblasTrans : CblasNoTrans, m, n, k, alpha, a, lda, b, ldb,
 	    beta, c, ldc);
@@ -60,6 +70,15 @@ blas_dgemm(int ta, int tb, int m, int n, int k, double alpha,
     double *c, int ldc)
 {
 	pick_threads((double)m * n * k);
+	if (m == 1) {
+		if (tb)
+			cblas_dgemv(CblasRowMajor, CblasNoTrans, n, k, alpha, b, ldb,
+			    a, ta ? lda : 1, beta, c, 1);
+		else
+			cblas_dgemv(CblasRowMajor, CblasTrans, k, n, alpha, b, ldb,
+			    a, ta ? lda : 1, beta, c, 1);
+		return;
+	}
 	cblas_dgemm(CblasRowMajor, ta ? CblasTrans : CblasNoTrans,
 	    tb ? CblasTrans : CblasNoTrans, m, n, k, alpha, a, lda, b, ldb,
 	    beta, c, ldc);

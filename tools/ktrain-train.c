@@ -618,25 +618,6 @@ eval_std(nn_model *m, const kt_std *s, const kt_data *d, const int32_t *vw,
 	return sum / nvw;
 }
 
-double
-kt_eval(nn_model *m, const kt_data *d, const int32_t *vw, int nvw)
-{
-	kt_std s;
-	nn_real *target;
-	double r;
-
-	if ((target = malloc((size_t)m->net.bmax * d->nout * sizeof *target)) == NULL)
-		return NAN;
-	if (std_make(&s, m, d) < 0) {
-		free(target);
-		return NAN;
-	}
-	r = eval_std(m, &s, d, vw, nvw, target, NULL);
-	std_free(&s);
-	free(target);
-	return r;
-}
-
 static void
 clock_text(char *buf, size_t n, double s)
 {

@@ -72,8 +72,6 @@ int kt_model_new(nn_model *m, kt_state *st, const kt_opts *o, nn_config c,
 int kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
     const int32_t *tw, int ntw, const kt_data *vd, const int32_t *vw,
     int nvw);
-/* Weighted MSE of M on windows VW of D (standardised units, no dropout). */
-double kt_eval(nn_model *m, const kt_data *d, const int32_t *vw, int nvw);
 /* Writes M (with Adam state and ST when CKPT) to PATH ("-": stdout);
  * 0 or -1 after a message. */
 int kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
