@@ -49,7 +49,9 @@ for env in default fast; do
 		IFS=$old
 		c=${net%% *}; rest=${net#* }; H=${rest% *}; D=${rest#* }
 		case $H in 1024) e=3 ;; 512) e=4 ;; *) e=10 ;; esac
+		# No dropout: PyTorch's nets have none (it has no recurrent dropout).
 		"$@" ktrain --cell "$c" --units "$H" --dense-units "$D" -e $e --patience 100 \
+			--dropout 0 --recurrent-dropout 0 \
 			--log log.tsv -o /dev/null -f data.ksf 2>/dev/null || { echo "ktrain failed"; continue; }
 		# Epochs after the first (which pays for start-up effects).
 		sps=$(awk -F'\t' 'NR > 2 { s += $NF; n++ } END { printf "%.1f", n * 395 / s }' log.tsv)
@@ -65,4 +67,7 @@ for env in default fast; do
 		printf '%s\t%s %s/%s\t%s\t%s\t%s\t%s\t%s\t%s\n' $env "$c" "$H" "$D" "$sps" "$gf" "$sg" "$pct" "$pt" "$ratio"
 	done
 done
+# The cost of Keras' dropout (per-gate masks, 0.3 and 0.2) on the thesis' net.
+ktrain -e 3 --patience 100 --log log.tsv -o /dev/null -f data.ksf 2>/dev/null &&
+	awk -F'\t' 'NR > 2 { s += $NF; n++ } END { printf "default\tlstm 1024/512, dropout 0.3/0.2\t%.1f\n", n * 395 / s }' log.tsv
 [ $torch = yes ] || echo "pytorch: python3-torch is not installed, its columns are skipped"

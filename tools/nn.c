@@ -657,11 +657,14 @@ nn_loss(const nn_net *net, int b, const nn_real *target, const nn_real *w,
 	return sum * norm;
 }
 
+/* ACC = the column sums of M (rows x cols, row stride ld). */
 static void
-colsum_add(nn_real *acc, const nn_real *m, int rows, int cols, int ld)
+colsum_set(nn_real *acc, const nn_real *m, int rows, int cols, int ld)
 {
 	int i, j;
 
+	for (j = 0; j < cols; j++)
+		acc[j] = 0;
 	for (i = 0; i < rows; i++) {
 		const nn_real *mi = m + (size_t)i * ld;
 		for (j = 0; j < cols; j++)
@@ -756,22 +759,23 @@ backward_rec(nn_net *net, int l, int b, const nn_real *dtop)
 			GEMM(0, 1, b, H, GH, 1, drzt, GH, r->U, GH,
 			    c->cell == NN_GRU ? 1 : 0, dh, H);
 	}
-	/* Parameter gradients over all steps at once. */
-	colsum_add(r->gb, w->dz, n, GH, GH);
+	/* Parameter gradients over all steps at once (each written once, so
+	 * the gradient needs no clearing). */
+	colsum_set(r->gb, w->dz, n, GH, GH);
 	if (c->cell == NN_GRU)
-		colsum_add(r->gb + GH, w->drz, n, GH, GH);
+		colsum_set(r->gb + GH, w->drz, n, GH, GH);
 	if (w->masked_x) {
 		for (g = 0; g < G; g++)
 			GEMM(1, 0, in, H, n, 1, w->xm + (size_t)g * n * in, in,
-			    w->dz + g * H, GH, 1, r->gW + g * H, GH);
+			    w->dz + g * H, GH, 0, r->gW + g * H, GH);
 	} else
-		GEMM(1, 0, in, GH, n, 1, X, in, w->dz, GH, 1, r->gW, GH);
+		GEMM(1, 0, in, GH, n, 1, X, in, w->dz, GH, 0, r->gW, GH);
 	if (w->masked_h) {
 		for (g = 0; g < G; g++)
 			GEMM(1, 0, H, H, n, 1, w->hm + (size_t)g * n * H, H,
-			    RZ + g * H, GH, 1, r->gU + g * H, GH);
+			    RZ + g * H, GH, 0, r->gU + g * H, GH);
 	} else
-		GEMM(1, 0, H, GH, n, 1, w->h, H, RZ, GH, 1, r->gU, GH);
+		GEMM(1, 0, H, GH, n, 1, w->h, H, RZ, GH, 0, r->gU, GH);
 	/* Gradient at this layer's input: the lower layer's states. */
 	if (l > 0) {
 		nn_real *dx = net->rw[l - 1].dhin;
@@ -801,15 +805,14 @@ nn_backward(nn_net *net, int b, const nn_real *dy)
 	const nn_config *c = &net->c;
 	int k, l, i;
 
-	memset(net->grad, 0, net->nparam * sizeof *net->grad);
 	memcpy(net->dzd[c->dense_layers + 1], dy,
 	    (size_t)b * c->nout * sizeof *dy);
 	for (k = c->dense_layers; k >= 0; k--) {
 		nn_dense *d = &net->dense[k];
 		nn_real *dout = net->dzd[k + 1], *din = net->dzd[k];
 		GEMM(1, 0, d->in, d->out, b, 1, net->z[k], d->in, dout, d->out,
-		    1, d->gW, d->out);
-		colsum_add(d->gb, dout, b, d->out, d->out);
+		    0, d->gW, d->out);
+		colsum_set(d->gb, dout, b, d->out, d->out);
 		GEMM(0, 1, b, d->in, d->out, 1, dout, d->out, d->W, d->out, 0,
 		    din, d->in);
 		if (k > 0)
