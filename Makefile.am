@@ -55,7 +55,7 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/tools:$(abs_top_builddir)/tests
 	export SAMPLES TOP_SRCDIR TOP_BUILDDIR CC CXX SHARED_DATA KSKEL_SANITIZED;
 TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
 	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
-	tests/common.test tests/fuzz.test
+	tests/common.test tests/fuzz.test tests/limits.test tests/faults.test
 EXTRA_DIST = $(TESTS) tests/lib.sh tests/golden samples bench README.md HACKING.md \
 	tests/fuzz/corpus
 
@@ -83,8 +83,11 @@ tests/fuzz/fuzz-reader: $(top_srcdir)/tests/fuzz/fuzz-reader.c $(libfmt_libksk_l
 CLEANFILES = $(FUZZERS)
 .PHONY: fuzz regen-golden demo
 
+# The README's main job: the reduced study of experiments/experiment.mk on
+# the simulator, with this build's tools, in ./demo.
 demo: all
-	@$(SHELL) $(top_srcdir)/samples/demo.sh
+	PATH='$(abs_top_builddir)/tools:'"$$PATH" $(MAKE) -f $(abs_top_srcdir)/experiments/experiment.mk \
+	    SAMPLES='$(abs_top_srcdir)/samples' OUT=demo demo
 
 # The tool groups.  Each fragment owns its tools, pages, tests and samples.
 include mk/kcap.am

@@ -237,8 +237,9 @@ test_contacts(void)
 	near(met_contacts_accuracy(&c), 6.0 / 9, 1e-12, "contact accuracy 6 of 9");
 	near(met_contacts_f1(&c, 0), 4.0 / 6, 1e-12, "left f1 = 4 / (4 + 1 + 1)");
 	near(met_contacts_f1(&c, 1), 4.0 / 5, 1e-12, "right f1 = 4 / (4 + 0 + 1)");
-	check(met_contact_from_value(0.5f) == 1 && met_contact_from_value(0.49f) == 0 &&
-	    met_contact_from_value(NAN) == -1, "contact values thresholded at 0.5");
+	check(met_contact_from_value(0.51f) == 1 && met_contact_from_value(0.49f) == 0 &&
+	    met_contact_from_value(0.5f) == -1 && met_contact_from_value(NAN) == -1,
+	    "contact values thresholded at 0.5, 0.5 itself unknown");
 }
 
 static void
@@ -315,14 +316,50 @@ test_bme(void)
 			ib = bme_brute_nearest(data, n, dim, q, &d2b);
 			if (d2a != d2b || ia < 0 || ib < 0)
 				same = 0;
+			/* a hint, good or bad, changes nothing */
+			bme_index_nearest_hint(x, q, k * 13 % n, &d2a, NULL);
+			if (d2a != d2b)
+				same = 0;
 		}
 		snprintf(desc, sizeof(desc),
-		    "vp-tree nearest equals brute force exactly (%d-dim, %d queries)", dim, nq);
+		    "vp-tree nearest, with and without a hint, equals brute force exactly "
+		    "(%d-dim, %d queries)", dim, nq);
 		check(same, desc);
 		bme_index_free(x);
 		free(data);
 		free(q);
 	}
+}
+
+/* Trees of one point, of one leaf and just over a leaf. */
+static void
+test_bme_small(void)
+{
+	static const int sizes[4] = { 1, 2, 8, 9 };
+	float data[9 * 6], q[6];
+	int t, i, k, same = 1;
+
+	for (t = 0; t < 4; t++) {
+		int n = sizes[t];
+		bme_index *x;
+
+		for (i = 0; i < n * 6; i++)
+			data[i] = (float)(urand() * 10);
+		if ((x = bme_index_new(data, n, 6)) == NULL)
+			abort();
+		for (k = 0; k < 50; k++) {
+			double a, b;
+			for (i = 0; i < 6; i++)
+				q[i] = (float)(urand() * 10);
+			bme_index_nearest(x, q, &a, NULL);
+			bme_brute_nearest(data, n, 6, q, &b);
+			if (a != b)
+				same = 0;
+		}
+		bme_index_free(x);
+	}
+	check(same, "vp-trees of 1, 2, 8 and 9 points equal brute force");
+	check(bme_index_new(data, 0, 6) == NULL, "no tree of 0 points");
 }
 
 int
@@ -335,6 +372,7 @@ main(void)
 	test_contacts();
 	test_direct();
 	test_bme();
+	test_bme_small();
 	printf("1..%d\n", ntest);
 	return 0;
 }

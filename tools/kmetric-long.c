@@ -66,19 +66,53 @@ ref_free(struct ref *rf)
 	free(rf->win_last);
 }
 
-/* Poses k, k + s, ..., k + (W - 1) s of T are one window: all tracked,
- * one segment. */
-static int
-window_ok(const km_take *t, long k, long s, int W)
+/* RUN[k] = the number of frames from k on that are tracked and in k's
+ * segment (0 if k is not tracked).  NULL after a message. */
+static long *
+run_lengths(const km_take *t)
 {
-	long last = k + (long)(W - 1) * s, i;
+	long *run = malloc((size_t)(t->n > 0 ? t->n : 1) * sizeof(long)), k;
 
-	if (last >= t->n)
-		return 0;
-	for (i = k; i <= last; i++)
-		if (!t->tracked[i] || t->segment[i] != t->segment[k])
-			return 0;
-	return 1;
+	if (run == NULL) {
+		tool_error("out of memory");
+		return NULL;
+	}
+	for (k = t->n - 1; k >= 0; k--)
+		run[k] = !t->tracked[k] ? 0 : k + 1 < t->n &&
+		    t->segment[k + 1] == t->segment[k] ? run[k + 1] + 1 : 1;
+	return run;
+}
+
+/* Poses k, k + s, ..., k + (W - 1) s are one window: the frames from the
+ * first to the last all tracked and in one segment. */
+static int
+window_ok(const long *run, long k, long s, int W)
+{
+	return run[k] >= (long)(W - 1) * s + 1;
+}
+
+/* Marks frames FIRST..LAST in the difference array DIFF. */
+static void
+span_add(long *diff, long first, long last)
+{
+	diff[first]++;
+	diff[last + 1]--;
+}
+
+/* Frames of N marked at least once in DIFF (which is cleared). */
+static long
+span_count(long *diff, long n)
+{
+	long k, c = 0, cnt = 0;
+
+	for (k = 0; k < n; k++) {
+		c += diff[k];
+		if (c > 0)
+			cnt++;
+		diff[k] = 0;
+	}
+	diff[n] = 0;
+	return cnt;
 }
 
 static int
@@ -86,9 +120,8 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 {
 	long total = 0, nwin = 0, base, k, npairs = 0;
 	double esum = 0;
-	long stride[KM_MAX_REFS];
-	int i, W;
-	char *mark;
+	long stride[KM_MAX_REFS], *run[KM_MAX_REFS] = { NULL }, *diff = NULL;
+	int i, W, rc = -1;
 
 	rf->rate = rate;
 	rf->nj = rf->take[0].nj;
@@ -100,18 +133,20 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 	for (i = 0; i < rf->ntake; i++) {
 		double r = km_rate(rf->take[i].path, rf->take[i].rate, o->rate);
 		if (r < 0 || (stride[i] = stride_of(rf->take[i].path, r, rate)) < 0)
-			return -1;
+			goto out;
+		if ((run[i] = run_lengths(&rf->take[i])) == NULL)
+			goto out;
 		total += rf->take[i].n;
 	}
 	rf->nframes = total;
 	if ((double)total * rf->dim > (double)KM_MAX_VALUES) {
 		tool_error("reference of %ld frames is too large", total);
-		return -1;
+		goto out;
 	}
 	rf->pose = malloc((size_t)(total > 0 ? total : 1) * rf->dim * sizeof(float));
 	if (rf->pose == NULL) {
 		tool_error("out of memory");
-		return -1;
+		goto out;
 	}
 	/* every tracked pose, and the energy at the rollout's rate */
 	for (i = 0; i < rf->ntake; i++) {
@@ -124,46 +159,45 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 			met_reface(&t->skel, km_pose(t, k),
 			    (float (*)[3])(rf->pose + (size_t)rf->npose * rf->dim));
 			rf->npose++;
-			if (k + s < t->n && t->tracked[k + s] && t->segment[k + s] == t->segment[k]) {
+			if (window_ok(run[i], k, s, 2)) {
 				esum += met_energy(t->nj, km_pose(t, k), km_pose(t, k + s));
 				npairs++;
 			}
-			if (window_ok(t, k, s, W))
+			if (window_ok(run[i], k, s, W))
 				nwin++;
 		}
 	}
 	if (rf->npose == 0) {
 		tool_error("no tracked frame in the reference");
-		return -1;
+		goto out;
 	}
 	if (npairs == 0) {
 		tool_error("reference too short for its energy at %g Hz", rate);
-		return -1;
+		goto out;
 	}
 	rf->energy = esum / npairs;
 	rf->pix = bme_index_new(rf->pose, (int)rf->npose, rf->dim);
 	if (rf->pix == NULL) {
 		tool_error("out of memory");
-		return -1;
+		goto out;
 	}
 	if (nwin == 0) {
 		tool_error("reference has no window of %d frames at %g Hz", W, rate);
-		return -1;
+		goto out;
 	}
 	if ((double)nwin * W * rf->dim > (double)KM_MAX_VALUES) {
 		tool_error("reference too large for windows of %d frames; "
 		    "use a shorter --match-window", W);
-		return -1;
+		goto out;
 	}
 	rf->win = malloc((size_t)nwin * W * rf->dim * sizeof(float));
 	rf->win_first = malloc((size_t)nwin * sizeof(long));
 	rf->win_last = malloc((size_t)nwin * sizeof(long));
-	mark = calloc((size_t)total + 1, 1);
+	diff = calloc((size_t)total + 1, sizeof(long));
 	if (rf->win == NULL || rf->win_first == NULL || rf->win_last == NULL ||
-	    mark == NULL) {
-		free(mark);
+	    diff == NULL) {
 		tool_error("out of memory");
-		return -1;
+		goto out;
 	}
 	base = 0;
 	for (i = 0; i < rf->ntake; i++) {
@@ -174,7 +208,7 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 			float *v;
 			int w;
 
-			if (!window_ok(t, k, s, W))
+			if (!window_ok(run[i], k, s, W))
 				continue;
 			v = rf->win + (size_t)rf->nwin * W * rf->dim;
 			for (w = 0; w < W; w++)
@@ -182,21 +216,23 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 				    (float (*)[3])(v + (size_t)w * rf->dim));
 			rf->win_first[rf->nwin] = base + k;
 			rf->win_last[rf->nwin] = base + k + (long)(W - 1) * s;
-			for (long f = rf->win_first[rf->nwin]; f <= rf->win_last[rf->nwin]; f++)
-				mark[f] = 1;
+			span_add(diff, rf->win_first[rf->nwin], rf->win_last[rf->nwin]);
 			rf->nwin++;
 		}
 		base += t->n;
 	}
-	for (k = 0; k < total; k++)
-		rf->coverable += mark[k];
-	free(mark);
+	rf->coverable = span_count(diff, total);
 	rf->wix = bme_index_new(rf->win, (int)rf->nwin, W * rf->dim);
 	if (rf->wix == NULL) {
 		tool_error("out of memory");
-		return -1;
+		goto out;
 	}
-	return 0;
+	rc = 0;
+out:
+	for (i = 0; i < rf->ntake; i++)
+		free(run[i]);
+	free(diff);
+	return rc;
 }
 
 /* Per-frame series of one rollout. */
@@ -209,7 +245,7 @@ struct series {
 	double *bme;            /* nearest pose, mm^2 */
 	double *bmew;           /* nearest window starting here, mm^2, or NaN */
 	long *match;            /* index of that window, or -1 */
-	char *cover;            /* scratch for coverage over the reference's frames */
+	long *cover;            /* difference array over the reference's frames */
 	float *buf;             /* re-faced poses, n x dim */
 };
 
@@ -233,10 +269,9 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
     const km_opts *o, double rate)
 {
 	size_t n = (size_t)t->n;
-	double lenref[KSK_MAX_JOINTS], cur[KSK_MAX_JOINTS];
-	long k, L, nstart;
-	int b, W = rf->W, dim = rf->dim;
-	float *q;
+	double lenref[KSK_MAX_JOINTS], cur[KSK_MAX_JOINTS], sum = 0;
+	long k, L, nstart, *run, cnt = 0;
+	int b, W = rf->W, dim = rf->dim, hint = -2;
 
 	memset(s, 0, sizeof(*s));
 	s->n = t->n;
@@ -247,13 +282,11 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 	s->bme = malloc(n * sizeof(double));
 	s->bmew = malloc(n * sizeof(double));
 	s->match = malloc(n * sizeof(long));
-	s->cover = calloc((size_t)rf->nframes + 1, 1);
+	s->cover = calloc((size_t)rf->nframes + 1, sizeof(long));
 	s->buf = malloc(n * dim * sizeof(float));
-	q = malloc((size_t)W * dim * sizeof(float));
 	if (s->energy == NULL || s->smooth == NULL || s->ke == NULL ||
 	    s->lle == NULL || s->bme == NULL || s->bmew == NULL ||
-	    s->match == NULL || s->cover == NULL || s->buf == NULL || q == NULL) {
-		free(q);
+	    s->match == NULL || s->cover == NULL || s->buf == NULL) {
 		tool_error("out of memory");
 		return -1;
 	}
@@ -271,17 +304,24 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 		L = 1;
 	for (k = 0; k < t->n; k++) {
 		const float (*p)[3] = km_pose(t, k);
-		double sum = 0, v2 = 0;
-		long i, cnt = 0;
+		double v2 = 0;
+		long i;
 		int j;
 
 		s->lle[k] = met_lle(&t->skel, p, lenref);
 		s->energy[k] = k > 0 && t->segment[k - 1] == t->segment[k] ?
 		    met_energy(t->nj, km_pose(t, k - 1), p) : NAN;
-		/* mean energy of the last L steps of this segment, normalised */
-		for (i = k; i > 0 && i > k - L && !isnan(s->energy[i]); i--) {
-			sum += s->energy[i];
-			cnt++;
+		/* mean energy of the last L steps of this segment, normalised:
+		 * a running sum, restarted at each segment */
+		if (isnan(s->energy[k])) {
+			sum = 0;
+			cnt = 0;
+		} else {
+			sum += s->energy[k];
+			if (++cnt > L) {
+				sum -= s->energy[k - L];
+				cnt = L;
+			}
 		}
 		s->smooth[k] = cnt > 0 ? sum / cnt / rf->energy : NAN;
 		/* velocity averaged over the 5 steps around k (fairmotion's
@@ -309,25 +349,31 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 		}
 		s->ke[k] = v2 / t->nj;
 		met_reface(&t->skel, p, (float (*)[3])(s->buf + (size_t)k * dim));
-		s->bme[k] = 0;
-		bme_index_nearest(rf->pix, s->buf + (size_t)k * dim, &s->bme[k], NULL);
+		/* the pose after the previous match is a good first guess */
+		hint = o->scan ? bme_brute_nearest(rf->pose, (int)rf->npose, dim,
+		    s->buf + (size_t)k * dim, &s->bme[k]) :
+		    bme_index_nearest_hint(rf->pix, s->buf + (size_t)k * dim, hint + 1,
+		    &s->bme[k], NULL);
 		s->bme[k] /= t->nj;
 	}
+	/* a window of W consecutive re-faced rollout poses is contiguous in
+	 * buf, laid out like the reference's windows */
+	if ((run = run_lengths(t)) == NULL)
+		return -1;
 	for (k = 0; k < t->n; k++) {
 		double d2;
-		int w;
 
 		s->bmew[k] = NAN;
 		s->match[k] = -1;
-		if (!window_ok(t, k, 1, W))
+		if (!window_ok(run, k, 1, W))
 			continue;
-		for (w = 0; w < W; w++)
-			memcpy(q + (size_t)w * dim, s->buf + (size_t)(k + w) * dim,
-			    (size_t)dim * sizeof(float));
-		s->match[k] = bme_index_nearest(rf->wix, q, &d2, NULL);
+		s->match[k] = o->scan ? bme_brute_nearest(rf->win, (int)rf->nwin, W * dim,
+		    s->buf + (size_t)k * dim, &d2) :
+		    bme_index_nearest_hint(rf->wix, s->buf + (size_t)k * dim,
+		    k > 0 && s->match[k - 1] >= 0 ? (int)s->match[k - 1] + 1 : -1, &d2, NULL);
 		s->bmew[k] = d2 / ((double)t->nj * W);
 	}
-	free(q);
+	free(run);
 	return 0;
 }
 
@@ -353,6 +399,57 @@ mean_over(const double *v, long n, double *mean, double *min, double *max)
 		*min = cnt > 0 ? lo : NAN;
 	if (max != NULL)
 		*max = cnt > 0 ? hi : NAN;
+}
+
+/*
+ * How cyclic the energy curve E[0 .. N-1] is (7.2: "a good quality cyclic
+ * animation will also show a cycle pattern in the energy"): the highest
+ * autocorrelation of E over lags from 0.5 s to 10 s (at most a third of
+ * the curve, and 4096 steps), and that lag in seconds.  Steps that are NaN
+ * (segment starts) are left out of every sum.  NaN when the curve is too
+ * short or constant (a frozen pose).
+ */
+static void
+energy_cycle(const double *e, long n, double rate, double *peak, double *period)
+{
+	double m = 0, var = 0, best = -INFINITY;
+	long k, lag, cnt = 0, lo, hi, at = 0;
+
+	*peak = *period = NAN;
+	for (k = 0; k < n; k++)
+		if (!isnan(e[k])) {
+			m += e[k];
+			cnt++;
+		}
+	if (cnt < 3)
+		return;
+	m /= cnt;
+	for (k = 0; k < n; k++)
+		if (!isnan(e[k]))
+			var += (e[k] - m) * (e[k] - m);
+	lo = lround(0.5 * rate);
+	if (lo < 2)
+		lo = 2;
+	hi = lround(10 * rate);
+	if (hi > n / 3)
+		hi = n / 3;
+	if (hi > 4096)
+		hi = 4096;
+	if (hi < lo || !(var > 1e-12 * (m * m + 1) * cnt))
+		return;
+	for (lag = lo; lag <= hi; lag++) {
+		double c = 0;
+
+		for (k = 0; k + lag < n; k++)
+			if (!isnan(e[k]) && !isnan(e[k + lag]))
+				c += (e[k] - m) * (e[k + lag] - m);
+		if (c / var > best) {
+			best = c / var;
+			at = lag;
+		}
+	}
+	*peak = best;
+	*period = at / rate;
 }
 
 static void
@@ -410,6 +507,9 @@ long_rows(km_table *tb, const km_opts *o, const km_take *t, struct series *s,
 		mean_over(s->smooth, nt, NULL, &emin, &emax);
 		km_row_add(tb, "tbe_min_norm", emin);
 		km_row_add(tb, "tbe_max_norm", emax);
+		energy_cycle(s->energy, nt, rate, &v, &e);
+		km_row_add(tb, "tbe_cycle", v);
+		km_row_add(tb, "tbe_period_s", e);
 		km_row_add(tb, "deadlock", isnan(emin) ? NAN : emin < o->deadlock);
 		km_row_add(tb, "chaos", isnan(emax) ? NAN : emax > o->chaos);
 		mean_over(s->ke, nt, &v, NULL, NULL);
@@ -417,17 +517,12 @@ long_rows(km_table *tb, const km_opts *o, const km_take *t, struct series *s,
 		mean_over(s->bme, nt, &v, NULL, NULL);
 		km_row_add(tb, "bme_mm2", v);
 		/* windows that end inside the first NT frames */
-		memset(s->cover, 0, (size_t)rf->nframes);
 		for (k = 0; k + rf->W <= nt; k++) {
-			long m = s->match[k], f;
-			if (m < 0 || !(s->bmew[k] <= o->cover_mse))
-				continue;
-			for (f = rf->win_first[m]; f <= rf->win_last[m]; f++)
-				if (!s->cover[f]) {
-					s->cover[f] = 1;
-					covered++;
-				}
+			long m = s->match[k];
+			if (m >= 0 && s->bmew[k] <= o->cover_mse)
+				span_add(s->cover, rf->win_first[m], rf->win_last[m]);
 		}
+		covered = span_count(s->cover, rf->nframes);
 		mean_over(s->bmew, nt - rf->W + 1 > 0 ? nt - rf->W + 1 : 0, &v, NULL, NULL);
 		snprintf(name, sizeof(name), "bmew_%df_mm2", rf->W);
 		km_row_add(tb, name, v);
@@ -471,8 +566,10 @@ int
 km_long(km_opts *o, int argc, char **argv)
 {
 	static struct ref rf;
-	tool_out *out = NULL, *curve = NULL;
+	km_sink out, curve;
+	FILE *cfp = NULL;
 	km_table tb;
+	int refused, open_out = 0, open_curve = 0;
 	int i, status = EXIT_SUCCESS, curve_header = 0;
 	double rate0 = 0;
 
@@ -487,14 +584,17 @@ km_long(km_opts *o, int argc, char **argv)
 			goto fail;
 		}
 	}
-	if ((out = tool_out_open(o->output, 0, 0)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((tb.fp = km_sink_open(&out, o->output, &refused)) == NULL) {
+		status = refused ? EXIT_USAGE : EXIT_DATA;
 		goto done;
 	}
-	tb.fp = tool_out_fp(out);
-	if (o->curve != NULL && (curve = tool_out_open(o->curve, 0, 0)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-		goto done;
+	open_out = 1;
+	if (o->curve != NULL) {
+		if ((cfp = km_sink_open(&curve, o->curve, &refused)) == NULL) {
+			status = refused ? EXIT_USAGE : EXIT_DATA;
+			goto done;
+		}
+		open_curve = 1;
 	}
 	for (i = 0; i < argc; i++) {
 		km_take t;
@@ -516,6 +616,15 @@ km_long(km_opts *o, int argc, char **argv)
 			    "need world space (kfloor)");
 			km_take_free(&t);
 			goto fail;
+		}
+		if (!isnan(o->contact_height)) {
+			long k;
+			int f;
+
+			for (k = 0; k < t.n; k++)
+				for (f = 0; f < 2; f++)
+					t.contact[k][f] = km_pose(&t, k)[t.skel.foot[f]][1] <
+					    o->contact_height ? KSK_CONTACT_YES : KSK_CONTACT_NO;
 		}
 		rate = km_rate(argv[i], t.rate, o->rate);
 		if (rate < 0 || t.n == 0) {
@@ -544,29 +653,30 @@ km_long(km_opts *o, int argc, char **argv)
 		rc = series_compute(&s, &t, &rf, o, rate);
 		if (rc == 0)
 			rc = long_rows(&tb, o, &t, &s, &rf, rate, key);
-		if (rc == 0 && curve != NULL)
-			curve_rows(tool_out_fp(curve), &curve_header, &s, rate, key);
+		if (rc == 0 && cfp != NULL)
+			curve_rows(cfp, &curve_header, &s, rate, key);
 		series_free(&s);
 		km_take_free(&t);
 		if (rc < 0)
 			goto fail;
 	}
-	if (curve != NULL) {
-		if (tool_out_commit(curve) < 0)
-			status = EXIT_DATA;
-		curve = NULL;
+	/* the table goes last: a failed curve leaves no table behind */
+	if (open_curve) {
+		open_curve = 0;
+		if (km_sink_commit(&curve) < 0)
+			goto fail;
 	}
-	if (tool_out_commit(out) < 0)
+	open_out = 0;
+	if (km_sink_commit(&out) < 0)
 		status = EXIT_DATA;
-	out = NULL;
 	goto done;
 fail:
 	status = EXIT_DATA;
 done:
-	if (curve != NULL)
-		tool_out_discard(curve);
-	if (out != NULL)
-		tool_out_discard(out);
+	if (open_curve)
+		km_sink_discard(&curve);
+	if (open_out)
+		km_sink_discard(&out);
 	ref_free(&rf);
 	return status;
 }

@@ -17,10 +17,10 @@
 /* Frames kept in memory per stream (about 19 hours at 30 fps). */
 #define KM_MAX_FRAMES (1L << 21)
 /* Floats of feature values kept in memory per stream. */
-#define KM_MAX_VALUES (1L << 27)
+#define KM_MAX_VALUES (1L << 26)
 #define KM_MAX_COLS 64
 /* Values printed smaller than this in magnitude are printed as 0. */
-#define KM_ZERO 1e-9
+#define KM_ZERO 1e-8
 
 /* Channel weights: GLOB=W rules, the last matching one wins, 1 when none
  * does. */
@@ -59,6 +59,8 @@ typedef struct km_opts {
 	double match_window;
 	long start_frames;
 	double deadlock, chaos, cover_mse;
+	int scan;               /* --scan: no tree, a scan of every pose */
+	double contact_height;  /* mm, NaN: contacts from the labels */
 	km_weights weights;
 } km_opts;
 
@@ -112,6 +114,25 @@ typedef struct km_table {
 	char key[256];
 	const char *first;      /* input whose row fixed the columns */
 } km_table;
+
+/*
+ * A text output that appears whole or not at all: a named file through
+ * tool_out (temporary file + rename), standard output through a memory
+ * buffer written out on commit.
+ */
+typedef struct km_sink {
+	tool_out *o;
+	FILE *mem;
+	char *buf;
+	size_t len;
+} km_sink;
+
+/* The stream to print to, or NULL after a message (*REFUSED set when the
+ * output was refused rather than failed). */
+FILE *km_sink_open(km_sink *s, const char *path, int *refused);
+/* 0, or -1 after a message; S is closed either way. */
+int km_sink_commit(km_sink *s);
+void km_sink_discard(km_sink *s);
 
 void km_row_begin(km_table *tb, const char *key);
 void km_row_add(km_table *tb, const char *name, double v);
