@@ -2,6 +2,8 @@
 /* blas.c - GEMM through the configured CBLAS, and the OpenBLAS kernel check */
 #include <config.h>
 
+#include <pthread.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -20,35 +22,181 @@ extern void openblas_set_num_threads(int);
 #endif
 
 /*
- * Threads for one product.  Sharing a product between threads costs a
- * synchronisation that small ones (a batch of 32 through 128 units) do
- * not repay: they run on one thread, products of at least BLAS_MT_WORK
- * multiply-adds on all.
+ * Threads.  The engine owns them: OpenBLAS runs single-threaded, and a
+ * product of at least BLAS_MT_WORK multiply-adds is split by columns (or
+ * rows) between the caller and the helper threads of blas_parallel(),
+ * which the engine's own loops (Adam) share.  OpenBLAS' own threads would
+ * spin between products and fight those loops, and other load, for the
+ * cores; small products (a batch of 32 through 128 units) do not repay a
+ * hand-off at all and run on the caller alone.
  */
 #define BLAS_MT_WORK (1 << 22)
-static int threads_max = 1, threads_now = -1;
+#define BLAS_MAX_THREADS 16
 
-#ifdef HAVE_CBLAS
-static void
-pick_threads(double work)
+static int threads_max = 1;
+
+typedef struct pool_job {
+	void (*fn)(void *arg, int part, int nparts);
+	void *arg;
+	int nparts;
+} pool_job;
+
+static struct {
+	pthread_mutex_t mu;
+	pthread_cond_t go, done;
+	pthread_t tid[BLAS_MAX_THREADS];
+	int started;		/* helper threads running */
+	unsigned gen;		/* job generation */
+	int pending;		/* helpers still working on it */
+	pool_job job;
+} pool = { PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER,
+    PTHREAD_COND_INITIALIZER, { 0 }, 0, 0, 0, { NULL, NULL, 0 } };
+
+static void *
+pool_main(void *arg)
 {
-#ifdef HAVE_OPENBLAS
-	int want = work >= BLAS_MT_WORK ? threads_max : 1;
+	int part = (int)(intptr_t)arg;
+	unsigned seen = 0;
 
-	if (want != threads_now) {
-		openblas_set_num_threads(want);
-		threads_now = want;
+	pthread_mutex_lock(&pool.mu);
+	for (;;) {
+		pool_job job;
+		while (pool.gen == seen)
+			pthread_cond_wait(&pool.go, &pool.mu);
+		seen = pool.gen;
+		job = pool.job;
+		pthread_mutex_unlock(&pool.mu);
+		if (part < job.nparts)
+			job.fn(job.arg, part, job.nparts);
+		pthread_mutex_lock(&pool.mu);
+		if (--pool.pending == 0)
+			pthread_cond_signal(&pool.done);
 	}
-#else
-	(void)work;
-#endif
+	return NULL;
+}
+
+int
+blas_threads(void)
+{
+	return threads_max;
 }
 
 void
-blas_sgemm(int ta, int tb, int m, int n, int k, float alpha, const float *a,
+blas_parallel(void (*fn)(void *arg, int part, int nparts), void *arg,
+    int nparts)
+{
+	if (nparts > threads_max)
+		nparts = threads_max;
+	pthread_mutex_lock(&pool.mu);
+	while (pool.started < nparts - 1) {
+		if (pthread_create(&pool.tid[pool.started], NULL, pool_main,
+		    (void *)(intptr_t)(pool.started + 1)) != 0)
+			break;
+		pthread_detach(pool.tid[pool.started]);
+		pool.started++;
+	}
+	if (nparts > pool.started + 1)
+		nparts = pool.started + 1;
+	if (nparts <= 1) {
+		pthread_mutex_unlock(&pool.mu);
+		fn(arg, 0, 1);
+		return;
+	}
+	pool.job.fn = fn;
+	pool.job.arg = arg;
+	pool.job.nparts = nparts;
+	pool.pending = pool.started;
+	pool.gen++;
+	pthread_cond_broadcast(&pool.go);
+	pthread_mutex_unlock(&pool.mu);
+	fn(arg, 0, nparts);
+	pthread_mutex_lock(&pool.mu);
+	while (pool.pending > 0)
+		pthread_cond_wait(&pool.done, &pool.mu);
+	pthread_mutex_unlock(&pool.mu);
+}
+
+#ifdef HAVE_CBLAS
+struct split {
+	int dbl, ta, tb, m, n, k, lda, ldb, ldc;
+	double alpha, beta;
+	const void *a, *b;
+	void *c;
+};
+
+static void one_sgemm(int ta, int tb, int m, int n, int k, float alpha,
+    const float *a, int lda, const float *b, int ldb, float beta, float *c,
+    int ldc);
+static void one_dgemm(int ta, int tb, int m, int n, int k, double alpha,
+    const double *a, int lda, const double *b, int ldb, double beta,
+    double *c, int ldc);
+
+/* Part PART of NPARTS of a product: a block of columns of C, or of rows
+ * when C is narrow. */
+static void
+split_run(void *arg, int part, int nparts)
+{
+	const struct split *s = arg;
+	int by_cols = s->n >= 64 * nparts, len = by_cols ? s->n : s->m;
+	int step = (len / nparts + 15) & ~15, lo = part * step;
+	int hi = part == nparts - 1 ? len : lo + step;
+	size_t es = s->dbl ? sizeof(double) : sizeof(float);
+	const char *a = s->a, *b = s->b;
+	char *c = s->c;
+
+	if (hi > len)
+		hi = len;
+	if (lo >= hi)
+		return;
+	if (by_cols) {
+		b += (size_t)lo * (s->tb ? (size_t)s->ldb : 1) * es;
+		c += (size_t)lo * es;
+	} else {
+		a += (size_t)lo * (s->ta ? 1 : (size_t)s->lda) * es;
+		c += (size_t)lo * s->ldc * es;
+	}
+	if (s->dbl)
+		one_dgemm(s->ta, s->tb, by_cols ? s->m : hi - lo,
+		    by_cols ? hi - lo : s->n, s->k, s->alpha, (const double *)a,
+		    s->lda, (const double *)b, s->ldb, s->beta, (double *)c, s->ldc);
+	else
+		one_sgemm(s->ta, s->tb, by_cols ? s->m : hi - lo,
+		    by_cols ? hi - lo : s->n, s->k, (float)s->alpha, (const float *)a,
+		    s->lda, (const float *)b, s->ldb, (float)s->beta, (float *)c, s->ldc);
+}
+
+static int
+split_gemm(int dbl, int ta, int tb, int m, int n, int k, double alpha,
+    const void *a, int lda, const void *b, int ldb, double beta, void *c,
+    int ldc)
+{
+	struct split s;
+
+	if (threads_max < 2 || (double)m * n * k < BLAS_MT_WORK ||
+	    (n < 128 && m < 128))
+		return 0;
+	s.dbl = dbl;
+	s.ta = ta;
+	s.tb = tb;
+	s.m = m;
+	s.n = n;
+	s.k = k;
+	s.lda = lda;
+	s.ldb = ldb;
+	s.ldc = ldc;
+	s.alpha = alpha;
+	s.beta = beta;
+	s.a = a;
+	s.b = b;
+	s.c = c;
+	blas_parallel(split_run, &s, threads_max);
+	return 1;
+}
+
+static void
+one_sgemm(int ta, int tb, int m, int n, int k, float alpha, const float *a,
     int lda, const float *b, int ldb, float beta, float *c, int ldc)
 {
-	pick_threads((double)m * n * k);
 	if (m == 1) {
 		/* A row vector: gemv reads B once, where gemm would pack it. */
 		if (tb)
@@ -64,12 +212,10 @@ blas_sgemm(int ta, int tb, int m, int n, int k, float alpha, const float *a,
 	    beta, c, ldc);
 }
 
-void
-blas_dgemm(int ta, int tb, int m, int n, int k, double alpha,
-    const double *a, int lda, const double *b, int ldb, double beta,
-    double *c, int ldc)
+static void
+one_dgemm(int ta, int tb, int m, int n, int k, double alpha, const double *a,
+    int lda, const double *b, int ldb, double beta, double *c, int ldc)
 {
-	pick_threads((double)m * n * k);
 	if (m == 1) {
 		if (tb)
 			cblas_dgemv(CblasRowMajor, CblasNoTrans, n, k, alpha, b, ldb,
@@ -82,6 +228,23 @@ blas_dgemm(int ta, int tb, int m, int n, int k, double alpha,
 	cblas_dgemm(CblasRowMajor, ta ? CblasTrans : CblasNoTrans,
 	    tb ? CblasTrans : CblasNoTrans, m, n, k, alpha, a, lda, b, ldb,
 	    beta, c, ldc);
+}
+
+void
+blas_sgemm(int ta, int tb, int m, int n, int k, float alpha, const float *a,
+    int lda, const float *b, int ldb, float beta, float *c, int ldc)
+{
+	if (!split_gemm(0, ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc))
+		one_sgemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+}
+
+void
+blas_dgemm(int ta, int tb, int m, int n, int k, double alpha,
+    const double *a, int lda, const double *b, int ldb, double beta,
+    double *c, int ldc)
+{
+	if (!split_gemm(1, ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc))
+		one_dgemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
 }
 #else
 #define GEMM_LOOPS(T, name)						\
@@ -117,8 +280,10 @@ GEMM_LOOPS(double, blas_dgemm)
 void
 blas_set_threads(int n)
 {
-	threads_max = n < 1 ? 1 : n;
-	threads_now = -1;
+	threads_max = n < 1 ? 1 : n > BLAS_MAX_THREADS ? BLAS_MAX_THREADS : n;
+#ifdef HAVE_OPENBLAS
+	openblas_set_num_threads(1);
+#endif
 }
 
 const char *

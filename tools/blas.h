@@ -16,8 +16,15 @@ void blas_dgemm(int ta, int tb, int m, int n, int k, double alpha,
     const double *a, int lda, const double *b, int ldb, double beta,
     double *c, int ldc);
 
-/* Sets the BLAS's thread count (no-op without one that has threads). */
+/* Sets the threads that share large products (and blas_parallel()'s
+ * work); the BLAS itself then runs single-threaded.  1 by default. */
 void blas_set_threads(int n);
+int blas_threads(void);
+/* Runs FN(ARG, part, nparts) for part = 0 .. nparts-1 (at most
+ * blas_threads() parts), part 0 on the calling thread, the others on
+ * helper threads started once; returns when all are done. */
+void blas_parallel(void (*fn)(void *arg, int part, int nparts), void *arg,
+    int nparts);
 /* "openblas (SkylakeX kernels)", "cblas", "built-in loops". */
 const char *blas_describe(void);
 

@@ -657,7 +657,6 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 		tool_error("%s: no training windows", tool_name(d->path));
 		return -1;
 	}
-	net->threads = o->threads;
 	metrics_init(&mt, m);
 	if (std_make(&s, m, d) < 0) {
 		free(mt.pv);

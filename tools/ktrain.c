@@ -853,7 +853,6 @@ main(int argc, char *argv[])
 		return status;
 	}
 	blas_set_threads(cl.threads);
-	cl.o.threads = cl.threads;
 	cl.o.progress = tool_stderr_tty();
 	if (kt_data_load(&d, input, cl.steps) < 0) {
 		free(cl.o.weights);

@@ -38,7 +38,6 @@ typedef struct kt_opts {
 	const char **weights;	/* GLOB=W, in order */
 	const char *log, *checkpoint;
 	int progress;
-	int threads;		/* for the engine's own loops */
 } kt_opts;
 
 /* What a checkpoint keeps besides the model. */

@@ -4,7 +4,6 @@
 
 #include <errno.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -832,25 +831,26 @@ nn_adam_lr(const nn_adam *a, int64_t step)
 	return a->lr * pow(a->decay_rate, (double)step / a->decay_steps);
 }
 
-/* One thread's share of the Adam update: elements [lo, hi). */
-struct adam_part {
+/* The Adam update, split in parts over blas_parallel()'s threads. */
+struct adam_job {
 	nn_real *th, *g, *m, *v;
-	size_t lo, hi;
+	size_t n;
 	nn_real b1, b2, c1, c2, lr, eps;
 };
 
 #if defined(__GNUC__) && !defined(__clang__)
 __attribute__((optimize("O3", "no-math-errno")))
 #endif
-static void *
-adam_part_run(void *arg)
+static void
+adam_part(void *arg, int part, int nparts)
 {
-	const struct adam_part *p = arg;
+	const struct adam_job *p = arg;
 	nn_real *restrict th = p->th, *restrict m = p->m, *restrict v = p->v;
 	const nn_real *restrict g = p->g;
-	size_t i;
+	size_t i, lo = p->n / nparts * part;
+	size_t hi = part == nparts - 1 ? p->n : p->n / nparts * (part + 1);
 
-	for (i = p->lo; i < p->hi; i++) {
+	for (i = lo; i < hi; i++) {
 		nn_real gi = g[i];
 		nn_real mi = p->b1 * m[i] + p->c1 * gi;
 		nn_real vi = p->b2 * v[i] + p->c2 * gi * gi;
@@ -858,48 +858,32 @@ adam_part_run(void *arg)
 		v[i] = vi;
 		th[i] -= p->lr * mi / (RSQRT(vi) + p->eps);
 	}
-	return NULL;
 }
 
 void
 nn_adam_step(nn_net *net, const nn_adam *a, int64_t step)
 {
-	enum { MAXT = 16 };
 	double t = (double)step + 1;
 	double lrt = nn_adam_lr(a, step) * sqrt(1 - pow(a->beta2, t)) /
 	    (1 - pow(a->beta1, t));
-	struct adam_part part[MAXT];
-	pthread_t tid[MAXT];
-	int started[MAXT] = { 0 };
-	int k, nt = net->threads < 1 ? 1 : net->threads > MAXT ? MAXT : net->threads;
-	size_t n = net->nparam;
+	struct adam_job j;
 
-	if (n < (1u << 20))	/* below 4 MB a thread costs more than it saves */
-		nt = 1;
-	for (k = 0; k < nt; k++) {
-		struct adam_part *p = &part[k];
-		p->th = net->theta;
-		p->g = net->grad;
-		p->m = net->adam_m;
-		p->v = net->adam_v;
-		p->lo = n / nt * k;
-		p->hi = k == nt - 1 ? n : n / nt * (k + 1);
-		p->b1 = (nn_real)a->beta1;
-		p->b2 = (nn_real)a->beta2;
-		p->c1 = (nn_real)(1 - a->beta1);
-		p->c2 = (nn_real)(1 - a->beta2);
-		p->lr = (nn_real)lrt;
-		p->eps = (nn_real)a->eps;
-	}
-	for (k = 1; k < nt; k++)
-		started[k] = pthread_create(&tid[k], NULL, adam_part_run, &part[k]) == 0;
-	adam_part_run(&part[0]);
-	for (k = 1; k < nt; k++) {
-		if (started[k])
-			pthread_join(tid[k], NULL);
-		else
-			adam_part_run(&part[k]);
-	}
+	j.th = net->theta;
+	j.g = net->grad;
+	j.m = net->adam_m;
+	j.v = net->adam_v;
+	j.n = net->nparam;
+	j.b1 = (nn_real)a->beta1;
+	j.b2 = (nn_real)a->beta2;
+	j.c1 = (nn_real)(1 - a->beta1);
+	j.c2 = (nn_real)(1 - a->beta2);
+	j.lr = (nn_real)lrt;
+	j.eps = (nn_real)a->eps;
+	/* Below 4 MB a hand-off costs more than it saves. */
+	if (net->nparam < (1u << 20))
+		adam_part(&j, 0, 1);
+	else
+		blas_parallel(adam_part, &j, blas_threads());
 }
 
 double

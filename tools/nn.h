@@ -126,7 +126,6 @@ typedef struct nn_net {
 	nn_real *z[NN_MAX_DENSE + 2];	/* dense inputs/outputs, B x width */
 	nn_real *dzd[NN_MAX_DENSE + 2];
 	nn_real *y;			/* outputs, B x nout */
-	int threads;			/* for the Adam update (1 by default) */
 } nn_net;
 
 /* Allocates NET for configuration C and batches of up to BMAX.  Returns 0
