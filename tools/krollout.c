@@ -33,7 +33,7 @@ usage(FILE *fp, int status)
 		    "      --root-abs W      weight of the absolute root position (0.5)\n"
 		    "  -F, --features FILE   also write the predicted features\n"
 		    "  -k, --keep-seed       write the seed window's frames first\n"
-		    "  -j, --threads N       threads of the BLAS (1)\n"
+		    "  -j, --threads N       threads sharing large products (1)\n"
 		    "  -f, --force           write binary data even to a terminal\n"
 		    "  -o, --output FILE     write to FILE instead of standard output\n"
 		    "  -h, --help            display this help and exit\n"

@@ -62,7 +62,7 @@ usage(FILE *fp, int status)
 		    "      --log FILE             per-epoch TSV log\n"
 		    "      --checkpoint FILE      write a checkpoint after every epoch\n"
 		    "      --resume FILE          continue from a checkpoint\n"
-		    "  -j, --threads N            threads of the BLAS (all cores)\n"
+		    "  -j, --threads N            threads (all cores)\n"
 		    "\nGrid search:\n"
 		    "      --grid GRID            stage1, stage2, stage3 or KEY=V,V;KEY=V,...\n"
 		    "      --folds K              cross-validation folds (3)\n"
