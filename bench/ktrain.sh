@@ -12,7 +12,7 @@
 set -u
 top=$(cd "$(dirname "$0")/.." && pwd)
 build=$(cd "${1:-$top/_build}" && pwd) || exit 1
-PATH=$build/tools:$PATH
+PATH=$build/bin:$PATH
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/ktrain-bench.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT
 cd "$tmp" || exit 1

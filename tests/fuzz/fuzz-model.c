@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * fuzz-model - libFuzzer harness for the model loader that krollout,
- * ktrain --resume and kmetric use (nn_model_read() in tools/nn.c): any
+ * ktrain --resume and kmetric use (nn_model_read() in tools/lib/nn.c): any
  * bytes, read as a model; a model that loads runs one forward pass.  Built
  * by `make fuzz` with -fsanitize=fuzzer, and by `make check` with
  * tests/fuzz/replay.c (tests/fuzz/replay-model).
