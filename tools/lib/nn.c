@@ -838,8 +838,10 @@ struct adam_job {
 	nn_real b1, b2, c1, c2, lr, eps;
 };
 
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((optimize("O3", "no-math-errno")))
+/* Vectorised for the widest unit the CPU has (chosen when loaded). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+__attribute__((optimize("O3", "no-math-errno"),
+    target_clones("avx512f", "avx2", "default")))
 #endif
 static void
 adam_part(void *arg, int part, int nparts)
