@@ -4,16 +4,19 @@
 
 #include <getopt.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "ksk.h"
 #include "common.h"
+#include "kalign-buf.h"
 
-#define MAX_FRAMES (1L << 22)
 #define GRID_US 10000.0		/* step of the speed signals for --estimate-offset */
-#define MAX_GRID (1L << 21)	/* 5.8 hours of both streams together */
+#define MAX_GRID (1L << 21)	/* 5.8 hours of both windows together */
+#define MAX_WINDOW (1L << 20)	/* frames of one input in the estimation window */
+#define MAX_AHEAD (1L << 16)	/* tracked frames of one input held at a time */
 
 /* A frame of a single-view input, without the unused views. */
 typedef struct sframe {
@@ -24,26 +27,44 @@ typedef struct sframe {
 	ksk_view view;
 } sframe;
 
+/* What the estimation window keeps of a tracked frame. */
+typedef struct wcand {
+	int64_t host_us;
+	uint32_t segment;
+	double dist;		/* summed joint displacement since the last tracked frame */
+} wcand;
+
+/*
+ * One input, read as the ticks need it.  Its tracked frames lo .. ncand-1
+ * are held in a ring: the current one and the few after it that the next
+ * tick may pair.  With an estimation window, the window's frames are
+ * spooled to disk while they are measured and replayed before the rest.
+ */
 typedef struct stream {
 	tool_in in;
-	int open;
-	sframe *f;
-	long n, cap;
-	long *cand;		/* the tracked frames, in order */
-	long ncand;
+	const char *path;
+	int open, eof;
+	long n;			/* frames read from the input */
+	int64_t last_host;
+	ksk_frame fr;
+	struct fbuf win;	/* the window's frames */
+	int have_win;
+	size_t replay;		/* next window frame to replay */
+	wcand *wc;		/* the window's tracked frames */
+	long nwc, capwc;
+	double *wd;		/* the window's frame steps */
+	long nwd, capwd;
+	sframe *ring;
+	long rcap, lo, ncand;
+	double last_ct;		/* clock time of the newest tracked frame */
 	double period;		/* µs */
 	double shift;		/* added to host times: the clock offset */
 } stream;
 
-typedef struct pair {
-	long a, b;		/* frames of stream 0 and 1 */
-	uint32_t segment;
-} pair;
-
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-fq] [-r HZ] [-t US | -e] [-m US] [-o FILE] FILE0 FILE1\n",
+	fprintf(fp, "usage: %s [-fq] [-r HZ] [-t US | -e] [-m US] [-w S] [-o FILE] FILE0 FILE1\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Pair two single-view streams into one two-view stream at a fixed rate.\n\n"
@@ -51,6 +72,8 @@ usage(FILE *fp, int status)
 		    "  -t, --offset US        add US to the host times of FILE1 (default 0)\n"
 		    "  -e, --estimate-offset  estimate the offset by cross-correlating joint speed\n"
 		    "  -m, --max-offset US    search offsets within +-US only (with -e)\n"
+		    "  -w, --window S         estimate the offset, and a rate the header lacks,\n"
+		    "                         from the first S seconds of each input (default 60)\n"
 		    "  -q, --quiet            do not report ticks and skips on stderr\n"
 		    "  -o, --output FILE      write to FILE instead of standard output\n"
 		    "  -f, --force            write binary data even to a terminal\n"
@@ -67,14 +90,14 @@ cmp_double(const void *a, const void *b)
 	return x < y ? -1 : x > y;
 }
 
-/* Reads all of S's frames; checks its header against REF (stream 0). */
+/* Opens S and checks its header against REF (stream 0's, or NULL). */
 static int
-load(stream *s, const char *path, const ksk_header *ref)
+open_stream(stream *s, const char *path, const ksk_header *ref)
 {
-	ksk_frame fr;
 	const ksk_header *h;
-	int rc, j;
+	int j;
 
+	s->path = path;
 	if (tool_in_open(&s->in, path, KSK_KIND_SKELETON) < 0)
 		return -1;
 	s->open = 1;
@@ -106,87 +129,292 @@ load(stream *s, const char *path, const ksk_header *ref)
 		tool_header_error(tool_name(path), "no frame times; ksync pairs frames by host time");
 		return -1;
 	}
-	while ((rc = tool_in_next(&s->in, &fr)) > 0) {
-		sframe *sf;
+	ksk_frame_init(&s->fr, h);
+	return 0;
+}
 
-		if (s->n == s->cap) {
-			long ncap = s->cap ? s->cap * 2 : 1024;
-			sframe *q;
+/* Reads the next frame of S's input into F and checks it: 1, 0 at the
+ * end, -1 after a message. */
+static int
+read_input(stream *s, ksk_frame *f)
+{
+	int rc;
 
-			if (s->n >= MAX_FRAMES) {
-				tool_frame_error(tool_name(path), s->n, "too many frames (at most %ld)", MAX_FRAMES);
+	if (s->eof)
+		return 0;
+	if ((rc = tool_in_next(&s->in, f)) <= 0) {
+		if (rc == 0)
+			s->eof = 1;
+		return rc;
+	}
+	if (s->n > 0 && f->host_us < s->last_host) {
+		tool_frame_error(tool_name(s->path), s->n, "host time goes backwards (%lld after %lld us)",
+		    (long long)f->host_us, (long long)s->last_host);
+		return -1;
+	}
+	s->last_host = f->host_us;
+	s->n++;
+	return 1;
+}
+
+/* The next frame of S into S->fr: the window's first, then the input's. */
+static int
+next_frame(stream *s)
+{
+	if (s->have_win) {
+		if (s->replay < s->win.n) {
+			struct fbuf_frame fb;
+
+			if (fbuf_read(&s->win, s->replay, &fb) < 0) {
+				tool_syserror("cannot read a temporary file in %s", spool_dir());
 				return -1;
 			}
-			if (ncap > MAX_FRAMES)
-				ncap = MAX_FRAMES;
-			if ((q = realloc(s->f, (size_t)ncap * sizeof *q)) == NULL) {
+			fbuf_get(&s->win, &fb, &s->fr);
+			s->replay++;
+			return 1;
+		}
+		fbuf_free(&s->win);
+		s->have_win = 0;
+	}
+	return read_input(s, &s->fr);
+}
+
+static void *
+grow(void *p, long *cap, long need, size_t size)
+{
+	long ncap = *cap ? *cap : 256;
+	void *q;
+
+	while (ncap < need)
+		ncap *= 2;
+	if (ncap == *cap)
+		return p;
+	if ((q = realloc(p, (size_t)ncap * size)) != NULL)
+		*cap = ncap;
+	return q;
+}
+
+/*
+ * Reads S's estimation window: the frames within WINDOW µs of its first
+ * (and on until it holds two tracked frames), spooled for replay, with
+ * their frame steps and the joint motion between tracked frames.  The
+ * first frame past the window is spooled too but not measured.
+ */
+static int
+prefetch(stream *s, double window)
+{
+	float prev[KSK_MAX_JOINTS][3];
+	int64_t first = 0, prev_host = 0;
+	int nj = ksk_header_joints(s->in.h), rc, j;
+
+	if (fbuf_open(&s->win, 1, nj, SIZE_MAX) < 0) {
+		tool_syserror("cannot create a temporary file in %s", spool_dir());
+		return -1;
+	}
+	s->have_win = 1;
+	while ((rc = read_input(s, &s->fr)) > 0) {
+		const ksk_frame *f = &s->fr;
+
+		if (fbuf_add(&s->win, f) < 0) {
+			tool_syserror("cannot write a temporary file in %s", spool_dir());
+			return -1;
+		}
+		if (s->win.n == 1)
+			first = f->host_us;
+		else if ((double)(f->host_us - first) > window && s->nwc >= 2)
+			break;
+		if ((long)s->win.n > MAX_WINDOW) {
+			tool_frame_error(tool_name(s->path), s->n - 1,
+			    "more than %ld frames in the estimation window (lower --window)", MAX_WINDOW);
+			return -1;
+		}
+		if (s->win.n > 1 && f->host_us > prev_host) {
+			if (s->nwd == s->capwd && !(s->wd = grow(s->wd, &s->capwd, s->nwd + 1, sizeof *s->wd))) {
 				tool_error("out of memory");
 				return -1;
 			}
-			s->f = q;
-			s->cap = ncap;
+			s->wd[s->nwd++] = (double)(f->host_us - prev_host);
 		}
-		if (s->n > 0 && fr.host_us < s->f[s->n - 1].host_us) {
-			tool_frame_error(tool_name(path), s->n, "host time goes backwards (%lld after %lld us)",
-			    (long long)fr.host_us, (long long)s->f[s->n - 1].host_us);
+		prev_host = f->host_us;
+		if (f->view[0].state == KSK_STATE_TRACKED) {
+			wcand *c;
+
+			if (s->nwc == s->capwc && !(s->wc = grow(s->wc, &s->capwc, s->nwc + 1, sizeof *s->wc))) {
+				tool_error("out of memory");
+				return -1;
+			}
+			c = &s->wc[s->nwc];
+			c->host_us = f->host_us;
+			c->segment = f->segment;
+			c->dist = 0;
+			for (j = 0; j < nj; j++) {
+				if (s->nwc > 0) {
+					double dx = f->view[0].joint[j][0] - prev[j][0];
+					double dy = f->view[0].joint[j][1] - prev[j][1];
+					double dz = f->view[0].joint[j][2] - prev[j][2];
+
+					c->dist += sqrt(dx * dx + dy * dy + dz * dz);
+				}
+				memcpy(prev[j], f->view[0].joint[j], sizeof prev[j]);
+			}
+			s->nwc++;
+		}
+	}
+	return rc < 0 ? -1 : 0;
+}
+
+/* Appends S's next tracked frame to its ring: 1, 0 at the end, -1 error. */
+static int
+more(stream *s)
+{
+	sframe *sf;
+	int rc;
+
+	do {
+		if ((rc = next_frame(s)) <= 0)
+			return rc;
+	} while (s->fr.view[0].state != KSK_STATE_TRACKED);
+	if (s->ncand - s->lo == s->rcap) {
+		long ncap = s->rcap ? s->rcap * 2 : 16, c;
+		sframe *q;
+
+		if (ncap > MAX_AHEAD) {
+			tool_frame_error(tool_name(s->path), s->n - 1,
+			    "more than %ld tracked frames within one tick", MAX_AHEAD / 2);
 			return -1;
 		}
-		sf = &s->f[s->n++];
-		sf->index = fr.index;
-		sf->device_us = fr.device_us;
-		sf->host_us = fr.host_us;
-		sf->segment = fr.segment;
-		sf->contact[0] = fr.contact[0];
-		sf->contact[1] = fr.contact[1];
-		sf->phase = fr.phase;
-		sf->view = fr.view[0];
-	}
-	if (rc < 0)
-		return -1;
-	if ((s->cand = malloc((size_t)(s->n > 0 ? s->n : 1) * sizeof *s->cand)) == NULL) {
-		tool_error("out of memory");
-		return -1;
-	}
-	for (long i = 0; i < s->n; i++)
-		if (s->f[i].view.state == KSK_STATE_TRACKED)
-			s->cand[s->ncand++] = i;
-	if (s->ncand < 2) {
-		tool_error("%s: fewer than 2 tracked frames", tool_name(path));
-		return -1;
-	}
-	if (ksk_header_rate(h) > 0) {
-		s->period = 1e6 / ksk_header_rate(h);
-	} else {
-		/* The median frame step, which dropped frames do not move. */
-		double *d = malloc((size_t)s->n * sizeof *d);
-		long nd = 0;
-
-		if (d == NULL) {
+		if ((q = malloc((size_t)ncap * sizeof *q)) == NULL) {
 			tool_error("out of memory");
 			return -1;
 		}
-		for (long i = 1; i < s->n; i++)
-			if (s->f[i].host_us > s->f[i - 1].host_us)
-				d[nd++] = (double)(s->f[i].host_us - s->f[i - 1].host_us);
-		if (nd == 0) {
-			free(d);
-			tool_error("%s: cannot tell the frame rate (no rate, host times do not move)",
-			    tool_name(path));
-			return -1;
-		}
-		qsort(d, (size_t)nd, sizeof *d, cmp_double);
-		s->period = d[nd / 2];
-		free(d);
+		for (c = s->lo; c < s->ncand; c++)
+			q[c % ncap] = s->ring[c % s->rcap];
+		free(s->ring);
+		s->ring = q;
+		s->rcap = ncap;
 	}
-	return 0;
+	sf = &s->ring[s->ncand % s->rcap];
+	sf->index = s->fr.index;
+	sf->device_us = s->fr.device_us;
+	sf->host_us = s->fr.host_us;
+	sf->segment = s->fr.segment;
+	sf->contact[0] = s->fr.contact[0];
+	sf->contact[1] = s->fr.contact[1];
+	sf->phase = s->fr.phase;
+	sf->view = s->fr.view[0];
+	s->last_ct = (double)sf->host_us + s->shift;
+	s->ncand++;
+	return 1;
+}
+
+/* Makes tracked frame C of S available: 1, 0 if S has no such frame,
+ * -1 error. */
+static int
+fill(stream *s, long c)
+{
+	int rc;
+
+	while (s->ncand <= c)
+		if ((rc = more(s)) <= 0)
+			return rc;
+	return 1;
+}
+
+static const sframe *
+cand(const stream *s, long c)
+{
+	return &s->ring[c % s->rcap];
 }
 
 static double
 ctime_of(const stream *s, long c)
 {
-	return (double)s->f[s->cand[c]].host_us + s->shift;
+	return (double)cand(s, c)->host_us + s->shift;
 }
 
+/* Forgets the tracked frames of S before C. */
+static void
+drop(stream *s, long c)
+{
+	if (c > s->lo)
+		s->lo = c < s->ncand ? c : s->ncand;
+}
+
+/*
+ * Whether S's last tracked frame lies at or past tick M, i.e. whether
+ * floor((t_last - T0) / PERIOD) >= M: the ticks run while both inputs
+ * reach them.  Reads on only as far as it must.  1, 0, -1 error.
+ */
+static int
+reaches(stream *s, double m, double t0, double period)
+{
+	int rc;
+
+	for (;;) {
+		if (s->ncand > 0 && floor((s->last_ct - t0) / period) >= m)
+			return 1;
+		if ((rc = more(s)) <= 0)
+			return rc;
+	}
+}
+
+/*
+ * The summed joint speed of S's window (mm/µs, which no rotation between
+ * the cameras changes) on a grid of GRID_US from time T0 (S's own clock),
+ * NG samples, mean removed; OUT[k] = 0 where no pair of consecutive
+ * tracked frames spans the grid point.
+ */
+static void
+speed_signal(const stream *s, double t0, long ng, double *out)
+{
+	long c, k = 0;
+	double sum = 0, prev_t = 0, prev_v = 0;
+	long nvalid = 0;
+	int have_prev = 0;
+
+	for (k = 0; k < ng; k++)
+		out[k] = NAN;
+	k = 0;
+	for (c = 1; c < s->nwc; c++) {
+		const wcand *a = &s->wc[c - 1], *b = &s->wc[c];
+		double dt = (double)(b->host_us - a->host_us), v, t;
+
+		if (dt <= 0 || dt > 2.5 * s->period || a->segment != b->segment) {
+			have_prev = 0;
+			continue;
+		}
+		v = b->dist;
+		v /= dt;
+		t = ((double)a->host_us + (double)b->host_us) / 2;
+		if (!isfinite(v)) {
+			have_prev = 0;
+			continue;
+		}
+		if (have_prev) {
+			/* Linear interpolation between the speed samples. */
+			long k0 = (long)ceil((prev_t - t0) / GRID_US);
+			long k1 = (long)floor((t - t0) / GRID_US);
+
+			if (k0 < 0)
+				k0 = 0;
+			for (k = k0; k <= k1 && k < ng; k++) {
+				double tk = t0 + (double)k * GRID_US;
+
+				out[k] = prev_v + (v - prev_v) * (tk - prev_t) / (t - prev_t);
+			}
+		}
+		prev_t = t;
+		prev_v = v;
+		have_prev = 1;
+	}
+	for (k = 0; k < ng; k++)
+		if (!isnan(out[k])) {
+			sum += out[k];
+			nvalid++;
+		}
+	for (k = 0; k < ng; k++)
+		out[k] = isnan(out[k]) ? 0 : out[k] - sum / (double)(nvalid ? nvalid : 1);
+}
 /*
  * In-place iterative radix-2 FFT of N (a power of 2) complex values
  * RE, IM; INV: inverse, unscaled.
@@ -233,91 +461,26 @@ fft(double *re, double *im, long n, int inv)
 }
 
 /*
- * The summed joint speed of S (mm/µs, which no rotation between the
- * cameras changes) on a grid of GRID_US from time T0 (S's own clock),
- * NG samples, mean removed; OUT[k] = 0 where no pair of consecutive
- * tracked frames spans the grid point.
- */
-static void
-speed_signal(const stream *s, int njoints, double t0, long ng, double *out)
-{
-	long c, k = 0;
-	double sum = 0, prev_t = 0, prev_v = 0;
-	long nvalid = 0;
-	int have_prev = 0;
-
-	for (k = 0; k < ng; k++)
-		out[k] = NAN;
-	k = 0;
-	for (c = 1; c < s->ncand; c++) {
-		const sframe *a = &s->f[s->cand[c - 1]], *b = &s->f[s->cand[c]];
-		double dt = (double)(b->host_us - a->host_us), v = 0, t;
-		int j;
-
-		if (dt <= 0 || dt > 2.5 * s->period || a->segment != b->segment) {
-			have_prev = 0;
-			continue;
-		}
-		for (j = 0; j < njoints; j++) {
-			double dx = b->view.joint[j][0] - a->view.joint[j][0];
-			double dy = b->view.joint[j][1] - a->view.joint[j][1];
-			double dz = b->view.joint[j][2] - a->view.joint[j][2];
-
-			v += sqrt(dx * dx + dy * dy + dz * dz);
-		}
-		v /= dt;
-		t = ((double)a->host_us + (double)b->host_us) / 2;
-		if (!isfinite(v)) {
-			have_prev = 0;
-			continue;
-		}
-		if (have_prev) {
-			/* Linear interpolation between the speed samples. */
-			long k0 = (long)ceil((prev_t - t0) / GRID_US);
-			long k1 = (long)floor((t - t0) / GRID_US);
-
-			if (k0 < 0)
-				k0 = 0;
-			for (k = k0; k <= k1 && k < ng; k++) {
-				double tk = t0 + (double)k * GRID_US;
-
-				out[k] = prev_v + (v - prev_v) * (tk - prev_t) / (t - prev_t);
-			}
-		}
-		prev_t = t;
-		prev_v = v;
-		have_prev = 1;
-	}
-	for (k = 0; k < ng; k++)
-		if (!isnan(out[k])) {
-			sum += out[k];
-			nvalid++;
-		}
-	for (k = 0; k < ng; k++)
-		out[k] = isnan(out[k]) ? 0 : out[k] - sum / (double)(nvalid ? nvalid : 1);
-}
-
-/*
- * Estimates the offset to add to stream 1's host times: the lag that
+ * Estimates the offset to add to stream 1's host times from the windows: the lag that
  * maximises the cross-correlation of the two speed signals (divided by
  * their whole energies), over lags where the signals overlap by at least
  * half the shorter one, refined to a fraction of the grid by a parabola
  * through the peak.
  */
 static int
-estimate_offset(stream *s, int njoints, double max_offset, double *offset, double *corr)
+estimate_offset(stream *s, double max_offset, double *offset, double *corr)
 {
-	double a0 = (double)s[0].f[s[0].cand[0]].host_us;
-	double b0 = (double)s[1].f[s[1].cand[0]].host_us;
-	double da = (double)s[0].f[s[0].cand[s[0].ncand - 1]].host_us - a0;
-	double db = (double)s[1].f[s[1].cand[s[1].ncand - 1]].host_us - b0;
+	double a0 = (double)s[0].wc[0].host_us;
+	double b0 = (double)s[1].wc[0].host_us;
+	double da = (double)s[0].wc[s[0].nwc - 1].host_us - a0;
+	double db = (double)s[1].wc[s[1].nwc - 1].host_us - b0;
 	long na = (long)(da / GRID_US) + 1, nb = (long)(db / GRID_US) + 1, n = 1, L, best = 0;
 	double *xr, *xi, *yr, *yi, *px, *py, bestr = -2, bestc = 0, rm = 0, rp = 0, ex, ey;
 	long minover;
 	int found = 0;
 
 	if (na + nb > MAX_GRID) {
-		tool_error("streams too long for --estimate-offset (%.0f s)", (da + db) / 1e6);
+		tool_error("estimation windows too long for --estimate-offset (%.0f s; lower --window)", (da + db) / 1e6);
 		return -1;
 	}
 	while (n < na + nb)
@@ -333,8 +496,8 @@ estimate_offset(stream *s, int njoints, double max_offset, double *offset, doubl
 		free(xr); free(xi); free(yr); free(yi); free(px); free(py);
 		return -1;
 	}
-	speed_signal(&s[0], njoints, a0, na, xr);
-	speed_signal(&s[1], njoints, b0, nb, yr);
+	speed_signal(&s[0], a0, na, xr);
+	speed_signal(&s[1], b0, nb, yr);
 	for (long k = 0; k < n; k++) {
 		px[k + 1] = px[k] + xr[k] * xr[k];
 		py[k + 1] = py[k] + yr[k] * yr[k];
@@ -404,17 +567,6 @@ estimate_offset(stream *s, int njoints, double max_offset, double *offset, doubl
 	return 0;
 }
 
-/* The candidate of S nearest to T from *J on (ties go later). */
-static long
-nearest(const stream *s, long *j, double t)
-{
-	if (*j >= s->ncand)
-		return -1;
-	while (*j + 1 < s->ncand && fabs(ctime_of(s, *j + 1) - t) <= fabs(ctime_of(s, *j) - t))
-		(*j)++;
-	return *j;
-}
-
 /* Adds S's metadata to H under the rules of ksync(1). */
 static int
 merge_meta(ksk_header *h, const ksk_header *src, const ksk_header *base)
@@ -481,6 +633,46 @@ set_meta_num(ksk_header *h, const char *key, const char *fmt, double v)
 	return ksk_header_set_meta(h, key, buf) == KSK_OK ? 0 : -1;
 }
 
+/* The tracked frame of S nearest to T from *J on (ties go later); -1 if
+ * S has none left, -2 on error.  Frames before it are forgotten. */
+static long
+nearest(stream *s, long *j, double t)
+{
+	int rc;
+
+	drop(s, *j);
+	if ((rc = fill(s, *j)) <= 0)
+		return rc < 0 ? -2 : -1;
+	for (;;) {
+		if ((rc = fill(s, *j + 1)) < 0)
+			return -2;
+		if (rc == 0 || !(fabs(ctime_of(s, *j + 1) - t) <= fabs(ctime_of(s, *j) - t)))
+			break;
+		(*j)++;
+		drop(s, *j);
+	}
+	return *j;
+}
+
+/* The rate of S: its header's, else the median frame step of its window,
+ * which dropped frames do not move. */
+static int
+find_period(stream *s)
+{
+	if (ksk_header_rate(s->in.h) > 0) {
+		s->period = 1e6 / ksk_header_rate(s->in.h);
+		return 0;
+	}
+	if (s->nwd == 0) {
+		tool_error("%s: cannot tell the frame rate (no rate, host times do not move)",
+		    tool_name(s->path));
+		return -1;
+	}
+	qsort(s->wd, (size_t)s->nwd, sizeof *s->wd, cmp_double);
+	s->period = s->wd[s->nwd / 2];
+	return 0;
+}
+
 int
 main(int argc, char *argv[])
 {
@@ -489,6 +681,7 @@ main(int argc, char *argv[])
 		{ "offset",          required_argument, NULL, 't' },
 		{ "estimate-offset", no_argument,       NULL, 'e' },
 		{ "max-offset",      required_argument, NULL, 'm' },
+		{ "window",          required_argument, NULL, 'w' },
 		{ "quiet",           no_argument,       NULL, 'q' },
 		{ "output",          required_argument, NULL, 'o' },
 		{ "force",           no_argument,       NULL, 'f' },
@@ -496,27 +689,31 @@ main(int argc, char *argv[])
 		{ "version",         no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
-	stream s[2];
+	static stream s[2];
+	static ksk_frame f;
+	static struct fbuf_frame fb;
+	struct fbuf ob;
 	tool_out *o = NULL;
 	ksk_writer *w = NULL;
 	ksk_header *h = NULL;
-	pair *pr = NULL;
 	const char *outpath = "-";
-	double rate = 5, offset = 0, max_offset = 0, corr = 0, period, t0, t1;
-	long npair = 0, ntick = 0, skipped = 0, skip_v[2] = { 0, 0 }, ja = 0, jb = 0, maxtick, maxpair;
+	double rate = 5, offset = 0, max_offset = 0, corr = 0, window = 60, period, t0;
+	long npair = 0, ntick = 0, skipped = 0, skip_v[2] = { 0, 0 }, ja = 0, jb = 0;
 	int c, force = 0, estimate = 0, given = 0, quiet = 0, status = EXIT_DATA, v, gap = 0;
-	uint32_t seg = 0;
+	int labels0, labels1, rc;
+	uint32_t seg = 0, last_seg[2] = { 0, 0 };
 	long sensor[2];
 	char vbuf[32];
 
 	tool_init(argc, argv);
-	memset(s, 0, sizeof s);
-	while ((c = getopt_long(argc, argv, "r:t:em:qo:fhV", longopts, NULL)) != -1) {
+	memset(&ob, 0, sizeof ob);
+	while ((c = getopt_long(argc, argv, "r:t:em:w:qo:fhV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'r': rate = opt_double("rate", optarg, 0.001, 1000); break;
 		case 't': offset = opt_double("offset", optarg, -1e15, 1e15); given = 1; break;
 		case 'e': estimate = 1; break;
 		case 'm': max_offset = opt_double("max-offset", optarg, 1, 1e15); break;
+		case 'w': window = opt_double("window", optarg, 1, 1e6); break;
 		case 'q': quiet = 1; break;
 		case 'o': outpath = optarg; break;
 		case 'f': force = 1; break;
@@ -539,92 +736,44 @@ main(int argc, char *argv[])
 	}
 	if ((o = tool_out_open(outpath, 1, force)) == NULL)
 		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-	if (load(&s[0], argv[0], NULL) < 0 || load(&s[1], argv[1], s[0].in.h) < 0)
+	if (open_stream(&s[0], argv[0], NULL) < 0 || open_stream(&s[1], argv[1], s[0].in.h) < 0)
 		goto out;
+	s[1].shift = offset;
 
+	/* The windows, where the offset or a rate must be estimated; the
+	 * checks of each input in the order the tool has always made them. */
+	for (v = 0; v < 2; v++) {
+		if ((estimate || ksk_header_rate(s[v].in.h) <= 0) && prefetch(&s[v], window * 1e6) < 0)
+			goto out;
+		rc = s[v].have_win && estimate ? s[v].nwc >= 2 : fill(&s[v], 1);
+		if (rc < 0)
+			goto out;
+		if (rc == 0) {
+			tool_error("%s: fewer than 2 tracked frames", tool_name(s[v].path));
+			goto out;
+		}
+		if (find_period(&s[v]) < 0)
+			goto out;
+	}
 	if (estimate) {
-		if (estimate_offset(s, ksk_header_joints(s[0].in.h), max_offset, &offset, &corr) < 0)
+		if (estimate_offset(s, max_offset, &offset, &corr) < 0)
 			goto out;
 		if (!quiet)
 			tool_error("estimated offset %+.0f us (correlation %.3f)", offset, corr);
+		s[1].shift = offset;
+		if (fill(&s[0], 0) < 0 || fill(&s[1], 0) < 0)
+			goto out;
 	}
-	s[1].shift = offset;
+	for (v = 0; v < 2; v++) {
+		free(s[v].wc);
+		free(s[v].wd);
+		s[v].wc = NULL;
+		s[v].wd = NULL;
+	}
 
-	/* The ticks: regular, over the time both streams cover. */
+	/* The header, less the counts that only the end of the inputs tells. */
 	period = 1e6 / rate;
 	t0 = fmax(ctime_of(&s[0], 0), ctime_of(&s[1], 0));
-	t1 = fmin(ctime_of(&s[0], s[0].ncand - 1), ctime_of(&s[1], s[1].ncand - 1));
-	if (t1 < t0) {
-		tool_error("the streams do not overlap in time (offset %+.0f us)", offset);
-		goto out;
-	}
-	maxtick = (long)floor((t1 - t0) / period) + 1;
-	/* At most one pair per tracked frame of the shorter stream. */
-	maxpair = s[0].ncand < s[1].ncand ? s[0].ncand : s[1].ncand;
-	if ((pr = malloc((size_t)maxpair * sizeof *pr)) == NULL) {
-		tool_error("out of memory");
-		goto out;
-	}
-	for (ntick = 0; ntick < maxtick; ntick++) {
-		double t = t0 + (double)ntick * period;
-		long a = nearest(&s[0], &ja, t), b = nearest(&s[1], &jb, t);
-		int far0, far1;
-
-		if (a < 0 || b < 0)
-			break;
-		far0 = fabs(ctime_of(&s[0], a) - t) > s[0].period / 2;
-		far1 = fabs(ctime_of(&s[1], b) - t) > s[1].period / 2;
-		if (far0 && far1) {
-			/* Neither stream has a frame here: jump to the first
-			 * tick that could reach the next unused frame of
-			 * either, so that a long hole costs no time. */
-			double next = INFINITY;
-			long jump;
-
-			for (v = 0; v < 2; v++) {
-				long j = v == 0 ? a : b;
-
-				if (ctime_of(&s[v], j) < t && j + 1 < s[v].ncand)
-					j++;
-				if (ctime_of(&s[v], j) >= t)
-					next = fmin(next, ctime_of(&s[v], j) - s[v].period / 2);
-			}
-			jump = isfinite(next) ? (long)ceil((next - t0) / period) : maxtick;
-			if (jump > maxtick)
-				jump = maxtick;
-			if (jump <= ntick)
-				jump = ntick + 1;
-			skipped += jump - ntick;
-			skip_v[0] += jump - ntick;
-			skip_v[1] += jump - ntick;
-			gap = 1;
-			ntick = jump - 1;
-			continue;
-		}
-		if (far0 || far1) {
-			skipped++;
-			skip_v[0] += far0;
-			skip_v[1] += far1;
-			gap = 1;
-			continue;
-		}
-		a = s[0].cand[a];
-		b = s[1].cand[b];
-		/* A new segment after skipped ticks or a change of take. */
-		if (npair > 0 && (gap ||
-		    s[0].f[a].segment != s[0].f[pr[npair - 1].a].segment ||
-		    s[1].f[b].segment != s[1].f[pr[npair - 1].b].segment))
-			seg++;
-		gap = 0;
-		pr[npair].a = a;
-		pr[npair].b = b;
-		pr[npair].segment = seg;
-		npair++;
-		/* Never the same frame twice. */
-		ja++;
-		jb++;
-	}
-
 	if ((h = ksk_header_dup(s[0].in.h)) == NULL ||
 	    ksk_header_set_views(h, 2) != KSK_OK ||
 	    ksk_header_set_fields(h, ksk_header_fields(s[0].in.h) |
@@ -636,8 +785,127 @@ main(int argc, char *argv[])
 	    set_meta_num(h, "sync.start_us", "%.0f", t0) < 0 ||
 	    set_meta_num(h, "sync.offset_us", "%.0f", offset) < 0 ||
 	    ksk_header_set_meta(h, "sync.offset", estimate ? "estimated" : given ? "given" : "none") != KSK_OK ||
-	    (estimate && set_meta_num(h, "sync.correlation", "%.3f", corr) < 0) ||
-	    set_meta_num(h, "sync.ticks", "%.0f", (double)ntick) < 0 ||
+	    (estimate && set_meta_num(h, "sync.correlation", "%.3f", corr) < 0)) {
+		tool_error("out of memory");
+		goto out;
+	}
+	if (fbuf_open(&ob, 2, ksk_header_joints(h), SIZE_MAX) < 0) {
+		tool_syserror("cannot create a temporary file in %s", spool_dir());
+		goto out;
+	}
+	ksk_frame_init(&f, h);
+	labels0 = (ksk_header_fields(s[0].in.h) & KSK_F_LABELS) != 0;
+	labels1 = (ksk_header_fields(s[1].in.h) & KSK_F_LABELS) != 0;
+
+	/*
+	 * The ticks: regular, from the later first tracked frame to the
+	 * earlier last one.  Each pair is spooled as it is decided; the
+	 * inputs are read only as far as the current tick needs.
+	 */
+	for (ntick = 0;; ntick++) {
+		double t = t0 + (double)ntick * period;
+		long a = nearest(&s[0], &ja, t), b = nearest(&s[1], &jb, t);
+		int far0, far1, r0, r1;
+
+		if (a == -2 || b == -2)
+			goto out;
+		if ((r0 = reaches(&s[0], (double)ntick, t0, period)) < 0 ||
+		    (r1 = reaches(&s[1], (double)ntick, t0, period)) < 0)
+			goto out;
+		if (!r0 || !r1) {
+			if (ntick == 0) {
+				/* Read to the end, to report bad input first. */
+				for (v = 0, rc = 0; v < 2 && rc == 0; v++)
+					while ((rc = next_frame(&s[v])) > 0)
+						;
+				if (rc == 0)
+					tool_error("the streams do not overlap in time (offset %+.0f us)", offset);
+				goto out;
+			}
+			break;
+		}
+		if (a < 0 || b < 0)
+			break;
+		far0 = fabs(ctime_of(&s[0], a) - t) > s[0].period / 2;
+		far1 = fabs(ctime_of(&s[1], b) - t) > s[1].period / 2;
+		if (far0 && far1) {
+			/* Neither stream has a frame here: jump to the first
+			 * tick that could reach the next unused frame of
+			 * either, so that a long hole costs no time. */
+			double next = INFINITY, jump;
+
+			for (v = 0; v < 2; v++) {
+				long j = v == 0 ? a : b;
+
+				if ((rc = fill(&s[v], j + 1)) < 0)
+					goto out;
+				if (ctime_of(&s[v], j) < t && rc > 0)
+					j++;
+				if (ctime_of(&s[v], j) >= t)
+					next = fmin(next, ctime_of(&s[v], j) - s[v].period / 2);
+			}
+			jump = isfinite(next) ? ceil((next - t0) / period) : HUGE_VAL;
+			/* No further than the last tick. */
+			for (v = 0; v < 2; v++) {
+				if ((rc = reaches(&s[v], jump - 1, t0, period)) < 0)
+					goto out;
+				if (rc == 0)
+					jump = fmin(jump, floor((s[v].last_ct - t0) / period) + 1);
+			}
+			if (jump <= (double)ntick)
+				jump = (double)ntick + 1;
+			skipped += (long)jump - ntick;
+			skip_v[0] += (long)jump - ntick;
+			skip_v[1] += (long)jump - ntick;
+			gap = 1;
+			ntick = (long)jump - 1;
+			continue;
+		}
+		if (far0 || far1) {
+			skipped++;
+			skip_v[0] += far0;
+			skip_v[1] += far1;
+			gap = 1;
+			continue;
+		}
+		{
+			const sframe *fa = cand(&s[0], a), *fb1 = cand(&s[1], b);
+			const sframe *l = labels0 || !labels1 ? fa : fb1;
+
+			/* A new segment after skipped ticks or a change of take. */
+			if (npair > 0 && (gap || fa->segment != last_seg[0] || fb1->segment != last_seg[1]))
+				seg++;
+			gap = 0;
+			f.index = fa->index;
+			f.device_us = fa->device_us;
+			f.host_us = fa->host_us;
+			f.segment = seg;
+			f.contact[0] = l->contact[0];
+			f.contact[1] = l->contact[1];
+			f.phase = l->phase;
+			f.view[0] = fa->view;
+			f.view[1] = fb1->view;
+			if (fbuf_add(&ob, &f) < 0) {
+				tool_syserror("cannot write a temporary file in %s", spool_dir());
+				goto out;
+			}
+			last_seg[0] = fa->segment;
+			last_seg[1] = fb1->segment;
+			npair++;
+		}
+		/* Never the same frame twice. */
+		ja++;
+		jb++;
+	}
+	/* The rest of the inputs is read too: bad input is still an error. */
+	for (v = 0; v < 2; v++) {
+		while ((rc = next_frame(&s[v])) > 0)
+			;
+		if (rc < 0)
+			goto out;
+	}
+
+	if (set_meta_num(h, "sync.ticks", "%.0f", (double)ntick) < 0 ||
 	    set_meta_num(h, "sync.pairs", "%.0f", (double)npair) < 0 ||
 	    set_meta_num(h, "sync.skipped", "%.0f", (double)skipped) < 0 ||
 	    set_meta_num(h, "sync.skipped.0", "%.0f", (double)skip_v[0]) < 0 ||
@@ -663,31 +931,21 @@ main(int argc, char *argv[])
 		o = NULL;
 		goto out;
 	}
-	{
-		int labels0 = (ksk_header_fields(s[0].in.h) & KSK_F_LABELS) != 0;
-		int labels1 = (ksk_header_fields(s[1].in.h) & KSK_F_LABELS) != 0;
-		ksk_frame f;
-
-		ksk_frame_init(&f, ksk_writer_header(w));
-		for (long i = 0; i < npair; i++) {
-			const sframe *a = &s[0].f[pr[i].a], *b = &s[1].f[pr[i].b];
-			const sframe *l = labels0 || !labels1 ? a : b;
-
-			f.index = a->index;
-			f.device_us = a->device_us;
-			f.host_us = a->host_us;
-			f.segment = pr[i].segment;
-			f.contact[0] = l->contact[0];
-			f.contact[1] = l->contact[1];
-			f.phase = l->phase;
-			f.view[0] = a->view;
-			f.view[1] = b->view;
-			if (tool_writer_put(w, o, &f) < 0) {
-				tool_writer_discard(w, o);
-				w = NULL;
-				o = NULL;
-				goto out;
-			}
+	ksk_frame_init(&f, ksk_writer_header(w));
+	for (size_t i = 0; i < ob.n; i++) {
+		if (fbuf_read(&ob, i, &fb) < 0) {
+			tool_syserror("cannot read a temporary file in %s", spool_dir());
+			tool_writer_discard(w, o);
+			w = NULL;
+			o = NULL;
+			goto out;
+		}
+		fbuf_get(&ob, &fb, &f);
+		if (tool_writer_put(w, o, &f) < 0) {
+			tool_writer_discard(w, o);
+			w = NULL;
+			o = NULL;
+			goto out;
 		}
 	}
 	if (tool_writer_finish(w, o) < 0) {
@@ -706,12 +964,15 @@ out:
 		tool_out_discard(o);
 	if (h != NULL)
 		ksk_header_free(h);
-	free(pr);
+	fbuf_free(&ob);
 	for (v = 0; v < 2; v++) {
 		if (s[v].open)
 			tool_in_close(&s[v].in);
-		free(s[v].f);
-		free(s[v].cand);
+		if (s[v].have_win)
+			fbuf_free(&s[v].win);
+		free(s[v].wc);
+		free(s[v].wd);
+		free(s[v].ring);
 	}
 	return status;
 }

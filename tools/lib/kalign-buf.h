@@ -1,19 +1,136 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * kalign-buf.h - a compact in-memory copy of a skeleton stream, for the
- * tools that need every frame before they can write the first (kalign,
- * kfloor).  A frame costs about 16 bytes per joint and view plus 40 per
- * view and 40 per frame, against some 2 KiB for a ksk_frame, and the
- * buffer refuses to grow past a frame limit the caller sets.
+ * kalign-buf.h - spooled copies of a stream, for the tools that need every
+ * frame before they can write the first (kalign, kfloor) or that hold
+ * their output back until its header is known (ksync).
+ *
+ * A spool is an array of fixed-size records in an unlinked temporary file
+ * in $TMPDIR (else /tmp): disk instead of memory, so that a tool's memory
+ * stays the same whatever the length of its input, and nothing is left
+ * behind however the tool ends.  Records are read and written by index;
+ * sequential access costs no seek.  The file is private to the process
+ * that made it, so records are its own structs, byte for byte.
+ *
+ * An fbuf is a spool of skeleton frames, packed to the joints and views
+ * in use (about 16 bytes per joint and view, 28 per view, 40 per frame),
+ * read back one frame at a time into a struct fbuf_frame.
  */
 #ifndef KSKEL_KALIGN_BUF_H
 #define KSKEL_KALIGN_BUF_H
 
+#include <errno.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "ksk.h"
+
+struct spool {
+	FILE *fp;
+	size_t size;		/* bytes per record */
+	size_t n;		/* records written */
+	size_t at;		/* record the file position is at */
+	int writing;		/* the last access was a write */
+};
+
+/* The directory of temporary files: $TMPDIR, else /tmp. */
+static inline const char *
+spool_dir(void)
+{
+	const char *d = getenv("TMPDIR");
+
+	return d != NULL && *d != '\0' ? d : "/tmp";
+}
+
+/* Opens an empty spool of records of SIZE bytes.  Returns 0, or -1 with
+ * errno set. */
+static inline int
+spool_open(struct spool *s, size_t size)
+{
+	char path[4096];
+	int fd, e;
+
+	memset(s, 0, sizeof *s);
+	if ((size_t)snprintf(path, sizeof path, "%s/kskel-spool-XXXXXX", spool_dir()) >= sizeof path) {
+		errno = ENAMETOOLONG;
+		return -1;
+	}
+	if ((fd = mkstemp(path)) < 0)
+		return -1;
+	unlink(path);
+	if ((s->fp = fdopen(fd, "w+b")) == NULL) {
+		e = errno;
+		close(fd);
+		errno = e;
+		return -1;
+	}
+	s->size = size;
+	return 0;
+}
+
+static inline void
+spool_close(struct spool *s)
+{
+	if (s->fp != NULL)
+		fclose(s->fp);
+	memset(s, 0, sizeof *s);
+}
+
+static inline int
+spool_seek(struct spool *s, size_t i, int writing)
+{
+	/* C wants a seek between a write and a read on one stream. */
+	if (i != s->at || writing != s->writing) {
+		if (i > (size_t)INT64_MAX / s->size ||
+		    fseeko(s->fp, (off_t)(i * s->size), SEEK_SET) != 0)
+			return -1;
+		s->at = i;
+	}
+	s->writing = writing;
+	return 0;
+}
+
+/* Writes record I (I == n appends).  Returns 0, or -1 with errno set. */
+static inline int
+spool_put(struct spool *s, size_t i, const void *rec)
+{
+	if (i > s->n) {
+		errno = EINVAL;
+		return -1;
+	}
+	if (spool_seek(s, i, 1) < 0)
+		return -1;
+	if (fwrite(rec, s->size, 1, s->fp) != 1) {
+		s->at = SIZE_MAX;
+		return -1;
+	}
+	s->at++;
+	if (i == s->n)
+		s->n++;
+	return 0;
+}
+
+/* Reads record I < n.  Returns 0, or -1 with errno set. */
+static inline int
+spool_get(struct spool *s, size_t i, void *rec)
+{
+	if (i >= s->n) {
+		errno = EINVAL;
+		return -1;
+	}
+	if (spool_seek(s, i, 0) < 0)
+		return -1;
+	if (fread(rec, s->size, 1, s->fp) != 1) {
+		if (!ferror(s->fp))
+			errno = EIO;
+		s->at = SIZE_MAX;
+		return -1;
+	}
+	s->at++;
+	return 0;
+}
 
 struct fbuf_view {
 	int32_t state;
@@ -32,116 +149,135 @@ struct fbuf_meta {
 	float phase;
 };
 
-struct fbuf {
-	size_t n, cap, max;
-	int nj, nv;
-	struct fbuf_meta *meta;		/* [n] */
-	struct fbuf_view *view;		/* [n][nv] */
-	float *pos;			/* [n][nv][nj][3] */
-	float *conf;			/* [n][nv][nj] */
+/* One frame read back from an fbuf. */
+struct fbuf_frame {
+	struct fbuf_meta meta;
+	struct fbuf_view view[KSK_MAX_VIEWS];
+	float pos[KSK_MAX_VIEWS][KSK_MAX_JOINTS * 3];
+	float conf[KSK_MAX_VIEWS][KSK_MAX_JOINTS];
 };
 
-static inline void
-fbuf_init(struct fbuf *b, int nviews, int njoints, size_t max)
+struct fbuf {
+	size_t n, max;
+	int nj, nv;
+	struct spool sp;
+	unsigned char *rec;	/* one packed record */
+};
+
+static inline size_t
+fbuf_recsize(int nviews, int njoints)
+{
+	return sizeof(struct fbuf_meta) + (size_t)nviews * (sizeof(struct fbuf_view) +
+	    (size_t)njoints * 4 * sizeof(float));
+}
+
+/* An empty buffer that refuses more than MAX frames.  Returns 0, or -1
+ * with errno set (no temporary file, out of memory). */
+static inline int
+fbuf_open(struct fbuf *b, int nviews, int njoints, size_t max)
 {
 	memset(b, 0, sizeof *b);
+	if (nviews < 1 || nviews > KSK_MAX_VIEWS || njoints < 0 || njoints > KSK_MAX_JOINTS) {
+		errno = EINVAL;
+		return -1;
+	}
 	b->nv = nviews;
 	b->nj = njoints;
 	b->max = max;
+	if ((b->rec = malloc(fbuf_recsize(nviews, njoints))) == NULL)
+		return -1;
+	if (spool_open(&b->sp, fbuf_recsize(nviews, njoints)) < 0) {
+		int e = errno;
+
+		free(b->rec);
+		b->rec = NULL;
+		errno = e;
+		return -1;
+	}
+	return 0;
 }
 
 static inline void
 fbuf_free(struct fbuf *b)
 {
-	free(b->meta);
-	free(b->view);
-	free(b->pos);
-	free(b->conf);
+	spool_close(&b->sp);
+	free(b->rec);
 	memset(b, 0, sizeof *b);
 }
 
-static inline float *
-fbuf_pos(const struct fbuf *b, size_t i, int v)
-{
-	return b->pos + ((i * (size_t)b->nv + (size_t)v) * (size_t)b->nj) * 3;
-}
-
-static inline float *
-fbuf_conf(const struct fbuf *b, size_t i, int v)
-{
-	return b->conf + (i * (size_t)b->nv + (size_t)v) * (size_t)b->nj;
-}
-
-static inline struct fbuf_view *
-fbuf_view(const struct fbuf *b, size_t i, int v)
-{
-	return b->view + i * (size_t)b->nv + (size_t)v;
-}
-
 /* Appends F.  Returns 0, -1 when the buffer holds its maximum already,
- * -2 when out of memory.  Grows geometrically (amortised O(1)). */
+ * -2 on a write error (errno set). */
 static inline int
 fbuf_add(struct fbuf *b, const ksk_frame *f)
 {
-	size_t per = (size_t)b->nv * (size_t)b->nj;
-	struct fbuf_meta *m;
+	unsigned char *p = b->rec;
+	struct fbuf_meta m;
 	int v, j;
 
-	if (b->n == b->cap) {
-		size_t cap = b->cap ? b->cap * 2 : 256;
-		void *p;
-
-		if (cap > b->max)
-			cap = b->max;
-		if (cap <= b->n)
-			return -1;
-		if (!(p = realloc(b->meta, cap * sizeof *b->meta)))
-			return -2;
-		b->meta = p;
-		if (!(p = realloc(b->view, cap * (size_t)b->nv * sizeof *b->view)))
-			return -2;
-		b->view = p;
-		if (!(p = realloc(b->pos, cap * per * 3 * sizeof *b->pos)))
-			return -2;
-		b->pos = p;
-		if (!(p = realloc(b->conf, cap * per * sizeof *b->conf)))
-			return -2;
-		b->conf = p;
-		b->cap = cap;
-	}
-	m = &b->meta[b->n];
-	m->index = f->index;
-	m->device_us = f->device_us;
-	m->host_us = f->host_us;
-	m->segment = f->segment;
-	m->contact[0] = f->contact[0];
-	m->contact[1] = f->contact[1];
-	m->phase = f->phase;
+	if (b->n >= b->max)
+		return -1;
+	memset(&m, 0, sizeof m);
+	m.index = f->index;
+	m.device_us = f->device_us;
+	m.host_us = f->host_us;
+	m.segment = f->segment;
+	m.contact[0] = f->contact[0];
+	m.contact[1] = f->contact[1];
+	m.phase = f->phase;
+	memcpy(p, &m, sizeof m);
+	p += sizeof m;
 	for (v = 0; v < b->nv; v++) {
 		const ksk_view *fv = &f->view[v];
-		struct fbuf_view *bv = fbuf_view(b, b->n, v);
-		float *p = fbuf_pos(b, b->n, v);
-		float *c = fbuf_conf(b, b->n, v);
+		struct fbuf_view bv;
 
-		bv->state = fv->state;
-		bv->user = fv->user;
-		bv->avg_conf = fv->avg_conf;
-		memcpy(bv->floor, fv->floor, sizeof bv->floor);
-		bv->floor_conf = fv->floor_conf;
+		memset(&bv, 0, sizeof bv);
+		bv.state = fv->state;
+		bv.user = fv->user;
+		bv.avg_conf = fv->avg_conf;
+		memcpy(bv.floor, fv->floor, sizeof bv.floor);
+		bv.floor_conf = fv->floor_conf;
+		memcpy(p, &bv, sizeof bv);
+		p += sizeof bv;
 		for (j = 0; j < b->nj; j++) {
-			memcpy(p + 3 * j, fv->joint[j], 3 * sizeof *p);
-			c[j] = fv->conf[j];
+			memcpy(p, fv->joint[j], 3 * sizeof(float));
+			p += 3 * sizeof(float);
 		}
+		memcpy(p, fv->conf, (size_t)b->nj * sizeof(float));
+		p += (size_t)b->nj * sizeof(float);
 	}
+	if (spool_put(&b->sp, b->n, b->rec) < 0)
+		return -2;
 	b->n++;
 	return 0;
 }
 
-/* Copies frame I back into F (F->nviews is left as it is). */
-static inline void
-fbuf_get(const struct fbuf *b, size_t i, ksk_frame *f)
+/* Reads frame I into FR.  Returns 0, or -1 on a read error (errno set). */
+static inline int
+fbuf_read(struct fbuf *b, size_t i, struct fbuf_frame *fr)
 {
-	const struct fbuf_meta *m = &b->meta[i];
+	const unsigned char *p = b->rec;
+	int v;
+
+	if (spool_get(&b->sp, i, b->rec) < 0)
+		return -1;
+	memcpy(&fr->meta, p, sizeof fr->meta);
+	p += sizeof fr->meta;
+	for (v = 0; v < b->nv; v++) {
+		memcpy(&fr->view[v], p, sizeof fr->view[v]);
+		p += sizeof fr->view[v];
+		memcpy(fr->pos[v], p, (size_t)b->nj * 3 * sizeof(float));
+		p += (size_t)b->nj * 3 * sizeof(float);
+		memcpy(fr->conf[v], p, (size_t)b->nj * sizeof(float));
+		p += (size_t)b->nj * sizeof(float);
+	}
+	return 0;
+}
+
+/* Copies FR (read from B) into F (F->nviews is left as it is). */
+static inline void
+fbuf_get(const struct fbuf *b, const struct fbuf_frame *fr, ksk_frame *f)
+{
+	const struct fbuf_meta *m = &fr->meta;
 	int v, j;
 
 	f->index = m->index;
@@ -153,9 +289,7 @@ fbuf_get(const struct fbuf *b, size_t i, ksk_frame *f)
 	f->phase = m->phase;
 	for (v = 0; v < b->nv; v++) {
 		ksk_view *fv = &f->view[v];
-		const struct fbuf_view *bv = fbuf_view(b, i, v);
-		const float *p = fbuf_pos(b, i, v);
-		const float *c = fbuf_conf(b, i, v);
+		const struct fbuf_view *bv = &fr->view[v];
 
 		fv->state = bv->state;
 		fv->user = bv->user;
@@ -163,8 +297,8 @@ fbuf_get(const struct fbuf *b, size_t i, ksk_frame *f)
 		memcpy(fv->floor, bv->floor, sizeof fv->floor);
 		fv->floor_conf = bv->floor_conf;
 		for (j = 0; j < b->nj; j++) {
-			memcpy(fv->joint[j], p + 3 * j, 3 * sizeof *p);
-			fv->conf[j] = c[j];
+			memcpy(fv->joint[j], fr->pos[v] + 3 * j, 3 * sizeof(float));
+			fv->conf[j] = fr->conf[v][j];
 		}
 	}
 }
