@@ -42,6 +42,7 @@ struct pair {
 	double dev_deg;		/* angle between q and the average */
 	int iters;
 	int converged;
+	int64_t index;		/* the frame's index */
 	int valid;		/* both views tracked, finite, weight > 0 */
 	int rejected;
 	/* Rejected pairs: per joint -1 (mean of the views), or the view
@@ -68,7 +69,7 @@ usage(FILE *fp, int status)
 		    "                        (3; 0 keeps all)\n"
 		    "      --no-conf         weight all joints equally, not by confidence\n"
 		    "      --drop-rejected   leave rejected pairs out of the output\n"
-		    "      --max-frames N    refuse streams longer than N frames (100000)\n"
+		    "      --max-frames N    refuse streams longer than N frames (10000000)\n"
 		    "  -q, --quiet           no summary or per-frame notes on stderr\n"
 		    "  -f, --force           write binary data even to a terminal\n"
 		    "  -h, --help            display this help and exit\n"
@@ -77,15 +78,15 @@ usage(FILE *fp, int status)
 }
 
 static const float *
-spos(const struct fbuf *s, size_t i, int v)
+spos(const struct fbuf_frame *fr, int v)
 {
-	return fbuf_pos(s, i, v);
+	return fr->pos[v];
 }
 
 static const float *
-sconf(const struct fbuf *s, size_t i, int v)
+sconf(const struct fbuf_frame *fr, int v)
 {
-	return fbuf_conf(s, i, v);
+	return fr->conf[v];
 }
 
 static int
@@ -100,15 +101,15 @@ finite3(const float *p)
  * sum of the weights, or 0 when the pair cannot be used.
  */
 static double
-pair_weights(const struct fbuf *s, size_t i, int root, int use_conf, double *w)
+pair_weights(const struct fbuf *s, const struct fbuf_frame *fr, int root, int use_conf, double *w)
 {
-	const float *p0 = spos(s, i, 0), *p1 = spos(s, i, 1);
-	const float *c0 = sconf(s, i, 0), *c1 = sconf(s, i, 1);
+	const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
+	const float *c0 = sconf(fr, 0), *c1 = sconf(fr, 1);
 	double sum = 0;
 	int j;
 
-	if (fbuf_view(s, i, 0)->state != KSK_STATE_TRACKED ||
-	    fbuf_view(s, i, 1)->state != KSK_STATE_TRACKED ||
+	if (fr->view[0].state != KSK_STATE_TRACKED ||
+	    fr->view[1].state != KSK_STATE_TRACKED ||
 	    !finite3(p0 + 3 * root) || !finite3(p1 + 3 * root))
 		return 0;
 	for (j = 0; j < s->nj; j++) {
@@ -129,9 +130,9 @@ pair_weights(const struct fbuf *s, size_t i, int root, int use_conf, double *w)
 
 /* Root-relative positions of pair I: A from view 0, B from view 1. */
 static void
-pair_relative(const struct fbuf *s, size_t i, int root, vec3 *a, vec3 *b)
+pair_relative(const struct fbuf *s, const struct fbuf_frame *fr, int root, vec3 *a, vec3 *b)
 {
-	const float *p0 = spos(s, i, 0), *p1 = spos(s, i, 1);
+	const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
 	vec3 r0 = v3_from_f(p0 + 3 * root), r1 = v3_from_f(p1 + 3 * root);
 	int j;
 
@@ -220,14 +221,6 @@ descend(int n, const vec3 *a, const vec3 *b, const double *w, double step,
 	return canon(q);
 }
 
-static int
-cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return (x > y) - (x < y);
-}
-
 /*
  * The rotation that best maps the points whose weighted cross-covariance
  * is M[k][l] = sum w b_k a_l onto each other.  Horn's method depends on
@@ -287,13 +280,13 @@ set_meta_num(ksk_header *h, const char *key, const char *fmt, double x)
 
 /* Writes the combined frame I into F. */
 static void
-combine(const struct fbuf *s, size_t i, const struct result *r, int use_conf,
+combine(const struct fbuf *s, const struct fbuf_frame *fr, const struct result *r, int use_conf,
     const signed char *pick, ksk_frame *f)
 {
-	const struct fbuf_meta *m = &s->meta[i];
-	const struct fbuf_view *v0 = fbuf_view(s, i, 0), *v1 = fbuf_view(s, i, 1);
-	const float *p0 = spos(s, i, 0), *p1 = spos(s, i, 1);
-	const float *c0 = sconf(s, i, 0), *c1 = sconf(s, i, 1);
+	const struct fbuf_meta *m = &fr->meta;
+	const struct fbuf_view *v0 = &fr->view[0], *v1 = &fr->view[1];
+	const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
+	const float *c0 = sconf(fr, 0), *c1 = sconf(fr, 1);
 	int t0 = v0->state == KSK_STATE_TRACKED;
 	int t1 = v1->state == KSK_STATE_TRACKED;
 	ksk_view *o = &f->view[0];
@@ -379,11 +372,147 @@ combine(const struct fbuf *s, size_t i, const struct result *r, int use_conf,
 	}
 }
 
+/*
+ * The temporary files of a run: the frames, one struct pair per frame,
+ * and the residuals of the valid pairs; frame I and the nearest accepted
+ * frame are the only frames in memory.
+ */
+struct work {
+	struct fbuf *s;
+	struct spool ps, rs;
+	struct fbuf_frame fr, fk;
+};
+
 static int
-write_report(FILE *fp, const struct fbuf *s, const ksk_header *h,
-    const struct pair *pr, const struct result *r, const struct jstat *js,
-    const struct opts *o)
+io_error(int writing)
 {
+	tool_syserror("cannot %s a temporary file in %s", writing ? "write" : "read", spool_dir());
+	return -1;
+}
+
+static int
+getf(struct work *wk, size_t i, struct fbuf_frame *fr)
+{
+	return fbuf_read(wk->s, i, fr) < 0 ? io_error(0) : 0;
+}
+
+static int
+getp(struct work *wk, size_t i, struct pair *p)
+{
+	return spool_get(&wk->ps, i, p) < 0 ? io_error(0) : 0;
+}
+
+static int
+putp(struct work *wk, size_t i, const struct pair *p)
+{
+	return spool_put(&wk->ps, i, p) < 0 ? io_error(1) : 0;
+}
+
+/* Doubles as unsigned keys in the same order. */
+static uint64_t
+dkey(double x)
+{
+	uint64_t u;
+
+	memcpy(&u, &x, sizeof u);
+	return u >> 63 ? ~u : u | (UINT64_C(1) << 63);
+}
+
+static double
+kdouble(uint64_t k)
+{
+	uint64_t u = k >> 63 ? k & ~(UINT64_C(1) << 63) : ~k;
+	double x;
+
+	memcpy(&x, &u, sizeof x);
+	return x;
+}
+
+/*
+ * The K-th smallest (from 0) of the N doubles spooled in RS: a radix
+ * selection, one byte of the key per pass over the file, so that the
+ * median needs no array of all residuals.
+ */
+static int
+select_kth(struct spool *rs, size_t n, size_t k, double *out)
+{
+	uint64_t prefix = 0, mask = 0;
+	int shift;
+
+	for (shift = 56; shift >= 0; shift -= 8) {
+		size_t cnt[256] = { 0 }, i;
+		int b;
+
+		for (i = 0; i < n; i++) {
+			double x;
+			uint64_t key;
+
+			if (spool_get(rs, i, &x) < 0)
+				return io_error(0);
+			key = dkey(x);
+			if ((key & mask) == prefix)
+				cnt[(key >> shift) & 255]++;
+		}
+		for (b = 0; b < 255 && k >= cnt[b]; b++)
+			k -= cnt[b];
+		prefix |= (uint64_t)b << shift;
+		mask |= (uint64_t)255 << shift;
+	}
+	*out = kdouble(prefix);
+	return 0;
+}
+
+/*
+ * Markley's average of unit quaternions, accumulated one at a time: the
+ * dominant eigenvector of sum q q^T, as quat_average() computes it from
+ * an array.
+ */
+struct qavg {
+	double m[4][8];
+	size_t n;
+};
+
+static void
+qavg_add(struct qavg *a, quat q)
+{
+	double v[4] = { q.w, q.x, q.y, q.z };
+	double wi = 1;
+	int r, c;
+
+	for (r = 0; r < 4; r++)
+		for (c = 0; c < 4; c++)
+			a->m[r][c] += wi * v[r] * v[c];
+	a->n++;
+}
+
+static quat
+qavg_result(struct qavg *a)
+{
+	double val[4], vec[4][8];
+	quat q;
+
+	if (a->n == 0)
+		return quat_identity();
+	sym_eigen(4, a->m, val, vec);
+	q.w = vec[0][0];
+	q.x = vec[1][0];
+	q.y = vec[2][0];
+	q.z = vec[3][0];
+	if (q.w < 0) {
+		q.w = -q.w;
+		q.x = -q.x;
+		q.y = -q.y;
+		q.z = -q.z;
+	}
+	return quat_normalize(q);
+}
+
+/* Returns 0, -1 on a write error of FP, -2 after a message. */
+static int
+write_report(FILE *fp, struct work *wk, const ksk_header *h,
+    const struct result *r, const struct jstat *js, const struct opts *o)
+{
+	const struct fbuf *s = wk->s;
 	vec3 ax = v3_unit(v3(r->q.x, r->q.y, r->q.z));
 	size_t i;
 	int j;
@@ -423,14 +552,16 @@ write_report(FILE *fp, const struct fbuf *s, const ksk_header *h,
 
 	fprintf(fp, "#pair\tframe\tindex\tresidual_mm\titerations\tconverged\thorn_deg\tdev_deg\trejected\n");
 	for (i = 0; i < s->n; i++) {
-		const struct pair *p = &pr[i];
+		struct pair pp, *p = &pp;
 
+		if (getp(wk, i, p) < 0)
+			return -2;
 		if (!p->valid)
 			fprintf(fp, "pair\t%zu\t%lld\tnan\t0\t0\tnan\tnan\tunpaired\n", i,
-			    (long long)s->meta[i].index);
+			    (long long)p->index);
 		else
 			fprintf(fp, "pair\t%zu\t%lld\t%.3f\t%d\t%d\t%.6f\t%.4f\t%d\n", i,
-			    (long long)s->meta[i].index, p->res, p->iters, p->converged,
+			    (long long)p->index, p->res, p->iters, p->converged,
 			    p->horn_deg, p->dev_deg, p->rejected);
 	}
 	return ferror(fp) ? -1 : 0;
@@ -442,49 +573,57 @@ write_report(FILE *fp, const struct fbuf *s, const ksk_header *h,
  * output.  Each joint on which the aligned root-relative views disagree by
  * more than K times that joint's RMS disagreement (at least K * 10 mm) is
  * taken from the view nearer to the joint in the nearest accepted frame
- * (the mean of its aligned views); the other joints are averaged.
+ * (the mean of its aligned views; the earlier one of two as near); the
+ * other joints are averaged.
  */
 static int
-repairs(const struct fbuf *s, const ksk_header *h, const char *name,
-    const struct opts *o, struct pair *pr, const struct result *r,
-    const struct jstat *js)
+repairs(struct work *wk, const ksk_header *h, const char *name,
+    const struct opts *o, const struct result *r, const struct jstat *js)
 {
+	const struct fbuf *s = wk->s;
 	vec3 a[KSK_MAX_JOINTS], b[KSK_MAX_JOINTS], ra[KSK_MAX_JOINTS], rb[KSK_MAX_JOINTS];
 	int root = ksk_header_find_joint(h, o->root);
-	size_t i, k, last = SIZE_MAX, *near;
-	int j;
+	size_t i, k, prev = SIZE_MAX, next = 0;
+	int have_next = 0, j;
 
 	if (r->rejected == 0)
 		return 0;
-	if (!(near = malloc(s->n * sizeof *near))) {
-		tool_error("out of memory");
-		return -1;
-	}
 	for (i = 0; i < s->n; i++) {
-		if (pr[i].valid && !pr[i].rejected)
-			last = i;
-		near[i] = last;
-	}
-	last = SIZE_MAX;
-	for (i = s->n; i-- > 0;) {
-		if (pr[i].valid && !pr[i].rejected)
-			last = i;
-		if (last != SIZE_MAX && (near[i] == SIZE_MAX || last - i < i - near[i]))
-			near[i] = last;
-	}
-	for (i = 0; i < s->n; i++) {
-		struct pair *p = &pr[i];
+		struct pair pp, q, *p = &pp;
 		char list[256];
 		size_t len = 0;
 
+		if (getp(wk, i, p) < 0)
+			return -1;
+		if (p->valid && !p->rejected)
+			prev = i;
 		if (!p->rejected)
 			continue;
+		/* The next accepted pair, found once for a run of rejected ones. */
+		if (!have_next || (next != SIZE_MAX && next < i)) {
+			have_next = 1;
+			for (next = i + 1; next < s->n; next++) {
+				if (getp(wk, next, &q) < 0)
+					return -1;
+				if (q.valid && !q.rejected)
+					break;
+			}
+			if (next >= s->n)
+				next = SIZE_MAX;
+		}
+		k = prev;
+		if (next != SIZE_MAX && (prev == SIZE_MAX || next - i < i - prev))
+			k = next;
 		memset(p->pick, -1, sizeof p->pick);
 		list[0] = '\0';
-		k = near[i];
-		pair_relative(s, i, root, a, b);
-		if (k != SIZE_MAX)
-			pair_relative(s, k, root, ra, rb);
+		if (getf(wk, i, &wk->fr) < 0)
+			return -1;
+		pair_relative(s, &wk->fr, root, a, b);
+		if (k != SIZE_MAX) {
+			if (getf(wk, k, &wk->fk) < 0)
+				return -1;
+			pair_relative(s, &wk->fk, root, ra, rb);
+		}
 		for (j = 0; k != SIZE_MAX && j < s->nj; j++) {
 			double lim = js[j].n ? o->reject * sqrt(js[j].rel_sq / (double)js[j].n) : 0;
 			vec3 x0 = a[j], x1 = quat_rotate(r->q, b[j]);
@@ -504,116 +643,134 @@ repairs(const struct fbuf *s, const ksk_header *h, const char *name,
 			    "pair rejected: residual %.1f mm is above %.1f mm (%.1f times the median)%s%s",
 			    p->res, r->threshold, r->median > 0 ? p->res / r->median : INFINITY,
 			    len ? "; " : "", list);
+		if (putp(wk, i, p) < 0)
+			return -1;
 	}
-	free(near);
 	return 0;
 }
 
+/*
+ * The alignment, in passes over the spooled frames and pairs: the pair
+ * rotations, their median residual, the average of the accepted ones,
+ * the translation, the rigid fit, the residuals, the per-joint
+ * disagreement and the repairs of rejected pairs.
+ */
 static int
-align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *o,
-    struct pair *pr, struct result *r, struct jstat *js)
+align(struct work *wk, const ksk_header *h, const char *name, const struct opts *o,
+    struct result *r, struct jstat *js)
 {
+	struct fbuf *s = wk->s;
+	struct fbuf_frame *fr = &wk->fr;
 	vec3 a[KSK_MAX_JOINTS], b[KSK_MAX_JOINTS];
 	double w[KSK_MAX_JOINTS] = { 0 };
 	int root = ksk_header_find_joint(h, o->root);
-	double *res, sumit = 0;
-	quat *qs, *qh;
+	double sumit = 0;
+	struct qavg aq, ah;
+	struct pair pp, *p = &pp;
 	size_t i, nv = 0, na;
 	int j;
 
 	memset(r, 0, sizeof *r);
-	if (!(res = malloc((s->n ? s->n : 1) * sizeof *res)) ||
-	    !(qs = malloc((s->n ? s->n : 1) * sizeof *qs)) ||
-	    !(qh = malloc((s->n ? s->n : 1) * sizeof *qh))) {
-		tool_error("out of memory");
-		exit(EXIT_DATA);
-	}
 
 	/* One rotation per pair. */
 	for (i = 0; i < s->n; i++) {
-		struct pair *p = &pr[i];
-
+		if (getf(wk, i, fr) < 0)
+			return -1;
 		memset(p, 0, sizeof *p);
-		if (pair_weights(s, i, root, o->use_conf, w) <= 0)
-			continue;
-		pair_relative(s, i, root, a, b);
-		p->qh = canon(horn_rotation(s->nj, a, b, w));
-		if (o->method == M_HORN) {
-			p->q = p->qh;
-			p->converged = 1;
-		} else {
-			p->q = descend(s->nj, a, b, w, o->step, o->tol, o->iters,
-			    &p->iters, &p->converged);
-			if (!p->converged && !o->quiet)
+		p->index = fr->meta.index;
+		if (pair_weights(s, fr, root, o->use_conf, w) > 0) {
+			pair_relative(s, fr, root, a, b);
+			p->qh = canon(horn_rotation(s->nj, a, b, w));
+			if (o->method == M_HORN) {
+				p->q = p->qh;
+				p->converged = 1;
+			} else {
+				p->q = descend(s->nj, a, b, w, o->step, o->tol, o->iters,
+				    &p->iters, &p->converged);
+				if (!p->converged && !o->quiet)
+					tool_frame_error(name, (int64_t)i,
+					    "descent did not converge in %ld iterations", o->iters);
+			}
+			p->res = residual(s->nj, a, b, w, p->q);
+			p->horn_deg = quat_angle_between(p->q, p->qh) * RAD2DEG;
+			if (o->method == M_DESCENT && p->horn_deg > 1 && !o->quiet)
 				tool_frame_error(name, (int64_t)i,
-				    "descent did not converge in %ld iterations", o->iters);
+				    "descent ended %.2f deg from horn's solution (residual %.1f mm against %.1f mm)",
+				    p->horn_deg, p->res, residual(s->nj, a, b, w, p->qh));
+			if (isfinite(p->res)) {
+				p->valid = 1;
+				if (spool_put(&wk->rs, nv, &p->res) < 0)
+					return io_error(1);
+				nv++;
+				r->converged += p->converged;
+				sumit += p->iters;
+				if (p->iters > r->max_iters)
+					r->max_iters = p->iters;
+				if (p->horn_deg > r->max_horn_deg)
+					r->max_horn_deg = p->horn_deg;
+			}
 		}
-		p->res = residual(s->nj, a, b, w, p->q);
-		p->horn_deg = quat_angle_between(p->q, p->qh) * RAD2DEG;
-		if (o->method == M_DESCENT && p->horn_deg > 1 && !o->quiet)
-			tool_frame_error(name, (int64_t)i,
-			    "descent ended %.2f deg from horn's solution (residual %.1f mm against %.1f mm)",
-			    p->horn_deg, p->res, residual(s->nj, a, b, w, p->qh));
-		if (!isfinite(p->res))
-			continue;
-		p->valid = 1;
-		res[nv++] = p->res;
-		r->converged += p->converged;
-		sumit += p->iters;
-		if (p->iters > r->max_iters)
-			r->max_iters = p->iters;
-		if (p->horn_deg > r->max_horn_deg)
-			r->max_horn_deg = p->horn_deg;
+		if (putp(wk, i, p) < 0)
+			return -1;
 	}
 	r->valid = nv;
 	if (nv == 0) {
 		tool_frame_error(name, -1, "no frame where both views are tracked");
-		free(res);
-		free(qs);
-		free(qh);
 		return -1;
 	}
 	r->mean_iters = sumit / (double)nv;
-	qsort(res, nv, sizeof *res, cmp_double);
-	r->median = nv % 2 ? res[nv / 2] : 0.5 * (res[nv / 2 - 1] + res[nv / 2]);
+	if (nv % 2) {
+		if (select_kth(&wk->rs, nv, nv / 2, &r->median) < 0)
+			return -1;
+	} else {
+		double lo, hi;
+
+		if (select_kth(&wk->rs, nv, nv / 2 - 1, &lo) < 0 ||
+		    select_kth(&wk->rs, nv, nv / 2, &hi) < 0)
+			return -1;
+		r->median = 0.5 * (lo + hi);
+	}
 	r->threshold = o->reject > 0 ? o->reject * (r->median > 1 ? r->median : 1) : INFINITY;
 
 	/* Reject the outliers and average the rest. */
 	na = 0;
+	memset(&aq, 0, sizeof aq);
+	memset(&ah, 0, sizeof ah);
 	for (i = 0; i < s->n; i++) {
-		struct pair *p = &pr[i];
-
+		if (getp(wk, i, p) < 0)
+			return -1;
 		if (!p->valid)
 			continue;
 		if (p->res > r->threshold) {
 			p->rejected = 1;
 			r->rejected++;
+			if (putp(wk, i, p) < 0)
+				return -1;
 			continue;
 		}
-		qs[na] = p->q;
-		qh[na] = p->qh;
+		qavg_add(&aq, p->q);
+		qavg_add(&ah, p->qh);
 		na++;
 	}
 	if (na == 0) {
 		tool_frame_error(name, -1, "every pair was rejected (raise --reject)");
-		free(res);
-		free(qs);
-		free(qh);
 		return -1;
 	}
-	r->q = canon(quat_average((int)na, qs, NULL));
-	r->q_horn = canon(quat_average((int)na, qh, NULL));
+	r->q = canon(qavg_result(&aq));
+	r->q_horn = canon(qavg_result(&ah));
 
 	/* Spread of the pair rotations around the average. */
 	{
 		double sq = 0;
 
 		for (i = 0; i < s->n; i++) {
-			struct pair *p = &pr[i];
-
+			if (getp(wk, i, p) < 0)
+				return -1;
 			if (!p->valid)
 				continue;
 			p->dev_deg = quat_angle_between(p->q, r->q) * RAD2DEG;
+			if (putp(wk, i, p) < 0)
+				return -1;
 			if (!p->rejected)
 				sq += p->dev_deg * p->dev_deg;
 		}
@@ -633,12 +790,16 @@ align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *
 		int pass;
 
 		for (i = 0; i < s->n; i++) {
-			const float *p0 = spos(s, i, 0), *p1 = spos(s, i, 1);
+			const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
 
-			if (!pr[i].valid || pr[i].rejected)
+			if (getp(wk, i, p) < 0)
+				return -1;
+			if (!p->valid || p->rejected)
 				continue;
-			pair_weights(s, i, root, o->use_conf, w);
-			w[root] = o->use_conf ? (double)sconf(s, i, 0)[root] * sconf(s, i, 1)[root] : 1;
+			if (getf(wk, i, fr) < 0)
+				return -1;
+			pair_weights(s, fr, root, o->use_conf, w);
+			w[root] = o->use_conf ? (double)sconf(fr, 0)[root] * sconf(fr, 1)[root] : 1;
 			if (!(w[root] > 0))
 				w[root] = 0;
 			for (j = 0; j < s->nj; j++) {
@@ -664,12 +825,16 @@ align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *
 			double ew = 0;
 
 			for (i = 0; i < s->n; i++) {
-				const float *p0 = spos(s, i, 0), *p1 = spos(s, i, 1);
+				const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
 
-				if (!pr[i].valid || pr[i].rejected)
+				if (getp(wk, i, p) < 0)
+					return -1;
+				if (!p->valid || p->rejected)
 					continue;
-				pair_weights(s, i, root, o->use_conf, w);
-				w[root] = o->use_conf ? (double)sconf(s, i, 0)[root] * sconf(s, i, 1)[root] : 1;
+				if (getf(wk, i, fr) < 0)
+					return -1;
+				pair_weights(s, fr, root, o->use_conf, w);
+				w[root] = o->use_conf ? (double)sconf(fr, 0)[root] * sconf(fr, 1)[root] : 1;
 				if (!(w[root] > 0))
 					w[root] = 0;
 				for (j = 0; j < s->nj; j++) {
@@ -713,11 +878,15 @@ align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *
 	/* Per-joint disagreement of the aligned views. */
 	memset(js, 0, (size_t)s->nj * sizeof *js);
 	for (i = 0; i < s->n; i++) {
-		const float *p0 = spos(s, i, 0), *p1 = spos(s, i, 1);
+		const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
 
-		if (!pr[i].valid || pr[i].rejected)
+		if (getp(wk, i, p) < 0)
+			return -1;
+		if (!p->valid || p->rejected)
 			continue;
-		pair_relative(s, i, root, a, b);
+		if (getf(wk, i, fr) < 0)
+			return -1;
+		pair_relative(s, fr, root, a, b);
 		for (j = 0; j < s->nj; j++) {
 			vec3 x0, x1;
 			double da, dr;
@@ -735,10 +904,7 @@ align(struct fbuf *s, const ksk_header *h, const char *name, const struct opts *
 			js[j].n++;
 		}
 	}
-	free(res);
-	free(qs);
-	free(qh);
-	return repairs(s, h, name, o, pr, r, js);
+	return repairs(wk, h, name, o, r, js);
 }
 
 static void
@@ -810,10 +976,11 @@ main(int argc, char *argv[])
 	};
 	struct opts o = {
 		.root = "torso", .method = M_DESCENT, .use_conf = 1, .step = 1,
-		.tol = 1e-9, .reject = 3, .iters = 1000, .max_frames = 100000
+		.tol = 1e-9, .reject = 3, .iters = 1000, .max_frames = 10000000
 	};
 	struct fbuf s;
-	struct pair *pr = NULL;
+	static struct work wk;
+	struct pair pp;
 	struct jstat js[KSK_MAX_JOINTS];
 	struct result r;
 	const char *inpath;
@@ -827,7 +994,8 @@ main(int argc, char *argv[])
 	size_t i;
 
 	tool_init(argc, argv);
-	fbuf_init(&s, 2, 0, 0);
+	memset(&s, 0, sizeof s);
+	wk.s = &s;
 	while ((c = getopt_long(argc, argv, "m:o:qfhV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'm':
@@ -849,7 +1017,7 @@ main(int argc, char *argv[])
 		case O_REJECT: o.reject = opt_double("reject", optarg, 0, 1e6); break;
 		case O_NOCONF: o.use_conf = 0; break;
 		case O_DROP: o.drop = 1; break;
-		case O_MAXF: o.max_frames = opt_long("max-frames", optarg, 1, 100000000); break;
+		case O_MAXF: o.max_frames = opt_long("max-frames", optarg, 1, 1000000000); break;
 		case 'q': o.quiet = 1; break;
 		case 'f': o.force = 1; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
@@ -893,8 +1061,11 @@ main(int argc, char *argv[])
 	}
 	if (!(ksk_header_fields(in.h) & KSK_F_CONF))
 		o.use_conf = 0;
-	s.nj = ksk_header_joints(in.h);
-	s.max = (size_t)o.max_frames;
+	if (fbuf_open(&s, 2, ksk_header_joints(in.h), (size_t)o.max_frames) < 0 ||
+	    spool_open(&wk.ps, sizeof(struct pair)) < 0 || spool_open(&wk.rs, sizeof(double)) < 0) {
+		tool_syserror("cannot create a temporary file in %s", spool_dir());
+		goto fail_in;
+	}
 
 	/* Pass 1: buffer the frames. */
 	ksk_frame_init(&f, in.h);
@@ -907,18 +1078,14 @@ main(int argc, char *argv[])
 			goto fail_in;
 		}
 		if (e < 0) {
-			tool_error("out of memory");
+			io_error(1);
 			goto fail_in;
 		}
 	}
 	if (rc < 0)
 		goto fail_in;
 
-	if (!(pr = calloc(s.n ? s.n : 1, sizeof *pr))) {
-		tool_error("out of memory");
-		goto fail_in;
-	}
-	if (align(&s, in.h, inpath, &o, pr, &r, js) < 0)
+	if (align(&wk, in.h, inpath, &o, &r, js) < 0)
 		goto fail_in;
 	if (!o.quiet)
 		summarise(inpath, &s, in.h, &r, js, &o);
@@ -927,8 +1094,9 @@ main(int argc, char *argv[])
 		if (!(rep = tool_out_open(o.report, 0, 1)))
 			goto fail_in;
 		/* Flushed now, so that a failing report leaves no stream behind. */
-		if (write_report(tool_out_fp(rep), &s, in.h, pr, &r, js, &o) < 0 ||
-		    fflush(tool_out_fp(rep)) != 0) {
+		if ((rc = write_report(tool_out_fp(rep), &wk, in.h, &r, js, &o)) == -2)
+			goto fail_in;
+		if (rc < 0 || fflush(tool_out_fp(rep)) != 0) {
 			tool_syserror("%s: write error", tool_out_name(rep));
 			goto fail_in;
 		}
@@ -957,9 +1125,13 @@ main(int argc, char *argv[])
 		goto fail_in;
 	ksk_frame_init(&f, oh);
 	for (i = 0; i < s.n; i++) {
-		if (o.drop && pr[i].rejected)
+		if (getp(&wk, i, &pp) < 0)
+			goto fail_in;
+		if (o.drop && pp.rejected)
 			continue;
-		combine(&s, i, &r, o.use_conf, pr[i].rejected ? pr[i].pick : NULL, &f);
+		if (getf(&wk, i, &wk.fr) < 0)
+			goto fail_in;
+		combine(&s, &wk.fr, &r, o.use_conf, pp.rejected ? pp.pick : NULL, &f);
 		if (tool_writer_put(w, out, &f) < 0)
 			goto fail_in;
 	}
@@ -973,7 +1145,8 @@ main(int argc, char *argv[])
 	}
 	tool_in_close(&in);
 	ksk_header_free(oh);
-	free(pr);
+	spool_close(&wk.ps);
+	spool_close(&wk.rs);
 	fbuf_free(&s);
 	return EXIT_SUCCESS;
 
@@ -988,7 +1161,8 @@ fail_rep:
 fail:
 	tool_in_close(&in);
 	ksk_header_free(oh);
-	free(pr);
+	spool_close(&wk.ps);
+	spool_close(&wk.rs);
 	fbuf_free(&s);
 	return EXIT_DATA;
 }
