@@ -74,7 +74,7 @@ usage(FILE *fp, int status)
 		    "                            ratio (0.2)\n"
 		    "      --foot-offset MM      height of the foot joint above the sole (0)\n"
 		    "  -w, --world               transform into the floor frame (+Y up, y = 0)\n"
-		    "      --max-frames N        refuse streams longer than N frames (100000)\n"
+		    "      --max-frames N        refuse streams longer than N frames (10000000)\n"
 		    "  -o, --output FILE         write to FILE\n"
 		    "  -q, --quiet               no summary on stderr\n"
 		    "  -f, --force               write binary data even to a terminal\n"
@@ -102,41 +102,106 @@ next_rand(uint64_t *s)
 }
 
 /*
- * Least-squares plane through the points P[i] with USE[i] nonzero (all
- * when USE is NULL): the centroid and the eigenvector of the smallest
- * eigenvalue of the scatter matrix.  SV[] gets the singular values of the
- * centred points (square roots of the eigenvalues / n), largest first.
- * The normal is turned to point along UP.  Returns the number of points.
+ * The contact points, spooled to a temporary file and read back a chunk
+ * at a time, so that a fit over an hour's contacts needs no more memory
+ * than one over a minute's.
  */
-static size_t
-ls_plane(size_t n, const vec3 *p, const unsigned char *use, vec3 up,
-    struct plane *pl, double sv[3])
+#define CHUNK 1024
+
+struct points {
+	struct spool sp;
+	size_t n;
+	vec3 buf[CHUNK];
+};
+
+static int
+io_error(int writing)
+{
+	tool_syserror("cannot %s a temporary file in %s", writing ? "write" : "read", spool_dir());
+	return -1;
+}
+
+static int
+pts_add(struct points *P, vec3 p)
+{
+	if (spool_put(&P->sp, P->n, &p) < 0)
+		return io_error(1);
+	P->n++;
+	return 0;
+}
+
+/* Reads the chunk of points from I into P->buf; returns its length, or
+ * -1 after a message. */
+static long
+pts_chunk(struct points *P, size_t i)
+{
+	size_t m = P->n - i < CHUNK ? P->n - i : CHUNK;
+
+	if (spool_getn(&P->sp, i, m, P->buf) < 0)
+		return io_error(0);
+	return (long)m;
+}
+
+static int
+pts_get(struct points *P, size_t i, vec3 *p)
+{
+	return spool_get(&P->sp, i, p) < 0 ? io_error(0) : 0;
+}
+
+/* Whether P is selected: all points when SEL is NULL, else those within
+ * TOL of the plane SEL. */
+static int
+selected(const struct plane *sel, double tol, vec3 p)
+{
+	return sel == NULL || fabs(v3_dot(sel->n, p) + sel->d) <= tol;
+}
+
+/*
+ * Least-squares plane through the selected points: the centroid and the
+ * eigenvector of the smallest eigenvalue of the scatter matrix.  SV[]
+ * gets the singular values of the centred points (square roots of the
+ * eigenvalues / n), largest first.  The normal is turned to point along
+ * UP.  *COUNT gets the number of points.  Returns 0, or -1 after a
+ * message.
+ */
+static int
+ls_plane(struct points *P, const struct plane *sel, double tol, vec3 up,
+    struct plane *pl, double sv[3], size_t *count)
 {
 	double a[8][8] = { { 0 } }, vec[8][8], val[8];
 	vec3 c = v3(0, 0, 0);
 	size_t i, m = 0;
-	int k;
+	long k, len;
 
-	for (i = 0; i < n; i++)
-		if (!use || use[i]) {
-			c = v3_add(c, p[i]);
-			m++;
-		}
+	*count = 0;
+	for (i = 0; i < P->n; i += (size_t)len) {
+		if ((len = pts_chunk(P, i)) < 0)
+			return -1;
+		for (k = 0; k < len; k++)
+			if (selected(sel, tol, P->buf[k])) {
+				c = v3_add(c, P->buf[k]);
+				m++;
+			}
+	}
 	if (m == 0)
 		return 0;
 	c = v3_scale(c, 1 / (double)m);
-	for (i = 0; i < n; i++) {
-		vec3 q;
-		double u[3];
-		int l;
+	for (i = 0; i < P->n; i += (size_t)len) {
+		if ((len = pts_chunk(P, i)) < 0)
+			return -1;
+		for (k = 0; k < len; k++) {
+			vec3 q;
+			double u[3];
+			int r, l;
 
-		if (use && !use[i])
-			continue;
-		q = v3_sub(p[i], c);
-		u[0] = q.x, u[1] = q.y, u[2] = q.z;
-		for (k = 0; k < 3; k++)
-			for (l = 0; l < 3; l++)
-				a[k][l] += u[k] * u[l];
+			if (!selected(sel, tol, P->buf[k]))
+				continue;
+			q = v3_sub(P->buf[k], c);
+			u[0] = q.x, u[1] = q.y, u[2] = q.z;
+			for (r = 0; r < 3; r++)
+				for (l = 0; l < 3; l++)
+					a[r][l] += u[r] * u[l];
+		}
 	}
 	sym_eigen(3, a, val, vec);
 	for (k = 0; k < 3; k++)
@@ -145,43 +210,63 @@ ls_plane(size_t n, const vec3 *p, const unsigned char *use, vec3 up,
 	if (v3_dot(pl->n, up) < 0)
 		pl->n = v3_scale(pl->n, -1);
 	pl->d = -v3_dot(pl->n, c);
-	return m;
+	*count = m;
+	return 0;
+}
+
+/* The number of points within TOL of the plane N . p + D = 0. */
+static int
+count_near(struct points *P, vec3 n, double d, double tol, size_t *cnt)
+{
+	size_t i;
+	long k, len;
+
+	*cnt = 0;
+	for (i = 0; i < P->n; i += (size_t)len) {
+		if ((len = pts_chunk(P, i)) < 0)
+			return -1;
+		for (k = 0; k < len; k++)
+			*cnt += fabs(v3_dot(n, P->buf[k]) + d) <= tol;
+	}
+	return 0;
 }
 
 /*
  * RANSAC (Fischler and Bolles): planes through three random points, the
  * one with most points within TOL wins, then the least-squares plane of
- * its inliers, whose inliers are taken once more.  USE[] gets the final
- * inliers; returns their number.
+ * its inliers, whose inliers are taken once more.  *COUNT gets the number
+ * of final inliers (0: no plane).  Returns 0, or -1 after a message.
  */
-static size_t
-ransac_plane(size_t n, const vec3 *p, unsigned char *use, vec3 up,
-    const struct opts *o, struct plane *pl, double sv[3])
+static int
+ransac_plane(struct points *P, vec3 up, const struct opts *o, struct plane *pl,
+    double sv[3], size_t *count)
 {
 	uint64_t rs = o->seed;
-	size_t best = 0, i, cnt;
+	size_t best = 0, cnt, n = P->n, m;
 	struct plane bp = { v3(0, 1, 0), 0 };
 	long it;
 	int round;
 
+	*count = 0;
 	for (it = 0; it < o->ransac_iters; it++) {
 		size_t i0 = (size_t)(next_rand(&rs) % n);
 		size_t i1 = (size_t)(next_rand(&rs) % n);
 		size_t i2 = (size_t)(next_rand(&rs) % n);
-		vec3 nn;
+		vec3 nn, p0, p1, p2;
 		double d, len;
 
 		if (i0 == i1 || i1 == i2 || i0 == i2)
 			continue;
-		nn = v3_cross(v3_sub(p[i1], p[i0]), v3_sub(p[i2], p[i0]));
+		if (pts_get(P, i0, &p0) < 0 || pts_get(P, i1, &p1) < 0 || pts_get(P, i2, &p2) < 0)
+			return -1;
+		nn = v3_cross(v3_sub(p1, p0), v3_sub(p2, p0));
 		len = v3_norm(nn);
 		if (!(len > 1e-3))
 			continue;
 		nn = v3_scale(nn, 1 / len);
-		d = -v3_dot(nn, p[i0]);
-		cnt = 0;
-		for (i = 0; i < n; i++)
-			cnt += fabs(v3_dot(nn, p[i]) + d) <= o->ransac_tol;
+		d = -v3_dot(nn, p0);
+		if (count_near(P, nn, d, o->ransac_tol, &cnt) < 0)
+			return -1;
 		if (cnt > best) {
 			best = cnt;
 			bp.n = nn;
@@ -191,18 +276,20 @@ ransac_plane(size_t n, const vec3 *p, unsigned char *use, vec3 up,
 	if (best < 3)
 		return 0;
 	for (round = 0; round < 2; round++) {
-		cnt = 0;
-		for (i = 0; i < n; i++) {
-			use[i] = fabs(v3_dot(bp.n, p[i]) + bp.d) <= o->ransac_tol;
-			cnt += use[i];
-		}
-		if (cnt < 3 || ls_plane(n, p, use, up, &bp, sv) < 3)
+		struct plane sel = bp;
+
+		if (count_near(P, sel.n, sel.d, o->ransac_tol, &cnt) < 0)
+			return -1;
+		if (cnt < 3)
+			return 0;
+		if (ls_plane(P, &sel, o->ransac_tol, up, &bp, sv, &m) < 0)
+			return -1;
+		if (m < 3)
 			return 0;
 	}
-	for (cnt = 0, i = 0; i < n; i++)
-		cnt += use[i];
 	*pl = bp;
-	return cnt;
+	*count = cnt;
+	return 0;
 }
 
 static void
@@ -235,7 +322,7 @@ main(int argc, char *argv[])
 	};
 	struct opts o = {
 		.method = M_DYNAMIC, .contacts = C_AUTO, .ransac_tol = 20,
-		.ransac_iters = 500, .seed = 1, .line_ratio = 0.2, .max_frames = 100000
+		.ransac_iters = 500, .seed = 1, .line_ratio = 0.2, .max_frames = 10000000
 	};
 	const char *inpath, *src = "";
 	struct fbuf b;
@@ -243,8 +330,9 @@ main(int argc, char *argv[])
 	struct plane sensor = { v3(0, 1, 0), 0 };
 	int have_sensor = 0, labels = 0, lf, rf, c, rc;
 	double sensor_conf = 0;
-	vec3 *pts = NULL, up;
-	unsigned char *use = NULL;
+	static struct points P;
+	static struct fbuf_frame fr;
+	vec3 up;
 	size_t i, np = 0;
 	tool_in in;
 	tool_out *out;
@@ -255,7 +343,7 @@ main(int argc, char *argv[])
 	char buf[256];
 
 	tool_init(argc, argv);
-	fbuf_init(&b, 1, 0, 0);
+	memset(&b, 0, sizeof b);
 	while ((c = getopt_long(argc, argv, "m:c:wo:qfhV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'm':
@@ -287,7 +375,7 @@ main(int argc, char *argv[])
 		case O_RATIO: o.line_ratio = opt_double("line-ratio", optarg, 0, 1); break;
 		case O_OFFSET: o.foot_offset = opt_double("foot-offset", optarg, -1000, 1000); break;
 		case 'w': o.world = 1; break;
-		case O_MAXF: o.max_frames = opt_long("max-frames", optarg, 1, 100000000); break;
+		case O_MAXF: o.max_frames = opt_long("max-frames", optarg, 1, 1000000000); break;
 		case 'o': o.out = optarg; break;
 		case 'q': o.quiet = 1; break;
 		case 'f': o.force = 1; break;
@@ -323,8 +411,11 @@ main(int argc, char *argv[])
 		tool_header_error(inpath, "no joint '%s' in the joint set", lf < 0 ? "l_foot" : "r_foot");
 		goto fail;
 	}
-	b.nj = ksk_header_joints(in.h);
-	b.max = (size_t)o.max_frames;
+	if (fbuf_open(&b, 1, ksk_header_joints(in.h), (size_t)o.max_frames) < 0 ||
+	    spool_open(&P.sp, sizeof(vec3)) < 0) {
+		tool_syserror("cannot create a temporary file in %s", spool_dir());
+		goto fail;
+	}
 
 	/* Pass 1: buffer the frames, average the sensor's floor planes. */
 	{
@@ -344,7 +435,7 @@ main(int argc, char *argv[])
 				goto fail;
 			}
 			if (e < 0) {
-				tool_error("out of memory");
+				io_error(1);
 				goto fail;
 			}
 			if (floors && v->floor_conf > 0 && isfinite(v->floor_conf) &&
@@ -383,38 +474,46 @@ main(int argc, char *argv[])
 		tool_frame_error(inpath, -1, "no contact labels in the stream (label it with klabel, or use --contacts lowest)");
 		goto fail;
 	}
-	if (b.n > 0 && (!(pts = malloc(b.n * 2 * sizeof *pts)) ||
-	    !(use = malloc(b.n * 2)))) {
-		tool_error("out of memory");
-		goto fail;
-	}
 	if (o.contacts != C_LOWEST && labels) {
 		src = "labelled contacts";
 		for (i = 0; i < b.n; i++) {
-			const float *p = fbuf_pos(&b, i, 0);
+			const float *p = fr.pos[0];
 			int k;
 
-			if (fbuf_view(&b, i, 0)->state != KSK_STATE_TRACKED)
+			if (fbuf_read(&b, i, &fr) < 0) {
+				io_error(0);
+				goto fail;
+			}
+			if (fr.view[0].state != KSK_STATE_TRACKED)
 				continue;
 			for (k = 0; k < 2; k++) {
 				int j = k ? rf : lf;
 
-				if (b.meta[i].contact[k] == KSK_CONTACT_YES && finite3(p + 3 * j))
-					pts[np++] = v3_from_f(p + 3 * j);
+				if (fr.meta.contact[k] == KSK_CONTACT_YES && finite3(p + 3 * j)) {
+					if (pts_add(&P, v3_from_f(p + 3 * j)) < 0)
+						goto fail;
+					np++;
+				}
 			}
 		}
 	} else {
 		src = "lower feet";
 		for (i = 0; i < b.n; i++) {
-			const float *p = fbuf_pos(&b, i, 0);
+			const float *p = fr.pos[0];
 			double hl, hr;
 
-			if (fbuf_view(&b, i, 0)->state != KSK_STATE_TRACKED ||
+			if (fbuf_read(&b, i, &fr) < 0) {
+				io_error(0);
+				goto fail;
+			}
+			if (fr.view[0].state != KSK_STATE_TRACKED ||
 			    !finite3(p + 3 * lf) || !finite3(p + 3 * rf))
 				continue;
 			hl = v3_dot(up, v3_from_f(p + 3 * lf));
 			hr = v3_dot(up, v3_from_f(p + 3 * rf));
-			pts[np++] = v3_from_f(p + 3 * (hl <= hr ? lf : rf));
+			if (pts_add(&P, v3_from_f(p + 3 * (hl <= hr ? lf : rf))) < 0)
+				goto fail;
+			np++;
 		}
 	}
 	if (np == 0) {
@@ -436,10 +535,9 @@ main(int argc, char *argv[])
 				tool_frame_error(inpath, -1, "%zu foot contact%s, too few for a plane: static plane instead",
 				    np, np == 1 ? "" : "s");
 		} else {
-			if (o.ransac)
-				m = ransac_plane(np, pts, use, up, &o, &ft.pl, sv);
-			else
-				m = ls_plane(np, pts, NULL, up, &ft.pl, sv);
+			if ((o.ransac ? ransac_plane(&P, up, &o, &ft.pl, sv, &m) :
+			    ls_plane(&P, NULL, 0, up, &ft.pl, sv, &m)) < 0)
+				goto fail;
 			if (m < 3) {
 				ft.fallback = F_RANSAC;
 				if (!o.quiet)
@@ -463,6 +561,7 @@ main(int argc, char *argv[])
 	if (!ft.dynamic) {
 		vec3 cen = v3(0, 0, 0);
 		double e = 0;
+		long k, len;
 
 		if (!have_sensor) {
 			if (ft.fallback == F_LINE)
@@ -473,15 +572,23 @@ main(int argc, char *argv[])
 				tool_frame_error(inpath, -1, "no floor plane from the sensor for the static fit");
 			goto fail;
 		}
-		for (i = 0; i < np; i++)
-			cen = v3_add(cen, pts[i]);
+		for (i = 0; i < np; i += (size_t)len) {
+			if ((len = pts_chunk(&P, i)) < 0)
+				goto fail;
+			for (k = 0; k < len; k++)
+				cen = v3_add(cen, P.buf[k]);
+		}
 		cen = v3_scale(cen, 1 / (double)np);
 		ft.pl.n = sensor.n;
 		ft.pl.d = -v3_dot(sensor.n, cen);
-		for (i = 0; i < np; i++) {
-			double h = v3_dot(ft.pl.n, pts[i]) + ft.pl.d;
+		for (i = 0; i < np; i += (size_t)len) {
+			if ((len = pts_chunk(&P, i)) < 0)
+				goto fail;
+			for (k = 0; k < len; k++) {
+				double h = v3_dot(ft.pl.n, P.buf[k]) + ft.pl.d;
 
-			e += h * h;
+				e += h * h;
+			}
 		}
 		ft.rms = sqrt(e / (double)np);
 		ft.conf = sensor_conf;
@@ -538,7 +645,11 @@ main(int argc, char *argv[])
 	for (i = 0; i < b.n; i++) {
 		ksk_view *v = &f.view[0];
 
-		fbuf_get(&b, i, &f);
+		if (fbuf_read(&b, i, &fr) < 0) {
+			io_error(0);
+			goto fail;
+		}
+		fbuf_get(&b, &fr, &f);
 		if (o.world) {
 			int j;
 
@@ -570,8 +681,7 @@ main(int argc, char *argv[])
 		goto fail;
 	tool_in_close(&in);
 	ksk_header_free(oh);
-	free(pts);
-	free(use);
+	spool_close(&P.sp);
 	fbuf_free(&b);
 	return EXIT_SUCCESS;
 
@@ -582,8 +692,7 @@ fail:
 		tool_out_discard(out);
 	tool_in_close(&in);
 	ksk_header_free(oh);
-	free(pts);
-	free(use);
+	spool_close(&P.sp);
 	fbuf_free(&b);
 	return EXIT_DATA;
 }

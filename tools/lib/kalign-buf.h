@@ -132,6 +132,29 @@ spool_get(struct spool *s, size_t i, void *rec)
 	return 0;
 }
 
+/* Reads the M records I .. I+M-1 (all < n) into RECS.  Returns 0, or -1
+ * with errno set. */
+static inline int
+spool_getn(struct spool *s, size_t i, size_t m, void *recs)
+{
+	if (i > s->n || m > s->n - i) {
+		errno = EINVAL;
+		return -1;
+	}
+	if (m == 0)
+		return 0;
+	if (spool_seek(s, i, 0) < 0)
+		return -1;
+	if (fread(recs, s->size, m, s->fp) != m) {
+		if (!ferror(s->fp))
+			errno = EIO;
+		s->at = SIZE_MAX;
+		return -1;
+	}
+	s->at += m;
+	return 0;
+}
+
 struct fbuf_view {
 	int32_t state;
 	uint32_t user;
