@@ -11,7 +11,7 @@ set -eu
 b=${1:-_build}
 shift 2>/dev/null || true
 [ $# -gt 0 ] || set -- 1 60
-PATH=$(cd "$b/tools" && pwd):$PATH
+PATH=$(cd "$b/bin" && pwd):$PATH
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 cd "$T"
