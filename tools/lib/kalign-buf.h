@@ -12,7 +12,7 @@
  * that made it, so records are its own structs, byte for byte.
  *
  * An fbuf is a spool of skeleton frames, packed to the joints and views
- * in use (about 16 bytes per joint and view, 28 per view, 40 per frame),
+ * in use (16 bytes per joint and view, 32 per view, 40 per frame),
  * read back one frame at a time into a struct fbuf_frame.
  */
 #ifndef KSKEL_KALIGN_BUF_H
