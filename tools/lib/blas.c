@@ -1,0 +1,365 @@
+/* SPDX-License-Identifier: MIT */
+/* blas.c - GEMM through the configured CBLAS, and the OpenBLAS kernel check */
+#include <config.h>
+
+#include <pthread.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <unistd.h>
+
+#include "blas.h"
+#include "common.h"
+
+#ifdef HAVE_CBLAS
+#include <cblas.h>
+#endif
+
+#ifdef HAVE_OPENBLAS
+extern char *openblas_get_corename(void);
+extern void openblas_set_num_threads(int);
+#endif
+
+/*
+ * Threads.  The engine owns them: OpenBLAS runs single-threaded, and a
+ * product of at least BLAS_MT_WORK multiply-adds is split by columns (or
+ * rows) between the caller and the helper threads of blas_parallel(),
+ * which the engine's own loops (Adam) share.  OpenBLAS' own threads would
+ * spin between products and fight those loops, and other load, for the
+ * cores; small products (a batch of 32 through 128 units) do not repay a
+ * hand-off at all and run on the caller alone.
+ */
+#define BLAS_MT_WORK (1 << 22)
+#define BLAS_MAX_THREADS 16
+
+static int threads_max = 1;
+
+typedef struct pool_job {
+	void (*fn)(void *arg, int part, int nparts);
+	void *arg;
+	int nparts;
+} pool_job;
+
+static struct {
+	pthread_mutex_t mu;
+	pthread_cond_t go, done;
+	pthread_t tid[BLAS_MAX_THREADS];
+	int started;		/* helper threads running */
+	unsigned gen;		/* job generation */
+	int pending;		/* helpers still working on it */
+	pool_job job;
+} pool = { PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER,
+    PTHREAD_COND_INITIALIZER, { 0 }, 0, 0, 0, { NULL, NULL, 0 } };
+
+static void *
+pool_main(void *arg)
+{
+	int part = (int)(intptr_t)arg;
+	unsigned seen = 0;
+
+	pthread_mutex_lock(&pool.mu);
+	for (;;) {
+		pool_job job;
+		while (pool.gen == seen)
+			pthread_cond_wait(&pool.go, &pool.mu);
+		seen = pool.gen;
+		job = pool.job;
+		pthread_mutex_unlock(&pool.mu);
+		if (part < job.nparts)
+			job.fn(job.arg, part, job.nparts);
+		pthread_mutex_lock(&pool.mu);
+		if (--pool.pending == 0)
+			pthread_cond_signal(&pool.done);
+	}
+	return NULL;
+}
+
+int
+blas_threads(void)
+{
+	return threads_max;
+}
+
+void
+blas_parallel(void (*fn)(void *arg, int part, int nparts), void *arg,
+    int nparts)
+{
+	if (nparts > threads_max)
+		nparts = threads_max;
+	pthread_mutex_lock(&pool.mu);
+	while (pool.started < nparts - 1) {
+		if (pthread_create(&pool.tid[pool.started], NULL, pool_main,
+		    (void *)(intptr_t)(pool.started + 1)) != 0)
+			break;
+		pthread_detach(pool.tid[pool.started]);
+		pool.started++;
+	}
+	if (nparts > pool.started + 1)
+		nparts = pool.started + 1;
+	if (nparts <= 1) {
+		pthread_mutex_unlock(&pool.mu);
+		fn(arg, 0, 1);
+		return;
+	}
+	pool.job.fn = fn;
+	pool.job.arg = arg;
+	pool.job.nparts = nparts;
+	pool.pending = pool.started;
+	pool.gen++;
+	pthread_cond_broadcast(&pool.go);
+	pthread_mutex_unlock(&pool.mu);
+	fn(arg, 0, nparts);
+	pthread_mutex_lock(&pool.mu);
+	while (pool.pending > 0)
+		pthread_cond_wait(&pool.done, &pool.mu);
+	pthread_mutex_unlock(&pool.mu);
+}
+
+#ifdef HAVE_CBLAS
+struct split {
+	int dbl, ta, tb, m, n, k, lda, ldb, ldc;
+	double alpha, beta;
+	const void *a, *b;
+	void *c;
+};
+
+static void one_sgemm(int ta, int tb, int m, int n, int k, float alpha,
+    const float *a, int lda, const float *b, int ldb, float beta, float *c,
+    int ldc);
+static void one_dgemm(int ta, int tb, int m, int n, int k, double alpha,
+    const double *a, int lda, const double *b, int ldb, double beta,
+    double *c, int ldc);
+
+/* Part PART of NPARTS of a product: a block of columns of C, or of rows
+ * when C is narrow. */
+static void
+split_run(void *arg, int part, int nparts)
+{
+	const struct split *s = arg;
+	int by_cols = s->n >= 64 * nparts, len = by_cols ? s->n : s->m;
+	int step = (len / nparts + 15) & ~15, lo = part * step;
+	int hi = part == nparts - 1 ? len : lo + step;
+	size_t es = s->dbl ? sizeof(double) : sizeof(float);
+	const char *a = s->a, *b = s->b;
+	char *c = s->c;
+
+	if (hi > len)
+		hi = len;
+	if (lo >= hi)
+		return;
+	if (by_cols) {
+		b += (size_t)lo * (s->tb ? (size_t)s->ldb : 1) * es;
+		c += (size_t)lo * es;
+	} else {
+		a += (size_t)lo * (s->ta ? 1 : (size_t)s->lda) * es;
+		c += (size_t)lo * s->ldc * es;
+	}
+	if (s->dbl)
+		one_dgemm(s->ta, s->tb, by_cols ? s->m : hi - lo,
+		    by_cols ? hi - lo : s->n, s->k, s->alpha, (const double *)a,
+		    s->lda, (const double *)b, s->ldb, s->beta, (double *)c, s->ldc);
+	else
+		one_sgemm(s->ta, s->tb, by_cols ? s->m : hi - lo,
+		    by_cols ? hi - lo : s->n, s->k, (float)s->alpha, (const float *)a,
+		    s->lda, (const float *)b, s->ldb, (float)s->beta, (float *)c, s->ldc);
+}
+
+static int
+split_gemm(int dbl, int ta, int tb, int m, int n, int k, double alpha,
+    const void *a, int lda, const void *b, int ldb, double beta, void *c,
+    int ldc)
+{
+	struct split s;
+
+	if (threads_max < 2 || (double)m * n * k < BLAS_MT_WORK ||
+	    (n < 128 && m < 128))
+		return 0;
+	s.dbl = dbl;
+	s.ta = ta;
+	s.tb = tb;
+	s.m = m;
+	s.n = n;
+	s.k = k;
+	s.lda = lda;
+	s.ldb = ldb;
+	s.ldc = ldc;
+	s.alpha = alpha;
+	s.beta = beta;
+	s.a = a;
+	s.b = b;
+	s.c = c;
+	blas_parallel(split_run, &s, threads_max);
+	return 1;
+}
+
+static void
+one_sgemm(int ta, int tb, int m, int n, int k, float alpha, const float *a,
+    int lda, const float *b, int ldb, float beta, float *c, int ldc)
+{
+	if (m == 1) {
+		/* A row vector: gemv reads B once, where gemm would pack it. */
+		if (tb)
+			cblas_sgemv(CblasRowMajor, CblasNoTrans, n, k, alpha, b, ldb,
+			    a, ta ? lda : 1, beta, c, 1);
+		else
+			cblas_sgemv(CblasRowMajor, CblasTrans, k, n, alpha, b, ldb,
+			    a, ta ? lda : 1, beta, c, 1);
+		return;
+	}
+	cblas_sgemm(CblasRowMajor, ta ? CblasTrans : CblasNoTrans,
+	    tb ? CblasTrans : CblasNoTrans, m, n, k, alpha, a, lda, b, ldb,
+	    beta, c, ldc);
+}
+
+static void
+one_dgemm(int ta, int tb, int m, int n, int k, double alpha, const double *a,
+    int lda, const double *b, int ldb, double beta, double *c, int ldc)
+{
+	if (m == 1) {
+		if (tb)
+			cblas_dgemv(CblasRowMajor, CblasNoTrans, n, k, alpha, b, ldb,
+			    a, ta ? lda : 1, beta, c, 1);
+		else
+			cblas_dgemv(CblasRowMajor, CblasTrans, k, n, alpha, b, ldb,
+			    a, ta ? lda : 1, beta, c, 1);
+		return;
+	}
+	cblas_dgemm(CblasRowMajor, ta ? CblasTrans : CblasNoTrans,
+	    tb ? CblasTrans : CblasNoTrans, m, n, k, alpha, a, lda, b, ldb,
+	    beta, c, ldc);
+}
+
+void
+blas_sgemm(int ta, int tb, int m, int n, int k, float alpha, const float *a,
+    int lda, const float *b, int ldb, float beta, float *c, int ldc)
+{
+	if (!split_gemm(0, ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc))
+		one_sgemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+}
+
+void
+blas_dgemm(int ta, int tb, int m, int n, int k, double alpha,
+    const double *a, int lda, const double *b, int ldb, double beta,
+    double *c, int ldc)
+{
+	if (!split_gemm(1, ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc))
+		one_dgemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+}
+#else
+#define GEMM_LOOPS(T, name)						\
+void									\
+name(int ta, int tb, int m, int n, int k, T alpha, const T *a, int lda,	\
+    const T *b, int ldb, T beta, T *c, int ldc)				\
+{									\
+	int i, j, p;							\
+	for (i = 0; i < m; i++) {					\
+		T *ci = c + (size_t)i * ldc;				\
+		for (j = 0; j < n; j++)					\
+			ci[j] = beta == 0 ? 0 : beta * ci[j];		\
+		for (p = 0; p < k; p++) {				\
+			T av = alpha * (ta ? a[(size_t)p * lda + i] :	\
+			    a[(size_t)i * lda + p]);			\
+			if (av == 0)					\
+				continue;				\
+			if (tb)						\
+				for (j = 0; j < n; j++)			\
+					ci[j] += av * b[(size_t)j * ldb + p]; \
+			else {						\
+				const T *bp = b + (size_t)p * ldb;	\
+				for (j = 0; j < n; j++)			\
+					ci[j] += av * bp[j];		\
+			}						\
+		}							\
+	}								\
+}
+GEMM_LOOPS(float, blas_sgemm)
+GEMM_LOOPS(double, blas_dgemm)
+#endif
+
+void
+blas_set_threads(int n)
+{
+	threads_max = n < 1 ? 1 : n > BLAS_MAX_THREADS ? BLAS_MAX_THREADS : n;
+#ifdef HAVE_OPENBLAS
+	openblas_set_num_threads(1);
+#endif
+}
+
+const char *
+blas_describe(void)
+{
+#ifdef HAVE_OPENBLAS
+	static char buf[96];
+	const char *core = openblas_get_corename();
+
+	snprintf(buf, sizeof buf, "openblas (%s kernels)", core ? core : "unknown");
+	return buf;
+#elif defined(HAVE_CBLAS)
+	return KSK_BLAS_NAME;
+#else
+	return "built-in loops";
+#endif
+}
+
+#ifdef HAVE_OPENBLAS
+/* 0 generic SSE, 1 AVX2 + FMA, 2 AVX-512. */
+static int
+kernel_rank(const char *core)
+{
+	static const char *const avx512[] = { "skylakex", "cooperlake",
+	    "sapphirerapids", NULL };
+	static const char *const avx2[] = { "haswell", "zen", "skylake",
+	    "zen2", "zen3", NULL };
+	int i;
+
+	for (i = 0; avx512[i] != NULL; i++)
+		if (strcasecmp(core, avx512[i]) == 0)
+			return 2;
+	for (i = 0; avx2[i] != NULL; i++)
+		if (strcasecmp(core, avx2[i]) == 0)
+			return 1;
+	return 0;
+}
+
+static int
+cpu_rank(void)
+{
+#if defined(__x86_64__) && defined(__GNUC__)
+	__builtin_cpu_init();
+	if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+	    __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq"))
+		return 2;
+	if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
+		return 1;
+#endif
+	return 0;
+}
+#endif
+
+void
+blas_fix_kernels(char *argv[])
+{
+#ifdef HAVE_OPENBLAS
+	const char *core = openblas_get_corename();
+	const char *want, *set, *fix;
+	int cpu = cpu_rank();
+
+	if (core == NULL || kernel_rank(core) >= cpu)
+		return;
+	want = cpu == 2 ? "SkylakeX" : "Haswell";
+	set = getenv("OPENBLAS_CORETYPE");
+	fix = getenv("KSKEL_BLAS_FIX");
+	if (set == NULL && (fix == NULL || strcmp(fix, "0") != 0)) {
+		if (setenv("OPENBLAS_CORETYPE", want, 1) == 0 &&
+		    setenv("KSKEL_BLAS_FIX", "0", 1) == 0)
+			execv("/proc/self/exe", argv);
+		unsetenv("OPENBLAS_CORETYPE");
+	}
+	tool_warn("openblas runs its slow '%s' kernels on this cpu, which can "
+	    "run '%s' ones several times faster; set OPENBLAS_CORETYPE=%s",
+	    core, want, want);
+#else
+	(void)argv;
+#endif
+}
