@@ -280,7 +280,7 @@ more(stream *s)
 
 		if (ncap > MAX_AHEAD) {
 			tool_frame_error(tool_name(s->path), s->n - 1,
-			    "more than %ld tracked frames within one tick", MAX_AHEAD / 2);
+			    "more than %ld tracked frames within one tick", MAX_AHEAD);
 			return -1;
 		}
 		if ((q = malloc((size_t)ncap * sizeof *q)) == NULL) {
