@@ -12,7 +12,7 @@
 #include "ksk.h"
 #include "common.h"
 #include "geom.h"
-#include "kalign-buf.h"
+#include "spool.h"
 
 #define RAD2DEG (180.0 / M_PI)
 

@@ -11,7 +11,7 @@
 
 #include "ksk.h"
 #include "common.h"
-#include "kalign-buf.h"
+#include "spool.h"
 
 #define GRID_US 10000.0		/* step of the speed signals for --estimate-offset */
 #define MAX_GRID (1L << 21)	/* 5.8 hours of both windows together */

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * kalign-buf.h - spooled copies of a stream, for the tools that need every
+ * spool.h - spooled copies of a stream, for the tools that need every
  * frame before they can write the first (kalign, kfloor) or that hold
  * their output back until its header is known (ksync).
  *
@@ -15,8 +15,8 @@
  * in use (16 bytes per joint and view, 32 per view, 40 per frame),
  * read back one frame at a time into a struct fbuf_frame.
  */
-#ifndef KSKEL_KALIGN_BUF_H
-#define KSKEL_KALIGN_BUF_H
+#ifndef KSKEL_SPOOL_H
+#define KSKEL_SPOOL_H
 
 #include <errno.h>
 #include <stdint.h>
