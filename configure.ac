@@ -64,7 +64,7 @@ AC_ARG_WITH([blas], [AS_HELP_STRING([--with-blas=PKG],
 have_blas=no
 AS_IF([test "x$with_blas" != xno],
   [PKG_CHECK_MODULES([BLAS], [$with_blas], [have_blas=yes],
-    [AC_MSG_WARN([CBLAS '$with_blas' not found (apt-get install libopenblas-dev): ktrain and krollout are not built])])])
+    [AC_MSG_WARN([CBLAS '$with_blas' not found (apt-get install libopenblas-dev): ktrain and krollout fall back to slow plain-C products])])])
 AS_IF([test $have_blas = yes], [
   AC_DEFINE([HAVE_CBLAS], [1], [Define if a CBLAS is available.])
   AS_CASE([$with_blas], [openblas*], [AC_DEFINE([HAVE_OPENBLAS], [1], [Define if the CBLAS is OpenBLAS.])])
@@ -99,6 +99,6 @@ AC_MSG_NOTICE([
   kskel $PACKAGE_VERSION
     libusb (kcap --list/--reset): $have_libusb
     OpenNI2 (kcap sensors):       $have_openni2
-    CBLAS (ktrain, krollout):     $have_blas ($with_blas)
+    CBLAS (ktrain, krollout):     $have_blas ($with_blas; without it, slow plain-C products)
     cairo (krender):              $have_cairo
     sanitizers:                   $enable_sanitizers])
