@@ -815,7 +815,7 @@ main(int argc, char *argv[])
 		case 'f': cl.force = 1; break;
 		case 'o': cl.output = optarg; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
+		case 'V': print_version(); free(cl.o.weights); return EXIT_SUCCESS;
 		default: usage(stderr, EXIT_USAGE); break;
 		}
 	}
