@@ -53,10 +53,12 @@ spool_open(struct spool *s, size_t size)
 	int fd, e;
 
 	memset(s, 0, sizeof *s);
-	if ((size_t)snprintf(path, sizeof path, "%s/kskel-spool-XXXXXX", spool_dir()) >= sizeof path) {
+	/* mkstemp's template: the name followed by six 'X' it replaces. */
+	if ((size_t)snprintf(path, sizeof path, "%s/kskel-spool-%6s", spool_dir(), "") >= sizeof path) {
 		errno = ENAMETOOLONG;
 		return -1;
 	}
+	memset(path + strlen(path) - 6, 'X', 6);
 	if ((fd = mkstemp(path)) < 0)
 		return -1;
 	unlink(path);
