@@ -164,11 +164,20 @@ tool_reader_error(const char *file, const ksk_reader *r)
 
 	if (*why == '\0')
 		why = ksk_strerror(err);
-	if (ksk_reader_header(r) == NULL)
+	if (ksk_reader_header(r) == NULL) {
 		tool_header_error(file, "%s", why);
-	else
+	} else if (ksk_header_kind(ksk_reader_header(r)) == KSK_KIND_MODEL) {
+		/* A model holds tensors, not frames. */
+		char prefix[PATH_MAX + 64];
+
+		snprintf(prefix, sizeof(prefix), "%s: tensor %lld: ", tool_name(file),
+		    (long long)ksk_reader_frame(r));
+		tool_error("%s%s (at byte %llu)", prefix, why,
+		    (unsigned long long)ksk_reader_offset(r));
+	} else {
 		tool_frame_error(file, ksk_reader_frame(r), "%s (at byte %llu)", why,
 		    (unsigned long long)ksk_reader_offset(r));
+	}
 }
 
 void

@@ -51,8 +51,8 @@ void tool_header_error(const char *file, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
 void tool_vmessage(const char *prefix, const char *fmt, va_list ap);
 
-/* Reports a reader's sticky error: where (header, or frame N and byte
- * offset) and why.  FILE is the name as given ("-" is shown as <stdin>). */
+/* Reports a reader's sticky error: where (header, or frame N -- tensor N
+ * in a model -- and byte offset) and why.  FILE is the name as given ("-" is shown as <stdin>). */
 void tool_reader_error(const char *file, const ksk_reader *r);
 /* Reports a writer's error, naming the output FILE. */
 void tool_writer_error(const char *file, const ksk_writer *w);
