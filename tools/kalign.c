@@ -462,51 +462,6 @@ select_kth(struct spool *rs, size_t n, size_t k, double *out)
 	return 0;
 }
 
-/*
- * Markley's average of unit quaternions, accumulated one at a time: the
- * dominant eigenvector of sum q q^T, as quat_average() computes it from
- * an array.
- */
-struct qavg {
-	double m[4][8];
-	size_t n;
-};
-
-static void
-qavg_add(struct qavg *a, quat q)
-{
-	double v[4] = { q.w, q.x, q.y, q.z };
-	double wi = 1;
-	int r, c;
-
-	for (r = 0; r < 4; r++)
-		for (c = 0; c < 4; c++)
-			a->m[r][c] += wi * v[r] * v[c];
-	a->n++;
-}
-
-static quat
-qavg_result(struct qavg *a)
-{
-	double val[4], vec[4][8];
-	quat q;
-
-	if (a->n == 0)
-		return quat_identity();
-	sym_eigen(4, a->m, val, vec);
-	q.w = vec[0][0];
-	q.x = vec[1][0];
-	q.y = vec[2][0];
-	q.z = vec[3][0];
-	if (q.w < 0) {
-		q.w = -q.w;
-		q.x = -q.x;
-		q.y = -q.y;
-		q.z = -q.z;
-	}
-	return quat_normalize(q);
-}
-
 /* Returns 0, -1 on a write error of FP, -2 after a message. */
 static int
 write_report(FILE *fp, struct work *wk, const ksk_header *h,
@@ -665,7 +620,7 @@ align(struct work *wk, const ksk_header *h, const char *name, const struct opts 
 	double w[KSK_MAX_JOINTS] = { 0 };
 	int root = ksk_header_find_joint(h, o->root);
 	double sumit = 0;
-	struct qavg aq, ah;
+	quat_avg aq = QUAT_AVG_INIT, ah = QUAT_AVG_INIT;
 	struct pair pp, *p = &pp;
 	size_t i, nv = 0, na;
 	int j;
@@ -748,16 +703,16 @@ align(struct work *wk, const ksk_header *h, const char *name, const struct opts 
 				return -1;
 			continue;
 		}
-		qavg_add(&aq, p->q);
-		qavg_add(&ah, p->qh);
+		quat_avg_add(&aq, p->q, 1);
+		quat_avg_add(&ah, p->qh, 1);
 		na++;
 	}
 	if (na == 0) {
 		tool_frame_error(name, -1, "every pair was rejected (raise --reject)");
 		return -1;
 	}
-	r->q = canon(qavg_result(&aq));
-	r->q_horn = canon(qavg_result(&ah));
+	r->q = canon(quat_avg_result(&aq));
+	r->q_horn = canon(quat_avg_result(&ah));
 
 	/* Spread of the pair rotations around the average. */
 	{

@@ -381,22 +381,36 @@ horn_rotation(int n, const vec3 *a, const vec3 *b, const double *w)
 	return dominant_quat(m);
 }
 
+void
+quat_avg_add(quat_avg *a, quat q, double w)
+{
+	double v[4] = { q.w, q.x, q.y, q.z };
+	int r, c;
+
+	for (r = 0; r < 4; r++)
+		for (c = 0; c < 4; c++)
+			a->m[r][c] += w * v[r] * v[c];
+	a->n++;
+}
+
+quat
+quat_avg_result(const quat_avg *a)
+{
+	double m[4][8];
+
+	if (a->n == 0)
+		return quat_identity();
+	memcpy(m, a->m, sizeof(m));
+	return dominant_quat(m);
+}
+
 quat
 quat_average(int n, const quat *q, const double *w)
 {
-	double m[4][8];
-	int i, r, c;
+	quat_avg a = QUAT_AVG_INIT;
+	int i;
 
-	memset(m, 0, sizeof(m));
-	for (i = 0; i < n; i++) {
-		double v[4] = { q[i].w, q[i].x, q[i].y, q[i].z };
-		double wi = w != NULL ? w[i] : 1;
-
-		for (r = 0; r < 4; r++)
-			for (c = 0; c < 4; c++)
-				m[r][c] += wi * v[r] * v[c];
-	}
-	if (n == 0)
-		return quat_identity();
-	return dominant_quat(m);
+	for (i = 0; i < n; i++)
+		quat_avg_add(&a, q[i], w != NULL ? w[i] : 1);
+	return quat_avg_result(&a);
 }

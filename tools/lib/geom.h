@@ -69,4 +69,15 @@ quat horn_rotation(int n, const vec3 *a, const vec3 *b, const double *w);
  * each quaternion does not matter. */
 quat quat_average(int n, const quat *q, const double *w);
 
+/* The same average accumulated one quaternion at a time, for streams too
+ * long to hold: zero a quat_avg (or use QUAT_AVG_INIT), add, then read the
+ * result (which leaves the sum unchanged). */
+typedef struct quat_avg {
+	double m[4][8];
+	long n;
+} quat_avg;
+#define QUAT_AVG_INIT { { { 0 } }, 0 }
+void quat_avg_add(quat_avg *a, quat q, double w);
+quat quat_avg_result(const quat_avg *a);
+
 #endif
