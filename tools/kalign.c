@@ -402,6 +402,28 @@ getp(struct work *wk, size_t i, struct pair *p)
 	return spool_get(&wk->ps, i, p) < 0 ? io_error(0) : 0;
 }
 
+/*
+ * Loads pair I and its frame when the pair was accepted, with the joint
+ * weights of the absolute-position fit: those of pair_weights() plus the
+ * root itself.  Returns 1, 0 for a pair that was not accepted, -1 on error.
+ */
+static int
+load_accepted(struct work *wk, size_t i, struct pair *p, struct fbuf_frame *fr,
+    int root, int use_conf, double *w)
+{
+	if (getp(wk, i, p) < 0)
+		return -1;
+	if (!p->valid || p->rejected)
+		return 0;
+	if (getf(wk, i, fr) < 0)
+		return -1;
+	pair_weights(wk->s, fr, root, use_conf, w);
+	w[root] = use_conf ? (double)sconf(fr, 0)[root] * sconf(fr, 1)[root] : 1;
+	if (!(w[root] > 0))
+		w[root] = 0;
+	return 1;
+}
+
 static int
 putp(struct work *wk, size_t i, const struct pair *p)
 {
@@ -742,21 +764,15 @@ align(struct work *wk, const ksk_header *h, const char *name, const struct opts 
 		double sw = 0, m[3][3] = { { 0 } };
 		vec3 st = v3(0, 0, 0), c0 = v3(0, 0, 0), c1 = v3(0, 0, 0);
 		double e_rigid = 0, e_align = 0;
-		int pass;
+		int pass, rc;
 
 		for (i = 0; i < s->n; i++) {
 			const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
 
-			if (getp(wk, i, p) < 0)
+			if ((rc = load_accepted(wk, i, p, fr, root, o->use_conf, w)) < 0)
 				return -1;
-			if (!p->valid || p->rejected)
+			if (rc == 0)
 				continue;
-			if (getf(wk, i, fr) < 0)
-				return -1;
-			pair_weights(s, fr, root, o->use_conf, w);
-			w[root] = o->use_conf ? (double)sconf(fr, 0)[root] * sconf(fr, 1)[root] : 1;
-			if (!(w[root] > 0))
-				w[root] = 0;
 			for (j = 0; j < s->nj; j++) {
 				vec3 x0, x1;
 
@@ -782,16 +798,10 @@ align(struct work *wk, const ksk_header *h, const char *name, const struct opts 
 			for (i = 0; i < s->n; i++) {
 				const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
 
-				if (getp(wk, i, p) < 0)
+				if ((rc = load_accepted(wk, i, p, fr, root, o->use_conf, w)) < 0)
 					return -1;
-				if (!p->valid || p->rejected)
+				if (rc == 0)
 					continue;
-				if (getf(wk, i, fr) < 0)
-					return -1;
-				pair_weights(s, fr, root, o->use_conf, w);
-				w[root] = o->use_conf ? (double)sconf(fr, 0)[root] * sconf(fr, 1)[root] : 1;
-				if (!(w[root] > 0))
-					w[root] = 0;
 				for (j = 0; j < s->nj; j++) {
 					vec3 x0, x1;
 					int k, l;
