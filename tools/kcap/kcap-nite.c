@@ -85,7 +85,7 @@ typedef struct sensor {
 	int ended, end_status, exited;
 	int cur_user, cur_state;
 	/* Writer side. */
-	kcap_out *out;
+	tool_out *out;
 	ksk_writer *w;
 	double fps;
 	long fps_n;
@@ -586,7 +586,7 @@ drain(sensor *s, ksk_frame *f)
 		s->head = (s->head + 1) % s->cap;
 		s->count--;
 		pthread_mutex_unlock(&lock);
-		if (kcap_writer_put(s->w, s->out, f) < 0) {
+		if (tool_writer_put(s->w, s->out, f) < 0) {
 			pthread_mutex_lock(&lock);
 			return -1;
 		}
@@ -610,7 +610,7 @@ flush_idle(sensor *sv, int n, double now)
 		if (s->unflushed == 0 || now - s->flushed_at < FLUSH_EVERY)
 			continue;
 		if (ksk_writer_flush(s->w) != KSK_OK) {
-			tool_writer_error(kcap_out_name(s->out), s->w);
+			tool_writer_error(tool_out_name(s->out), s->w);
 			rc = -1;
 		}
 		s->unflushed = 0;
@@ -626,7 +626,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 	static ksk_frame wf;
 	struct sigaction sa;
 	sigset_t block, old;
-	int n = o->nsensors, i, saved, usage, status = EXIT_SUCCESS, nite_up = 0, oni_up = 0;
+	int n = o->nsensors, i, saved, status = EXIT_SUCCESS, nite_up = 0, oni_up = 0;
 	int vid[KCAP_MAX_SENSORS] = { 0, 0 }, pid[KCAP_MAX_SENSORS] = { 0, 0 };
 	int all_done, left_behind = 0, shown = 0;
 	double t0, last_status = 0.0;
@@ -653,8 +653,8 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 			status = EXIT_DATA;
 			goto out;
 		}
-		if ((s->out = kcap_out_open(outname[i], force, &usage)) == NULL) {
-			status = usage ? EXIT_USAGE : EXIT_DATA;
+		if ((s->out = tool_out_open(outname[i], 1, force)) == NULL) {
+			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 			goto out;
 		}
 	}
@@ -728,7 +728,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 			goto out;
 		}
 		ksk_frame_init(&sv[i].scratch, h);
-		sv[i].w = kcap_writer_open(sv[i].out, h);
+		sv[i].w = tool_writer_open(sv[i].out, h, 0);
 		ksk_header_free(h);
 		if (sv[i].w == NULL) {
 			status = EXIT_DATA;
@@ -843,10 +843,10 @@ out:
 		sensor *s = &sv[i];
 
 		if (s->w != NULL && status == EXIT_SUCCESS) {
-			if (kcap_writer_finish(s->w, s->out) < 0)
+			if (tool_writer_finish(s->w, s->out) < 0)
 				status = EXIT_DATA;
 		} else
-			kcap_out_discard(s->w, s->out);
+			tool_writer_discard(s->w, s->out);
 		s->w = NULL;
 		s->out = NULL;
 	}

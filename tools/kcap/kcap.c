@@ -8,7 +8,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "ksk.h"
 #include "common.h"
@@ -64,136 +63,6 @@ usage(FILE *fp, int status)
 	exit(status);
 }
 
-struct kcap_out {
-	tool_out *o;            /* temporary file renamed into place */
-	FILE *fp;               /* or a device written directly */
-	char *path;
-};
-
-kcap_out *
-kcap_out_open(const char *path, int force, int *usage)
-{
-	kcap_out *k = calloc(1, sizeof *k);
-	struct stat st;
-
-	*usage = 0;
-	if (k == NULL) {
-		tool_error("out of memory");
-		return NULL;
-	}
-	if (path != NULL && strcmp(path, "-") != 0 && stat(path, &st) == 0
-	    && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
-		if ((k->path = strdup(path)) == NULL) {
-			tool_error("out of memory");
-			free(k);
-			return NULL;
-		}
-		if ((k->fp = fopen(path, "wb")) == NULL) {
-			tool_syserror("%s", path);
-			free(k->path);
-			free(k);
-			return NULL;
-		}
-		return k;
-	}
-	if ((k->o = tool_out_open(path, 1, force)) == NULL) {
-		*usage = tool_out_refused();
-		free(k);
-		return NULL;
-	}
-	return k;
-}
-
-const char *
-kcap_out_name(const kcap_out *k)
-{
-	return k->o != NULL ? tool_out_name(k->o) : k->path;
-}
-
-ksk_writer *
-kcap_writer_open(kcap_out *k, const ksk_header *h)
-{
-	ksk_header *copy;
-	ksk_writer *w;
-
-	if (k->o != NULL)
-		return tool_writer_open(k->o, h, 0);
-	if ((copy = ksk_header_dup(h)) == NULL
-	    || ksk_header_add_history(copy, tool_command_line()) != KSK_OK) {
-		tool_error("%s: cannot record history", k->path);
-		ksk_header_free(copy);
-		return NULL;
-	}
-	w = ksk_writer_open(k->fp, copy, 0);
-	ksk_header_free(copy);
-	if (w == NULL) {
-		tool_error("out of memory");
-		return NULL;
-	}
-	if (ksk_writer_error(w) != KSK_OK) {
-		tool_writer_error(k->path, w);
-		ksk_writer_abort(w);
-		return NULL;
-	}
-	return w;
-}
-
-int
-kcap_writer_put(ksk_writer *w, kcap_out *k, const ksk_frame *f)
-{
-	if (ksk_writer_put(w, f) != KSK_OK) {
-		tool_writer_error(kcap_out_name(k), w);
-		return -1;
-	}
-	return 0;
-}
-
-int
-kcap_writer_finish(ksk_writer *w, kcap_out *k)
-{
-	int rc = 0;
-
-	if (k->o != NULL) {
-		rc = tool_writer_finish(w, k->o);
-		free(k);
-		return rc;
-	}
-	if (ksk_writer_flush(w) != KSK_OK) {
-		tool_writer_error(k->path, w);
-		ksk_writer_abort(w);
-		rc = -1;
-	} else if (ksk_writer_close(w) != KSK_OK) {
-		tool_error("%s: write error", k->path);
-		rc = -1;
-	}
-	if (fclose(k->fp) != 0 && rc == 0) {
-		tool_syserror("%s: write error", k->path);
-		rc = -1;
-	}
-	free(k->path);
-	free(k);
-	return rc;
-}
-
-void
-kcap_out_discard(ksk_writer *w, kcap_out *k)
-{
-	if (k == NULL)
-		return;
-	if (k->o != NULL) {
-		if (w != NULL)
-			tool_writer_discard(w, k->o);
-		else
-			tool_out_discard(k->o);
-	} else {
-		if (w != NULL)
-			ksk_writer_abort(w);
-		fclose(k->fp);
-		free(k->path);
-	}
-	free(k);
-}
-
 enum {
 	O_SIM = 256, O_VIEWS, O_SEED, O_TRUTH, O_SCALE, O_JITTER, O_DEPTH, O_FOLD,
 	O_SWAP, O_LOSS, O_DROP, O_TURN, O_FTILT, O_FOFF, O_TSJIT, O_CLOCK,
@@ -205,12 +74,12 @@ static int
 run_sim(const sim_opts *so, long nframes, const char *const outname[],
     const char *truthname, int force)
 {
-	kcap_out *out[KCAP_MAX_SENSORS] = { NULL, NULL }, *tout = NULL;
+	tool_out *out[KCAP_MAX_SENSORS] = { NULL, NULL }, *tout = NULL;
 	ksk_writer *w[KCAP_MAX_SENSORS] = { NULL, NULL }, *tw = NULL;
 	ksk_header *h = NULL;
 	static ksk_frame fr[KCAP_MAX_SENSORS], tf;
 	ksk_frame *fp[KCAP_MAX_SENSORS] = { &fr[0], &fr[1] };
-	int present[KCAP_MAX_SENSORS], i, usage, status = EXIT_DATA;
+	int present[KCAP_MAX_SENSORS], i, status = EXIT_DATA;
 	long k;
 	sim *s;
 
@@ -219,7 +88,7 @@ run_sim(const sim_opts *so, long nframes, const char *const outname[],
 		return EXIT_DATA;
 	}
 	for (i = -1; i < so->views; i++) {
-		kcap_out **op = i < 0 ? &tout : &out[i];
+		tool_out **op = i < 0 ? &tout : &out[i];
 		ksk_writer **wp = i < 0 ? &tw : &w[i];
 
 		if ((h = sim_header(s, i)) == NULL) {
@@ -231,12 +100,12 @@ run_sim(const sim_opts *so, long nframes, const char *const outname[],
 			ksk_header_free(h);
 			continue;
 		}
-		if ((*op = kcap_out_open(i < 0 ? truthname : outname[i], force, &usage)) == NULL) {
+		if ((*op = tool_out_open(i < 0 ? truthname : outname[i], 1, force)) == NULL) {
 			ksk_header_free(h);
-			status = usage ? EXIT_USAGE : EXIT_DATA;
+			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 			goto fail;
 		}
-		*wp = kcap_writer_open(*op, h);
+		*wp = tool_writer_open(*op, h, 0);
 		ksk_header_free(h);
 		if (*wp == NULL)
 			goto fail;
@@ -244,17 +113,17 @@ run_sim(const sim_opts *so, long nframes, const char *const outname[],
 	for (k = 0; k < nframes; k++) {
 		sim_next(s, &tf, fp, present);
 		for (i = 0; i < so->views; i++)
-			if (present[i] && kcap_writer_put(w[i], out[i], &fr[i]) < 0)
+			if (present[i] && tool_writer_put(w[i], out[i], &fr[i]) < 0)
 				goto fail;
-		if (tw != NULL && kcap_writer_put(tw, tout, &tf) < 0)
+		if (tw != NULL && tool_writer_put(tw, tout, &tf) < 0)
 			goto fail;
 	}
 	status = EXIT_SUCCESS;
 	for (i = -1; i < so->views; i++) {
-		kcap_out **op = i < 0 ? &tout : &out[i];
+		tool_out **op = i < 0 ? &tout : &out[i];
 		ksk_writer **wp = i < 0 ? &tw : &w[i];
 
-		if (*wp != NULL && kcap_writer_finish(*wp, *op) < 0)
+		if (*wp != NULL && tool_writer_finish(*wp, *op) < 0)
 			status = EXIT_DATA;
 		*wp = NULL;
 		*op = NULL;
@@ -263,8 +132,8 @@ run_sim(const sim_opts *so, long nframes, const char *const outname[],
 	return status;
 fail:
 	for (i = 0; i < so->views; i++)
-		kcap_out_discard(w[i], out[i]);
-	kcap_out_discard(tw, tout);
+		tool_writer_discard(w[i], out[i]);
+	tool_writer_discard(tw, tout);
 	sim_free(s);
 	return status;
 }

@@ -82,25 +82,6 @@ typedef struct cap_opts {
  * status, after a message when it is not 0. */
 int cap_run(const cap_opts *o, const char *const outname[], int force);
 
-/*
- * Outputs (kcap.c).  tool_out_open() writes a temporary file and renames it
- * over the path, which would replace a device such as /dev/null; an
- * existing path that is not a regular file is written directly instead.
- */
-typedef struct kcap_out kcap_out;
-/* NULL after a message; *USAGE is set when a terminal was refused. */
-kcap_out *kcap_out_open(const char *path, int force, int *usage);
-/* The output's name for messages. */
-const char *kcap_out_name(const kcap_out *o);
-/* A writer with H plus this invocation's history line; NULL after a
- * message. */
-ksk_writer *kcap_writer_open(kcap_out *o, const ksk_header *h);
-int kcap_writer_put(ksk_writer *w, kcap_out *o, const ksk_frame *f);
-/* Closes W (end marker) and commits O; 0, or -1 after a message.  Frees
- * O either way. */
-int kcap_writer_finish(ksk_writer *w, kcap_out *o);
-/* Aborts W (may be NULL) and discards O. */
-void kcap_out_discard(ksk_writer *w, kcap_out *o);
 
 /*
  * USB (kcap-usb.c).  Both return an exit status.
