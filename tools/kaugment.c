@@ -154,7 +154,7 @@ out_header(const ksk_header *h, const struct opts *op, uint32_t runs,
 	}
 	(void)ksk_header_set_fields(o, ksk_header_fields(h));
 	(void)ksk_header_set_space(o, ksk_header_space(h));
-	if (ksk_header_set_rate(o, ksk_header_rate(h)) != KSK_OK || feat_copy_meta(o, h) < 0)
+	if (ksk_header_set_rate(o, ksk_header_rate(h)) != KSK_OK || tool_copy_meta(o, h, NULL) != KSK_OK)
 		goto nomem;
 	for (g = 0; g < 2; g++)
 		for (i = 0; i < n; i++) {

@@ -107,7 +107,7 @@ forward(const char *path, const char *outpath, int force, int phase_mode)
 	/* The positions are root-relative; say so. */
 	if (ksk_header_set_space(fh, KSK_SPACE_ROOT) != KSK_OK ||
 	    ksk_header_set_rate(fh, ksk_header_rate(in.h)) != KSK_OK ||
-	    feat_copy_meta(fh, in.h) < 0 ||
+	    tool_copy_meta(fh, in.h, NULL) != KSK_OK ||
 	    ksk_header_set_meta(fh, "feat.phase",
 	    phase_mode == FEAT_PHASE_ANGLE ? "angle" : "sincos") != KSK_OK ||
 	    ksk_header_set_meta(fh, "feat.root", L.joint[L.root]) != KSK_OK) {
@@ -224,7 +224,7 @@ inverse(const char *path, const char *outpath, int force, const struct inv_opts 
 		}
 	}
 	if ((sh = feat_skeleton_header(&L, ksk_header_rate(in.h))) == NULL ||
-	    feat_copy_meta(sh, in.h) < 0 ||
+	    tool_copy_meta(sh, in.h, NULL) != KSK_OK ||
 	    ksk_header_set_meta(sh, "feat.phase", NULL) != KSK_OK ||
 	    ksk_header_set_meta(sh, "feat.root", NULL) != KSK_OK) {
 		tool_error("out of memory");

@@ -322,6 +322,8 @@ stats(const kt_data *d, const unsigned char *mark, const int *ch, int nch,
 	}
 }
 
+static const char *const model_keys[] = { "model.", "train.", "ckpt.", NULL };
+
 static ksk_header *
 model_header(const kt_data *d)
 {
@@ -345,27 +347,9 @@ model_header(const kt_data *d)
 		    ksk_header_channel_name(d->h, d->out_ch[i]),
 		    ksk_header_channel_unit(d->h, d->out_ch[i])) < 0)
 			goto bad;
-	for (i = 0; i < ksk_header_meta_count(d->h); i++) {
-		const char *k = ksk_header_meta_key(d->h, i);
-		const char *v = ksk_header_meta_value(d->h, i);
-		if (strcmp(k, "history") == 0) {
-			char line[4096];
-			while (*v != '\0') {
-				size_t l = strcspn(v, "\n");
-				if (l >= sizeof line)
-					l = sizeof line - 1;
-				memcpy(line, v, l);
-				line[l] = '\0';
-				if (l > 0 && ksk_header_add_history(h, line) < 0)
-					goto bad;
-				v += strcspn(v, "\n");
-				if (*v == '\n')
-					v++;
-			}
-		} else if (strncmp(k, "model.", 6) != 0 && strncmp(k, "train.", 6) != 0 &&
-		    strncmp(k, "ckpt.", 5) != 0 && ksk_header_set_meta(h, k, v) < 0)
-			goto bad;
-	}
+	/* The model's own keys are written afresh by the caller. */
+	if (tool_copy_meta(h, d->h, model_keys) != KSK_OK)
+		goto bad;
 	return h;
 bad:
 	ksk_header_free(h);

@@ -572,6 +572,40 @@ tool_writer_discard(ksk_writer *w, tool_out *o)
 }
 
 int
+tool_copy_meta(ksk_header *to, const ksk_header *from, const char *const *skip)
+{
+	int i, rc;
+
+	for (i = 0; i < ksk_header_meta_count(from); i++) {
+		const char *k = ksk_header_meta_key(from, i);
+		const char *v = ksk_header_meta_value(from, i);
+		const char *const *s;
+
+		for (s = skip; s != NULL && *s != NULL; s++)
+			if (strncmp(k, *s, strlen(*s)) == 0)
+				break;
+		if (s != NULL && *s != NULL)
+			continue;
+		if (strcmp(k, "history") == 0 && ksk_header_get_meta(to, k) != NULL) {
+			const char *old = ksk_header_get_meta(to, k);
+			size_t n = strlen(old) + strlen(v) + 2;
+			char *joined = malloc(n);
+
+			if (joined == NULL)
+				return KSK_E_NOMEM;
+			snprintf(joined, n, "%s\n%s", old, v);
+			rc = ksk_header_set_meta(to, k, joined);
+			free(joined);
+		} else {
+			rc = ksk_header_set_meta(to, k, v);
+		}
+		if (rc != KSK_OK)
+			return rc;
+	}
+	return KSK_OK;
+}
+
+int
 close_stdout(void)
 {
 	int rc = 0;

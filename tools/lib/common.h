@@ -115,6 +115,12 @@ int tool_writer_finish(ksk_writer *w, tool_out *o);
 /* Aborts W and discards O. */
 void tool_writer_discard(ksk_writer *w, tool_out *o);
 
+/* Copies FROM's metadata into TO, for a tool that makes a new header
+ * (another kind of stream from its input): every key except those starting
+ * with one of the NULL-terminated SKIP prefixes (SKIP may be NULL), the
+ * history appended to TO's own.  Returns KSK_OK or a KSK_E_* code. */
+int tool_copy_meta(ksk_header *to, const ksk_header *from, const char *const *skip);
+
 /* Flushes and closes stdout, reporting "write error" (for text tools). */
 int close_stdout(void);
 

@@ -641,35 +641,3 @@ feat_inverse(feat_inv *s, const float *v, int64_t t_us, uint32_t segment,
 	memcpy(s->rel, rel, sizeof rel);
 	return FEAT_OK;
 }
-
-int
-feat_copy_meta(ksk_header *to, const ksk_header *from)
-{
-	int i, r, n = ksk_header_meta_count(from);
-
-	for (i = 0; i < n; i++) {
-		const char *k = ksk_header_meta_key(from, i);
-		const char *v = ksk_header_meta_value(from, i);
-
-		if (strcmp(k, "history") == 0) {
-			char line[4096];
-			const char *p = v;
-
-			while (*p != '\0') {
-				size_t len = strcspn(p, "\n");
-
-				if (len > 0 && len < sizeof line) {
-					memcpy(line, p, len);
-					line[len] = '\0';
-					if ((r = ksk_header_add_history(to, line)) == KSK_E_NOMEM)
-						return r;
-				}
-				p += len;
-				if (*p == '\n')
-					p++;
-			}
-		} else if ((r = ksk_header_set_meta(to, k, v)) == KSK_E_NOMEM)
-			return r;
-	}
-	return KSK_OK;
-}

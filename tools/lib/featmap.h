@@ -242,9 +242,4 @@ int feat_inverse(feat_inv *s, const float *v, int64_t t_us, uint32_t segment,
 int feat_root_pose(const feat_layout *L, const ksk_frame *f, vec3 *root,
     double *yaw);
 
-/* Copies FROM's metadata into TO, the history line by line (so that
- * tool_writer_open() appends to it).  Returns KSK_OK or KSK_E_NOMEM; keys
- * TO refuses otherwise are skipped. */
-int feat_copy_meta(ksk_header *to, const ksk_header *from);
-
 #endif
