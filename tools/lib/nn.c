@@ -11,16 +11,13 @@
 
 #include "blas.h"
 #include "nn.h"
+#include "nn-cell.h"
 
 #ifdef NN_DOUBLE
 #define GEMM blas_dgemm
-#define REXP exp
-#define RTANH tanh
 #define RSQRT sqrt
 #else
 #define GEMM blas_sgemm
-#define REXP expf
-#define RTANH tanhf
 #define RSQRT sqrtf
 #endif
 
@@ -470,25 +467,6 @@ nn_input_row(nn_net *net, int b, int t, int w)
 	return net->rw[0].x + ((size_t)t * b + w) * net->c.nin;
 }
 
-static nn_real
-sigm(nn_real x)
-{
-	return 1 / (1 + REXP(-x));
-}
-
-static nn_real
-act(int a, nn_real x)
-{
-	return a == NN_RELU ? (x > 0 ? x : 0) : RTANH(x);
-}
-
-/* Derivative of the activation from its output Y. */
-static nn_real
-dact_out(int a, nn_real y)
-{
-	return a == NN_RELU ? (y > 0 ? 1 : 0) : 1 - y * y;
-}
-
 static nn_real *
 layer_input(nn_net *net, int l, int b)
 {
@@ -523,11 +501,7 @@ forward_rec(nn_net *net, int l, int b)
 		}
 	} else
 		GEMM(0, 0, n, GH, in, 1, X, in, r->W, GH, 0, A, GH);
-	for (i = 0; i < n; i++) {
-		nn_real *ai = A + (size_t)i * GH;
-		for (j = 0; j < GH; j++)
-			ai[j] += r->b[j];
-	}
+	nn_bias_act(A, r->b, n, GH, 0);
 	memset(w->h, 0, (size_t)b * H * sizeof *w->h);
 	if (w->c != NULL)
 		memset(w->c, 0, (size_t)b * H * sizeof *w->c);
@@ -554,52 +528,13 @@ forward_rec(nn_net *net, int l, int b)
 		} else if (t > 0)
 			GEMM(0, 0, b, GH, H, 1, hp, H, r->U, GH, beta, dst, GH);
 		if (c->cell == NN_GRU) {
-			const nn_real *rb = r->b + GH;
-			for (i = 0; i < b; i++) {
-				nn_real *ri = dst + (size_t)i * GH;
-				if (t == 0)
-					for (j = 0; j < GH; j++)
-						ri[j] = rb[j];
-				else
-					for (j = 0; j < GH; j++)
-						ri[j] += rb[j];
-			}
+			if (t == 0)
+				memset(dst, 0, (size_t)b * GH * sizeof *dst);
+			nn_bias_act(dst, r->b + GH, b, GH, 0);
 		}
-		for (i = 0; i < b; i++) {
-			nn_real *ai = At + (size_t)i * GH;
-			nn_real *hpi = hp + (size_t)i * H, *hni = hn + (size_t)i * H;
-			if (c->cell == NN_RNN) {
-				for (j = 0; j < H; j++)
-					hni[j] = ai[j] = act(c->act, ai[j]);
-			} else if (c->cell == NN_LSTM) {
-				nn_real *cp = w->c + ((size_t)t * b + i) * H;
-				nn_real *cn = cp + (size_t)b * H;
-				for (j = 0; j < H; j++) {
-					nn_real ig = sigm(ai[j]);
-					nn_real fg = sigm(ai[H + j]);
-					nn_real gg = act(c->act, ai[2 * H + j]);
-					nn_real og = sigm(ai[3 * H + j]);
-					nn_real cc = fg * cp[j] + ig * gg;
-					ai[j] = ig;
-					ai[H + j] = fg;
-					ai[2 * H + j] = gg;
-					ai[3 * H + j] = og;
-					cn[j] = cc;
-					hni[j] = og * act(c->act, cc);
-				}
-			} else {
-				const nn_real *ri = dst + (size_t)i * GH;
-				for (j = 0; j < H; j++) {
-					nn_real zg = sigm(ai[j] + ri[j]);
-					nn_real rg = sigm(ai[H + j] + ri[H + j]);
-					nn_real hh = act(c->act, ai[2 * H + j] + rg * ri[2 * H + j]);
-					ai[j] = zg;
-					ai[H + j] = rg;
-					ai[2 * H + j] = hh;
-					hni[j] = zg * hpi[j] + (1 - zg) * hh;
-				}
-			}
-		}
+		nn_cell_forward(c->cell, c->act, b, H, At, dst, hp, hn,
+		    w->c != NULL ? w->c + (size_t)t * b * H : NULL,
+		    w->c != NULL ? w->c + (size_t)(t + 1) * b * H : NULL);
 	}
 }
 
@@ -607,16 +542,8 @@ static void
 dense_forward(int m, int in, int out, const nn_real *x, const nn_real *W,
     const nn_real *bias, nn_real *y, int relu)
 {
-	int i, j;
-
 	GEMM(0, 0, m, out, in, 1, x, in, W, out, 0, y, out);
-	for (i = 0; i < m; i++) {
-		nn_real *yi = y + (size_t)i * out;
-		for (j = 0; j < out; j++) {
-			nn_real v = yi[j] + bias[j];
-			yi[j] = relu && v < 0 ? 0 : v;
-		}
-	}
+	nn_bias_act(y, bias, m, out, relu);
 }
 
 const nn_real *
@@ -701,46 +628,11 @@ backward_rec(nn_net *net, int l, int b, const nn_real *dtop)
 			for (i = 0; i < b * H; i++)
 				dh[i] += din[i];
 		}
-		for (i = 0; i < b; i++) {
-			const nn_real *ai = At + (size_t)i * GH;
-			nn_real *dzi = dzt + (size_t)i * GH, *dhi = dh + (size_t)i * H;
-			if (c->cell == NN_RNN) {
-				const nn_real *hni = hn + (size_t)i * H;
-				for (j = 0; j < H; j++)
-					dzi[j] = dhi[j] * dact_out(c->act, hni[j]);
-			} else if (c->cell == NN_LSTM) {
-				const nn_real *cp = w->c + ((size_t)t * b + i) * H;
-				const nn_real *cn = cp + (size_t)b * H;
-				nn_real *dci = dc + (size_t)i * H;
-				for (j = 0; j < H; j++) {
-					nn_real ig = ai[j], fg = ai[H + j];
-					nn_real gg = ai[2 * H + j], og = ai[3 * H + j];
-					nn_real ac = act(c->act, cn[j]);
-					nn_real dC = dci[j] + dhi[j] * og * dact_out(c->act, ac);
-					nn_real dO = dhi[j] * ac;
-					dzi[j] = dC * gg * ig * (1 - ig);
-					dzi[H + j] = dC * cp[j] * fg * (1 - fg);
-					dzi[2 * H + j] = dC * ig * dact_out(c->act, gg);
-					dzi[3 * H + j] = dO * og * (1 - og);
-					dci[j] = dC * fg;
-				}
-			} else {
-				const nn_real *hpi = hp + (size_t)i * H;
-				const nn_real *ri = w->rz + ((size_t)t * b + i) * GH;
-				nn_real *drzi = drzt + (size_t)i * GH;
-				for (j = 0; j < H; j++) {
-					nn_real zg = ai[j], rg = ai[H + j], hh = ai[2 * H + j];
-					nn_real dZ = dhi[j] * (hpi[j] - hh);
-					nn_real dn = dhi[j] * (1 - zg) * dact_out(c->act, hh);
-					nn_real dr = dn * ri[2 * H + j];
-					dzi[j] = drzi[j] = dZ * zg * (1 - zg);
-					dzi[H + j] = drzi[H + j] = dr * rg * (1 - rg);
-					dzi[2 * H + j] = dn;
-					drzi[2 * H + j] = dn * rg;
-					dhi[j] *= zg;	/* the direct path z h_{t-1} */
-				}
-			}
-		}
+		nn_cell_backward(c->cell, c->act, b, H, At,
+		    w->rz != NULL ? w->rz + (size_t)t * b * GH : NULL, hp, hn,
+		    w->c != NULL ? w->c + (size_t)t * b * H : NULL,
+		    w->c != NULL ? w->c + (size_t)(t + 1) * b * H : NULL,
+		    dh, dc, dzt, drzt);
 		if (t == 0)
 			break;
 		/* Gradient at h_{t-1} through the recurrent kernel. */
