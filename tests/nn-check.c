@@ -52,7 +52,7 @@ loss_of(nn_net *net, const double *x, const double *target, const double *w)
 /* Largest error of the analytic gradient over all parameters, relative
  * to |numeric| + |analytic| or to 1e-3, whichever is larger. */
 static double
-gradcheck(const nn_config *c, unsigned seed, int *nparam)
+gradcheck(const nn_config *c, unsigned seed, int nshard, int *nparam)
 {
 	nn_net net;
 	nn_rng rng;
@@ -60,7 +60,7 @@ gradcheck(const nn_config *c, unsigned seed, int *nparam)
 	double worst = 0, *grad;
 	size_t i;
 
-	if (nn_net_init(&net, c, B) < 0)
+	if (nn_net_init_shards(&net, c, B, nshard) < 0)
 		return INFINITY;
 	nn_rng_seed(&rng, seed);
 	nn_net_init_weights(&net, &rng);
@@ -105,21 +105,25 @@ check_gradients(void)
 	static const struct { int layers, dense; double drop, rdrop; } shape[] = {
 		{ 1, 1, 0, 0 }, { 2, 2, 0.2, 0.3 }, { 2, 1, 0, 0.3 }, { 1, 2, 0.25, 0 },
 	};
-	int cell, act, s, n;
+	int cell, act, s, n, k;
 
-	for (cell = NN_RNN; cell <= NN_GRU; cell++)
-		for (act = NN_TANH; act <= NN_RELU; act++)
-			for (s = 0; s < 4; s++) {
-				nn_config c = { cell, act, shape[s].layers, 4,
-				    shape[s].dense, 5, shape[s].drop, shape[s].rdrop,
-				    T, NIN, NOUT };
-				double e = gradcheck(&c, 11 + s + 4 * act + 8 * cell, &n);
-				verdict(e < 1e-6, "gradient %s %s, %d recurrent, %d dense, "
-				    "dropout %g, recurrent dropout %g: %d parameters, "
-				    "worst relative error %.2g < 1e-6", nn_cell_name(cell),
-				    nn_act_name(act), c.layers, c.dense_layers, c.dropout,
-				    c.rdropout, n, e);
-			}
+	/* Whole batches, and the batch of 3 in shards of 1 and 2 windows. */
+	for (k = 1; k <= 2; k++)
+		for (cell = NN_RNN; cell <= NN_GRU; cell++)
+			for (act = NN_TANH; act <= NN_RELU; act++)
+				for (s = 0; s < 4; s++) {
+					nn_config c = { cell, act, shape[s].layers, 4,
+					    shape[s].dense, 5, shape[s].drop,
+					    shape[s].rdrop, T, NIN, NOUT };
+					double e = gradcheck(&c, 11 + s + 4 * act + 8 * cell,
+					    k, &n);
+					verdict(e < 1e-6, "gradient %s %s, %d recurrent, %d "
+					    "dense, dropout %g, recurrent dropout %g%s: %d "
+					    "parameters, worst relative error %.2g < 1e-6",
+					    nn_cell_name(cell), nn_act_name(act), c.layers,
+					    c.dense_layers, c.dropout, c.rdropout,
+					    k > 1 ? ", 2 shards" : "", n, e);
+				}
 }
 
 static void
@@ -288,7 +292,7 @@ check_learning(void)
 int
 main(void)
 {
-	printf("1..%d\n", 24 + 2 + 6 + 8 + 1);
+	printf("1..%d\n", 48 + 2 + 6 + 8 + 1);
 	check_gradients();
 	check_loss();
 	check_init();

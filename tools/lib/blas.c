@@ -23,17 +23,19 @@ extern void openblas_set_num_threads(int);
 
 /*
  * Threads.  The engine owns them: OpenBLAS runs single-threaded, and a
- * product of at least BLAS_MT_WORK multiply-adds is split by columns (or
+ * product of at least BLAS_SPLIT_WORK multiply-adds is split by columns (or
  * rows) between the caller and the helper threads of blas_parallel(),
  * which the engine's own loops (Adam) share.  OpenBLAS' own threads would
  * spin between products and fight those loops, and other load, for the
  * cores; small products (a batch of 32 through 128 units) do not repay a
  * hand-off at all and run on the caller alone.
  */
-#define BLAS_MT_WORK (1 << 22)
 #define BLAS_MAX_THREADS 16
 
 static int threads_max = 1;
+/* Nonzero on a thread running a part of blas_parallel()'s work, which
+ * then runs any blas_parallel() of its own inline: the pool is busy. */
+static __thread int in_part;
 
 typedef struct pool_job {
 	void (*fn)(void *arg, int part, int nparts);
@@ -66,8 +68,10 @@ pool_main(void *arg)
 		seen = pool.gen;
 		job = pool.job;
 		pthread_mutex_unlock(&pool.mu);
+		in_part = 1;
 		if (part < job.nparts)
 			job.fn(job.arg, part, job.nparts);
+		in_part = 0;
 		pthread_mutex_lock(&pool.mu);
 		if (--pool.pending == 0)
 			pthread_cond_signal(&pool.done);
@@ -87,6 +91,10 @@ blas_parallel(void (*fn)(void *arg, int part, int nparts), void *arg,
 {
 	if (nparts > threads_max)
 		nparts = threads_max;
+	if (in_part) {
+		fn(arg, 0, 1);
+		return;
+	}
 	pthread_mutex_lock(&pool.mu);
 	while (pool.started < nparts - 1) {
 		if (pthread_create(&pool.tid[pool.started], NULL, pool_main,
@@ -109,7 +117,9 @@ blas_parallel(void (*fn)(void *arg, int part, int nparts), void *arg,
 	pool.gen++;
 	pthread_cond_broadcast(&pool.go);
 	pthread_mutex_unlock(&pool.mu);
+	in_part = 1;
 	fn(arg, 0, nparts);
+	in_part = 0;
 	pthread_mutex_lock(&pool.mu);
 	while (pool.pending > 0)
 		pthread_cond_wait(&pool.done, &pool.mu);
@@ -172,7 +182,7 @@ split_gemm(int dbl, int ta, int tb, int m, int n, int k, double alpha,
 {
 	struct split s;
 
-	if (threads_max < 2 || (double)m * n * k < BLAS_MT_WORK ||
+	if (threads_max < 2 || in_part || (double)m * n * k < BLAS_SPLIT_WORK ||
 	    (n < 128 && m < 128))
 		return 0;
 	s.dbl = dbl;

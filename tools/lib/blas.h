@@ -16,13 +16,19 @@ void blas_dgemm(int ta, int tb, int m, int n, int k, double alpha,
     const double *a, int lda, const double *b, int ldb, double beta,
     double *c, int ldc);
 
+/* Products of at least this many multiply-adds are split between the
+ * threads; smaller ones do not repay the hand-off. */
+#define BLAS_SPLIT_WORK (1 << 22)
+
 /* Sets the threads that share large products (and blas_parallel()'s
  * work); the BLAS itself then runs single-threaded.  1 by default. */
 void blas_set_threads(int n);
 int blas_threads(void);
 /* Runs FN(ARG, part, nparts) for part = 0 .. nparts-1 (at most
  * blas_threads() parts), part 0 on the calling thread, the others on
- * helper threads started once; returns when all are done. */
+ * helper threads started once; returns when all are done.  Called from
+ * within a part (or with one thread), it runs FN(ARG, 0, 1) inline, and
+ * products there are not split: FN must then do all the work. */
 void blas_parallel(void (*fn)(void *arg, int part, int nparts), void *arg,
     int nparts);
 /* "openblas (SkylakeX kernels)", "cblas", "built-in loops". */

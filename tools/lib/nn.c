@@ -167,19 +167,15 @@ add_tensor(nn_net *net, const char *name, size_t *off, int ndim, int rows,
 	*off += (size_t)rows * cols;
 }
 
-int
-nn_net_init(nn_net *net, const nn_config *c, int bmax)
+/* The tensors of C in NET (names, offsets, shapes) and nparam. */
+static void
+net_layout(nn_net *net, const nn_config *c)
 {
-	int l, k, fail = 0, G = nn_gates(c->cell), H = c->units, T = c->steps;
-	size_t off = 0, n;
+	int l, k, G = nn_gates(c->cell), H = c->units;
+	size_t off = 0;
 	char name[32];
 
-	memset(net, 0, sizeof *net);
-	if (nn_config_check(c) != NULL || bmax < 1 || bmax > NN_MAX_BATCH)
-		return -1;
 	net->c = *c;
-	net->bmax = bmax;
-	n = (size_t)T * bmax;
 	for (l = 0; l < c->layers; l++) {
 		int in = l == 0 ? c->nin : H;
 		net->rec[l].in = in;
@@ -210,55 +206,142 @@ nn_net_init(nn_net *net, const nn_config *c, int bmax)
 		add_tensor(net, name, &off, 1, 1, out);
 	}
 	net->nparam = off;
-	net->theta = zalloc(off, &fail);
-	net->grad = zalloc(off, &fail);
-	if (fail)
-		goto bad;
+}
+
+/* Points the layers' weights and gradients into theta and grad. */
+static void
+net_bind(nn_net *net)
+{
+	const nn_config *c = &net->c;
+	int l, k;
+
 	for (l = 0, k = 0; l < c->layers; l++, k += 3) {
 		nn_rec *r = &net->rec[l];
-		struct nn_recwork *w = &net->rw[l];
 		r->W = net->theta + net->tensor[k].off;
 		r->U = net->theta + net->tensor[k + 1].off;
 		r->b = net->theta + net->tensor[k + 2].off;
 		r->gW = net->grad + net->tensor[k].off;
 		r->gU = net->grad + net->tensor[k + 1].off;
 		r->gb = net->grad + net->tensor[k + 2].off;
-		if (l == 0)
-			w->x = zalloc(n * r->in, &fail);
-		if (c->dropout > 0) {
-			w->xm = zalloc(G * n * r->in, &fail);
-			w->mx = zalloc((size_t)G * bmax * r->in, &fail);
-		}
-		if (c->rdropout > 0) {
-			w->hm = zalloc(G * n * H, &fail);
-			w->mh = zalloc((size_t)G * bmax * H, &fail);
-		}
-		w->a = zalloc(n * G * H, &fail);
-		w->dz = zalloc(n * G * H, &fail);
-		if (c->cell == NN_GRU) {
-			w->rz = zalloc(n * G * H, &fail);
-			w->drz = zalloc(n * G * H, &fail);
-		}
-		if (c->cell == NN_LSTM)
-			w->c = zalloc((n + bmax) * H, &fail);
-		w->h = zalloc((n + bmax) * H, &fail);
-		w->dhin = zalloc(n * H, &fail);
-		w->dh = zalloc((size_t)bmax * H, &fail);
-		w->dc = zalloc((size_t)bmax * H, &fail);
-		w->tmp = zalloc((size_t)bmax * H, &fail);
 	}
-	for (k = 0; k <= c->dense_layers; k++, l++) {
+	for (k = 0; k <= c->dense_layers; k++) {
 		int t = 3 * c->layers + 2 * k;
 		nn_dense *d = &net->dense[k];
 		d->W = net->theta + net->tensor[t].off;
 		d->b = net->theta + net->tensor[t + 1].off;
 		d->gW = net->grad + net->tensor[t].off;
 		d->gb = net->grad + net->tensor[t + 1].off;
-		net->z[k + 1] = zalloc((size_t)bmax * d->out, &fail);
-		net->dzd[k + 1] = zalloc((size_t)bmax * d->out, &fail);
 	}
-	net->dzd[0] = zalloc((size_t)bmax * H, &fail);
+}
+
+/* The work buffers of forward and backward for batches of net->bmax. */
+static void
+net_alloc_work(nn_net *net, int *fail)
+{
+	const nn_config *c = &net->c;
+	int l, k, G = nn_gates(c->cell), H = c->units, bmax = net->bmax;
+	size_t n = (size_t)c->steps * bmax;
+
+	for (l = 0; l < c->layers; l++) {
+		nn_rec *r = &net->rec[l];
+		struct nn_recwork *w = &net->rw[l];
+		if (l == 0)
+			w->x = zalloc(n * r->in, fail);
+		if (c->dropout > 0) {
+			w->xm = zalloc(G * n * r->in, fail);
+			w->mx = zalloc((size_t)G * bmax * r->in, fail);
+		}
+		if (c->rdropout > 0) {
+			w->hm = zalloc(G * n * H, fail);
+			w->mh = zalloc((size_t)G * bmax * H, fail);
+		}
+		w->a = zalloc(n * G * H, fail);
+		w->dz = zalloc(n * G * H, fail);
+		if (c->cell == NN_GRU) {
+			w->rz = zalloc(n * G * H, fail);
+			w->drz = zalloc(n * G * H, fail);
+		}
+		if (c->cell == NN_LSTM)
+			w->c = zalloc((n + bmax) * H, fail);
+		w->h = zalloc((n + bmax) * H, fail);
+		w->dhin = zalloc(n * H, fail);
+		w->dh = zalloc((size_t)bmax * H, fail);
+		w->dc = zalloc((size_t)bmax * H, fail);
+		w->tmp = zalloc((size_t)bmax * H, fail);
+	}
+	for (k = 0; k <= c->dense_layers; k++) {
+		nn_dense *d = &net->dense[k];
+		net->z[k + 1] = zalloc((size_t)bmax * d->out, fail);
+		net->dzd[k + 1] = zalloc((size_t)bmax * d->out, fail);
+	}
+	net->dzd[0] = zalloc((size_t)bmax * H, fail);
 	net->y = net->z[c->dense_layers + 1];
+}
+
+/*
+ * Shards pay while the recurrent kernel stays in the caches that both
+ * shards read it from (under 4 MB): measured at 2 x 256 LSTM units, 1.9
+ * times the samples per second of splitting each product by columns, and
+ * at 2 x 512 RNN units 1.19; at 2 x 1024 LSTM units they cost 20%.
+ */
+int
+nn_net_shards(const nn_config *c, int bmax)
+{
+	double kernel = (double)nn_gates(c->cell) * c->units * c->units;
+
+	return bmax >= 8 && kernel < (1 << 20) ? 2 : 1;
+}
+
+int
+nn_net_init(nn_net *net, const nn_config *c, int bmax)
+{
+	if (nn_config_check(c) != NULL || bmax < 1 || bmax > NN_MAX_BATCH) {
+		memset(net, 0, sizeof *net);
+		return -1;
+	}
+	return nn_net_init_shards(net, c, bmax, nn_net_shards(c, bmax));
+}
+
+int
+nn_net_init_shards(nn_net *net, const nn_config *c, int bmax, int nshard)
+{
+	int s, fail = 0;
+
+	memset(net, 0, sizeof *net);
+	if (nn_config_check(c) != NULL || bmax < 1 || bmax > NN_MAX_BATCH ||
+	    nshard < 1 || nshard > NN_MAX_SHARDS || nshard > bmax)
+		return -1;
+	net->bmax = bmax;
+	net_layout(net, c);
+	net->theta = zalloc(net->nparam, &fail);
+	net->grad = zalloc(net->nparam, &fail);
+	if (fail)
+		goto bad;
+	net_bind(net);
+	if (nshard == 1) {
+		net_alloc_work(net, &fail);
+		if (fail)
+			goto bad;
+		return 0;
+	}
+	/* Shards: the same net over parts of each batch, with the weights of
+	 * this one, shard 0 also its gradient; this one keeps only the
+	 * outputs. */
+	net->shard = calloc((size_t)nshard, sizeof *net->shard);
+	if (net->shard == NULL)
+		goto bad;
+	net->nshard = nshard;
+	net->z[c->dense_layers + 1] = zalloc((size_t)bmax * c->nout, &fail);
+	net->y = net->z[c->dense_layers + 1];
+	for (s = 0; s < nshard && !fail; s++) {
+		nn_net *sh = &net->shard[s];
+		sh->bmax = (bmax + nshard - 1) / nshard;
+		net_layout(sh, c);
+		sh->theta = net->theta;
+		sh->grad = s == 0 ? net->grad : zalloc(net->nparam, &fail);
+		net_bind(sh);
+		net_alloc_work(sh, &fail);
+	}
 	if (fail)
 		goto bad;
 	return 0;
@@ -284,6 +367,14 @@ nn_net_free(nn_net *net)
 {
 	int l, k;
 
+	for (l = 0; l < net->nshard; l++) {
+		/* The weights, and shard 0's gradient, are this net's. */
+		net->shard[l].theta = NULL;
+		if (l == 0)
+			net->shard[l].grad = NULL;
+		nn_net_free(&net->shard[l]);
+	}
+	free(net->shard);
 	free(net->theta);
 	free(net->grad);
 	free(net->adam_m);
@@ -435,11 +526,29 @@ draw(nn_real *m, size_t n, double p, nn_rng *rng)
 		m[i] = nn_rng_uniform(rng) < p ? 0 : keep;
 }
 
+/* First window of shard S of N in a batch of B. */
+static int
+shard_lo(int b, int s, int n)
+{
+	return (int)((long)b * s / n);
+}
+
 void
 nn_draw_masks(nn_net *net, int b, nn_rng *rng)
 {
 	const nn_config *c = &net->c;
 	int l, G = nn_gates(c->cell);
+
+	if (net->nshard > 0) {
+		/* In shard order, so the draws do not depend on the threads. */
+		for (l = 0; l < net->nshard; l++) {
+			int lo = shard_lo(b, l, net->nshard);
+			int n = shard_lo(b, l + 1, net->nshard) - lo;
+			if (n > 0)
+				nn_draw_masks(&net->shard[l], n, rng);
+		}
+		return;
+	}
 
 	for (l = 0; l < c->layers; l++) {
 		struct nn_recwork *w = &net->rw[l];
@@ -457,6 +566,8 @@ nn_no_masks(nn_net *net)
 {
 	int l;
 
+	for (l = 0; l < net->nshard; l++)
+		nn_no_masks(&net->shard[l]);
 	for (l = 0; l < NN_MAX_REC; l++)
 		net->rw[l].masked_x = net->rw[l].masked_h = 0;
 }
@@ -464,7 +575,80 @@ nn_no_masks(nn_net *net)
 nn_real *
 nn_input_row(nn_net *net, int b, int t, int w)
 {
+	if (net->nshard > 0) {
+		int s = net->nshard - 1, lo;
+		while (s > 0 && shard_lo(b, s, net->nshard) > w)
+			s--;
+		lo = shard_lo(b, s, net->nshard);
+		return nn_input_row(&net->shard[s],
+		    shard_lo(b, s + 1, net->nshard) - lo, t, w - lo);
+	}
 	return net->rw[0].x + ((size_t)t * b + w) * net->c.nin;
+}
+
+/*
+ * Shards: forward (DY NULL) or backward of each shard's part of the
+ * batch, the shards spread over blas_parallel()'s parts.
+ */
+struct shard_job {
+	nn_net *net;
+	int b;
+	const nn_real *dy;
+};
+
+static void
+shard_part(void *arg, int part, int nparts)
+{
+	const struct shard_job *j = arg;
+	nn_net *net = j->net;
+	size_t no = (size_t)net->c.nout;
+	int s;
+
+	for (s = part; s < net->nshard; s += nparts) {
+		nn_net *sh = &net->shard[s];
+		int lo = shard_lo(j->b, s, net->nshard);
+		int n = shard_lo(j->b, s + 1, net->nshard) - lo;
+		if (j->dy == NULL) {
+			if (n > 0) {
+				nn_forward(sh, n);
+				memcpy(net->y + lo * no, sh->y, n * no * sizeof *sh->y);
+			}
+		} else if (n > 0)
+			nn_backward(sh, n, j->dy + lo * no);
+		else
+			memset(sh->grad, 0, net->nparam * sizeof *sh->grad);
+	}
+}
+
+/* grad (shard 0's) += the other shards' gradients, in shard order. */
+static void
+shard_sum_part(void *arg, int part, int nparts)
+{
+	nn_net *net = arg;
+	nn_real *restrict g = net->grad;
+	size_t i, lo = net->nparam / nparts * part;
+	size_t hi = part == nparts - 1 ? net->nparam :
+	    net->nparam / nparts * (part + 1);
+	int s;
+
+	for (s = 1; s < net->nshard; s++) {
+		const nn_real *restrict o = net->shard[s].grad;
+		for (i = lo; i < hi; i++)
+			g[i] += o[i];
+	}
+}
+
+static void
+shard_run(nn_net *net, int b, const nn_real *dy)
+{
+	struct shard_job j;
+
+	j.net = net;
+	j.b = b;
+	j.dy = dy;
+	blas_parallel(shard_part, &j, net->nshard);
+	if (dy != NULL)
+		blas_parallel(shard_sum_part, net, blas_threads());
 }
 
 static nn_real *
@@ -551,6 +735,11 @@ nn_forward(nn_net *net, int b)
 {
 	const nn_config *c = &net->c;
 	int l, k;
+
+	if (net->nshard > 0) {
+		shard_run(net, b, NULL);
+		return net->y;
+	}
 
 	for (l = 0; l < c->layers; l++)
 		forward_rec(net, l, b);
@@ -696,6 +885,11 @@ nn_backward(nn_net *net, int b, const nn_real *dy)
 	const nn_config *c = &net->c;
 	int k, l, i;
 
+	if (net->nshard > 0) {
+		shard_run(net, b, dy);
+		return;
+	}
+
 	memcpy(net->dzd[c->dense_layers + 1], dy,
 	    (size_t)b * c->nout * sizeof *dy);
 	for (k = c->dense_layers; k >= 0; k--) {
@@ -773,8 +967,8 @@ nn_adam_step(nn_net *net, const nn_adam *a, int64_t step)
 	j.c2 = (nn_real)(1 - a->beta2);
 	j.lr = (nn_real)lrt;
 	j.eps = (nn_real)a->eps;
-	/* Below 4 MB a hand-off costs more than it saves. */
-	if (net->nparam < (1u << 20))
+	/* Below 64 K parameters a hand-off costs more than it saves. */
+	if (net->nparam < (1u << 16))
 		adam_part(&j, 0, 1);
 	else
 		blas_parallel(adam_part, &j, blas_threads());

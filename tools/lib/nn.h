@@ -126,11 +126,32 @@ typedef struct nn_net {
 	nn_real *z[NN_MAX_DENSE + 2];	/* dense inputs/outputs, B x width */
 	nn_real *dzd[NN_MAX_DENSE + 2];
 	nn_real *y;			/* outputs, B x nout */
+	/* Data-parallel shards (nn_net_init_shards()), or none. */
+	int nshard;
+	struct nn_net *shard;
 } nn_net;
 
-/* Allocates NET for configuration C and batches of up to BMAX.  Returns 0
- * or -1 (out of memory or bad configuration; NET is then empty). */
+/* Allocates NET for configuration C and batches of up to BMAX, in
+ * nn_net_shards(C, BMAX) shards.  Returns 0 or -1 (out of memory or bad
+ * configuration; NET is then empty). */
 int nn_net_init(nn_net *net, const nn_config *c, int bmax);
+
+/*
+ * Shards.  A net whose products are too small to split well between
+ * threads (a batch of 32 through 256 LSTM units) splits each batch: shard
+ * s runs windows [b s / n, b (s + 1) / n) through forward and backward
+ * with its own buffers and the same weights, the shards run in parallel
+ * on blas_parallel()'s threads, and the gradient is the sum of theirs, in
+ * shard order.  The number of shards depends only on the net and BMAX,
+ * never on the threads, so a model is the same for any thread count.
+ * Callers see one net: inputs through nn_input_row(), outputs in y,
+ * gradient in grad.  nn_net_shards() is the default: 2 when a recurrent
+ * kernel has fewer than 2^20 weights and BMAX is at least 8, otherwise 1.
+ */
+#define NN_MAX_SHARDS 8
+int nn_net_shards(const nn_config *c, int bmax);
+int nn_net_init_shards(nn_net *net, const nn_config *c, int bmax,
+    int nshard);
 void nn_net_free(nn_net *net);
 /* Allocates the Adam moments (zero); 0 or -1. */
 int nn_net_adam_init(nn_net *net);
