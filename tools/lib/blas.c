@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "blas.h"
@@ -49,10 +50,49 @@ static struct {
 	pthread_t tid[BLAS_MAX_THREADS];
 	int started;		/* helper threads running */
 	unsigned gen;		/* job generation */
-	int pending;		/* helpers still working on it */
+	unsigned pending;	/* helpers still working on it */
 	pool_job job;
 } pool = { PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER,
     PTHREAD_COND_INITIALIZER, { 0 }, 0, 0, 0, { NULL, NULL, 0 } };
+
+/*
+ * A training step hands work to the pool a few times per batch, with
+ * microseconds in between; sleeping on the condition variable each time
+ * costs a wake-up through the kernel (tens of microseconds, 5% of a batch
+ * at 128 units).  So a waiter first spins this long on the lock-free
+ * value it waits for, then sleeps.
+ */
+#define SPIN_NS 50000
+
+static void
+relax(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+	__builtin_ia32_pause();
+#endif
+}
+
+/* Spins until *P differs from V (equals V if EQUAL) or SPIN_NS pass;
+ * nonzero if it did. */
+static int
+spin_for(const unsigned *p, unsigned v, int equal)
+{
+	struct timespec t0, t;
+	int i;
+
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	for (;;) {
+		for (i = 0; i < 64; i++) {
+			if ((__atomic_load_n(p, __ATOMIC_ACQUIRE) == v) == equal)
+				return 1;
+			relax();
+		}
+		clock_gettime(CLOCK_MONOTONIC, &t);
+		if ((t.tv_sec - t0.tv_sec) * 1000000000L + t.tv_nsec - t0.tv_nsec >
+		    SPIN_NS)
+			return 0;
+	}
+}
 
 static void *
 pool_main(void *arg)
@@ -60,9 +100,10 @@ pool_main(void *arg)
 	int part = (int)(intptr_t)arg;
 	unsigned seen = 0;
 
-	pthread_mutex_lock(&pool.mu);
 	for (;;) {
 		pool_job job;
+		spin_for(&pool.gen, seen, 0);
+		pthread_mutex_lock(&pool.mu);
 		while (pool.gen == seen)
 			pthread_cond_wait(&pool.go, &pool.mu);
 		seen = pool.gen;
@@ -73,8 +114,9 @@ pool_main(void *arg)
 			job.fn(job.arg, part, job.nparts);
 		in_part = 0;
 		pthread_mutex_lock(&pool.mu);
-		if (--pool.pending == 0)
+		if (__atomic_sub_fetch(&pool.pending, 1, __ATOMIC_RELEASE) == 0)
 			pthread_cond_signal(&pool.done);
+		pthread_mutex_unlock(&pool.mu);
 	}
 	return NULL;
 }
@@ -113,13 +155,14 @@ blas_parallel(void (*fn)(void *arg, int part, int nparts), void *arg,
 	pool.job.fn = fn;
 	pool.job.arg = arg;
 	pool.job.nparts = nparts;
-	pool.pending = pool.started;
-	pool.gen++;
+	__atomic_store_n(&pool.pending, (unsigned)pool.started, __ATOMIC_RELAXED);
+	__atomic_add_fetch(&pool.gen, 1, __ATOMIC_RELEASE);
 	pthread_cond_broadcast(&pool.go);
 	pthread_mutex_unlock(&pool.mu);
 	in_part = 1;
 	fn(arg, 0, nparts);
 	in_part = 0;
+	spin_for(&pool.pending, 0, 1);
 	pthread_mutex_lock(&pool.mu);
 	while (pool.pending > 0)
 		pthread_cond_wait(&pool.done, &pool.mu);
