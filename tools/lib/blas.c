@@ -283,12 +283,78 @@ one_dgemm(int ta, int tb, int m, int n, int k, double alpha, const double *a,
 	    beta, c, ldc);
 }
 
+/*
+ * Products of few rows.  OpenBLAS' AVX-512 kernels multiply a product of
+ * at most 10^6 multiply-adds directly, without packing its operands into
+ * blocks (its "small matrix" kernels; with B transposed only up to 1200
+ * outputs and from 32 inner terms).  A batch shard's recurrent step, 16 x
+ * 128 through 128 x 512, is just over that limit and then spends more time
+ * packing the weights than multiplying: in column blocks under it, 16 x
+ * 512 x 128 ran at 96-108 GFLOP/s instead of 68-82 on one core, and
+ * 16 x 128 x 512 with B transposed at 99-101 instead of 54.  The blocks
+ * depend only on the shape (products large enough to be split between
+ * threads are left alone), so the bits do not depend on the threads.
+ */
+#define SMALL_MNK 1e6
+#define SMALL_TN_OUTPUTS 1200
+
+#ifdef HAVE_OPENBLAS
+static int kernel_rank(const char *core);
+#endif
+
+static pthread_once_t small_once = PTHREAD_ONCE_INIT;
+static int small_kernels;	/* OpenBLAS runs its AVX-512 kernels */
+
+static void
+small_init(void)
+{
+#ifdef HAVE_OPENBLAS
+	const char *core = openblas_get_corename();
+
+	small_kernels = core != NULL && kernel_rank(core) == 2;
+#endif
+}
+
+/* Column block width for C = op(A) op(B) of M x N x K, or 0 for one
+ * call. */
+static int
+small_block(int ta, int tb, int m, int n, int k)
+{
+	double mnk = (double)m * n * k;
+	int w;
+
+	if (m < 2 || m > 32 || mnk <= SMALL_MNK || mnk >= BLAS_SPLIT_WORK ||
+	    (ta && tb))
+		return 0;
+	pthread_once(&small_once, small_init);
+	if (!small_kernels)
+		return 0;
+	w = (int)(SMALL_MNK / ((double)m * k));
+	if (tb) {
+		if (k < 32)
+			return 0;
+		if (w > SMALL_TN_OUTPUTS / m)
+			w = SMALL_TN_OUTPUTS / m;
+	}
+	w = w / 16 * 16;
+	return w >= 16 && w < n ? w : 0;
+}
+
 void
 blas_sgemm(int ta, int tb, int m, int n, int k, float alpha, const float *a,
     int lda, const float *b, int ldb, float beta, float *c, int ldc)
 {
-	if (!split_gemm(0, ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc))
+	int w, j;
+
+	if (split_gemm(0, ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc))
+		return;
+	if ((w = small_block(ta, tb, m, n, k)) == 0) {
 		one_sgemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+		return;
+	}
+	for (j = 0; j < n; j += w)
+		one_sgemm(ta, tb, m, n - j < w ? n - j : w, k, alpha, a, lda,
+		    b + (tb ? (size_t)j * ldb : (size_t)j), ldb, beta, c + j, ldc);
 }
 
 void
