@@ -7,6 +7,11 @@
 #
 #	bench/ktrain.sh [BUILDDIR]       (default: _build)
 #	NETS='lstm 128 64,gru 512 256' bench/ktrain.sh   (only these nets)
+#	ROUNDS=5 bench/ktrain.sh         (rounds per figure, default 3)
+#
+# These machines are shared, and one measurement drifts by 30% and more
+# with the load of the moment; so ktrain and PyTorch are measured in turn,
+# ROUNDS times each, and each column is the median of its rounds.
 #
 # Not a test: it takes a few minutes and its figures depend on the load.
 set -u
@@ -37,6 +42,10 @@ flops() {
 		f = 5 * 2 * G * H * (100 + H) + 5 * 2 * G * H * (H + H) + 2 * (H * D + D * D + D * 100)
 		print 3 * f }'
 }
+# The median of the numbers in file $1, one per line.
+median() {
+	sort -n "$1" | awk '{ v[NR] = $1 } END { printf "%.1f", NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'
+}
 echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
 printf 'env\tnet\tktrain samples/s\tGFLOP/s\tsgemm GFLOP/s\t%% of sgemm\tpytorch samples/s\tratio\n'
 for env in default fast; do
@@ -49,19 +58,32 @@ for env in default fast; do
 		IFS=$old
 		c=${net%% *}; rest=${net#* }; H=${rest% *}; D=${rest#* }
 		case $H in 1024) e=3 ;; 512) e=4 ;; *) e=10 ;; esac
-		# No dropout: PyTorch's nets have none (it has no recurrent dropout).
-		"$@" ktrain --cell "$c" --units "$H" --dense-units "$D" -e $e --patience 100 \
-			--dropout 0 --recurrent-dropout 0 \
-			--log log.tsv -o /dev/null -f data.ksf 2>/dev/null || { echo "ktrain failed"; continue; }
-		# Epochs after the first (which pays for start-up effects).
-		sps=$(awk -F'\t' 'NR > 2 { s += $NF; n++ } END { printf "%.1f", n * 395 / s }' log.tsv)
+		case $H in 1024) nb=6 ;; 512) nb=15 ;; *) nb=60 ;; esac
+		: >ks.txt; : >pt.txt; : >sg.txt
+		r=0
+		while [ $r -lt "${ROUNDS:-3}" ]; do
+			r=$((r + 1))
+			# No dropout: PyTorch's nets have none (it has no recurrent
+			# dropout).
+			"$@" ktrain --cell "$c" --units "$H" --dense-units "$D" -e $e \
+				--patience 100 --dropout 0 --recurrent-dropout 0 \
+				--log log.tsv -o /dev/null -f data.ksf 2>/dev/null || break
+			# Epochs after the first (which pays for start-up effects).
+			awk -F'\t' 'NR > 2 { s += $NF; n++ } END { printf "%.1f\n", n * 395 / s }' \
+				log.tsv >>ks.txt
+			# The BLAS rate with the kernels ktrain runs in both
+			# environments.
+			OPENBLAS_CORETYPE=SkylakeX ./sgemm "$c" "$H" "$D" >>sg.txt
+			[ $torch = yes ] &&
+				"$@" "$py" "$top/bench/ktrain-torch.py" train "$c" "$H" "$D" $nb >>pt.txt
+		done
+		[ -s ks.txt ] || { echo "ktrain failed"; continue; }
+		sps=$(median ks.txt)
+		sg=$(median sg.txt)
 		gf=$(awk -v s="$sps" -v f="$(flops "$c" "$H" "$D")" 'BEGIN { printf "%.1f", s * f * 1e-9 }')
-		# The BLAS rate with the kernels ktrain runs in both environments.
-		sg=$(OPENBLAS_CORETYPE=SkylakeX ./sgemm "$c" "$H" "$D")
 		pct=$(awk -v a="$gf" -v b="$sg" 'BEGIN { printf "%.0f", 100 * a / b }')
 		if [ $torch = yes ]; then
-			case $H in 1024) nb=6 ;; 512) nb=15 ;; *) nb=60 ;; esac
-			pt=$("$@" "$py" "$top/bench/ktrain-torch.py" train "$c" "$H" "$D" $nb)
+			pt=$(median pt.txt)
 			ratio=$(awk -v a="$sps" -v b="$pt" 'BEGIN { printf "%.1f", a / b }')
 		else pt="-"; ratio="-"; fi
 		printf '%s\t%s %s/%s\t%s\t%s\t%s\t%s\t%s\t%s\n' $env "$c" "$H" "$D" "$sps" "$gf" "$sg" "$pct" "$pt" "$ratio"
