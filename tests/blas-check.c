@@ -10,28 +10,12 @@
 #include <config.h>
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "blas.h"
-
-static int ntest, failed;
-
-static void
-verdict(int ok, const char *fmt, ...)
-{
-	va_list ap;
-
-	printf("%s %d - ", ok ? "ok" : "not ok", ++ntest);
-	va_start(ap, fmt);
-	vprintf(fmt, ap);
-	va_end(ap);
-	putchar('\n');
-	if (!ok)
-		failed = 1;
-}
+#include "tap.h"
 
 struct product {
 	int ta, tb, m, n, k;
@@ -163,5 +147,5 @@ main(int argc, char *argv[])
 	free(C0);
 	free(c1);
 	free(c2);
-	return failed;
+	return tap_failed;
 }

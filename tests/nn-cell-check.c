@@ -8,32 +8,15 @@
 #include <config.h>
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 #include "nn-cell.h"
+#include "tap.h"
 
 #define H 64
 #define B 3
 #define N 200001	/* grid points over [-40, 40] */
-
-static int failed;
-
-static void
-verdict(int ok, const char *fmt, ...)
-{
-	static int n;
-	va_list ap;
-
-	printf("%s %d - ", ok ? "ok" : "not ok", ++n);
-	va_start(ap, fmt);
-	vprintf(fmt, ap);
-	va_end(ap);
-	putchar('\n');
-	if (!ok)
-		failed = 1;
-}
 
 static double
 sigm(double x)
@@ -147,5 +130,5 @@ main(void)
 	printf("1..%d\n", 4 + 6);
 	check_functions();
 	check_steps();
-	return failed;
+	return tap_failed;
 }

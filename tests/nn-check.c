@@ -10,29 +10,12 @@
 #include <config.h>
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "nn.h"
-
-static int ntest;
-
-static void
-verdict(int ok, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-
-static void
-verdict(int ok, const char *fmt, ...)
-{
-	va_list ap;
-
-	printf("%s %d - ", ok ? "ok" : "not ok", ++ntest);
-	va_start(ap, fmt);
-	vprintf(fmt, ap);
-	va_end(ap);
-	putchar('\n');
-}
+#include "tap.h"
 
 enum { T = 3, B = 3, NIN = 3, NOUT = 2 };
 
@@ -298,5 +281,5 @@ main(void)
 	check_init();
 	check_adam();
 	check_learning();
-	return 0;
+	return tap_failed;
 }
