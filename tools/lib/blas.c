@@ -28,8 +28,9 @@ extern void openblas_set_num_threads(int);
  * rows) between the caller and the helper threads of blas_parallel(),
  * which the engine's own loops (Adam) share.  OpenBLAS' own threads would
  * spin between products and fight those loops, and other load, for the
- * cores; small products (a batch of 32 through 128 units) do not repay a
- * hand-off at all and run on the caller alone.
+ * cores.  Smaller products do not repay a hand-off and run on the caller
+ * alone; nets made only of such products split the batch instead (the
+ * shards of nn.h), one blas_parallel() per pass.
  */
 #define BLAS_MAX_THREADS 16
 
@@ -287,11 +288,12 @@ one_dgemm(int ta, int tb, int m, int n, int k, double alpha, const double *a,
  * Products of few rows.  OpenBLAS' AVX-512 kernels multiply a product of
  * at most 10^6 multiply-adds directly, without packing its operands into
  * blocks (its "small matrix" kernels; with B transposed only up to 1200
- * outputs and from 32 inner terms).  A batch shard's recurrent step, 16 x
- * 128 through 128 x 512, is just over that limit and then spends more time
- * packing the weights than multiplying: in column blocks under it, 16 x
- * 512 x 128 ran at 96-108 GFLOP/s instead of 68-82 on one core, and
- * 16 x 128 x 512 with B transposed at 99-101 instead of 54.  The blocks
+ * outputs and from 32 inner terms).  A batch shard's recurrent step, 16
+ * states of 128 units through a 128 x 512 kernel, is just over that limit
+ * and then spends more time packing the weights than multiplying: in
+ * column blocks under it, 16 x 512 x 128 ran at 96-108 GFLOP/s instead of
+ * 68-82 on one core, and 16 x 128 x 512 with B transposed at 99-101
+ * instead of 54.  The blocks
  * depend only on the shape (products large enough to be split between
  * threads are left alone), so the bits do not depend on the threads.
  */
