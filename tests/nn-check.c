@@ -236,6 +236,59 @@ check_adam(void)
 	nn_net_free(&net);
 }
 
+/* nn_backward_adam() against nn_backward() then nn_adam_step(), whole
+ * batches and in 2 shards: the same weights and moments, bit for bit. */
+static void
+check_backward_adam(void)
+{
+	nn_config c = { NN_GRU, NN_TANH, 2, 4, 1, 5, 0.2, 0.3, T, NIN, NOUT };
+	nn_adam a = { 0.01, 0.9, 0.999, 1e-7, 0.9, 10 };
+	double x[T * B * NIN], target[B * NOUT], w[NOUT] = { 1, 2 }, dy[B * NOUT];
+	int k, i, t, b, step;
+
+	for (k = 1; k <= 2; k++) {
+		nn_net net[2];
+		nn_rng rng[2];
+		for (i = 0; i < 2; i++) {
+			nn_net_init_shards(&net[i], &c, B, k);
+			nn_net_adam_init(&net[i]);
+			nn_rng_seed(&rng[i], 21);
+			nn_net_init_weights(&net[i], &rng[i]);
+		}
+		for (step = 0; step < 3; step++)
+			for (i = 0; i < 2; i++) {
+				nn_rng xr;
+				nn_rng_seed(&xr, 100 + step);
+				for (t = 0; t < T * B * NIN; t++)
+					x[t] = 2 * nn_rng_uniform(&xr) - 1;
+				for (t = 0; t < B * NOUT; t++)
+					target[t] = nn_rng_uniform(&xr);
+				nn_draw_masks(&net[i], B, &rng[i]);
+				for (t = 0; t < T; t++)
+					for (b = 0; b < B; b++)
+						memcpy(nn_input_row(&net[i], B, t, b),
+						    x + (t * B + b) * NIN, NIN * sizeof *x);
+				nn_forward(&net[i], B);
+				nn_loss(&net[i], B, target, w, dy);
+				if (i == 0) {
+					nn_backward(&net[i], B, dy);
+					nn_adam_step(&net[i], &a, step);
+				} else
+					nn_backward_adam(&net[i], B, dy, &a, step);
+			}
+		verdict(memcmp(net[0].theta, net[1].theta,
+		    net[0].nparam * sizeof *net[0].theta) == 0 &&
+		    memcmp(net[0].adam_m, net[1].adam_m,
+		    net[0].nparam * sizeof *net[0].adam_m) == 0 &&
+		    memcmp(net[0].adam_v, net[1].adam_v,
+		    net[0].nparam * sizeof *net[0].adam_v) == 0,
+		    "backward with adam fused, %d shard%s: the weights and moments "
+		    "of backward then adam after 3 batches", k, k > 1 ? "s" : "");
+		nn_net_free(&net[0]);
+		nn_net_free(&net[1]);
+	}
+}
+
 /* A one-channel sine sampled every 0.5 rad: from 5 steps, the next. */
 static void
 check_learning(void)
@@ -275,11 +328,12 @@ check_learning(void)
 int
 main(void)
 {
-	printf("1..%d\n", 48 + 2 + 6 + 8 + 1);
+	printf("1..%d\n", 48 + 2 + 6 + 8 + 2 + 1);
 	check_gradients();
 	check_loss();
 	check_init();
 	check_adam();
+	check_backward_adam();
 	check_learning();
 	return tap_failed;
 }

@@ -678,8 +678,7 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 			gather(net, &s, d, perm + i, b, target);
 			nn_forward(net, b);
 			l = nn_loss(net, b, target, s.w, dy);
-			nn_backward(net, b, dy);
-			nn_adam_step(net, &o->adam, st->step);
+			nn_backward_adam(net, b, dy, &o->adam, st->step);
 			st->step++;
 			sum += l * b;
 			done += b;

@@ -638,8 +638,10 @@ shard_sum_part(void *arg, int part, int nparts)
 	}
 }
 
+/* Forward (DY NULL) or backward of all shards; with SUM, the gradient is
+ * then added up into grad. */
 static void
-shard_run(nn_net *net, int b, const nn_real *dy)
+shard_run(nn_net *net, int b, const nn_real *dy, int sum)
 {
 	struct shard_job j;
 
@@ -647,7 +649,7 @@ shard_run(nn_net *net, int b, const nn_real *dy)
 	j.b = b;
 	j.dy = dy;
 	blas_parallel(shard_part, &j, net->nshard);
-	if (dy != NULL)
+	if (dy != NULL && sum)
 		blas_parallel(shard_sum_part, net, blas_threads());
 }
 
@@ -737,7 +739,7 @@ nn_forward(nn_net *net, int b)
 	int l, k;
 
 	if (net->nshard > 0) {
-		shard_run(net, b, NULL);
+		shard_run(net, b, NULL, 0);
 		return net->y;
 	}
 
@@ -886,7 +888,7 @@ nn_backward(nn_net *net, int b, const nn_real *dy)
 	int k, l, i;
 
 	if (net->nshard > 0) {
-		shard_run(net, b, dy);
+		shard_run(net, b, dy, 1);
 		return;
 	}
 
@@ -920,6 +922,7 @@ nn_adam_lr(const nn_adam *a, int64_t step)
 /* The Adam update, split in parts over blas_parallel()'s threads. */
 struct adam_job {
 	nn_real *th, *g, *m, *v;
+	const nn_real *g1;	/* non-NULL: the gradient is g + g1 (shards) */
 	size_t n;
 	nn_real b1, b2, c1, c2, lr, eps;
 };
@@ -934,22 +937,33 @@ adam_part(void *arg, int part, int nparts)
 {
 	const struct adam_job *p = arg;
 	nn_real *restrict th = p->th, *restrict m = p->m, *restrict v = p->v;
-	const nn_real *restrict g = p->g;
+	const nn_real *restrict g = p->g, *restrict g1 = p->g1;
 	size_t i, lo = p->n / nparts * part;
 	size_t hi = part == nparts - 1 ? p->n : p->n / nparts * (part + 1);
 
-	for (i = lo; i < hi; i++) {
-		nn_real gi = g[i];
-		nn_real mi = p->b1 * m[i] + p->c1 * gi;
-		nn_real vi = p->b2 * v[i] + p->c2 * gi * gi;
-		m[i] = mi;
-		v[i] = vi;
-		th[i] -= p->lr * mi / (RSQRT(vi) + p->eps);
-	}
+	if (g1 != NULL)
+		for (i = lo; i < hi; i++) {
+			/* The sum nn_backward() would have stored. */
+			nn_real gi = g[i] + g1[i];
+			nn_real mi = p->b1 * m[i] + p->c1 * gi;
+			nn_real vi = p->b2 * v[i] + p->c2 * gi * gi;
+			m[i] = mi;
+			v[i] = vi;
+			th[i] -= p->lr * mi / (RSQRT(vi) + p->eps);
+		}
+	else
+		for (i = lo; i < hi; i++) {
+			nn_real gi = g[i];
+			nn_real mi = p->b1 * m[i] + p->c1 * gi;
+			nn_real vi = p->b2 * v[i] + p->c2 * gi * gi;
+			m[i] = mi;
+			v[i] = vi;
+			th[i] -= p->lr * mi / (RSQRT(vi) + p->eps);
+		}
 }
 
-void
-nn_adam_step(nn_net *net, const nn_adam *a, int64_t step)
+static void
+adam_run(nn_net *net, const nn_adam *a, int64_t step, const nn_real *g1)
 {
 	double t = (double)step + 1;
 	double lrt = nn_adam_lr(a, step) * sqrt(1 - pow(a->beta2, t)) /
@@ -958,6 +972,7 @@ nn_adam_step(nn_net *net, const nn_adam *a, int64_t step)
 
 	j.th = net->theta;
 	j.g = net->grad;
+	j.g1 = g1;
 	j.m = net->adam_m;
 	j.v = net->adam_v;
 	j.n = net->nparam;
@@ -972,6 +987,27 @@ nn_adam_step(nn_net *net, const nn_adam *a, int64_t step)
 		adam_part(&j, 0, 1);
 	else
 		blas_parallel(adam_part, &j, blas_threads());
+}
+
+void
+nn_adam_step(nn_net *net, const nn_adam *a, int64_t step)
+{
+	adam_run(net, a, step, NULL);
+}
+
+void
+nn_backward_adam(nn_net *net, int b, const nn_real *dy, const nn_adam *a,
+    int64_t step)
+{
+	if (net->nshard != 2) {
+		nn_backward(net, b, dy);
+		adam_run(net, a, step, NULL);
+		return;
+	}
+	/* Two shards: their gradients are added inside Adam's pass instead
+	 * of in a pass of their own. */
+	shard_run(net, b, dy, 0);
+	adam_run(net, a, step, net->shard[1].grad);
 }
 
 double

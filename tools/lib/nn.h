@@ -188,6 +188,11 @@ typedef struct nn_adam {
 /* Learning rate for batch STEP (0 = the first batch). */
 double nn_adam_lr(const nn_adam *a, int64_t step);
 void nn_adam_step(nn_net *net, const nn_adam *a, int64_t step);
+/* nn_backward() and then nn_adam_step(), bit for bit, with one pass over
+ * the parameters less for a net of two shards (their gradients are added
+ * inside Adam's pass); net->grad is then left with shard 0's part. */
+void nn_backward_adam(nn_net *net, int b, const nn_real *dy,
+    const nn_adam *a, int64_t step);
 
 /*
  * Model files.  A model stream (KSK_KIND_MODEL) has as channels the
