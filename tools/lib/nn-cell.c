@@ -289,3 +289,18 @@ nn_bias_act(nn_real *y, const nn_real *bias, int m, int n, int relu)
 				yi[j] += bias[j];
 	}
 }
+
+VECTOR void
+nn_colsum(nn_real *acc, const nn_real *m, int rows, int cols, int ld)
+{
+	int i, j;
+
+	for (j = 0; j < cols; j++)
+		acc[j] = 0;
+	for (i = 0; i < rows; i++) {
+		const nn_real *restrict mi = m + (size_t)i * ld;
+		nn_real *restrict a = acc;
+		for (j = 0; j < cols; j++)
+			a[j] += mi[j];
+	}
+}

@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * nn-cell.h - the elementwise part of one recurrent step (gate
- * nonlinearities, cell and state update, and their derivatives), for the
- * engine in nn.c.  The matrix products are the caller's; these loops run
+ * nonlinearities, cell and state update, and their derivatives, biases
+ * and their gradients), for the engine in nn.c.  The matrix products are the caller's; these loops run
  * over b rows of H units each, on the widest vector unit the CPU has.
  *
  * Layouts: a row of gate values holds G blocks of H ([i f c o] LSTM,
@@ -37,5 +37,10 @@ void nn_cell_backward(int cell, int act, int b, int H, const nn_real *a,
 
 /* Y[i] = act(Y[i] + bias[i mod n]) over m rows of n, act relu or none. */
 void nn_bias_act(nn_real *y, const nn_real *bias, int m, int n, int relu);
+
+/* ACC = the column sums of M (ROWS x COLS, row stride LD), each summed
+ * from row 0 down, so the bits do not depend on the vector width: the
+ * bias gradients. */
+void nn_colsum(nn_real *acc, const nn_real *m, int rows, int cols, int ld);
 
 #endif

@@ -774,21 +774,6 @@ nn_loss(const nn_net *net, int b, const nn_real *target, const nn_real *w,
 	return sum * norm;
 }
 
-/* ACC = the column sums of M (rows x cols, row stride ld). */
-static void
-colsum_set(nn_real *acc, const nn_real *m, int rows, int cols, int ld)
-{
-	int i, j;
-
-	for (j = 0; j < cols; j++)
-		acc[j] = 0;
-	for (i = 0; i < rows; i++) {
-		const nn_real *mi = m + (size_t)i * ld;
-		for (j = 0; j < cols; j++)
-			acc[j] += mi[j];
-	}
-}
-
 static void
 backward_rec(nn_net *net, int l, int b, const nn_real *dtop)
 {
@@ -843,9 +828,9 @@ backward_rec(nn_net *net, int l, int b, const nn_real *dtop)
 	}
 	/* Parameter gradients over all steps at once (each written once, so
 	 * the gradient needs no clearing). */
-	colsum_set(r->gb, w->dz, n, GH, GH);
+	nn_colsum(r->gb, w->dz, n, GH, GH);
 	if (c->cell == NN_GRU)
-		colsum_set(r->gb + GH, w->drz, n, GH, GH);
+		nn_colsum(r->gb + GH, w->drz, n, GH, GH);
 	if (w->masked_x) {
 		for (g = 0; g < G; g++)
 			GEMM(1, 0, in, H, n, 1, w->xm + (size_t)g * n * in, in,
@@ -899,7 +884,7 @@ nn_backward(nn_net *net, int b, const nn_real *dy)
 		nn_real *dout = net->dzd[k + 1], *din = net->dzd[k];
 		GEMM(1, 0, d->in, d->out, b, 1, net->z[k], d->in, dout, d->out,
 		    0, d->gW, d->out);
-		colsum_set(d->gb, dout, b, d->out, d->out);
+		nn_colsum(d->gb, dout, b, d->out, d->out);
 		GEMM(0, 1, b, d->in, d->out, 1, dout, d->out, d->W, d->out, 0,
 		    din, d->in);
 		if (k > 0)
