@@ -23,6 +23,10 @@ trap 'rm -rf "$tmp"' EXIT
 cd "$tmp" || exit 1
 cc -O2 $(pkg-config --cflags openblas) "$top/bench/ktrain-sgemm.c" \
 	$(pkg-config --libs openblas) -o sgemm || exit 1
+# Which kernels OpenBLAS picks by itself here: the "default" rows below
+# differ from the "fast" ones only where that is not an AVX-512 set.
+printf 'char *openblas_get_corename(void);\nint puts(const char *);\nint main(void) { puts(openblas_get_corename()); return 0; }\n' >corename.c &&
+	cc corename.c $(pkg-config --libs openblas) -o corename || exit 1
 # Debian's python3-torch lives in /usr/bin/python3's path, which a pyenv
 # or venv python3 earlier in PATH does not see.
 torch=no
@@ -47,6 +51,7 @@ median() {
 	sort -n "$1" | awk '{ v[NR] = $1 } END { printf "%.1f", NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'
 }
 echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
+echo "openblas picks by itself: $(env -u OPENBLAS_CORETYPE ./corename) kernels"
 printf 'env\tnet\tktrain samples/s\tGFLOP/s\tsgemm GFLOP/s\t%% of sgemm\tpytorch samples/s\tratio\n'
 for env in default fast; do
 	# default: nothing set (ktrain then picks OpenBLAS' fast kernels by
