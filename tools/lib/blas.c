@@ -290,10 +290,10 @@ one_dgemm(int ta, int tb, int m, int n, int k, double alpha, const double *a,
  * blocks (its "small matrix" kernels; with B transposed only up to 1200
  * outputs and from 32 inner terms).  A batch shard's recurrent step, 16
  * states of 128 units through a 128 x 512 kernel, is just over that limit
- * and then spends more time packing the weights than multiplying: in
- * column blocks under it, 16 x 512 x 128 ran at 96-108 GFLOP/s instead of
- * 68-82 on one core, and 16 x 128 x 512 with B transposed at 99-101
- * instead of 54.  The blocks
+ * and then spends more time packing the weights than multiplying; in
+ * column blocks under it, one core multiplies it up to 1.3 times as fast,
+ * and with B transposed up to 1.9 times (bench/sgemm-blocks.c, figures in
+ * bench/README).  The blocks
  * depend only on the shape (products large enough to be split between
  * threads are left alone), so the bits do not depend on the threads.
  */

@@ -280,15 +280,23 @@ net_alloc_work(nn_net *net, int *fail)
 
 /*
  * Shards pay while the recurrent kernel stays in the caches that both
- * shards read it from (under 4 MB): measured at 2 x 256 LSTM units, 1.9
- * times the samples per second of splitting each product by columns, and
- * at 2 x 512 RNN units 1.19; at 2 x 1024 LSTM units they cost 20%.
+ * shards read it from (under 4 MB): against splitting each product by
+ * columns, 1.7-1.8 times the samples per second at 2 x 128 LSTM units,
+ * 1.1-1.25 at 2 x 512 RNN units, about the same at 2 x 256 LSTM units,
+ * and 15-18% fewer at 2 x 1024 (bench/README, "Shards").
  */
 int
 nn_net_shards(const nn_config *c, int bmax)
 {
 	double kernel = (double)nn_gates(c->cell) * c->units * c->units;
+	const char *e = getenv("KSKEL_SHARDS");
 
+	/* For measuring the choice (ktrain(1), ENVIRONMENT). */
+	if (e != NULL && *e >= '1' && *e <= '9' && e[1] == '\0') {
+		int n = *e - '0';
+		n = n > NN_MAX_SHARDS ? NN_MAX_SHARDS : n;
+		return n > bmax ? bmax : n;
+	}
 	return bmax >= 8 && kernel < (1 << 20) ? 2 : 1;
 }
 
