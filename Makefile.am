@@ -19,10 +19,11 @@ include_HEADERS = libfmt/ksk.h
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = libfmt/ksk.pc
 
-# Code shared by the tools: messages, files, options, geometry.
+# Code shared by the tools: messages, files, options, geometry, random
+# numbers.
 noinst_LTLIBRARIES = tools/libcommon.la
 tools_libcommon_la_SOURCES = tools/lib/common.c tools/lib/common.h tools/lib/geom.c tools/lib/geom.h \
-	tools/lib/dumpfmt.c tools/lib/dumpfmt.h
+	tools/lib/dumpfmt.c tools/lib/dumpfmt.h tools/lib/rng.c tools/lib/rng.h
 LDADD = tools/libcommon.la libfmt/libksk.la $(LIBM)
 
 bin_PROGRAMS = bin/kinfo bin/kdump bin/kpack bin/kcat

@@ -38,24 +38,24 @@ static double
 gradcheck(const nn_config *c, unsigned seed, int nshard, int *nparam)
 {
 	nn_net net;
-	nn_rng rng;
+	rng_state rng;
 	double x[T * B * NIN], target[B * NOUT], w[NOUT], dy[B * NOUT];
 	double worst = 0, *grad;
 	size_t i;
 
 	if (nn_net_init_shards(&net, c, B, nshard) < 0)
 		return INFINITY;
-	nn_rng_seed(&rng, seed);
+	rng_seed(&rng, seed);
 	nn_net_init_weights(&net, &rng);
 	/* Nonzero biases and larger weights, so every path carries gradient. */
 	for (i = 0; i < net.nparam; i++)
-		net.theta[i] += 0.3 * (2 * nn_rng_uniform(&rng) - 1);
+		net.theta[i] += 0.3 * (2 * rng_uniform(&rng) - 1);
 	for (i = 0; i < T * B * NIN; i++)
-		x[i] = 2 * nn_rng_uniform(&rng) - 1;
+		x[i] = 2 * rng_uniform(&rng) - 1;
 	for (i = 0; i < B * NOUT; i++)
-		target[i] = 2 * nn_rng_uniform(&rng) - 1;
+		target[i] = 2 * rng_uniform(&rng) - 1;
 	for (i = 0; i < NOUT; i++)
-		w[i] = 0.5 + nn_rng_uniform(&rng);
+		w[i] = 0.5 + rng_uniform(&rng);
 	nn_draw_masks(&net, B, &rng);
 	loss_of(&net, x, target, w);
 	nn_loss(&net, B, target, w, dy);
@@ -152,12 +152,12 @@ check_init(void)
 {
 	nn_config c = { NN_LSTM, NN_TANH, 1, 6, 1, 4, 0.3, 0.2, T, NIN, NOUT };
 	nn_net net, net2;
-	nn_rng rng;
+	rng_state rng;
 	double worst = 0, lim = sqrt(6.0 / (NIN + 24)), big = 0, frac, keep;
 	int i, j, k, bias_ok = 1, nz = 0, bad = 0;
 
 	nn_net_init(&net, &c, B);
-	nn_rng_seed(&rng, 5);
+	rng_seed(&rng, 5);
 	nn_net_init_weights(&net, &rng);
 	/* Orthogonal (6, 24): the rows are orthonormal. */
 	for (i = 0; i < 6; i++)
@@ -188,12 +188,12 @@ check_init(void)
 	    "1/(1-p); %d of %d zero", nz, 4 * B * NIN);
 	/* Same seed, same weights. */
 	nn_net_init(&net2, &c, B);
-	nn_rng_seed(&rng, 5);
+	rng_seed(&rng, 5);
 	nn_net_init_weights(&net2, &rng);
 	verdict(memcmp(net.theta, net2.theta, net.nparam * sizeof *net.theta) == 0,
 	    "same seed gives the same %zu weights", net.nparam);
 	keep = net2.theta[0];
-	nn_rng_seed(&rng, 6);
+	rng_seed(&rng, 6);
 	nn_net_init_weights(&net2, &rng);
 	verdict(net2.theta[0] != keep, "another seed gives other weights");
 	nn_net_free(&net);
@@ -248,21 +248,21 @@ check_backward_adam(void)
 
 	for (k = 1; k <= 2; k++) {
 		nn_net net[2];
-		nn_rng rng[2];
+		rng_state rng[2];
 		for (i = 0; i < 2; i++) {
 			nn_net_init_shards(&net[i], &c, B, k);
 			nn_net_adam_init(&net[i]);
-			nn_rng_seed(&rng[i], 21);
+			rng_seed(&rng[i], 21);
 			nn_net_init_weights(&net[i], &rng[i]);
 		}
 		for (step = 0; step < 3; step++)
 			for (i = 0; i < 2; i++) {
-				nn_rng xr;
-				nn_rng_seed(&xr, 100 + step);
+				rng_state xr;
+				rng_seed(&xr, 100 + step);
 				for (t = 0; t < T * B * NIN; t++)
-					x[t] = 2 * nn_rng_uniform(&xr) - 1;
+					x[t] = 2 * rng_uniform(&xr) - 1;
 				for (t = 0; t < B * NOUT; t++)
-					target[t] = nn_rng_uniform(&xr);
+					target[t] = rng_uniform(&xr);
 				nn_draw_masks(&net[i], B, &rng[i]);
 				for (t = 0; t < T; t++)
 					for (b = 0; b < B; b++)
@@ -296,17 +296,17 @@ check_learning(void)
 	nn_config c = { NN_LSTM, NN_TANH, 1, 8, 1, 8, 0, 0, 5, 1, 1 };
 	nn_adam a = { 0.01, 0.9, 0.999, 1e-7, 1, 10000 };
 	nn_net net;
-	nn_rng rng;
+	rng_state rng;
 	double w = 1, target[16], dy[16], first = 0, last = 0, l;
 	int step, b, t;
 
 	nn_net_init(&net, &c, 16);
 	nn_net_adam_init(&net);
-	nn_rng_seed(&rng, 3);
+	rng_seed(&rng, 3);
 	nn_net_init_weights(&net, &rng);
 	for (step = 0; step < 400; step++) {
 		for (b = 0; b < 16; b++) {
-			int s0 = (int)(nn_rng_next(&rng) % 200);
+			int s0 = (int)(rng_next(&rng) % 200);
 			for (t = 0; t < 5; t++)
 				*nn_input_row(&net, 16, t, b) = sin(0.5 * (s0 + t));
 			target[b] = sin(0.5 * (s0 + 5));

@@ -79,7 +79,7 @@ main(void)
 	double buf[STATS_NCORR * 200], rx[200], ry[200];
 	int code[STATS_NCORR], c, k, bad;
 	stats_work *w = stats_work_new(200);
-	stats_rng g;
+	rng_state g;
 	uint64_t np;
 	size_t i;
 
@@ -160,10 +160,10 @@ main(void)
 	undefined("kendall n = 1 is undefined",
 	    stats_kendall(x3, y3, 1, &v, NULL, w), STATS_U_FEW);
 	/* Knight's algorithm against the definition on data with many ties */
-	stats_rng_seed(&g, 42);
+	rng_seed(&g, 42);
 	for (i = 0, bad = 0; i < 200; i++) {
-		rx[i] = (double)stats_rng_below(&g, 7);
-		ry[i] = (double)stats_rng_below(&g, 5) + rx[i] / 2;
+		rx[i] = (double)rng_below(&g, 7);
+		ry[i] = (double)rng_below(&g, 5) + rx[i] / 2;
 	}
 	for (k = 2; k <= 200; k += 11) {
 		if (stats_kendall(rx, ry, (size_t)k, &v, NULL, w) != STATS_OK ||
@@ -205,13 +205,13 @@ main(void)
 	undefined("p with a constant is undefined", code[0], STATS_U_CONST_Y);
 	/* above the exact limit: random permutations, p = (1 + k) / (1 + N);
 	 * for 1..5 vs 2 1 4 3 5 it must come near 16/120 */
-	stats_rng_seed(&g, 7);
+	rng_seed(&g, 7);
 	np = stats_permutation(x5, y5, 5, 4, 20000, &g, p, code, w);
 	check(np == 20000, "random test draws the permutations asked for", (double)np, 20000);
 	near("random p of pearson is near the exact 2/15", code[0], p[0], 16.0 / 120, 0.01);
 
 	/* bootstrap: with y = 2x every non-constant resample has r = 1 */
-	stats_rng_seed(&g, 1);
+	rng_seed(&g, 1);
 	stats_bootstrap(x5, x5, 5, 200, 0.95, &g, lo, hi, code, buf, w);
 	near("bootstrap interval of a perfect line: lo 1", code[0], lo[0], 1, 1e-15);
 	near("bootstrap interval of a perfect line: hi 1", code[0], hi[0], 1, 1e-15);
@@ -287,13 +287,13 @@ main(void)
 
 	/* the generator is deterministic and unbiased in range */
 	{
-		stats_rng g1, g2;
+		rng_state g1, g2;
 		int same = 1, inrange = 1;
 
-		stats_rng_seed(&g1, 99);
-		stats_rng_seed(&g2, 99);
+		rng_seed(&g1, 99);
+		rng_seed(&g2, 99);
 		for (i = 0; i < 1000; i++) {
-			size_t a = stats_rng_below(&g1, 3), b = stats_rng_below(&g2, 3);
+			size_t a = rng_below(&g1, 3), b = rng_below(&g2, 3);
 
 			same &= a == b;
 			inrange &= a < 3;

@@ -14,6 +14,7 @@
 #include "ksk.h"
 #include "common.h"
 #include "featmap.h"
+#include "rng.h"
 
 /* The whole input is held in memory, since every variant re-reads it. */
 #define MAX_BYTES ((size_t)1 << 30)
@@ -103,22 +104,11 @@ check_list(const char *opt, const char *list)
 	}
 }
 
-/* splitmix64 (Steele, Lea and Flood 2014): small, fast, reproducible. */
-static uint64_t
-next_u64(uint64_t *x)
-{
-	uint64_t z = (*x += 0x9E3779B97F4A7C15ull);
-
-	z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-	z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-	return z ^ (z >> 31);
-}
-
 /* Uniform in [-1, 1). */
 static double
 next_sym(uint64_t *x)
 {
-	return (double)(next_u64(x) >> 11) * 0x1.0p-52 - 1.0;
+	return (double)(rng_splitmix64(x) >> 11) * 0x1.0p-52 - 1.0;
 }
 
 static double

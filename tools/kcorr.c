@@ -234,7 +234,7 @@ correlate(FILE *out, const kjoin *j, const struct cmdline *cl, double *x,
 			double slope = 0, icept = 0, ks;
 			int cc, rc[STATS_NCORR], pc[STATS_NCORR], bc[STATS_NCORR], lc, k;
 			char nb[20][32];
-			stats_rng g;
+			rng_state g;
 			size_t n = 0;
 			uint64_t np;
 
@@ -251,10 +251,10 @@ correlate(FILE *out, const kjoin *j, const struct cmdline *cl, double *x,
 			rc[STATS_PEARSON] = stats_pearson(x, y, n, &r[STATS_PEARSON]);
 			rc[STATS_SPEARMAN] = stats_spearman(x, y, n, &r[STATS_SPEARMAN], w);
 			rc[STATS_KENDALL] = stats_kendall(x, y, n, &r[STATS_KENDALL], &ks, w);
-			stats_rng_seed(&g, (uint64_t)cl->seed ^ UINT64_C(0x5bd1e9955bd1e995));
+			rng_seed(&g, (uint64_t)cl->seed ^ UINT64_C(0x5bd1e9955bd1e995));
 			np = stats_permutation(x, y, n, (size_t)cl->exact, (uint64_t)cl->perms,
 			    &g, p, pc, w);
-			stats_rng_seed(&g, (uint64_t)cl->seed);
+			rng_seed(&g, (uint64_t)cl->seed);
 			stats_bootstrap(x, y, n, (size_t)cl->boot, cl->level, &g, lo, hi,
 			    bc, buf, w);
 			lc = stats_linreg(x, y, n, &slope, &icept);

@@ -12,6 +12,7 @@
 #include "ksk.h"
 #include "common.h"
 #include "geom.h"
+#include "rng.h"
 #include "spool.h"
 
 #define RAD2DEG (180.0 / M_PI)
@@ -87,18 +88,6 @@ static int
 finite3(const float *p)
 {
 	return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
-}
-
-/* splitmix64: a small, fixed generator so that a seed means the same
- * sample everywhere. */
-static uint64_t
-next_rand(uint64_t *s)
-{
-	uint64_t z = (*s += 0x9e3779b97f4a7c15ull);
-
-	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-	z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-	return z ^ (z >> 31);
 }
 
 /*
@@ -249,9 +238,9 @@ ransac_plane(struct points *P, vec3 up, const struct opts *o, struct plane *pl,
 
 	*count = 0;
 	for (it = 0; it < o->ransac_iters; it++) {
-		size_t i0 = (size_t)(next_rand(&rs) % n);
-		size_t i1 = (size_t)(next_rand(&rs) % n);
-		size_t i2 = (size_t)(next_rand(&rs) % n);
+		size_t i0 = (size_t)(rng_splitmix64(&rs) % n);
+		size_t i1 = (size_t)(rng_splitmix64(&rs) % n);
+		size_t i2 = (size_t)(rng_splitmix64(&rs) % n);
 		vec3 nn, p0, p1, p2;
 		double d, len;
 

@@ -22,75 +22,20 @@
 #include "ksk.h"
 #include "geom.h"
 #include "kcap.h"
+#include "rng.h"
 
 #define NJ KSK_NITE_JOINTS
 #define DEG (M_PI / 180.0)
 #define FRAME_US (1e6 / KCAP_RATE)
 
 /*
- * Random numbers: xoshiro256** seeded by splitmix64, one generator per
- * purpose, so that a view's stream does not depend on how many views run.
+ * Random numbers (rng.h), one generator per purpose, so that a view's
+ * stream does not depend on how many views run.
  */
-typedef struct rng {
-	uint64_t s[4];
-} rng;
-
-static uint64_t
-splitmix64(uint64_t *x)
-{
-	uint64_t z = (*x += 0x9e3779b97f4a7c15ull);
-
-	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-	z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-	return z ^ (z >> 31);
-}
-
 static void
-rng_seed(rng *r, uint64_t seed, uint64_t stream)
+sim_seed(rng_state *r, uint64_t seed, uint64_t stream)
 {
-	uint64_t x = seed ^ (stream * 0xd1b54a32d192ed03ull);
-	int i;
-
-	for (i = 0; i < 4; i++)
-		r->s[i] = splitmix64(&x);
-}
-
-static uint64_t
-rotl(uint64_t x, int k)
-{
-	return (x << k) | (x >> (64 - k));
-}
-
-static uint64_t
-rng_next(rng *r)
-{
-	uint64_t *s = r->s;
-	uint64_t result = rotl(s[1] * 5, 7) * 9;
-	uint64_t t = s[1] << 17;
-
-	s[2] ^= s[0];
-	s[3] ^= s[1];
-	s[1] ^= s[2];
-	s[0] ^= s[3];
-	s[2] ^= t;
-	s[3] = rotl(s[3], 45);
-	return result;
-}
-
-/* Uniform in [0, 1). */
-static double
-rng_uniform(rng *r)
-{
-	return (double)(rng_next(r) >> 11) * (1.0 / 9007199254740992.0);
-}
-
-/* Standard normal (Box-Muller; two uniforms per call, always). */
-static double
-rng_gauss(rng *r)
-{
-	double u = rng_uniform(r), v = rng_uniform(r);
-
-	return sqrt(-2.0 * log(1.0 - u)) * cos(2.0 * M_PI * v);
+	rng_seed(r, seed ^ (stream * 0xd1b54a32d192ed03ull));
 }
 
 /*
@@ -191,7 +136,7 @@ static const move_def moves[SIM_MOVEMENTS] = {
 #define HOST_LAG_US 32000.0
 
 typedef struct view_state {
-	rng r;
+	rng_state r;
 	quat q;                 /* sensor pose: camera to world */
 	vec3 t;
 	quat qinv;
@@ -539,19 +484,19 @@ episode_start(double rate, double len)
 }
 
 static void
-sensor_pose(sim *s, int i, rng *r)
+sensor_pose(sim *s, int i, rng_state *r)
 {
 	view_state *v = &s->v[i];
 	double side = i == 0 ? -1.0 : 1.0;
-	vec3 pos = v3(side * 300.0 + 10.0 * rng_gauss(r), 1100.0 + 10.0 * rng_gauss(r),
-	    5.0 * rng_gauss(r));
+	vec3 pos = v3(side * 300.0 + 10.0 * rng_normal(r), 1100.0 + 10.0 * rng_normal(r),
+	    5.0 * rng_normal(r));
 	vec3 aim = v3(0.0, 950.0, 2300.0), z, x, y;
-	double m[3][3], roll = 0.5 * DEG * rng_gauss(r);
+	double m[3][3], roll = 0.5 * DEG * rng_normal(r);
 	quat qr;
 
 	/* Camera axes in the world: z towards the crossing point, y up. */
 	z = v3_unit(v3_sub(aim, pos));
-	z = v3_unit(quat_rotate(quat_axis_angle(v3(0, 1, 0), 0.7 * DEG * rng_gauss(r)), z));
+	z = v3_unit(quat_rotate(quat_axis_angle(v3(0, 1, 0), 0.7 * DEG * rng_normal(r)), z));
 	x = v3_unit(v3_cross(v3(0, 1, 0), z));
 	y = v3_cross(z, x);
 	m[0][0] = x.x; m[0][1] = y.x; m[0][2] = z.x;
@@ -570,7 +515,7 @@ sim *
 sim_new(const sim_opts *o)
 {
 	sim *s = calloc(1, sizeof *s);
-	rng r;
+	rng_state r;
 	int i, k;
 
 	if (s == NULL)
@@ -578,10 +523,10 @@ sim_new(const sim_opts *o)
 	s->o = *o;
 	s->m = &moves[o->movement];
 	s->h = 1750.0 * o->actor_scale;
-	rng_seed(&r, o->seed, 1);
-	s->period = s->m->period * (1.0 + 0.02 * clamp(rng_gauss(&r), -2.0, 2.0));
-	s->base_yaw = 2.0 * DEG * clamp(rng_gauss(&r), -2.0, 2.0);
-	s->centre = v3(20.0 * rng_gauss(&r), 0.0, 2300.0 + 30.0 * rng_gauss(&r));
+	sim_seed(&r, o->seed, 1);
+	s->period = s->m->period * (1.0 + 0.02 * clamp(rng_normal(&r), -2.0, 2.0));
+	s->base_yaw = 2.0 * DEG * clamp(rng_normal(&r), -2.0, 2.0);
+	s->centre = v3(20.0 * rng_normal(&r), 0.0, 2300.0 + 30.0 * rng_normal(&r));
 	for (i = 0; i < 6; i++)
 		s->sway_ph[i] = 2.0 * M_PI * rng_uniform(&r);
 	s->host_base = 1000000000 + (int64_t)(rng_uniform(&r) * 1e10);
@@ -591,10 +536,10 @@ sim_new(const sim_opts *o)
 		double tilt;
 
 		sensor_pose(s, i, &r);
-		rng_seed(&v->r, o->seed, 100 + (uint64_t)i);
+		sim_seed(&v->r, o->seed, 100 + (uint64_t)i);
 		/* NiTE's floor: the true one, tilted and shifted at the actor. */
 		nc = quat_rotate(v->qinv, v3(0, 1, 0));
-		axis = v3_unit(v3_cross(nc, v3(rng_gauss(&r), rng_gauss(&r), rng_gauss(&r))));
+		axis = v3_unit(v3_cross(nc, v3(rng_normal(&r), rng_normal(&r), rng_normal(&r))));
 		tilt = o->floor_tilt * DEG;
 		v->floor_n = v3_unit(quat_rotate(quat_axis_angle(axis, tilt), nc));
 		p0 = to_camera(v, v3(s->centre.x, 0.0, s->centre.z));
@@ -604,7 +549,7 @@ sim_new(const sim_opts *o)
 		for (k = 0; k < NJ; k++)
 			v->conf[k] = 0.6 + 0.4 * rng_uniform(&r);
 		v->dev_base = 1000000 + (int64_t)(rng_uniform(&r) * 1e9);
-		v->dev_period = FRAME_US * (1.0 + 20e-6 * rng_gauss(&r));
+		v->dev_period = FRAME_US * (1.0 + 20e-6 * rng_normal(&r));
 		/* USB transfer and depth processing before the frame is queued. */
 		v->host_lag = HOST_LAG_US + (i == 1 ? o->clock_offset * 1000.0 : 0.0);
 		v->state = KSK_STATE_TRACKED;
@@ -785,8 +730,8 @@ sense(sim *s, int vi, const vec3 j[NJ], double body_yaw, ksk_frame *f, int *pres
 	for (i = 0; i < NJ; i++) {
 		double ext = (i == KSK_J_L_HAND || i == KSK_J_R_HAND ||
 		    i == KSK_J_L_FOOT || i == KSK_J_R_FOOT) ? 1.5 : 1.0;
-		double gx = rng_gauss(&v->r), gy = rng_gauss(&v->r), gz = rng_gauss(&v->r);
-		double gc = rng_gauss(&v->r);
+		double gx = rng_normal(&v->r), gy = rng_normal(&v->r), gz = rng_normal(&v->r);
+		double gc = rng_normal(&v->r);
 
 		cam[i].x += o->jitter * ext * poor * gx;
 		cam[i].y += o->jitter * ext * poor * gy;
@@ -807,12 +752,12 @@ sense(sim *s, int vi, const vec3 j[NJ], double body_yaw, ksk_frame *f, int *pres
 		}
 	}
 	out->avg_conf = (float)(sum / NJ);
-	n = v3_unit(v3_add(v->floor_n, v3_scale(v3(rng_gauss(&v->r),
-	    rng_gauss(&v->r), rng_gauss(&v->r)), 0.1 * DEG)));
+	n = v3_unit(v3_add(v->floor_n, v3_scale(v3(rng_normal(&v->r),
+	    rng_normal(&v->r), rng_normal(&v->r)), 0.1 * DEG)));
 	out->floor[0] = (float)n.x;
 	out->floor[1] = (float)n.y;
 	out->floor[2] = (float)n.z;
-	out->floor[3] = (float)(v->floor_d + 2.0 * rng_gauss(&v->r));
+	out->floor[3] = (float)(v->floor_d + 2.0 * rng_normal(&v->r));
 	out->floor_conf = (float)v->floor_conf;
 
 	f->index = s->k;

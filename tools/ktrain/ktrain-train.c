@@ -237,7 +237,7 @@ static void
 state_reset(kt_state *st, uint64_t seed)
 {
 	memset(st, 0, sizeof *st);
-	nn_rng_seed(&st->rng, seed);
+	rng_seed(&st->rng, seed);
 	st->best = INFINITY;
 	st->loss = st->val_loss = NAN;
 }
@@ -666,7 +666,7 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 		for (i = 0; i < ntw; i++)
 			perm[i] = tw[i];
 		for (i = ntw - 1; i > 0; i--) {
-			int j = (int)(nn_rng_next(&st->rng) % (uint64_t)(i + 1));
+			int j = (int)(rng_next(&st->rng) % (uint64_t)(i + 1));
 			int32_t tmp = perm[i];
 			perm[i] = perm[j];
 			perm[j] = tmp;

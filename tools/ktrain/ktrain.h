@@ -44,7 +44,7 @@ typedef struct kt_opts {
 typedef struct kt_state {
 	int epoch;		/* epochs done */
 	int64_t step;		/* batches done */
-	nn_rng rng;
+	rng_state rng;
 	double best;		/* best epoch loss so far */
 	int wait;		/* epochs since it improved */
 	int stopped;		/* early stopping ended the run */

@@ -87,57 +87,6 @@ nn_config_check(const nn_config *c)
 }
 
 /*
- * Random numbers: xoshiro256** (Blackman and Vigna), seeded by splitmix64.
- */
-void
-nn_rng_seed(nn_rng *r, uint64_t seed)
-{
-	int i;
-
-	for (i = 0; i < 4; i++) {
-		uint64_t z = (seed += 0x9e3779b97f4a7c15u);
-		z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
-		z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
-		r->s[i] = z ^ (z >> 31);
-	}
-}
-
-static uint64_t
-rotl(uint64_t x, int k)
-{
-	return (x << k) | (x >> (64 - k));
-}
-
-uint64_t
-nn_rng_next(nn_rng *r)
-{
-	uint64_t *s = r->s;
-	uint64_t res = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
-
-	s[2] ^= s[0];
-	s[3] ^= s[1];
-	s[1] ^= s[2];
-	s[0] ^= s[3];
-	s[2] ^= t;
-	s[3] = rotl(s[3], 45);
-	return res;
-}
-
-double
-nn_rng_uniform(nn_rng *r)
-{
-	return (double)(nn_rng_next(r) >> 11) * 0x1.0p-53;
-}
-
-double
-nn_rng_normal(nn_rng *r)
-{
-	double u = nn_rng_uniform(r), v = nn_rng_uniform(r);
-
-	return sqrt(-2 * log(1 - u)) * cos(2 * M_PI * v);
-}
-
-/*
  * Allocation.
  */
 static nn_real *
@@ -429,13 +378,13 @@ nn_find_tensor(const nn_net *net, const char *name)
  * Initialisers.
  */
 static void
-glorot(nn_real *w, int rows, int cols, nn_rng *rng)
+glorot(nn_real *w, int rows, int cols, rng_state *rng)
 {
 	double lim = sqrt(6.0 / (rows + cols));
 	size_t i, n = (size_t)rows * cols;
 
 	for (i = 0; i < n; i++)
-		w[i] = (nn_real)((2 * nn_rng_uniform(rng) - 1) * lim);
+		w[i] = (nn_real)((2 * rng_uniform(rng) - 1) * lim);
 }
 
 /*
@@ -448,7 +397,7 @@ glorot(nn_real *w, int rows, int cols, nn_rng *rng)
  * then among themselves by modified Gram-Schmidt, twice.
  */
 static int
-orthogonal(nn_real *u, int rows, int cols, nn_rng *rng)
+orthogonal(nn_real *u, int rows, int cols, rng_state *rng)
 {
 	enum { NB = 32 };
 	double *q = malloc((size_t)rows * cols * sizeof *q);
@@ -462,7 +411,7 @@ orthogonal(nn_real *u, int rows, int cols, nn_rng *rng)
 		return -1;
 	}
 	for (i = 0; i < (size_t)rows * cols; i++)
-		q[i] = nn_rng_normal(rng);
+		q[i] = rng_normal(rng);
 	for (j0 = 0; j0 < rows; j0 += NB) {
 		int nb = rows - j0 < NB ? rows - j0 : NB;
 		double *v = q + (size_t)j0 * n;
@@ -501,7 +450,7 @@ orthogonal(nn_real *u, int rows, int cols, nn_rng *rng)
 }
 
 void
-nn_net_init_weights(nn_net *net, nn_rng *rng)
+nn_net_init_weights(nn_net *net, rng_state *rng)
 {
 	const nn_config *c = &net->c;
 	int l, k, j, G = nn_gates(c->cell), H = c->units;
@@ -525,13 +474,13 @@ nn_net_init_weights(nn_net *net, nn_rng *rng)
  * shape (batch, width), drawn once per batch.
  */
 static void
-draw(nn_real *m, size_t n, double p, nn_rng *rng)
+draw(nn_real *m, size_t n, double p, rng_state *rng)
 {
 	nn_real keep = (nn_real)(1 / (1 - p));
 	size_t i;
 
 	for (i = 0; i < n; i++)
-		m[i] = nn_rng_uniform(rng) < p ? 0 : keep;
+		m[i] = rng_uniform(rng) < p ? 0 : keep;
 }
 
 /* First window of shard S of N in a batch of B. */
@@ -542,7 +491,7 @@ shard_lo(int b, int s, int n)
 }
 
 void
-nn_draw_masks(nn_net *net, int b, nn_rng *rng)
+nn_draw_masks(nn_net *net, int b, rng_state *rng)
 {
 	const nn_config *c = &net->c;
 	int l, G = nn_gates(c->cell);

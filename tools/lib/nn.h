@@ -24,6 +24,7 @@
 #include <stdint.h>
 
 #include "ksk.h"
+#include "rng.h"
 
 #ifdef NN_DOUBLE
 typedef double nn_real;
@@ -62,15 +63,6 @@ int nn_parse_act(const char *s);
 int nn_gates(int cell);
 /* NULL if C is a valid configuration, otherwise why not. */
 const char *nn_config_check(const nn_config *c);
-
-/* A deterministic generator (xoshiro256**, seeded through splitmix64). */
-typedef struct nn_rng {
-	uint64_t s[4];
-} nn_rng;
-void nn_rng_seed(nn_rng *r, uint64_t seed);
-uint64_t nn_rng_next(nn_rng *r);
-double nn_rng_uniform(nn_rng *r);	/* [0, 1) */
-double nn_rng_normal(nn_rng *r);	/* standard normal (Box-Muller) */
 
 /* One named parameter tensor: a view into the flat parameter vector. */
 typedef struct nn_tensor {
@@ -157,13 +149,13 @@ void nn_net_free(nn_net *net);
 int nn_net_adam_init(nn_net *net);
 /* Keras initialisers: Glorot-uniform kernels, orthogonal recurrent
  * kernels, zero biases, LSTM forget bias 1. */
-void nn_net_init_weights(nn_net *net, nn_rng *rng);
+void nn_net_init_weights(nn_net *net, rng_state *rng);
 /* Index of the tensor called NAME, or -1. */
 int nn_find_tensor(const nn_net *net, const char *name);
 
 /* Draws fresh dropout masks for a batch of B (training); nn_no_masks()
  * turns dropout off (inference). */
-void nn_draw_masks(nn_net *net, int b, nn_rng *rng);
+void nn_draw_masks(nn_net *net, int b, rng_state *rng);
 void nn_no_masks(nn_net *net);
 
 /* Input of window w at step t: a row of c.nin in net->rw[0].x. */

@@ -37,57 +37,6 @@ stats_reason(int code)
 	}
 }
 
-static uint64_t
-splitmix64(uint64_t *x)
-{
-	uint64_t z = (*x += UINT64_C(0x9e3779b97f4a7c15));
-
-	z = (z ^ (z >> 30)) * UINT64_C(0xbf58476d1ce4e5b9);
-	z = (z ^ (z >> 27)) * UINT64_C(0x94d049bb133111eb);
-	return z ^ (z >> 31);
-}
-
-void
-stats_rng_seed(stats_rng *g, uint64_t seed)
-{
-	int i;
-
-	for (i = 0; i < 4; i++)
-		g->s[i] = splitmix64(&seed);
-}
-
-static uint64_t
-rotl(uint64_t x, int k)
-{
-	return (x << k) | (x >> (64 - k));
-}
-
-uint64_t
-stats_rng_next(stats_rng *g)
-{
-	uint64_t *s = g->s;
-	uint64_t r = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
-
-	s[2] ^= s[0];
-	s[3] ^= s[1];
-	s[1] ^= s[2];
-	s[0] ^= s[3];
-	s[2] ^= t;
-	s[3] = rotl(s[3], 45);
-	return r;
-}
-
-size_t
-stats_rng_below(stats_rng *g, size_t n)
-{
-	uint64_t lim = UINT64_MAX - UINT64_MAX % n, r;
-
-	do
-		r = stats_rng_next(g);
-	while (r >= lim);
-	return (size_t)(r % n);
-}
-
 stats_work *
 stats_work_new(size_t n)
 {
@@ -442,7 +391,7 @@ perm_count(struct perm_state *ps, const double *x, size_t n, stats_work *w,
 
 uint64_t
 stats_permutation(const double *x, const double *y, size_t n,
-    size_t exact_max, uint64_t nperm, stats_rng *g, double p[STATS_NCORR],
+    size_t exact_max, uint64_t nperm, rng_state *g, double p[STATS_NCORR],
     int code[STATS_NCORR], stats_work *w)
 {
 	struct perm_state ps;
@@ -527,7 +476,7 @@ stats_permutation(const double *x, const double *y, size_t n,
 
 		for (it = 0; it < nperm; it++) {
 			for (i = n - 1; i > 0; i--) {
-				size_t a = stats_rng_below(g, i + 1);
+				size_t a = rng_below(g, i + 1);
 				double t;
 
 				t = w->qy[a]; w->qy[a] = w->qy[i]; w->qy[i] = t;
@@ -566,7 +515,7 @@ stats_quantile(const double *s, size_t n, double p)
 
 void
 stats_bootstrap(const double *x, const double *y, size_t n, size_t b,
-    double level, stats_rng *g, double lo[STATS_NCORR], double hi[STATS_NCORR],
+    double level, rng_state *g, double lo[STATS_NCORR], double hi[STATS_NCORR],
     int code[STATS_NCORR], double *buf, stats_work *w)
 {
 	size_t cnt[STATS_NCORR] = { 0 }, it, i;
@@ -586,7 +535,7 @@ stats_bootstrap(const double *x, const double *y, size_t n, size_t b,
 		double v;
 
 		for (i = 0; i < n; i++) {
-			size_t j = stats_rng_below(g, n);
+			size_t j = rng_below(g, n);
 
 			w->bx[i] = x[j];
 			w->by[i] = y[j];

@@ -15,6 +15,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "rng.h"
+
 enum {
 	STATS_OK = 0,
 	STATS_U_FEW = 1,	/* too few points (or pairable values) */
@@ -26,18 +28,6 @@ enum {
 
 /* Lower-case reason for a STATS_U_* code, e.g. "first variable is constant". */
 const char *stats_reason(int code);
-
-/*
- * A small deterministic generator (xoshiro256** seeded by splitmix64), so
- * that a seed gives the same resamples on every platform.
- */
-typedef struct stats_rng {
-	uint64_t s[4];
-} stats_rng;
-void stats_rng_seed(stats_rng *g, uint64_t seed);
-uint64_t stats_rng_next(stats_rng *g);
-/* Uniform in [0, N) without modulo bias; N > 0. */
-size_t stats_rng_below(stats_rng *g, size_t n);
 
 /*
  * Workspace for N points: the rank, sort and resample buffers that the
@@ -89,7 +79,7 @@ enum { STATS_PEARSON, STATS_SPEARMAN, STATS_KENDALL, STATS_NCORR };
  */
 #define STATS_EXACT_LIMIT 10
 uint64_t stats_permutation(const double *x, const double *y, size_t n,
-    size_t exact_max, uint64_t nperm, stats_rng *g, double p[STATS_NCORR],
+    size_t exact_max, uint64_t nperm, rng_state *g, double p[STATS_NCORR],
     int code[STATS_NCORR], stats_work *w);
 
 /*
@@ -100,7 +90,7 @@ uint64_t stats_permutation(const double *x, const double *y, size_t n,
  * BUF must hold STATS_NCORR * B doubles.
  */
 void stats_bootstrap(const double *x, const double *y, size_t n, size_t b,
-    double level, stats_rng *g, double lo[STATS_NCORR], double hi[STATS_NCORR],
+    double level, rng_state *g, double lo[STATS_NCORR], double hi[STATS_NCORR],
     int code[STATS_NCORR], double *buf, stats_work *w);
 
 /* The P-quantile (0 <= P <= 1) of sorted S[0..N-1], linear interpolation
