@@ -91,6 +91,25 @@ constant(const double *x, size_t n)
 	return 1;
 }
 
+/* Why a resampling test of X and Y (N points, ENOUGH: the caller's own
+ * conditions hold) is undefined, set in every CODE; STATS_OK if not. */
+static int
+resampling_defined(const double *x, const double *y, size_t n, int enough,
+    int code[STATS_NCORR])
+{
+	int k, why = STATS_OK;
+
+	if (!enough)
+		why = STATS_U_FEW;
+	else if (constant(x, n))
+		why = STATS_U_CONST_X;
+	else if (constant(y, n))
+		why = STATS_U_CONST_Y;
+	for (k = 0; k < STATS_NCORR; k++)
+		code[k] = why;
+	return why;
+}
+
 int
 stats_mean(const double *x, size_t n, double *mean)
 {
@@ -398,17 +417,10 @@ stats_permutation(const double *x, const double *y, size_t n,
 	double mx, my, mrx, sxx, syy, sxy, tau, *xc, *rxc;
 	uint64_t total = 0;
 	size_t i, j;
-	int k, why = STATS_OK, exact;
+	int k, exact;
 
-	if (n < 2 || w == NULL || n > w->n)
-		why = STATS_U_FEW;
-	else if (constant(x, n))
-		why = STATS_U_CONST_X;
-	else if (constant(y, n))
-		why = STATS_U_CONST_Y;
-	for (k = 0; k < STATS_NCORR; k++)
-		code[k] = why;
-	if (why != STATS_OK)
+	if (resampling_defined(x, y, n, n >= 2 && w != NULL && n <= w->n,
+	    code) != STATS_OK)
 		return 0;
 	if (exact_max > STATS_EXACT_LIMIT)
 		exact_max = STATS_EXACT_LIMIT;
@@ -519,17 +531,10 @@ stats_bootstrap(const double *x, const double *y, size_t n, size_t b,
     int code[STATS_NCORR], double *buf, stats_work *w)
 {
 	size_t cnt[STATS_NCORR] = { 0 }, it, i;
-	int k, why = STATS_OK;
+	int k;
 
-	if (n < 3 || b == 0 || w == NULL || n > w->n)
-		why = STATS_U_FEW;
-	else if (constant(x, n))
-		why = STATS_U_CONST_X;
-	else if (constant(y, n))
-		why = STATS_U_CONST_Y;
-	for (k = 0; k < STATS_NCORR; k++)
-		code[k] = why;
-	if (why != STATS_OK)
+	if (resampling_defined(x, y, n, n >= 3 && b != 0 && w != NULL &&
+	    n <= w->n, code) != STATS_OK)
 		return;
 	for (it = 0; it < b; it++) {
 		double v;
