@@ -252,10 +252,7 @@ nn_net_shards(const nn_config *c, int bmax)
 int
 nn_net_init(nn_net *net, const nn_config *c, int bmax)
 {
-	if (nn_config_check(c) != NULL || bmax < 1 || bmax > NN_MAX_BATCH) {
-		memset(net, 0, sizeof *net);
-		return -1;
-	}
+	/* nn_net_init_shards() checks C and BMAX. */
 	return nn_net_init_shards(net, c, bmax, nn_net_shards(c, bmax));
 }
 
