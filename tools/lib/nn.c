@@ -880,6 +880,8 @@ adam_part(void *arg, int part, int nparts)
 	size_t i, lo = p->n / nparts * part;
 	size_t hi = part == nparts - 1 ? p->n : p->n / nparts * (part + 1);
 
+	/* Two loops rather than a test per element, so that each vectorises
+	 * (and g + 0 would turn a -0 gradient into +0). */
 	if (g1 != NULL)
 		for (i = lo; i < hi; i++) {
 			/* The sum nn_backward() would have stored. */
