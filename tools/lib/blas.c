@@ -185,21 +185,67 @@ static void one_dgemm(int ta, int tb, int m, int n, int k, double alpha,
     const double *a, int lda, const double *b, int ldb, double beta,
     double *c, int ldc);
 
-/* Part PART of NPARTS of a product: a block of columns of C, or of rows
- * when C is narrow. */
-static void
-split_run(void *arg, int part, int nparts)
+/*
+ * A product big enough to share is cut into blocks of columns (or of rows
+ * when C is narrow) whose bounds depend on its shape alone, never on the
+ * threads: each block is one single-threaded BLAS call, and the threads
+ * only decide who makes which call.  With one thread, or from inside a
+ * part, the same calls run one after the other.  So every element of C is
+ * computed by the same kernel code over the same operands in the same
+ * order, whatever the thread count and whatever kernels the BLAS picks:
+ * OpenBLAS' Haswell and Zen kernels take other paths for the last few
+ * columns of a call than for the others, so cutting one call in two at a
+ * thread-dependent place changed bits there (issue 15), where these
+ * blocks cannot.  Blocks are at least SPLIT_BLOCK_MIN wide, a multiple of
+ * 16, and a power of two in number up to SPLIT_BLOCKS_MAX, so that 1, 2,
+ * 4 or 8 threads share them evenly; repacking the other operand once per
+ * block costs a few percent on one thread (bench/README).
+ */
+#define SPLIT_BLOCK_MIN 256
+#define SPLIT_BLOCKS_MAX 8
+
+/* The number of blocks a dimension of LEN is cut into (1 to 8). */
+static int
+split_blocks(int len)
 {
-	const struct split *s = arg;
-	int by_cols = s->n >= 64 * nparts, len = by_cols ? s->n : s->m;
-	int step = (len / nparts + 15) & ~15, lo = part * step;
-	int hi = part == nparts - 1 ? len : lo + step;
+	int nb = 1;
+
+	while (nb < SPLIT_BLOCKS_MAX && len / (2 * nb) >= SPLIT_BLOCK_MIN)
+		nb *= 2;
+	return nb;
+}
+
+/* Block BLK of NB of a dimension of LEN: [*LO, *HI). */
+static void
+split_bounds(int len, int blk, int nb, int *lo, int *hi)
+{
+	int step = (len / nb + 15) & ~15;
+
+	*lo = blk * step;
+	*hi = blk == nb - 1 ? len : *lo + step;
+	if (*lo > len)
+		*lo = len;
+	if (*hi > len)
+		*hi = len;
+}
+
+/* Whether C is cut by columns (else by rows): columns unless rows give
+ * more blocks. */
+static int
+split_by_cols(const struct split *s)
+{
+	return split_blocks(s->n) >= split_blocks(s->m);
+}
+
+static void
+split_block(const struct split *s, int blk, int nb)
+{
+	int by_cols = split_by_cols(s), lo, hi;
 	size_t es = s->dbl ? sizeof(double) : sizeof(float);
 	const char *a = s->a, *b = s->b;
 	char *c = s->c;
 
-	if (hi > len)
-		hi = len;
+	split_bounds(by_cols ? s->n : s->m, blk, nb, &lo, &hi);
 	if (lo >= hi)
 		return;
 	if (by_cols) {
@@ -219,15 +265,27 @@ split_run(void *arg, int part, int nparts)
 		    s->lda, (const float *)b, s->ldb, (float)s->beta, (float *)c, s->ldc);
 }
 
+/* Part PART of NPARTS: blocks PART, PART + NPARTS, ... */
+static void
+split_run(void *arg, int part, int nparts)
+{
+	const struct split *s = arg;
+	int nb = split_blocks(split_by_cols(s) ? s->n : s->m), blk;
+
+	for (blk = part; blk < nb; blk += nparts)
+		split_block(s, blk, nb);
+}
+
+/* Whether the product is cut into blocks: by its shape alone. */
 static int
 split_gemm(int dbl, int ta, int tb, int m, int n, int k, double alpha,
     const void *a, int lda, const void *b, int ldb, double beta, void *c,
     int ldc)
 {
 	struct split s;
+	int nb;
 
-	if (threads_max < 2 || in_part || (double)m * n * k < BLAS_SPLIT_WORK ||
-	    (n < 128 && m < 128))
+	if ((double)m * n * k < BLAS_SPLIT_WORK)
 		return 0;
 	s.dbl = dbl;
 	s.ta = ta;
@@ -243,7 +301,12 @@ split_gemm(int dbl, int ta, int tb, int m, int n, int k, double alpha,
 	s.a = a;
 	s.b = b;
 	s.c = c;
-	blas_parallel(split_run, &s, threads_max);
+	nb = split_blocks(split_by_cols(&s) ? n : m);
+	if (nb < 2)
+		return 0;
+	/* blas_parallel() runs all blocks inline with one thread or from
+	 * inside a part. */
+	blas_parallel(split_run, &s, nb < threads_max ? nb : threads_max);
 	return 1;
 }
 

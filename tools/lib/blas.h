@@ -16,8 +16,11 @@ void blas_dgemm(int ta, int tb, int m, int n, int k, double alpha,
     const double *a, int lda, const double *b, int ldb, double beta,
     double *c, int ldc);
 
-/* Products of at least this many multiply-adds are split between the
- * threads; smaller ones do not repay the hand-off. */
+/* Products of at least this many multiply-adds are cut into column (or
+ * row) blocks that the threads share; smaller ones do not repay the
+ * hand-off.  The blocks depend on the shape alone, so the bits of every
+ * product are the same for any thread count, whatever kernels the BLAS
+ * runs. */
 #define BLAS_SPLIT_WORK (1 << 22)
 
 /* Sets the threads that share large products (and blas_parallel()'s
