@@ -487,14 +487,14 @@ blas_describe(void)
 }
 
 #ifdef HAVE_OPENBLAS
-/* 0 generic SSE, 1 AVX2 + FMA, 2 AVX-512. */
+/* 0 generic SSE, 1 AVX2 + FMA, 2 AVX-512: what a kernel set needs. */
 static int
 kernel_rank(const char *core)
 {
 	static const char *const avx512[] = { "skylakex", "cooperlake",
 	    "sapphirerapids", NULL };
-	static const char *const avx2[] = { "haswell", "zen", "skylake",
-	    "zen2", "zen3", NULL };
+	static const char *const avx2[] = { "haswell", "skylake", "zen",
+	    "zen2", "zen3", "zen4", "zen5", NULL };
 	int i;
 
 	for (i = 0; avx512[i] != NULL; i++)
@@ -506,16 +506,25 @@ kernel_rank(const char *core)
 	return 0;
 }
 
+/* The best kernel rank this CPU executes, and the kernel set to ask for
+ * it: SkylakeX for AVX-512 (on Intel and AMD alike; Cooperlake's fp32
+ * kernels are the same), Zen on AMD CPUs with AVX2 only, else Haswell. */
 static int
-cpu_rank(void)
+cpu_rank(const char **want)
 {
+	*want = NULL;
 #if defined(__x86_64__) && defined(__GNUC__)
 	__builtin_cpu_init();
 	if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-	    __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq"))
+	    __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
+	    __builtin_cpu_supports("avx512cd")) {
+		*want = "SkylakeX";
 		return 2;
-	if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
+	}
+	if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+		*want = __builtin_cpu_is("amd") ? "Zen" : "Haswell";
 		return 1;
+	}
 #endif
 	return 0;
 }
@@ -526,23 +535,30 @@ blas_fix_kernels(char *argv[])
 {
 #ifdef HAVE_OPENBLAS
 	const char *core = openblas_get_corename();
-	const char *want, *set, *fix;
-	int cpu = cpu_rank();
+	const char *want, *set = getenv("OPENBLAS_CORETYPE");
+	const char *fix = getenv("KSKEL_BLAS_FIX");
+	int cpu = cpu_rank(&want), rank;
 
-	if (core == NULL || kernel_rank(core) >= cpu)
+	if (core == NULL || (rank = kernel_rank(core)) >= cpu)
 		return;
-	want = cpu == 2 ? "SkylakeX" : "Haswell";
-	set = getenv("OPENBLAS_CORETYPE");
-	fix = getenv("KSKEL_BLAS_FIX");
-	if (set == NULL && (fix == NULL || strcmp(fix, "0") != 0)) {
+	/* A fast kernel set that someone chose (AVX2 ones on an AVX-512
+	 * CPU, say, where a site sets OPENBLAS_CORETYPE for other software)
+	 * is theirs to choose: only generic kernels are worth a word. */
+	if (set != NULL && rank >= 1 && (fix == NULL || strcmp(fix, "force") != 0))
+		return;
+	if ((set == NULL && (fix == NULL || strcmp(fix, "0") != 0)) ||
+	    (fix != NULL && strcmp(fix, "force") == 0)) {
 		if (setenv("OPENBLAS_CORETYPE", want, 1) == 0 &&
 		    setenv("KSKEL_BLAS_FIX", "0", 1) == 0)
 			execv("/proc/self/exe", argv);
-		unsetenv("OPENBLAS_CORETYPE");
+		if (set != NULL)
+			setenv("OPENBLAS_CORETYPE", set, 1);
+		else
+			unsetenv("OPENBLAS_CORETYPE");
 	}
 	tool_warn("openblas runs its slow '%s' kernels on this cpu, which can "
-	    "run '%s' ones several times faster; set OPENBLAS_CORETYPE=%s",
-	    core, want, want);
+	    "run '%s' ones several times faster; set OPENBLAS_CORETYPE=%s "
+	    "(or KSKEL_BLAS_FIX=force)", core, want, want);
 #else
 	(void)argv;
 #endif

@@ -39,13 +39,16 @@ const char *blas_describe(void);
 
 /*
  * OpenBLAS on a CPU it does not recognise falls back to generic kernels
- * (Prescott on these Xeons), 5-7x slower than the ones the CPU can run.
+ * (Prescott), 5-7x slower than the ones the CPU can run.
  * blas_fix_kernels() is called first thing in main(): when OpenBLAS chose
- * generic kernels, the CPU has AVX-512 or AVX2 and OPENBLAS_CORETYPE is not
- * set, it sets OPENBLAS_CORETYPE to the matching kernels and re-executes
- * the program (OpenBLAS reads it only when it is loaded).  When it cannot
- * (the variable was set by the user, or KSKEL_BLAS_FIX=0), it warns once
- * on stderr with the fix.  Does nothing for other BLAS libraries.
+ * generic kernels, the CPU has AVX-512 or AVX2 + FMA (Intel or AMD) and
+ * OPENBLAS_CORETYPE is not set, it sets OPENBLAS_CORETYPE to the matching
+ * kernels (SkylakeX; Haswell, or Zen on AMD) and re-executes the program
+ * (OpenBLAS reads it only when it is loaded).  When the variable names
+ * generic kernels it warns once on stderr with the fix, and replaces it
+ * only with KSKEL_BLAS_FIX=force; KSKEL_BLAS_FIX=0 never re-executes.  A
+ * fast kernel set named in OPENBLAS_CORETYPE (AVX2 ones on an AVX-512
+ * CPU) is kept silently.  Does nothing for other BLAS libraries.
  */
 void blas_fix_kernels(char *argv[]);
 
