@@ -58,7 +58,7 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/bin:$(abs_top_builddir)/tests:'
 TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
 	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
 	tests/common.test tests/fuzz.test tests/limits.test tests/faults.test
-EXTRA_DIST = $(TESTS) tests/lib.sh tests/golden samples README.md HACKING.md \
+EXTRA_DIST = $(TESTS) tests/lib.sh tests/kernels.sh tests/golden samples README.md HACKING.md \
 	bench/README bench/soak.sh bench/kmetric-bench.c bench/kmetric-bench.sh \
 	tests/fuzz/corpus
 

@@ -39,11 +39,16 @@ awk -v N=200 'BEGIN {
 		}
 		print line
 	} }' | kpack -o take.ksk && kfeat take.ksk -o take.ksf || exit 1
+# The "fast" environment: the fastest kernel set this CPU executes, as
+# ktrain's own kernel fix picks it (never AVX-512 kernels on a CPU
+# without AVX-512).
+. "$top/tests/kernels.sh"
+fast=$(fast_kernels)
 echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
 printf 'env\tnet\tkrollout steps/s\tpytorch windows/s\tratio\n'
 for env in default fast; do
-	if [ $env = fast ]; then set -- env OPENBLAS_CORETYPE=SkylakeX OMP_WAIT_POLICY=passive
-	else set -- env; fi
+	if [ $env = fast ]; then set -- env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE ${fast:+OPENBLAS_CORETYPE=$fast} OMP_WAIT_POLICY=passive
+	else set -- env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE; fi
 	old=$IFS; IFS=,
 	for net in ${NETS:-lstm 1024 512,lstm 512 256,lstm 128 64,gru 512 256,rnn 512 256}; do
 		IFS=$old

@@ -24,7 +24,7 @@ cd "$tmp" || exit 1
 cc -O2 $(pkg-config --cflags openblas) "$top/bench/ktrain-sgemm.c" \
 	$(pkg-config --libs openblas) -o sgemm || exit 1
 # Which kernels OpenBLAS picks by itself here: the "default" rows below
-# differ from the "fast" ones only where that is not an AVX-512 set.
+# differ from the "fast" ones only where that is not the fastest set.
 printf 'char *openblas_get_corename(void);\nint puts(const char *);\nint main(void) { puts(openblas_get_corename()); return 0; }\n' >corename.c &&
 	cc corename.c $(pkg-config --libs openblas) -o corename || exit 1
 # Debian's python3-torch lives in /usr/bin/python3's path, which a pyenv
@@ -50,14 +50,21 @@ flops() {
 median() {
 	sort -n "$1" | awk '{ v[NR] = $1 } END { printf "%.1f", NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'
 }
+# The "fast" environment: the fastest kernel set this CPU executes, as
+# ktrain's own kernel fix picks it (never AVX-512 kernels on a CPU
+# without AVX-512).
+. "$top/tests/kernels.sh"
+fast=$(fast_kernels)
 echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
 echo "openblas picks by itself: $(env -u OPENBLAS_CORETYPE ./corename) kernels"
 printf 'env\tnet\tktrain samples/s\tGFLOP/s\tsgemm GFLOP/s\t%% of sgemm\tpytorch samples/s\tratio\n'
 for env in default fast; do
-	# default: nothing set (ktrain then picks OpenBLAS' fast kernels by
-	# itself, PyTorch does not); fast: both told to use them.
-	if [ $env = fast ]; then set -- env OPENBLAS_CORETYPE=SkylakeX OMP_WAIT_POLICY=passive
-	else set -- env; fi
+	# default: a fresh machine's environment, without the OPENBLAS_*
+	# variables some sites set (ktrain then picks OpenBLAS' fast kernels
+	# by itself, PyTorch runs what OpenBLAS picks); fast: both told to use
+	# the fastest set this CPU executes.
+	if [ $env = fast ]; then set -- env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE ${fast:+OPENBLAS_CORETYPE=$fast} OMP_WAIT_POLICY=passive
+	else set -- env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE; fi
 	old=$IFS; IFS=,
 	for net in ${NETS:-lstm 1024 512,lstm 512 256,lstm 128 64,gru 512 256,rnn 512 256}; do
 		IFS=$old
@@ -78,7 +85,7 @@ for env in default fast; do
 				log.tsv >>ks.txt
 			# The BLAS rate with the kernels ktrain runs in both
 			# environments.
-			OPENBLAS_CORETYPE=SkylakeX ./sgemm "$c" "$H" "$D" >>sg.txt
+			env -u OPENBLAS_L2_SIZE ${fast:+OPENBLAS_CORETYPE=$fast} ./sgemm "$c" "$H" "$D" >>sg.txt
 			[ $torch = yes ] &&
 				"$@" "$py" "$top/bench/ktrain-torch.py" train "$c" "$H" "$D" $nb >>pt.txt
 		done

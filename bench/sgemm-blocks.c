@@ -7,7 +7,7 @@
  *
  *	cc -O2 $(pkg-config --cflags openblas) sgemm-blocks.c \
  *	    $(pkg-config --libs openblas) -o sgemm-blocks
- *	OPENBLAS_NUM_THREADS=1 OPENBLAS_CORETYPE=SkylakeX \
+ *	OPENBLAS_NUM_THREADS=1 OPENBLAS_CORETYPE=SkylakeX \    (AVX-512 CPUs only)
  *	    ./sgemm-blocks M N K WIDTH [nt]
  *
  * C (M x N) = A (M x K) B (K x N), or with "nt" C = A B^T (B N x K), is

@@ -17,6 +17,7 @@
 #   kernel_sets                     OpenBLAS kernel sets, one a line: NAME,
 #                                   a tab, and why this CPU cannot run it
 #                                   (empty when it can)
+#   fast_kernels                    the set ktrain's kernel fix asks for here
 # $TOOL defaults to the script's name; $TOP_SRCDIR, $SAMPLES, $SHARED_DATA
 # come from the Makefile (TESTS_ENVIRONMENT).
 TOOL=${TOOL:-$(basename "$0" .test)}
@@ -72,19 +73,5 @@ limit_memory() {
 		(ulimit -v 262144 && exec "$@")
 	fi
 }
-kernel_sets() {
-	# What each set's code needs of the CPU, as OpenBLAS' own dynamic.c
-	# checks it; a set is never run on a CPU that lacks one of these.
-	_flags=" $(sed -n 's/^flags[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -n 1) "
-	_ks_need() {
-		_name=$1; shift; _miss=
-		for _f; do case $_flags in *" $_f "*) ;; *) _miss="$_miss $_f" ;; esac; done
-		printf '%s\t%s\n' "$_name" "${_miss:+this cpu lacks$_miss}"
-	}
-	_ks_need Prescott pni
-	_ks_need Haswell avx2 fma
-	_ks_need Zen avx2 fma
-	_ks_need SkylakeX avx512f avx512cd avx512bw avx512dq avx512vl
-	_ks_need Cooperlake avx512f avx512cd avx512bw avx512dq avx512vl avx512_bf16
-	_ks_need SapphireRapids avx512f avx512cd avx512bw avx512dq avx512vl avx512_bf16 avx512_fp16 amx_tile amx_bf16
-}
+# OpenBLAS' kernel sets: kernel_sets and fast_kernels.
+. "$TOP_SRCDIR/tests/kernels.sh"
