@@ -3,6 +3,7 @@
 #include <config.h>
 
 #include <getopt.h>
+#include <stdarg.h>
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
@@ -17,28 +18,45 @@
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-fk] [-o FILE] [-s SEED] [-O N] [-t SECONDS | -n STEPS]\n"
-	    "       [--yaw-abs W] [--pos-abs W] [--root-abs W] [-F FILE] MODEL [SEED]\n",
+	fprintf(fp, "usage: %s [-fk] [-o FILE]... [-s SEED]... [-O N] [-t SECONDS | -n STEPS]\n"
+	    "       [--yaw-abs W] [--pos-abs W] [--root-abs W] [-F FILE]... MODEL [SEED...]\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Generate motion from a model: feed each prediction back as the newest\n"
 		    "input step and rebuild world skeletons from the predicted features.\n\n"
 		    "  -s, --seed FILE       take to start from: a world skeleton or a feature\n"
-		    "                        stream (default: the SEED operand, or stdin)\n"
+		    "                        stream (default: the SEED operands, or stdin);\n"
+		    "                        several seeds roll out together, one -o each\n"
 		    "  -O, --offset N        the seed window starts at frame N (0)\n"
 		    "  -t, --seconds S       generate S seconds (60)\n"
 		    "  -n, --steps N         generate N frames\n"
 		    "      --yaw-abs W       weight of the absolute root yaw (1)\n"
 		    "      --pos-abs W       weight of the predicted positions (1)\n"
 		    "      --root-abs W      weight of the absolute root position (0.5)\n"
-		    "  -F, --features FILE   also write the predicted features\n"
+		    "  -F, --features FILE   also write the predicted features (one per seed)\n"
 		    "  -k, --keep-seed       write the seed window's frames first\n"
 		    "  -j, --threads N       threads sharing large products (1)\n"
 		    "  -f, --force           write binary data even to a terminal\n"
-		    "  -o, --output FILE     write to FILE instead of standard output\n"
+		    "  -o, --output FILE     write to FILE instead of standard output (one per\n"
+		    "                        seed)\n"
 		    "  -h, --help            display this help and exit\n"
 		    "  -V, --version         output version information and exit\n", fp);
 	exit(status);
+}
+
+/* A bad command line: the message, the usage, exit 2. */
+static void __attribute__((format(printf, 1, 2), noreturn))
+usage_error(const char *fmt, ...)
+{
+	char msg[256];
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(msg, sizeof msg, fmt, ap);
+	va_end(ap);
+	tool_error("%s", msg);
+	usage(stderr, EXIT_USAGE);
+	abort();
 }
 
 typedef struct seed {
@@ -178,16 +196,252 @@ tidy(const feat_layout *L, float *v)
 	}
 }
 
-/* Puts features V (outputs' order) as the window's step T, standardised. */
+/* Puts features V (outputs' order) as step T of window W of a batch of
+ * B, standardised. */
 static void
-put_step(nn_model *m, int t, const float *v)
+put_step(nn_model *m, int b, int t, int w, const float *v)
 {
 	nn_net *net = &m->net;
-	nn_real *x = nn_input_row(net, 1, t, 0);
+	nn_real *x = nn_input_row(net, b, t, w);
 	int j;
 
 	for (j = 0; j < net->c.nin; j++)
 		x[j] = (v[m->in_src[j]] - m->in_mean[j]) / m->in_std[j];
+}
+
+/* Most seeds in one batch: each holds two open outputs. */
+#define MAX_SEEDS 256
+
+/*
+ * One rollout of a batch: its seed, the inverse map that rebuilds its
+ * skeletons, and its outputs.  All of a batch's windows go through the
+ * net together, one row each, so that N rollouts cost one matrix
+ * product per layer and step instead of N matrix-vector ones.
+ */
+typedef struct rollout {
+	const char *seed_path, *out_path, *feat_path;
+	seed sd;
+	feat_inv inv;
+	tool_out *out, *fout;
+	ksk_writer *w, *fw;
+	ksk_frame of, ff;
+	float *v;		/* the step's prediction, nout */
+} rollout;
+
+typedef struct run {
+	nn_model m;
+	const char *model_path;
+	feat_layout L;
+	feat_blend blend;
+	double rate;
+	long offset, steps;
+	int keep, force, n;
+	rollout *ro;
+	ksk_header *sh, *fh;	/* skeleton and feature output headers */
+} run;
+
+/* Opens writers on rollout R's outputs. */
+static int
+rollout_open(run *u, rollout *r)
+{
+	if ((r->w = tool_writer_open(r->out, u->sh, 0)) == NULL)
+		return -1;
+	ksk_frame_init(&r->of, u->sh);
+	if (r->fout == NULL)
+		return 0;
+	if ((r->fw = tool_writer_open(r->fout, u->fh, 0)) == NULL)
+		return -1;
+	ksk_frame_init(&r->ff, u->fh);
+	r->ff.nvalues = u->m.net.c.nout;
+	r->ff.segment = r->sd.segment;
+	return 0;
+}
+
+/* Reads rollout R's seed and puts its window as row W of the batch; the
+ * seed's frames go out first with --keep-seed. */
+static int
+rollout_seed(run *u, rollout *r, int w)
+{
+	int T = u->m.net.c.steps, t;
+
+	if ((r->sd.v = malloc((size_t)T * u->m.net.c.nout * sizeof *r->sd.v)) == NULL ||
+	    (r->v = malloc((size_t)u->m.net.c.nout * sizeof *r->v)) == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	if (read_seed(&r->sd, r->seed_path, &u->m, &u->L, u->offset) < 0)
+		return -1;
+	feat_inv_init(&r->inv, &u->L, &u->blend);
+	if (r->sd.have_a0 && feat_inv_start_frame(&r->inv, &r->sd.a0) != FEAT_OK) {
+		tool_frame_error(r->seed_path, 0, "the first frame of the seed's "
+		    "segment has no orientation");
+		return -1;
+	}
+	if (rollout_open(u, r) < 0)
+		return -1;
+	for (t = 0; t < T; t++) {
+		const float *sv = r->sd.v + (size_t)t * u->m.net.c.nout;
+		int64_t ts = r->sd.t_us - (int64_t)((T - 1 - t) * 1e6 / u->rate + 0.5);
+		int rc = feat_inverse(&r->inv, sv, ts, r->sd.segment, &r->of);
+		if (rc != FEAT_OK) {
+			tool_frame_error(r->seed_path, u->offset + t, "%s",
+			    feat_strerror(rc));
+			return -1;
+		}
+		put_step(&u->m, u->n, t, w, sv);
+		if (u->keep) {
+			r->of.index = u->offset + t;
+			if (tool_writer_put(r->w, r->out, &r->of) < 0)
+				return -1;
+		}
+	}
+	return 0;
+}
+
+/* Step K of rollout R from its row Y of the net's output: rebuild, write,
+ * and feed it back as the newest step of window W. */
+static int
+rollout_step(run *u, rollout *r, int w, long k, const nn_real *y)
+{
+	nn_model *m = &u->m;
+	int T = m->net.c.steps, i, t, rc;
+	int64_t t_us;
+
+	for (i = 0; i < m->net.c.nout; i++)
+		r->v[i] = (float)(y[i] * m->out_std[i] + m->out_mean[i]);
+	tidy(&u->L, r->v);
+	t_us = r->sd.t_us + (int64_t)(k * 1e6 / u->rate + 0.5);
+	if ((rc = feat_inverse(&r->inv, r->v, t_us, r->sd.segment, &r->of)) != FEAT_OK) {
+		if (u->n > 1)
+			tool_error("%s: step %ld of the rollout from %s: the "
+			    "prediction %s", tool_name(u->model_path), k,
+			    tool_name(r->seed_path), feat_strerror(rc));
+		else
+			tool_error("%s: step %ld: the prediction %s",
+			    tool_name(u->model_path), k, feat_strerror(rc));
+		return -1;
+	}
+	r->of.index = u->offset + T - 1 + k;
+	if (tool_writer_put(r->w, r->out, &r->of) < 0)
+		return -1;
+	if (r->fw != NULL) {
+		r->ff.index = r->of.index;
+		r->ff.device_us = t_us;
+		r->ff.values = r->v;
+		if (tool_writer_put(r->fw, r->fout, &r->ff) < 0)
+			return -1;
+	}
+	for (t = 0; t + 1 < T; t++)
+		memcpy(nn_input_row(&m->net, u->n, t, w),
+		    nn_input_row(&m->net, u->n, t + 1, w),
+		    (size_t)m->net.c.nin * sizeof(nn_real));
+	put_step(m, u->n, T - 1, w, r->v);
+	return 0;
+}
+
+/* Predict, write, shift the windows: no allocation per step. */
+static int
+roll(run *u)
+{
+	size_t nout = (size_t)u->m.net.c.nout;
+	long k;
+	int i;
+
+	nn_no_masks(&u->m.net);
+	for (k = 1; k <= u->steps; k++) {
+		const nn_real *y = nn_forward(&u->m.net, u->n);
+		for (i = 0; i < u->n; i++)
+			if (rollout_step(u, &u->ro[i], i, k, y + i * nout) < 0)
+				return -1;
+	}
+	return 0;
+}
+
+/* Finishes every output (0), or discards every one not yet finished. */
+static int
+finish(run *u, int ok)
+{
+	int i, rc = ok ? 0 : -1;
+
+	for (i = 0; i < u->n; i++) {
+		rollout *r = &u->ro[i];
+		if (r->fw != NULL) {
+			if (rc == 0 && tool_writer_finish(r->fw, r->fout) < 0)
+				rc = -1;
+			else if (rc < 0)
+				tool_writer_discard(r->fw, r->fout);
+		} else if (r->fout != NULL)
+			tool_out_discard(r->fout);
+		r->fw = NULL;
+		r->fout = NULL;
+		if (r->w != NULL) {
+			if (rc == 0 && tool_writer_finish(r->w, r->out) < 0)
+				rc = -1;
+			else if (rc < 0)
+				tool_writer_discard(r->w, r->out);
+		} else if (r->out != NULL)
+			tool_out_discard(r->out);
+		r->w = NULL;
+		r->out = NULL;
+	}
+	return rc;
+}
+
+/* The output headers: skeletons, and the model's target channels. */
+static int
+make_headers(run *u)
+{
+	int i;
+
+	if ((u->sh = feat_skeleton_header(&u->L, u->rate)) == NULL)
+		goto nomem;
+	for (i = 0; i < u->n && u->ro[i].feat_path == NULL; i++)
+		;
+	if (i == u->n)
+		return 0;
+	if ((u->fh = ksk_header_new(KSK_KIND_FEATURE)) == NULL ||
+	    ksk_header_set_rate(u->fh, u->rate) < 0)
+		goto nomem;
+	for (i = 0; i < u->m.net.c.nout; i++)
+		if (ksk_header_add_channel(u->fh, ksk_header_channel_name(u->m.h, i),
+		    ksk_header_channel_unit(u->m.h, i)) < 0)
+			goto nomem;
+	return 0;
+nomem:
+	tool_error("out of memory");
+	return -1;
+}
+
+/* Reads the model, sized for a batch of U->n windows, and its layout. */
+static int
+load_model(run *u)
+{
+	char why[256];
+	const char *lwhy;
+	tool_in min;
+
+	if (tool_in_open(&min, u->model_path, KSK_KIND_MODEL) < 0)
+		return -1;
+	if (nn_model_read(&u->m, min.r, u->n, why, sizeof why) < 0) {
+		if (why[0] != '\0')
+			tool_frame_error(u->model_path, ksk_reader_frame(min.r), "%s", why);
+		else
+			tool_reader_error(u->model_path, min.r);
+		tool_in_close(&min);
+		return -1;
+	}
+	tool_in_close(&min);
+	u->rate = ksk_header_rate(u->m.h);
+	if (feat_layout_from_header(&u->L, u->m.h, "", &lwhy) != FEAT_OK) {
+		tool_header_error(u->model_path, "the model does not predict kfeat's "
+		    "features: %s", lwhy);
+		return -1;
+	}
+	if (!(u->rate > 0)) {
+		tool_header_error(u->model_path, "the model has no frame rate");
+		return -1;
+	}
+	return 0;
 }
 
 enum { OPT_YAW = 256, OPT_POS, OPT_ROOT };
@@ -212,41 +466,43 @@ main(int argc, char *argv[])
 		{ "version", no_argument, NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
-	feat_blend blend = FEAT_BLEND_DEFAULT;
-	const char *seed_path = NULL, *model_path, *out_path = NULL, *feat_path = NULL;
-	double seconds = 60, rate;
-	long offset = 0, steps = -1, k;
-	int c, force = 0, keep = 0, threads = 1, status = EXIT_DATA, i, t, T;
-	char why[256];
-	tool_in min;
-	nn_model m;
-	feat_layout L;
-	feat_inv inv;
-	seed sd;
-	ksk_header *sh = NULL, *fh = NULL;
-	tool_out *out = NULL, *fout = NULL;
-	ksk_writer *w = NULL, *fw = NULL;
-	ksk_frame of, ff;
-	float *v = NULL;
-	const char *lwhy;
-	int64_t t_us;
+	static const char *seeds[MAX_SEEDS], *outs[MAX_SEEDS], *feats[MAX_SEEDS];
+	int nseed = 0, nouts = 0, nfeat = 0, stdin_seeds = 0;
+	double seconds = 60;
+	int c, threads = 1, status = EXIT_DATA, i;
+	run u;
 
 	tool_init(argc, argv);
 	blas_fix_kernels(argv);
+	memset(&u, 0, sizeof u);
+	u.blend = (feat_blend)FEAT_BLEND_DEFAULT;
+	u.steps = -1;
 	while ((c = getopt_long(argc, argv, "s:O:t:n:F:kj:fo:hV", longopts, NULL)) != -1) {
 		switch (c) {
-		case 's': seed_path = optarg; break;
-		case 'O': offset = opt_long("offset", optarg, 0, 1000000000L); break;
-		case 't': seconds = opt_double("seconds", optarg, 0, 1e7); steps = -1; break;
-		case 'n': steps = opt_long("steps", optarg, 0, 100000000L); break;
-		case OPT_YAW: blend.yaw_abs = opt_double("yaw-abs", optarg, 0, 1); break;
-		case OPT_POS: blend.pos_abs = opt_double("pos-abs", optarg, 0, 1); break;
-		case OPT_ROOT: blend.root_abs = opt_double("root-abs", optarg, 0, 1); break;
-		case 'F': feat_path = optarg; break;
-		case 'k': keep = 1; break;
+		case 's':
+			if (nseed == MAX_SEEDS)
+				usage_error("at most %d seeds", MAX_SEEDS);
+			seeds[nseed++] = optarg;
+			break;
+		case 'O': u.offset = opt_long("offset", optarg, 0, 1000000000L); break;
+		case 't': seconds = opt_double("seconds", optarg, 0, 1e7); u.steps = -1; break;
+		case 'n': u.steps = opt_long("steps", optarg, 0, 100000000L); break;
+		case OPT_YAW: u.blend.yaw_abs = opt_double("yaw-abs", optarg, 0, 1); break;
+		case OPT_POS: u.blend.pos_abs = opt_double("pos-abs", optarg, 0, 1); break;
+		case OPT_ROOT: u.blend.root_abs = opt_double("root-abs", optarg, 0, 1); break;
+		case 'F':
+			if (nfeat == MAX_SEEDS)
+				usage_error("at most %d -F outputs", MAX_SEEDS);
+			feats[nfeat++] = optarg;
+			break;
+		case 'k': u.keep = 1; break;
 		case 'j': threads = (int)opt_long("threads", optarg, 1, 256); break;
-		case 'f': force = 1; break;
-		case 'o': out_path = optarg; break;
+		case 'f': u.force = 1; break;
+		case 'o':
+			if (nouts == MAX_SEEDS)
+				usage_error("at most %d -o outputs", MAX_SEEDS);
+			outs[nouts++] = optarg;
+			break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
 		default: usage(stderr, EXIT_USAGE); break;
@@ -254,165 +510,82 @@ main(int argc, char *argv[])
 	}
 	argc -= optind;
 	argv += optind;
-	if (argc < 1 || argc > 2 || (argc == 2 && seed_path != NULL)) {
-		tool_error(argc < 1 ? "missing the MODEL operand" : "too many operands");
+	if (argc < 1) {
+		tool_error("missing the MODEL operand");
 		usage(stderr, EXIT_USAGE);
 	}
-	model_path = argv[0];
-	if (argc == 2)
-		seed_path = argv[1];
-	if (seed_path == NULL)
-		seed_path = "-";
-	if (strcmp(model_path, "-") == 0 && strcmp(seed_path, "-") == 0) {
-		tool_error("the model and the seed cannot both be standard input");
+	u.model_path = argv[0];
+	if (argc > 1 && nseed > 0) {
+		tool_error("seeds given both with -s and as operands");
 		usage(stderr, EXIT_USAGE);
 	}
+	for (i = 1; i < argc; i++) {
+		if (nseed == MAX_SEEDS)
+			usage_error("at most %d seeds", MAX_SEEDS);
+		seeds[nseed++] = argv[i];
+	}
+	if (nseed == 0)
+		seeds[nseed++] = "-";
+	for (i = 0; i < nseed; i++)
+		stdin_seeds += strcmp(seeds[i], "-") == 0;
+	if (stdin_seeds > (strcmp(u.model_path, "-") == 0 ? 0 : 1)) {
+		tool_error(stdin_seeds > 1 ? "only one seed can be standard input" :
+		    "the model and the seed cannot both be standard input");
+		usage(stderr, EXIT_USAGE);
+	}
+	if (nseed > 1 && nouts != nseed)
+		usage_error("%d seeds need %d -o outputs, one each (%d given)",
+		    nseed, nseed, nouts);
+	if (nseed == 1 && nouts > 1)
+		usage_error("%d -o outputs for one seed", nouts);
+	if (nfeat > 0 && nfeat != nseed)
+		usage_error("%d seeds need %d -F outputs, or none (%d given)",
+		    nseed, nseed, nfeat);
 	blas_set_threads(threads);
-	if ((out = tool_out_open(out_path, 1, force)) == NULL)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-
-	/* The model, and the feature layout its outputs must have. */
-	if (tool_in_open(&min, model_path, KSK_KIND_MODEL) < 0) {
-		tool_out_discard(out);
+	u.n = nseed;
+	if ((u.ro = calloc((size_t)nseed, sizeof *u.ro)) == NULL) {
+		tool_error("out of memory");
 		return EXIT_DATA;
 	}
-	if (nn_model_read(&m, min.r, 1, why, sizeof why) < 0) {
-		if (why[0] != '\0')
-			tool_frame_error(model_path, ksk_reader_frame(min.r), "%s", why);
-		else
-			tool_reader_error(model_path, min.r);
-		tool_in_close(&min);
-		tool_out_discard(out);
-		return EXIT_DATA;
+	for (i = 0; i < nseed; i++) {
+		u.ro[i].seed_path = seeds[i];
+		u.ro[i].out_path = nouts > 0 ? outs[i] : NULL;
+		u.ro[i].feat_path = nfeat > 0 ? feats[i] : NULL;
 	}
-	tool_in_close(&min);
-	memset(&sd, 0, sizeof sd);
-	T = m.net.c.steps;
-	rate = ksk_header_rate(m.h);
-	if (feat_layout_from_header(&L, m.h, "", &lwhy) != FEAT_OK) {
-		tool_header_error(model_path, "the model does not predict kfeat's "
-		    "features: %s", lwhy);
-		goto done;
-	}
-	if (!(rate > 0)) {
-		tool_header_error(model_path, "the model has no frame rate");
-		goto done;
-	}
-	if (steps < 0)
-		steps = (long)floor(seconds * rate + 0.5);
-	if ((sd.v = malloc((size_t)T * m.net.c.nout * sizeof *sd.v)) == NULL ||
-	    (v = malloc((size_t)m.net.c.nout * sizeof *v)) == NULL) {
-		tool_error("out of memory");
-		goto done;
-	}
-	if (read_seed(&sd, seed_path, &m, &L, offset) < 0)
-		goto done;
-
-	/* The inverse map, primed with the seed window. */
-	feat_inv_init(&inv, &L, &blend);
-	if (sd.have_a0 && feat_inv_start_frame(&inv, &sd.a0) != FEAT_OK) {
-		tool_frame_error(seed_path, 0, "the first frame of the seed's "
-		    "segment has no orientation");
-		goto done;
-	}
-	if ((sh = feat_skeleton_header(&L, rate)) == NULL) {
-		tool_error("out of memory");
-		goto done;
-	}
-	if ((w = tool_writer_open(out, sh, 0)) == NULL)
-		goto done;
-	if (feat_path != NULL) {
-		if ((fh = ksk_header_new(KSK_KIND_FEATURE)) == NULL ||
-		    ksk_header_set_rate(fh, rate) < 0) {
-			tool_error("out of memory");
+	/* The outputs first: a terminal is refused before anything is read. */
+	for (i = 0; i < nseed; i++) {
+		rollout *r = &u.ro[i];
+		if ((r->out = tool_out_open(r->out_path, 1, u.force)) == NULL ||
+		    (r->feat_path != NULL &&
+		    (r->fout = tool_out_open(r->feat_path, 1, 1)) == NULL)) {
+			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 			goto done;
 		}
-		for (i = 0; i < m.net.c.nout; i++)
-			if (ksk_header_add_channel(fh, ksk_header_channel_name(m.h, i),
-			    ksk_header_channel_unit(m.h, i)) < 0) {
-				tool_error("out of memory");
-				goto done;
-			}
-		if ((fout = tool_out_open(feat_path, 1, 1)) == NULL ||
-		    (fw = tool_writer_open(fout, fh, 0)) == NULL)
-			goto done;
-		ksk_frame_init(&ff, fh);
-		ff.nvalues = m.net.c.nout;
-		ff.segment = sd.segment;
 	}
-	ksk_frame_init(&of, sh);
-	for (t = 0; t < T; t++) {
-		const float *sv = sd.v + (size_t)t * m.net.c.nout;
-		int64_t ts = sd.t_us - (int64_t)((T - 1 - t) * 1e6 / rate + 0.5);
-		int r = feat_inverse(&inv, sv, ts, sd.segment, &of);
-		if (r != FEAT_OK) {
-			tool_frame_error(seed_path, offset + t, "%s", feat_strerror(r));
+	if (load_model(&u) < 0)
+		goto done;
+	if (u.steps < 0)
+		u.steps = (long)floor(seconds * u.rate + 0.5);
+	if (make_headers(&u) < 0)
+		goto done;
+	for (i = 0; i < nseed; i++)
+		if (rollout_seed(&u, &u.ro[i], i) < 0)
 			goto done;
-		}
-		put_step(&m, t, sv);
-		if (keep) {
-			of.index = offset + t;
-			if (tool_writer_put(w, out, &of) < 0)
-				goto done;
-		}
-	}
-
-	/* Predict, write, shift the window: no allocation per step. */
-	nn_no_masks(&m.net);
-	for (k = 1; k <= steps; k++) {
-		const nn_real *y = nn_forward(&m.net, 1);
-		int r;
-
-		for (i = 0; i < m.net.c.nout; i++)
-			v[i] = (float)(y[i] * m.out_std[i] + m.out_mean[i]);
-		tidy(&L, v);
-		t_us = sd.t_us + (int64_t)(k * 1e6 / rate + 0.5);
-		r = feat_inverse(&inv, v, t_us, sd.segment, &of);
-		if (r != FEAT_OK) {
-			tool_error("%s: step %ld: the prediction %s", tool_name(model_path),
-			    k, feat_strerror(r));
-			goto done;
-		}
-		of.index = offset + T - 1 + k;
-		if (tool_writer_put(w, out, &of) < 0)
-			goto done;
-		if (fw != NULL) {
-			ff.index = of.index;
-			ff.device_us = t_us;
-			ff.values = v;
-			if (tool_writer_put(fw, fout, &ff) < 0)
-				goto done;
-		}
-		for (t = 0; t + 1 < T; t++)
-			memcpy(nn_input_row(&m.net, 1, t, 0), nn_input_row(&m.net, 1, t + 1, 0),
-			    (size_t)m.net.c.nin * sizeof(nn_real));
-		put_step(&m, T - 1, v);
-	}
-	if (fw != NULL) {
-		int r = tool_writer_finish(fw, fout);
-		fw = NULL;
-		fout = NULL;
-		if (r < 0)
-			goto done;
-	}
-	status = tool_writer_finish(w, out) < 0 ? EXIT_DATA : EXIT_SUCCESS;
-	w = NULL;
-	out = NULL;
+	if (roll(&u) < 0)
+		goto done;
+	status = finish(&u, 1) < 0 ? EXIT_DATA : EXIT_SUCCESS;
 done:
-	if (fw != NULL)
-		tool_writer_discard(fw, fout);
-	else if (fout != NULL)
-		tool_out_discard(fout);
-	if (w != NULL)
-		tool_writer_discard(w, out);
-	else if (out != NULL)
-		tool_out_discard(out);
-	if (sh != NULL)
-		ksk_header_free(sh);
-	if (fh != NULL)
-		ksk_header_free(fh);
-	free(sd.v);
-	free(v);
-	nn_model_free(&m);
+	if (status != EXIT_SUCCESS && u.ro != NULL)
+		finish(&u, 0);
+	for (i = 0; i < nseed; i++) {
+		free(u.ro[i].sd.v);
+		free(u.ro[i].v);
+	}
+	free(u.ro);
+	if (u.sh != NULL)
+		ksk_header_free(u.sh);
+	if (u.fh != NULL)
+		ksk_header_free(u.fh);
+	nn_model_free(&u.m);
 	return status;
 }
