@@ -3,10 +3,14 @@
 # bench/krollout.sh - rollout steps per second of krollout (batch 1, a
 # fresh 5-step window per prediction, skeletons rebuilt and written) for
 # the issue's nets, beside the same rollout of the same net in PyTorch
-# (Debian's python3-torch) when it is installed.
+# (Debian's python3-torch) when it is installed; then, for the thesis'
+# net, batch 1 against the machine's memory bandwidth (bench/membw.c),
+# and BATCH rollouts in one krollout run against as many single ones and
+# against the ceiling the BLAS rate allows (bench/ktrain-sgemm.c).
 #
 #	bench/krollout.sh [BUILDDIR]     (default: _build)
 #	NETS='lstm 1024 512' bench/krollout.sh
+#	BATCH=32 bench/krollout.sh
 set -u
 top=$(cd "$(dirname "$0")/.." && pwd)
 build=$(cd "${1:-$top/_build}" && pwd) || exit 1
@@ -68,3 +72,45 @@ for env in default fast; do
 	done
 done
 [ $torch = yes ] || echo "pytorch: python3-torch is not installed, its columns are skipped"
+
+# The thesis' net (or ROLL_NET='cell H D') in the fast environment from
+# here on.
+envp="env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE ${fast:+OPENBLAS_CORETYPE=$fast}"
+set -- ${ROLL_NET:-lstm 1024 512}
+c=$1 H=$2 D=$3 net=net-$1-$2.ksm
+[ -f "$net" ] || ktrain --cell "$c" --units "$H" --dense-units "$D" -e 1 \
+	-o "$net" take.ksf 2>/dev/null || { echo "ktrain failed"; exit 1; }
+cc -O3 -march=native "$top/bench/membw.c" -o membw -lpthread &&
+cc -O2 $(pkg-config --cflags openblas) "$top/bench/ktrain-sgemm.c" \
+	$(pkg-config --libs openblas) -o sgemm || exit 1
+# Seconds of krollout's run with the rest of the arguments.
+timed() {
+	t0=$(date +%s.%N)
+	$envp krollout "$@" >/dev/null || return 1
+	t1=$(date +%s.%N)
+	awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.3f", b - a }'
+}
+# Batch 1: each step reads every weight matrix once per product call:
+# each layer's kernel once (the window's 5 input steps in one product),
+# its recurrent kernel 4 times (the first state is zero), the dense
+# layers once: 4 bytes a weight.
+n=300
+t=$(timed -n $n -o gen.ksk "$net" take.ksk) || { echo "krollout failed"; exit 1; }
+bytes=$(awk -v c="$c" -v H="$H" -v D="$D" 'BEGIN { G = c == "lstm" ? 4 : c == "gru" ? 3 : 1; print 4 * (100 * G * H + 4 * H * G * H + H * G * H + 4 * H * G * H + H * D + D * D + D * 100) }')
+bw1=$($envp ./membw 1)
+awk -v c="$c" -v H="$H" -v D="$D" -v n=$n -v t="$t" -v b="$bytes" -v m="$bw1" 'BEGIN {
+	s = n / t; g = s * b * 1e-9
+	printf "batch 1, %s %d/%d: %.1f steps/s, %.0f MB read a step: %.1f GB/s, %.0f%% of one core'"'"'s read bandwidth (%.1f GB/s)\n", c, H, D, s, b * 1e-6, g, 100 * g / m, m }'
+# BATCH rollouts together, against one alone times BATCH.
+N=${BATCH:-32}
+seeds=; outs=; i=0
+while [ $i -lt "$N" ]; do i=$((i + 1)); seeds="$seeds take.ksk"; outs="$outs -o g$i.ksk"; done
+for j in 1 2; do
+	tb=$(timed -j "$j" -n $n $outs "$net" $seeds) || { echo "krollout failed"; exit 1; }
+	t1=$(timed -j "$j" -n $n -o gen.ksk "$net" take.ksk)
+	ceil=$(OPENBLAS_NUM_THREADS=$j $envp ./sgemm "$c" "$H" "$D" rollout "$N")
+	awk -v n=$n -v N="$N" -v tb="$tb" -v t1="$t1" -v c="$ceil" -v j=$j 'BEGIN {
+		split(c, f, " "); ceil = f[1] * 1e9 / f[3] * N
+		printf "%d rollouts in one run, -j %d: %.0f rollout steps/s against %.0f one at a time: %.1fx; ceiling at %s GFLOP/s: %.0f (%.0f%%)\n",
+		    N, j, N * n / tb, n / t1, (N * n / tb) / (n / t1), f[1], ceil, 100 * (N * n / tb) / ceil }'
+done

@@ -8,6 +8,12 @@
  *	cc -O2 $(pkg-config --cflags openblas) ktrain-sgemm.c \
  *	    $(pkg-config --libs openblas) -o ktrain-sgemm
  *	./ktrain-sgemm lstm 1024 512
+ *	./ktrain-sgemm lstm 1024 512 rollout 32
+ *
+ * With "rollout N" it times instead the forward shapes of one krollout
+ * step of N rollouts in one batch (a window of 5 steps each) and prints
+ * the GFLOP/s and the FLOPs of that step: their quotient is the ceiling
+ * on batched rollout steps per second that the BLAS allows.
  */
 #include <cblas.h>
 #include <stdio.h>
@@ -49,8 +55,12 @@ main(int argc, char **argv)
 	int G, H, D, nin = 100, nout = 100, Bt = 32, T = 5, L = 2, l, rep, r;
 	size_t big;
 
-	if (argc != 4) {
-		fprintf(stderr, "usage: ktrain-sgemm lstm|gru|rnn H D\n");
+	int roll = 0;
+
+	if (argc == 6 && strcmp(argv[4], "rollout") == 0)
+		roll = atoi(argv[5]);
+	if ((argc != 4 && roll < 1) || roll > 4096) {
+		fprintf(stderr, "usage: ktrain-sgemm lstm|gru|rnn H D [rollout N]\n");
 		return 2;
 	}
 	G = strcmp(argv[1], "lstm") == 0 ? 4 : strcmp(argv[1], "gru") == 0 ? 3 : 1;
@@ -64,6 +74,28 @@ main(int argc, char **argv)
 		return 1;
 	rep = H >= 1024 ? 1 : H >= 512 ? 3 : 20;
 	shape(0, 0, Bt, G * H, H, 1);	/* warm up */
+	if (roll > 0) {
+		double step;
+		/* nn_forward() on a batch of ROLL windows: each layer's input
+		 * projection for the 5 steps at once, then 4 recurrent steps
+		 * (the first state is zero), then the dense layers. */
+		rep *= 4;
+		flops = secs = 0;
+		for (r = 0; r < 3; r++) {
+			for (l = 0; l < L; l++) {
+				int in = l == 0 ? nin : H;
+				shape(0, 0, T * roll, G * H, in, rep);
+				shape(0, 0, roll, G * H, H, rep * (T - 1));
+			}
+			shape(0, 0, roll, D, H, rep);
+			shape(0, 0, roll, D, D, rep);
+			shape(0, 0, roll, nout, D, rep);
+		}
+		step = flops / (3.0 * rep);
+		printf("%.1f GFLOP/s, %.4g FLOP a step of %d rollouts\n",
+		    flops / secs * 1e-9, step, roll);
+		return 0;
+	}
 	flops = secs = 0;
 	for (r = 0; r < 3; r++) {
 		for (l = 0; l < L; l++) {
