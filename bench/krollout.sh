@@ -11,6 +11,7 @@
 #	bench/krollout.sh [BUILDDIR]     (default: _build)
 #	NETS='lstm 1024 512' bench/krollout.sh
 #	BATCH=32 bench/krollout.sh
+#	FAST=Zen bench/krollout.sh       (the "fast" rows with Zen kernels)
 set -u
 top=$(cd "$(dirname "$0")/.." && pwd)
 build=$(cd "${1:-$top/_build}" && pwd) || exit 1
@@ -46,9 +47,17 @@ awk -v N=200 'BEGIN {
 # The "fast" environment: the fastest kernel set this CPU executes, as
 # ktrain's own kernel fix picks it (never AVX-512 kernels on a CPU
 # without AVX-512).
+# FAST=Zen (say) measures another set instead, one this CPU executes:
+# AVX2 kernels on an AVX-512 CPU stand for an AVX2-only one.
 . "$top/tests/kernels.sh"
 fast=$(fast_kernels)
+if [ -n "${FAST-}" ]; then
+	why=$(kernel_sets | awk -F'\t' -v k="$FAST" '$1 == k { print ($2 == "" ? "ok" : $2) }')
+	[ "$why" = ok ] || { echo "FAST=$FAST: ${why:-no such kernel set}" >&2; exit 2; }
+	fast=$FAST
+fi
 echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
+echo "fast environment: ${fast:-no} kernels; OPENBLAS_* unset in both"
 printf 'env\tnet\tkrollout steps/s\tpytorch windows/s\tratio\n'
 for env in default fast; do
 	if [ $env = fast ]; then set -- env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE ${fast:+OPENBLAS_CORETYPE=$fast} OMP_WAIT_POLICY=passive
