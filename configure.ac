@@ -71,6 +71,23 @@ AS_IF([test $have_blas = yes], [
   AC_DEFINE_UNQUOTED([KSK_BLAS_NAME], ["$with_blas"], [The CBLAS module linked.])])
 AM_CONDITIONAL([HAVE_CBLAS], [test $have_blas = yes])
 
+dnl oneDNN (libdnnl-dev): ktrain's and krollout's bf16 products (--bf16),
+dnl on CPUs with AVX512-BF16 or AMX.  It runs on libgomp, which each
+dnl product limits to the calling thread.
+AC_ARG_WITH([dnnl], [AS_HELP_STRING([--without-dnnl],
+  [build without oneDNN (no bf16 products)])], [], [with_dnnl=check])
+have_dnnl=no
+AS_IF([test "x$with_dnnl" != xno], [
+  AC_CHECK_HEADER([oneapi/dnnl/dnnl.h],
+    [AC_CHECK_LIB([dnnl], [dnnl_primitive_create],
+      [AC_CHECK_LIB([gomp], [omp_set_num_threads], [have_dnnl=yes])])])])
+AS_IF([test $have_dnnl = yes], [
+  AC_DEFINE([HAVE_DNNL], [1], [Define if oneDNN is available.])
+  DNNL_LIBS="-ldnnl -lgomp"],
+  [AS_IF([test "x$with_dnnl" = xyes], [AC_MSG_ERROR([oneDNN not found (apt-get install libdnnl-dev)])])
+   AC_MSG_WARN([oneDNN not found (apt-get install libdnnl-dev): no bf16 products])])
+AC_SUBST([DNNL_LIBS])
+
 dnl Cairo: krender.
 have_cairo=no
 PKG_CHECK_MODULES([CAIRO], [cairo], [have_cairo=yes],
@@ -100,5 +117,6 @@ AC_MSG_NOTICE([
     libusb (kcap --list/--reset): $have_libusb
     OpenNI2 (kcap sensors):       $have_openni2
     CBLAS (ktrain, krollout):     $have_blas ($with_blas; without it, slow plain-C products)
+    oneDNN (bf16 products):       $have_dnnl
     cairo (krender):              $have_cairo
     sanitizers:                   $enable_sanitizers])

@@ -36,6 +36,7 @@ usage(FILE *fp, int status)
 		    "  -F, --features FILE   also write the predicted features (one per seed)\n"
 		    "  -k, --keep-seed       write the seed window's frames first\n"
 		    "  -j, --threads N       threads sharing large products (1)\n"
+		    "      --bf16            products of batches in bfloat16 (AVX512-BF16, AMX)\n"
 		    "  -f, --force           write binary data even to a terminal\n"
 		    "  -o, --output FILE     write to FILE instead of standard output (one per\n"
 		    "                        seed)\n"
@@ -444,7 +445,7 @@ load_model(run *u)
 	return 0;
 }
 
-enum { OPT_YAW = 256, OPT_POS, OPT_ROOT };
+enum { OPT_YAW = 256, OPT_POS, OPT_ROOT, OPT_BF16 };
 
 int
 main(int argc, char *argv[])
@@ -460,6 +461,7 @@ main(int argc, char *argv[])
 		{ "features", required_argument, NULL, 'F' },
 		{ "keep-seed", no_argument, NULL, 'k' },
 		{ "threads", required_argument, NULL, 'j' },
+		{ "bf16", no_argument, NULL, OPT_BF16 },
 		{ "force", no_argument, NULL, 'f' },
 		{ "output", required_argument, NULL, 'o' },
 		{ "help", no_argument, NULL, 'h' },
@@ -469,7 +471,8 @@ main(int argc, char *argv[])
 	static const char *seeds[MAX_SEEDS], *outs[MAX_SEEDS], *feats[MAX_SEEDS];
 	int nseed = 0, nouts = 0, nfeat = 0, stdin_seeds = 0;
 	double seconds = 60;
-	int c, threads = 1, status = EXIT_DATA, i;
+	int c, threads = 1, status = EXIT_DATA, i, bf16 = 0;
+	const char *why;
 	run u;
 
 	tool_init(argc, argv);
@@ -497,6 +500,7 @@ main(int argc, char *argv[])
 			break;
 		case 'k': u.keep = 1; break;
 		case 'j': threads = (int)opt_long("threads", optarg, 1, 256); break;
+		case OPT_BF16: bf16 = 1; break;
 		case 'f': u.force = 1; break;
 		case 'o':
 			if (nouts == MAX_SEEDS)
@@ -542,6 +546,11 @@ main(int argc, char *argv[])
 		usage_error("%d seeds need %d -F outputs, or none (%d given)",
 		    nseed, nseed, nfeat);
 	blas_set_threads(threads);
+	if (bf16 && blas_set_bf16(1) < 0) {
+		blas_bf16_supported(&why);
+		tool_error("--bf16: %s", why);
+		return EXIT_USAGE;
+	}
 	u.n = nseed;
 	if ((u.ro = calloc((size_t)nseed, sizeof *u.ro)) == NULL) {
 		tool_error("out of memory");

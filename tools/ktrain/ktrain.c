@@ -63,6 +63,7 @@ usage(FILE *fp, int status)
 		    "      --checkpoint FILE      write a checkpoint after every epoch\n"
 		    "      --resume FILE          continue from a checkpoint\n"
 		    "  -j, --threads N            threads (all cores)\n"
+		    "      --bf16                 products in bfloat16 (CPUs with AVX512-BF16 or AMX)\n"
 		    "\nGrid search:\n"
 		    "      --grid GRID            stage1, stage2, stage3 or KEY=V,V;KEY=V,...\n"
 		    "      --folds K              cross-validation folds (3)\n"
@@ -256,6 +257,7 @@ typedef struct cmdline {
 	double odrop, ordrop, vsplit;
 	const char *grid, *results, *job_dir, *output, *validation, *resume;
 	int threads_set;
+	int bf16;		/* --bf16: products in bfloat16 */
 } cmdline;
 
 static void
@@ -272,6 +274,8 @@ train_words(FILE *fp, const cmdline *cl)
 	    o->adam.eps, (unsigned long long)o->seed);
 	if (cl->threads_set)
 		fprintf(fp, " --threads %d", cl->threads);
+	if (cl->bf16)
+		fputs(" --bf16", fp);
 	for (i = 0; i < o->nweights; i++) {
 		fputs(" --weight ", fp);
 		put_word(fp, o->weights[i]);
@@ -674,7 +678,7 @@ enum {
 	OPT_DROP, OPT_RDROP, OPT_STEPS, OPT_PATIENCE, OPT_MINDELTA, OPT_LR,
 	OPT_DRATE, OPT_DSTEPS, OPT_BETA1, OPT_BETA2, OPT_EPS, OPT_VAL, OPT_VSPLIT,
 	OPT_LOG, OPT_CKPT, OPT_RESUME, OPT_GRID, OPT_FOLDS, OPT_FOLD, OPT_EMIT,
-	OPT_JOBDIR, OPT_RESULTS, OPT_MERGE, OPT_OVERRIDE
+	OPT_JOBDIR, OPT_RESULTS, OPT_MERGE, OPT_OVERRIDE, OPT_BF16
 };
 
 int
@@ -708,6 +712,7 @@ main(int argc, char *argv[])
 		{ "checkpoint", required_argument, NULL, OPT_CKPT },
 		{ "resume", required_argument, NULL, OPT_RESUME },
 		{ "threads", required_argument, NULL, 'j' },
+		{ "bf16", no_argument, NULL, OPT_BF16 },
 		{ "grid", required_argument, NULL, OPT_GRID },
 		{ "folds", required_argument, NULL, OPT_FOLDS },
 		{ "fold", required_argument, NULL, OPT_FOLD },
@@ -800,6 +805,7 @@ main(int argc, char *argv[])
 		case OPT_CKPT: cl.o.checkpoint = optarg; break;
 		case OPT_RESUME: cl.resume = optarg; break;
 		case 'j': cl.threads = (int)opt_long("threads", optarg, 1, 256); cl.threads_set = 1; break;
+		case OPT_BF16: cl.bf16 = 1; break;
 		case OPT_GRID: cl.grid = optarg; break;
 		case OPT_FOLDS: cl.folds = (int)opt_long("folds", optarg, 2, 64); break;
 		case OPT_FOLD: cl.fold = (int)opt_long("fold", optarg, 0, 63); break;
@@ -853,6 +859,11 @@ main(int argc, char *argv[])
 		return status;
 	}
 	blas_set_threads(cl.threads);
+	if (cl.bf16 && blas_set_bf16(1) < 0) {
+		blas_bf16_supported(&why);
+		tool_error("--bf16: %s", why);
+		exit(EXIT_USAGE);
+	}
 	cl.o.progress = tool_stderr_tty();
 	if (kt_data_load(&d, input, cl.steps) < 0) {
 		free(cl.o.weights);

@@ -314,6 +314,8 @@ static void
 one_sgemm(int ta, int tb, int m, int n, int k, float alpha, const float *a,
     int lda, const float *b, int ldb, float beta, float *c, int ldc)
 {
+	if (blas_bf16_sgemm(ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc))
+		return;
 	if (m == 1) {
 		/* A row vector: gemv reads B once, where gemm would pack it. */
 		if (tb)

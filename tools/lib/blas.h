@@ -8,6 +8,8 @@
 #ifndef KSKEL_BLAS_H
 #define KSKEL_BLAS_H
 
+#include <stddef.h>
+
 /* C = alpha op(A) op(B) + beta C, row-major; TA/TB nonzero transpose. */
 void blas_sgemm(int ta, int tb, int m, int n, int k, float alpha,
     const float *a, int lda, const float *b, int ldb, float beta, float *c,
@@ -34,6 +36,24 @@ int blas_threads(void);
  * products there are not split: FN must then do all the work. */
 void blas_parallel(void (*fn)(void *arg, int part, int nparts), void *arg,
     int nparts);
+/*
+ * bf16 products (blas-bf16.c): with blas_set_bf16(1), float products of
+ * at least two rows round their operands to bfloat16 and sum in float32,
+ * through oneDNN, on CPUs with bf16 instructions (AVX512-BF16 or AMX).
+ * blas_set_bf16(1) returns -1 where that cannot be (no such CPU, or no
+ * oneDNN), and blas_bf16_supported() then says why.  Operands inside the
+ * range blas_bf16_weights() names are kept converted until
+ * blas_bf16_changed() says the weights changed; the engine calls both.
+ */
+int blas_bf16_supported(const char **why);
+int blas_set_bf16(int on);
+void blas_bf16_weights(const float *lo, size_t n);
+void blas_bf16_changed(void);
+/* The product through bf16 if that is on and possible: 1, else 0. */
+int blas_bf16_sgemm(int ta, int tb, int m, int n, int k, float alpha,
+    const float *a, int lda, const float *b, int ldb, float beta, float *c,
+    int ldc);
+
 /* "openblas (SkylakeX kernels)", "cblas", "built-in loops". */
 const char *blas_describe(void);
 

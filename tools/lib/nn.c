@@ -16,9 +16,15 @@
 #ifdef NN_DOUBLE
 #define GEMM blas_dgemm
 #define RSQRT sqrt
+#define BF16_WEIGHTS(net) ((void)(net))
+#define BF16_CHANGED() ((void)0)
 #else
 #define GEMM blas_sgemm
 #define RSQRT sqrtf
+/* The weights, for blas-bf16.c's converted copies: named before each
+ * pass, and said to have changed wherever they are written. */
+#define BF16_WEIGHTS(net) blas_bf16_weights((net)->theta, (net)->nparam)
+#define BF16_CHANGED() blas_bf16_changed()
 #endif
 
 const char *
@@ -321,6 +327,7 @@ nn_net_free(nn_net *net)
 {
 	int l, k;
 
+	BF16_CHANGED();
 	for (l = 0; l < net->nshard; l++) {
 		/* The weights, and shard 0's gradient, are this net's. */
 		net->shard[l].theta = NULL;
@@ -464,6 +471,7 @@ nn_net_init_weights(nn_net *net, rng_state *rng)
 	}
 	for (k = 0; k <= c->dense_layers; k++)
 		glorot(net->dense[k].W, net->dense[k].in, net->dense[k].out, rng);
+	BF16_CHANGED();
 }
 
 /*
@@ -692,6 +700,7 @@ nn_forward(nn_net *net, int b)
 	const nn_config *c = &net->c;
 	int l, k;
 
+	BF16_WEIGHTS(net);
 	if (net->nshard > 0) {
 		shard_run(net, b, NULL, 0);
 		return net->y;
@@ -826,6 +835,7 @@ nn_backward(nn_net *net, int b, const nn_real *dy)
 	const nn_config *c = &net->c;
 	int k, l, i;
 
+	BF16_WEIGHTS(net);
 	if (net->nshard > 0) {
 		shard_run(net, b, dy, 1);
 		return;
@@ -928,6 +938,7 @@ adam_run(nn_net *net, const nn_adam *a, int64_t step, const nn_real *g1)
 		adam_part(&j, 0, 1);
 	else
 		blas_parallel(adam_part, &j, blas_threads());
+	BF16_CHANGED();
 }
 
 void
@@ -1190,6 +1201,7 @@ nn_model_read(nn_model *m, ksk_reader *r, int bmax, char *why, size_t wl)
 				}
 				m->net.theta[nt->off + k] = t.data[k];
 			}
+			BF16_CHANGED();
 		} else {
 			if (t.ndim != 1 || size != vlen[v]) {
 				why_set(why, wl, "tensor '%s' has the wrong shape",
