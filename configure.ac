@@ -77,6 +77,14 @@ PKG_CHECK_MODULES([CAIRO], [cairo], [have_cairo=yes],
   [AC_MSG_WARN([cairo not found (apt-get install libcairo2-dev): krender is not built])])
 AM_CONDITIONAL([HAVE_CAIRO], [test $have_cairo = yes])
 
+dnl libmicrohttpd and SQLite: ksurvey, the questionnaire server.
+have_ksurvey=no
+PKG_CHECK_MODULES([MHD], [libmicrohttpd >= 0.9.71],
+  [PKG_CHECK_MODULES([SQLITE], [sqlite3 >= 3.22], [have_ksurvey=yes],
+    [AC_MSG_WARN([sqlite3 not found (apt-get install libsqlite3-dev): ksurvey is not built])])],
+  [AC_MSG_WARN([libmicrohttpd not found (apt-get install libmicrohttpd-dev): ksurvey is not built])])
+AM_CONDITIONAL([HAVE_KSURVEY], [test $have_ksurvey = yes])
+
 AC_ARG_ENABLE([sanitizers], [AS_HELP_STRING([--enable-sanitizers],
   [build with AddressSanitizer and UndefinedBehaviorSanitizer])], [], [enable_sanitizers=no])
 AS_IF([test "x$enable_sanitizers" = xyes], [
@@ -101,4 +109,5 @@ AC_MSG_NOTICE([
     OpenNI2 (kcap sensors):       $have_openni2
     CBLAS (ktrain, krollout):     $have_blas ($with_blas; without it, slow plain-C products)
     cairo (krender):              $have_cairo
+    libmicrohttpd+SQLite (ksurvey): $have_ksurvey
     sanitizers:                   $enable_sanitizers])
