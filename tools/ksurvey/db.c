@@ -211,6 +211,14 @@ ks_make_order(const ks_study *s, uint64_t seed, int *order)
 			a = (int)below(&r, (uint64_t)s->nitem);
 		while (used[order[a]]);
 		used[order[a]] = 1;
+		if (a == len - 1 && a > 0) {
+			/* The last item: move it one earlier to make room. */
+			int t = order[a];
+
+			order[a] = order[a - 1];
+			order[a - 1] = t;
+			a--;
+		}
 		lo = a + 2 <= len ? a + 2 : a + 1;
 		at = lo + (int)below(&r, (uint64_t)(len - lo + 1));
 		memmove(order + at + 1, order + at, (size_t)(len - at) * sizeof *order);
