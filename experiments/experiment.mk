@@ -220,3 +220,4 @@ clean:
 	rm -rf $(OUT)
 
 .PHONY: all demo clean
+include $(EXPERIMENTS)/study.mk
