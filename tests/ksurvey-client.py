@@ -99,6 +99,10 @@ def cmd_http(port, db, linkfile):
           "default-src 'none'" in h.get("content-security-policy", ""),
           "pages forbid scripts and referrers", str(h))
     check('src="m/' in page, "the item page shows the item's video")
+    import re
+    links_ = re.findall(r'(?:href|src|action)="([^"]*)"', page)
+    check(links_ and not [l for l in links_ if l.startswith("/") or ":" in l],
+          "every link is relative (a reverse proxy may add a prefix)", str(links_))
 
     before = dump(db)
     bad = [

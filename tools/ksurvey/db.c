@@ -178,12 +178,6 @@ random_bytes(void *p, size_t n)
 	return 0;
 }
 
-static uint64_t
-below(rng_state *r, uint64_t n)
-{
-	return (uint64_t)(rng_uniform(r) * (double)n);
-}
-
 int
 ks_make_order(const ks_study *s, uint64_t seed, int *order)
 {
@@ -197,7 +191,7 @@ ks_make_order(const ks_study *s, uint64_t seed, int *order)
 	for (i = 0; i < s->nitem; i++)
 		order[i] = i;
 	for (i = s->nitem - 1; i > 0; i--) {
-		int j = (int)below(&r, (uint64_t)i + 1), t = order[i];
+		int j = (int)rng_below(&r, (size_t)i + 1), t = order[i];
 
 		order[i] = order[j];
 		order[j] = t;
@@ -208,7 +202,7 @@ ks_make_order(const ks_study *s, uint64_t seed, int *order)
 		int a, at, lo;
 
 		do
-			a = (int)below(&r, (uint64_t)s->nitem);
+			a = (int)rng_below(&r, (size_t)s->nitem);
 		while (used[order[a]]);
 		used[order[a]] = 1;
 		if (a == len - 1 && a > 0) {
@@ -220,7 +214,7 @@ ks_make_order(const ks_study *s, uint64_t seed, int *order)
 			a--;
 		}
 		lo = a + 2 <= len ? a + 2 : a + 1;
-		at = lo + (int)below(&r, (uint64_t)(len - lo + 1));
+		at = lo + (int)rng_below(&r, (size_t)(len - lo + 1));
 		memmove(order + at + 1, order + at, (size_t)(len - at) * sizeof *order);
 		order[at] = order[a];
 		len++;
