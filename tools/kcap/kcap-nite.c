@@ -96,15 +96,7 @@ typedef struct sensor {
 
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 static pthread_cond_t wake = PTHREAD_COND_INITIALIZER;
-static volatile sig_atomic_t got_signal;
 static volatile int stopping;   /* under lock */
-
-static void
-on_stop(int sig)
-{
-	(void)sig;
-	got_signal = 1;
-}
 
 static int64_t
 host_now_us(void)
@@ -624,7 +616,6 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 {
 	static sensor sv[KCAP_MAX_SENSORS];
 	static ksk_frame wf;
-	struct sigaction sa;
 	sigset_t block, old;
 	int n = o->nsensors, i, saved, status = EXIT_SUCCESS, nite_up = 0, oni_up = 0;
 	int vid[KCAP_MAX_SENSORS] = { 0, 0 }, pid[KCAP_MAX_SENSORS] = { 0, 0 };
@@ -633,12 +624,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 
 	memset(sv, 0, sizeof sv);
 	/* Our own handlers first: tool_out_open() then leaves them alone. */
-	memset(&sa, 0, sizeof sa);
-	sa.sa_handler = on_stop;
-	sa.sa_flags = SA_RESTART;
-	sigemptyset(&sa.sa_mask);
-	sigaction(SIGINT, &sa, NULL);
-	sigaction(SIGTERM, &sa, NULL);
+	kcap_stop_install();
 
 	for (i = 0; i < n; i++) {
 		sensor *s = &sv[i];
@@ -776,7 +762,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 			stopping = 1;
 			break;
 		}
-		if (got_signal || (o->seconds > 0 && now - t0 >= o->seconds))
+		if (kcap_stop_requested() || (o->seconds > 0 && now - t0 >= o->seconds))
 			stopping = 1;
 		all_done = 1;
 		for (i = 0; i < n; i++)
@@ -830,7 +816,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 				tool_error("sensor %d: no frames from the tracker (NiTE status %d)",
 				    i, s->end_status);
 				status = EXIT_DATA;
-			} else if (!got_signal)
+			} else if (!kcap_stop_requested())
 				tool_warn("sensor %d: tracker stopped after %ld frames (NiTE status %d)",
 				    i, s->nread, s->end_status);
 		}

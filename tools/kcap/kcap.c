@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "ksk.h"
 #include "common.h"
@@ -18,7 +19,8 @@ usage(FILE *fp, int status)
 {
 	fprintf(fp,
 	    "usage: %s --sim MOVEMENT [-f] [--views N] [--seconds S | --frames N] [--seed N]\n"
-	    "            [--truth FILE] [--actor-scale X] [FAULT OPTIONS] [-o FILE ...]\n"
+	    "            [--truth FILE] [--actor-scale X] [--realtime] [FAULT OPTIONS]\n"
+	    "            [-o FILE ...]\n"
 	    "       %s [-f] [-d DEVICE ...] [--nite PATH] [--nite-only] [--user WHO]\n"
 	    "            [--seconds S | --frames N] [--queue N] [--smoothing X] [-o FILE ...]\n"
 	    "       %s --list\n"
@@ -32,6 +34,7 @@ usage(FILE *fp, int status)
 		    "      --seed N           random seed (default 1)\n"
 		    "      --truth FILE       also write the ground truth (world space)\n"
 		    "      --actor-scale X    actor height / 1750 mm (default 1)\n"
+		    "      --realtime         produce frames at 30 a second, like sensors\n"
 		    "      --jitter MM        per-frame joint noise across the view (default 5)\n"
 		    "      --depth-error MM   per-frame joint noise along the view (default 10)\n"
 		    "      --fold-rate R      fraction of frames with a folded knee/elbow (0)\n"
@@ -67,13 +70,36 @@ enum {
 	O_SIM = 256, O_VIEWS, O_SEED, O_TRUTH, O_SCALE, O_JITTER, O_DEPTH, O_FOLD,
 	O_SWAP, O_LOSS, O_DROP, O_TURN, O_FTILT, O_FOFF, O_TSJIT, O_CLOCK,
 	O_NITE, O_NITE_ONLY, O_USER, O_QUEUE, O_SMOOTH, O_LIST, O_RESET,
-	O_SECONDS, O_FRAMES
+	O_SECONDS, O_FRAMES, O_REALTIME
 };
 
-static int
-run_sim(const sim_opts *so, long nframes, const char *const outname[],
-    const char *truthname, int force)
+/* Sleeps until frame K of a capture that started at T0 is due at
+ * KCAP_RATE; returns early on a signal. */
+static void
+pace(const struct timespec *t0, long k)
 {
+	struct timespec due = *t0;
+	long long ns = (long long)((double)k * 1e9 / KCAP_RATE);
+
+	due.tv_sec += (time_t)(ns / 1000000000LL);
+	due.tv_nsec += (long)(ns % 1000000000LL);
+	if (due.tv_nsec >= 1000000000L) {
+		due.tv_sec++;
+		due.tv_nsec -= 1000000000L;
+	}
+	clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &due, NULL);
+}
+
+/*
+ * The simulator: NFRAMES instants, or fewer when SIGINT or SIGTERM comes,
+ * which ends every stream (truth included) cleanly, as with sensors.
+ * REALTIME paces the frames at the sensors' rate.
+ */
+static int
+run_sim(const sim_opts *so, long nframes, int realtime,
+    const char *const outname[], const char *truthname, int force)
+{
+	struct timespec t0;
 	tool_out *out[KCAP_MAX_SENSORS] = { NULL, NULL }, *tout = NULL;
 	ksk_writer *w[KCAP_MAX_SENSORS] = { NULL, NULL }, *tw = NULL;
 	ksk_header *h = NULL;
@@ -83,6 +109,8 @@ run_sim(const sim_opts *so, long nframes, const char *const outname[],
 	long k;
 	sim *s;
 
+	/* Before any output is opened; see kcap-stop.c. */
+	kcap_stop_install();
 	if ((s = sim_new(so)) == NULL) {
 		tool_error("out of memory");
 		return EXIT_DATA;
@@ -110,7 +138,13 @@ run_sim(const sim_opts *so, long nframes, const char *const outname[],
 		if (*wp == NULL)
 			goto fail;
 	}
-	for (k = 0; k < nframes; k++) {
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	for (k = 0; k < nframes && !kcap_stop_requested(); k++) {
+		if (realtime && k > 0) {
+			pace(&t0, k);
+			if (kcap_stop_requested())
+				break;
+		}
 		sim_next(s, &tf, fp, present);
 		for (i = 0; i < so->views; i++)
 			if (present[i] && tool_writer_put(w[i], out[i], &fr[i]) < 0)
@@ -158,6 +192,7 @@ main(int argc, char *argv[])
 		{ "floor-offset", required_argument, NULL, O_FOFF },
 		{ "ts-jitter",    required_argument, NULL, O_TSJIT },
 		{ "clock-offset", required_argument, NULL, O_CLOCK },
+		{ "realtime",     no_argument,       NULL, O_REALTIME },
 		{ "device",       required_argument, NULL, 'd' },
 		{ "nite",         required_argument, NULL, O_NITE },
 		{ "nite-only",    no_argument,       NULL, O_NITE_ONLY },
@@ -176,7 +211,7 @@ main(int argc, char *argv[])
 	};
 	const char *outname[KCAP_MAX_SENSORS] = { NULL, NULL }, *truth = NULL;
 	int c, force = 0, nout = 0, views = 0, list = 0, sim_mode = 0, hw_opt = 0;
-	int sim_opt = 0, ndev = 0;
+	int sim_opt = 0, ndev = 0, realtime = 0;
 	long reset = -1, frames = 0;
 	double seconds = 0.0;
 	sim_opts so;
@@ -216,6 +251,7 @@ main(int argc, char *argv[])
 		case O_FOFF: so.floor_offset = opt_double("floor-offset", optarg, 0, 500); sim_opt = 1; break;
 		case O_TSJIT: so.ts_jitter = opt_double("ts-jitter", optarg, 0, 30); sim_opt = 1; break;
 		case O_CLOCK: so.clock_offset = opt_double("clock-offset", optarg, -1000, 1000); sim_opt = 1; break;
+		case O_REALTIME: realtime = 1; sim_opt = 1; break;
 		case 'd':
 			if (ndev == KCAP_MAX_SENSORS) {
 				tool_error("at most %d sensors", KCAP_MAX_SENSORS);
@@ -306,7 +342,7 @@ main(int argc, char *argv[])
 		so.views = views;
 		if (n < 1)
 			n = 1;
-		return run_sim(&so, n, outname, truth, force);
+		return run_sim(&so, n, realtime, outname, truth, force);
 	}
 	if (co.nite_only && (views > 1 || ndev > 0)) {
 		tool_error("--nite-only captures one sensor, from NiTE2's default device");

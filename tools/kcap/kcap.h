@@ -84,6 +84,13 @@ int cap_run(const cap_opts *o, const char *const outname[], int force);
 
 
 /*
+ * The clean stop on SIGINT and SIGTERM (kcap-stop.c): install the handlers
+ * before opening any output, then poll.
+ */
+void kcap_stop_install(void);
+int kcap_stop_requested(void);
+
+/*
  * USB (kcap-usb.c).  Both return an exit status.
  */
 int usb_list(void);
