@@ -9,6 +9,8 @@ AM_INIT_AUTOMAKE([1.14 foreign subdir-objects -Wall -Werror])
 AM_SILENT_RULES([yes])
 AC_USE_SYSTEM_EXTENSIONS
 AC_PROG_CC
+dnl C++ only for kcap's openni::Device (tools/kcap/kcap-device.cpp), checked below.
+AC_PROG_CXX
 AM_PROG_AR
 AC_PROG_AWK
 LT_INIT([disable-static])
@@ -53,6 +55,20 @@ AS_IF([test "x$with_openni2" != xno],
     [AS_IF([test "x$with_openni2" = xyes],
       [AC_MSG_ERROR([OpenNI2 not found; on Debian: apt-get install libopenni2-dev])],
       [AC_MSG_WARN([OpenNI2 not found (apt-get install libopenni2-dev): kcap has the simulator only])])])])
+dnl NiTE2 takes a C++ openni::Device: OpenNI2 support needs a C++ compiler
+dnl that can compile OpenNI.h.
+AS_IF([test $have_openni2 = yes], [
+  AC_LANG_PUSH([C++])
+  save_CPPFLAGS=$CPPFLAGS; CPPFLAGS="$CPPFLAGS $OPENNI2_CFLAGS"
+  AC_MSG_CHECKING([whether $CXX compiles OpenNI.h])
+  AC_COMPILE_IFELSE([AC_LANG_PROGRAM([[#include <OpenNI.h>]], [[openni::Device d;]])],
+    [AC_MSG_RESULT([yes])],
+    [AC_MSG_RESULT([no]); have_openni2=no
+     AS_IF([test "x$with_openni2" = xyes],
+       [AC_MSG_ERROR([OpenNI2 needs a C++ compiler for kcap; on Debian: apt-get install g++])],
+       [AC_MSG_WARN([no C++ compiler for OpenNI.h (apt-get install g++): kcap has the simulator only])])])
+  CPPFLAGS=$save_CPPFLAGS
+  AC_LANG_POP([C++])])
 AS_IF([test $have_openni2 = yes], [AC_DEFINE([HAVE_OPENNI2], [1], [Define if OpenNI2 is available.])])
 AM_CONDITIONAL([HAVE_OPENNI2], [test $have_openni2 = yes])
 
@@ -82,6 +98,7 @@ AC_ARG_ENABLE([sanitizers], [AS_HELP_STRING([--enable-sanitizers],
 AS_IF([test "x$enable_sanitizers" = xyes], [
   SAN_CFLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
   CFLAGS="$CFLAGS $SAN_CFLAGS"
+  CXXFLAGS="$CXXFLAGS $SAN_CFLAGS"
   LDFLAGS="$LDFLAGS -fsanitize=address,undefined"])
 AC_SUBST([enable_sanitizers])
 

@@ -24,6 +24,14 @@
  * only calibrating or tracked after niteStartSkeletonTracking() for that
  * user; before, its state is NONE and its joints zero.  At the end of the
  * file niteReadUserTrackerFrame() fails.
+ *
+ * niteInitializeUserTrackerByDevice() reads the openni::Device it is given
+ * as NiTE's inline calls do (the handle and the cached DeviceInfo, at the
+ * offsets of kcap-device.h) and fails, as NiTE would, when that info is
+ * empty or is not the device's.  It then runs the device's depth stream
+ * through OpenNI2: each tracker frame waits for a depth frame and takes its
+ * timestamp, index and OniFrame; the skeletons still come from the file,
+ * one line per depth frame, and NITE2_DOUBLE_FPS is not used.
  */
 #include <config.h>
 
@@ -34,7 +42,21 @@
 #include <time.h>
 #include <unistd.h>
 
+#ifdef HAVE_OPENNI2
+typedef struct _OniDevice _OniDevice;
+typedef struct _OniStream _OniStream;
+typedef struct _OniRecorder _OniRecorder;
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wstrict-prototypes"
+#include <OniCAPI.h>
+#pragma GCC diagnostic pop
+#endif
+
 #include "nite2.h"
+#include "kcap-device.h"
+
+/* Milliseconds to wait for a depth frame before the tracker gives up. */
+#define DEPTH_WAIT_MS 3000
 
 #define MAX_USERS 8
 #define MAX_IDS 64
@@ -52,6 +74,10 @@ struct NiteUserTracker {
 	NiteUserId seen[MAX_IDS], tracking[MAX_IDS];
 	int nseen, ntracking;
 	float smoothing;
+#ifdef HAVE_OPENNI2
+	OniStreamHandle depth;  /* by device: its depth stream */
+	OniFrame *depth_frame;  /* held until the user frame is released */
+#endif
 	char buf[LINE_MAX_BYTES];
 };
 
@@ -128,9 +154,52 @@ niteInitializeUserTracker(NiteUserTrackerHandle *h)
 NiteStatus
 niteInitializeUserTrackerByDevice(void *dev, NiteUserTrackerHandle *h)
 {
+#ifdef HAVE_OPENNI2
+	OniDeviceHandle dh;
+	OniDeviceInfo cached, real;
+	NiteStatus st;
+
 	if (dev == NULL)
 		return NITE_STATUS_ERROR;
-	return niteInitializeUserTracker(h);
+	/* What NiTE reads of the openni::Device: its handle and its info. */
+	memcpy(&dh, (const char *)dev + KCAP_CPP_DEVICE_HANDLE_OFFSET, sizeof dh);
+	memcpy(&cached, (const char *)dev + KCAP_CPP_DEVICE_INFO_OFFSET, sizeof cached);
+	if (dh == NULL) {
+		complain("%s", "the openni::Device has no handle", 0);
+		return NITE_STATUS_ERROR;
+	}
+	/* OpenNI2's Dummy device has a vendor but no name. */
+	if (cached.uri[0] == '\0' || (cached.vendor[0] == '\0' && cached.name[0] == '\0')) {
+		complain("%s", "the openni::Device's DeviceInfo is empty (no URI, vendor or name)", 0);
+		return NITE_STATUS_ERROR;
+	}
+	if (oniDeviceGetInfo(dh, &real) != ONI_STATUS_OK
+	    || strcmp(real.uri, cached.uri) != 0 || strcmp(real.name, cached.name) != 0
+	    || strcmp(real.vendor, cached.vendor) != 0
+	    || real.usbVendorId != cached.usbVendorId || real.usbProductId != cached.usbProductId) {
+		complain("the openni::Device's DeviceInfo is not its device's (%s)", cached.uri, 0);
+		return NITE_STATUS_ERROR;
+	}
+	if ((st = niteInitializeUserTracker(h)) != NITE_STATUS_OK)
+		return st;
+	if (oniDeviceCreateStream(dh, ONI_SENSOR_DEPTH, &(*h)->depth) != ONI_STATUS_OK
+	    || oniStreamStart((*h)->depth) != ONI_STATUS_OK) {
+		complain("cannot start the depth stream of %s", cached.uri, 0);
+		if ((*h)->depth != NULL)
+			oniStreamDestroy((*h)->depth);
+		fclose((*h)->fp);
+		free(*h);
+		*h = NULL;
+		return NITE_STATUS_ERROR;
+	}
+	(*h)->fps = 0.0;        /* the device paces */
+	return NITE_STATUS_OK;
+#else
+	(void)dev;
+	(void)h;
+	complain("%s", "built without OpenNI2: no tracker by device", 0);
+	return NITE_STATUS_ERROR;
+#endif
 }
 
 NiteStatus
@@ -138,6 +207,20 @@ niteShutdownUserTracker(NiteUserTrackerHandle h)
 {
 	if (h == NULL)
 		return NITE_STATUS_ERROR;
+#ifdef HAVE_OPENNI2
+	if (h->depth_frame != NULL)
+		oniFrameRelease(h->depth_frame);
+	if (h->depth != NULL) {
+		struct timespec settle = { 0, 100 * 1000000L };
+
+		oniStreamStop(h->depth);
+		oniStreamDestroy(h->depth);
+		/* OpenNI2's DummyDevice stops its frame thread without joining
+		 * it (it sleeps 33 ms between frames): let it end before kcap's
+		 * oniShutdown() unloads the driver under it. */
+		nanosleep(&settle, NULL);
+	}
+#endif
 	fclose(h->fp);
 	free(h);
 	return NITE_STATUS_OK;
@@ -304,6 +387,20 @@ niteReadUserTrackerFrame(NiteUserTrackerHandle h, NiteUserTrackerFrame **out)
 		complain("%s", "bad frame", h->line);
 		return NITE_STATUS_ERROR;
 	}
+#ifdef HAVE_OPENNI2
+	if (h->depth != NULL) {
+		int idx;
+
+		if (oniWaitForAnyStream(&h->depth, 1, &idx, DEPTH_WAIT_MS) != ONI_STATUS_OK
+		    || oniStreamReadFrame(h->depth, &h->depth_frame) != ONI_STATUS_OK) {
+			h->depth_frame = NULL;
+			return NITE_STATUS_ERROR;
+		}
+		h->frame.timestamp = h->depth_frame->timestamp;
+		h->frame.frameIndex = h->depth_frame->frameIndex;
+		h->frame.pDepthFrame = h->depth_frame;
+	}
+#endif
 	pace(h, h->served++);
 	h->outstanding = 1;
 	*out = &h->frame;
@@ -316,5 +413,10 @@ niteUserTrackerFrameRelease(NiteUserTrackerHandle h, NiteUserTrackerFrame *f)
 	if (h == NULL || f != &h->frame || !h->outstanding)
 		return NITE_STATUS_ERROR;
 	h->outstanding = 0;
+#ifdef HAVE_OPENNI2
+	if (h->depth_frame != NULL)
+		oniFrameRelease(h->depth_frame);
+	h->depth_frame = NULL;
+#endif
 	return NITE_STATUS_OK;
 }

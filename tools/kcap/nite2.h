@@ -112,11 +112,8 @@ typedef struct NiteUserTrackerFrame {
 	NitePlane floor;
 } NiteUserTrackerFrame;
 
-/* niteInitializeUserTrackerByDevice() takes a C++ openni::Device *: a
- * zeroed block of this size with the OniDeviceHandle at this offset stands
- * in for one. */
-#define NITE_CPP_DEVICE_SIZE 1040
-#define NITE_CPP_DEVICE_HANDLE_OFFSET 8
+/* niteInitializeUserTrackerByDevice() takes a C++ openni::Device *: see
+ * kcap-device.h. */
 
 /* The functions kcap calls, as pointer types for dlsym(). */
 typedef NiteStatus (*nite_initialize_fn)(void);
