@@ -38,6 +38,12 @@ typedef struct _OniRecorder _OniRecorder;
 #include "common.h"
 #include "kcap.h"
 #include "nite2.h"
+#include "kcap-device.h"
+
+/* The next step after any failure to find NiTE2. */
+#define NITE_HINT "NiTE 2.2 for Linux x64 (NiTE-Linux-x64-2.2, not free software, " \
+	"not in Debian) must be unpacked and its Redist folder given with --nite or " \
+	"KSKEL_NITE2 (see kcap(1), HARDWARE SETUP); kcap --sim needs no sensor or NiTE2"
 
 /* Seconds a reader may take to notice the end before it is left behind. */
 #define JOIN_WAIT 2
@@ -65,7 +71,7 @@ typedef struct sensor {
 	char device[512];
 	NiteUserTrackerHandle ut;
 	int have_ut;
-	unsigned char cppdev[NITE_CPP_DEVICE_SIZE];
+	void *cppdev;           /* the openni::Device handed to NiTE2 */
 #ifdef HAVE_OPENNI2
 	OniDeviceHandle dev;
 #endif
@@ -136,9 +142,17 @@ nite_load(const char *opt)
 	if (p == NULL || *p == '\0') {
 		snprintf(api.lib, sizeof api.lib, "libNiTE2.so");
 		searched = 1;
-	} else if (is_dir(p))
+	} else if (is_dir(p)) {
 		snprintf(api.lib, sizeof api.lib, "%s/libNiTE2.so", p);
-	else
+		if (access(api.lib, F_OK) != 0) {
+			tool_error("no libNiTE2.so in the folder '%s'; %s", p, NITE_HINT);
+			return -1;
+		}
+	} else if (access(p, F_OK) != 0) {
+		/* Neither a folder nor a file: say so, not "cannot load". */
+		tool_error("%s: %s; %s", p, strerror(errno), NITE_HINT);
+		return -1;
+	} else
 		snprintf(api.lib, sizeof api.lib, "%s", p);
 	/* NiTE2 needs OpenNI2's symbols; a failure here shows up below. */
 	dlopen("libOpenNI2.so.0", RTLD_NOW | RTLD_GLOBAL);
@@ -146,16 +160,18 @@ nite_load(const char *opt)
 	api.dl = dlopen(api.lib, RTLD_NOW | RTLD_LOCAL);
 	if (api.dl == NULL) {
 		if (searched)
-			tool_error("cannot load NiTE2: %s; install NiTE 2.2 for Linux x64 "
-			    "and set KSKEL_NITE2 or --nite to its Redist folder", dlerror());
+			tool_error("cannot load NiTE2 (%s; searched --nite, KSKEL_NITE2, "
+			    "NITE2_REDIST64 and the library path); %s", dlerror(), NITE_HINT);
 		else
-			tool_error("cannot load NiTE2 from '%s': %s", api.lib, dlerror());
+			tool_error("cannot load NiTE2 from '%s': %s; %s", api.lib, dlerror(),
+			    NITE_HINT);
 		return -1;
 	}
 #define SYM(field, name) do { \
 		void *sym_ = dlsym(api.dl, name); \
 		if (sym_ == NULL) { \
-			tool_error("'%s' is not NiTE2: no symbol '%s'", api.lib, name); \
+			tool_error("'%s' is not NiTE2: no symbol '%s'; %s", api.lib, name, \
+			    NITE_HINT); \
 			return -1; \
 		} \
 		memcpy(&api.field, &sym_, sizeof sym_); \
@@ -441,6 +457,30 @@ show_status(sensor *sv, int n, double now)
 	fflush(stderr);
 }
 
+/*
+ * Why niteInitializeUserTracker*() failed, as far as can be told from
+ * outside, and what to do next.  The working directory is NiTE's folder.
+ */
+static void
+tracker_failed(const sensor *s, int st, int nite_only)
+{
+	struct stat sb;
+
+	if (stat("NiTE2/s.dat", &sb) != 0)
+		tool_error("sensor %d: cannot start the NiTE2 user tracker (status %d): "
+		    "no data file '%s/NiTE2/s.dat'; unpack NiTE 2.2's whole Redist folder, "
+		    "with NiTE.ini and NiTE2/, and give that folder", s->id, st, api.dir);
+	else if (nite_only)
+		tool_error("sensor %d: NiTE2 found no device to track (status %d); is a "
+		    "Kinect attached with its OpenNI2 driver? see kcap --list, or give a "
+		    "device or .oni recording with -d", s->id, st);
+	else
+		tool_error("sensor %d: NiTE2 would not track '%s' (status %d); NiTE 2.2 "
+		    "tracks only a Kinect with 640x480 depth and a complete NiTE2/ data "
+		    "folder in '%s' (see kcap(1), HARDWARE SETUP)", s->id, s->device, st,
+		    api.dir);
+}
+
 static ksk_header *
 capture_header(const sensor *s)
 {
@@ -489,16 +529,20 @@ oni_error(void)
 	return n > 0 ? buf : "unknown error";
 }
 
-/* Opens sensor S's device through OpenNI2; fills VID and PID. */
+/*
+ * Opens sensor S's device through OpenNI2: WANT is a URI or .oni file, or
+ * an index among the physical sensors OpenNI2 lists (IDX when WANT is
+ * NULL); a driver may list one sensor under several URIs (kcap-uri.c).
+ * SV[0..S->id-1] are the sensors already open: one is never opened twice.
+ */
 static int
-open_device(sensor *s, const char *want, int idx, int *vid, int *pid)
+open_device(sensor *sv, sensor *s, const char *want, int idx)
 {
-	OniDeviceInfo *list = NULL, info;
+	OniDeviceInfo *list = NULL;
 	OniBool no = 0;
-	const char *uri = want;
 	char *end = NULL;
 	long k = idx;
-	int n = 0;
+	int n = 0, i, ng = 0, rc = 0;
 
 	if (oniGetDeviceList(&list, &n) != ONI_STATUS_OK) {
 		tool_error("OpenNI2: %s", oni_error());
@@ -507,26 +551,55 @@ open_device(sensor *s, const char *want, int idx, int *vid, int *pid)
 	if (want != NULL)
 		k = strtol(want, &end, 10);
 	if (want == NULL || (*want != '\0' && *end == '\0')) {
-		if (k < 0 || k >= n) {
-			tool_error("sensor %d: no OpenNI2 device %ld (found %d); "
-			    "see kcap --list and kcap(1), HARDWARE SETUP", s->id, k, n);
-			oniReleaseDeviceList(list);
+		const char **uri = calloc((size_t)n + 1, sizeof *uri);
+		int *group = calloc((size_t)n + 1, sizeof *group);
+		int *first = calloc((size_t)n + 1, sizeof *first);
+
+		if (uri == NULL || group == NULL || first == NULL) {
+			tool_error("out of memory");
+			rc = -1;
+		} else {
+			for (i = 0; i < n; i++)
+				uri[i] = list[i].uri;
+			ng = kcap_uri_group(uri, n, group, first);
+			if (k < 0 || k >= ng) {
+				if (ng == 0)
+					tool_error("sensor %d: no OpenNI2 device %ld: OpenNI2 found "
+					    "no device; %s", s->id, k, oni_device_hint());
+				else
+					tool_error("sensor %d: no OpenNI2 device %ld: OpenNI2 found "
+					    "%d sensor%s (see kcap --list)", s->id, k, ng,
+					    ng == 1 ? "" : "s");
+				rc = -1;
+			} else
+				snprintf(s->device, sizeof s->device, "%s",
+				    uri[kcap_uri_pick(uri, n, group, (int)k)]);
+		}
+		free(uri);
+		free(group);
+		free(first);
+	} else
+		snprintf(s->device, sizeof s->device, "%s", want);
+	oniReleaseDeviceList(list);
+	if (rc < 0)
+		return -1;
+	for (i = 0; i < s->id; i++)
+		if (kcap_uri_same_sensor(sv[i].device, s->device)) {
+			tool_error("sensor %d: '%s' is sensor %d's device '%s' again; give "
+			    "two different sensors (see kcap --list)", s->id, s->device, i,
+			    sv[i].device);
 			return -1;
 		}
-		uri = list[k].uri;
-	}
-	snprintf(s->device, sizeof s->device, "%s", uri);
-	oniReleaseDeviceList(list);
 	if (oniDeviceOpen(s->device, &s->dev) != ONI_STATUS_OK) {
-		tool_error("sensor %d: cannot open '%s': %s", s->id, s->device,
-		    oni_error());
+		if (strstr(s->device, "://") == NULL && access(s->device, F_OK) != 0)
+			tool_error("sensor %d: %s: %s; give an .oni recording, a device index "
+			    "or a URI of kcap --list", s->id, s->device, strerror(errno));
+		else
+			tool_error("sensor %d: cannot open '%s': %s; see kcap --list",
+			    s->id, s->device, oni_error());
 		return -1;
 	}
 	s->have_dev = 1;
-	if (oniDeviceGetInfo(s->dev, &info) == ONI_STATUS_OK) {
-		*vid = info.usbVendorId;
-		*pid = info.usbProductId;
-	}
 	/* A recording: play it once and end with it. */
 	if (oniDeviceIsPropertySupported(s->dev, ONI_DEVICE_PROPERTY_PLAYBACK_REPEAT_ENABLED)) {
 		OniStreamHandle st;
@@ -541,8 +614,12 @@ open_device(sensor *s, const char *want, int idx, int *vid, int *pid)
 			oniStreamDestroy(st);
 		}
 	}
-	memset(s->cppdev, 0, sizeof s->cppdev);
-	memcpy(s->cppdev + NITE_CPP_DEVICE_HANDLE_OFFSET, &s->dev, sizeof s->dev);
+	/* NiTE2 takes a C++ openni::Device, built by OpenNI2's own header. */
+	if ((s->cppdev = kcap_cpp_device_new(s->dev)) == NULL) {
+		tool_error("sensor %d: cannot make an openni::Device for '%s' (out of "
+		    "memory, or OpenNI.h's layout is not NiTE 2.2's)", s->id, s->device);
+		return -1;
+	}
 	return 0;
 }
 #endif
@@ -558,9 +635,13 @@ close_all(sensor *sv, int n, int nite_up, int oni_up)
 	if (nite_up)
 		api.shutdown();
 #ifdef HAVE_OPENNI2
-	for (i = 0; i < n; i++)
+	for (i = 0; i < n; i++) {
+		if (sv[i].cppdev != NULL)
+			kcap_cpp_device_free(sv[i].cppdev);
+		sv[i].cppdev = NULL;
 		if (sv[i].have_dev)
 			oniDeviceClose(sv[i].dev);
+	}
 	if (oni_up)
 		oniShutdown();
 #else
@@ -618,7 +699,6 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 	static ksk_frame wf;
 	sigset_t block, old;
 	int n = o->nsensors, i, saved, status = EXIT_SUCCESS, nite_up = 0, oni_up = 0;
-	int vid[KCAP_MAX_SENSORS] = { 0, 0 }, pid[KCAP_MAX_SENSORS] = { 0, 0 };
 	int all_done, left_behind = 0, shown = 0;
 	double t0, last_status = 0.0;
 
@@ -656,15 +736,15 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 			goto out;
 		}
 		oni_up = 1;
+		/* From libusb, before any sensor is opened: the driver may not
+		 * fill in the USB ids. */
+		usb_check_memory(n);
 		for (i = 0; i < n; i++)
-			if (open_device(&sv[i], o->device[i], i, &vid[i], &pid[i]) < 0) {
+			if (open_device(sv, &sv[i], o->device[i], i) < 0) {
 				status = EXIT_DATA;
 				goto out;
 			}
-		usb_check_memory(n, vid, pid);
 #else
-		(void)vid;
-		(void)pid;
 		tool_error("built without OpenNI2: only --nite-only can capture");
 		status = EXIT_DATA;
 		goto out;
@@ -691,8 +771,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 		    : api.init_tracker_by_device(s->cppdev, &s->ut);
 
 		if (st != NITE_STATUS_OK) {
-			tool_error("sensor %d: cannot start the NiTE2 user tracker (status %d); "
-			    "is its data folder '%s/NiTE2' complete?", i, (int)st, api.dir);
+			tracker_failed(s, (int)st, o->nite_only);
 			leave_nite_dir(saved);
 			status = EXIT_DATA;
 			goto out;

@@ -6,6 +6,7 @@
  */
 #include <config.h>
 
+#include <dlfcn.h>
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -52,24 +53,6 @@ usbfs_memory_mb(void)
 		mb = -1;
 	fclose(fp);
 	return mb;
-}
-
-void
-usb_check_memory(int n, const int *vid, const int *pid)
-{
-	long mb;
-	int i, v2 = 0;
-
-	for (i = 0; i < n; i++)
-		v2 += is_v2(vid[i], pid[i]);
-	if (v2 < 2)
-		return;
-	mb = usbfs_memory_mb();
-	/* 0 means no limit. */
-	if (mb > 0 && mb < (long)v2 * V2_USBFS_MB)
-		tool_warn("usbfs_memory_mb is %ld but %d Kinect v2 need at least %d; "
-		    "raise it with 'echo 256 | sudo tee " USBFS_PARAM "'",
-		    mb, v2, v2 * V2_USBFS_MB);
 }
 
 #ifdef HAVE_LIBUSB
@@ -150,18 +133,20 @@ typedef int (*kinect_fn)(libusb_device *dev, const struct libusb_device_descript
     const struct kinect_id *id, int sensor, void *arg);
 
 static int
-for_each_kinect(libusb_context **ctx, kinect_fn fn, void *arg)
+for_each_kinect(libusb_context **ctx, kinect_fn fn, void *arg, int quiet)
 {
 	libusb_device **list;
 	ssize_t n, i;
 	int found = 0, sensor = 0, rc;
 
 	if ((rc = libusb_init(ctx)) != 0) {
-		tool_error("cannot use USB: %s", libusb_strerror(rc));
+		if (!quiet)
+			tool_error("cannot use USB: %s", libusb_strerror(rc));
 		return -1;
 	}
 	if ((n = libusb_get_device_list(*ctx, &list)) < 0) {
-		tool_error("cannot list USB devices: %s", libusb_strerror((int)n));
+		if (!quiet)
+			tool_error("cannot list USB devices: %s", libusb_strerror((int)n));
 		libusb_exit(*ctx);
 		return -1;
 	}
@@ -208,8 +193,96 @@ list_one(libusb_device *dev, const struct libusb_device_descriptor *d,
 }
 #endif
 
+#ifdef HAVE_LIBUSB
+static int
+count_v2(libusb_device *dev, const struct libusb_device_descriptor *d,
+    const struct kinect_id *id, int sensor, void *arg)
+{
+	(void)dev;
+	(void)id;
+	(void)sensor;
+	if (is_v2(d->idVendor, d->idProduct))
+		(*(int *)arg)++;
+	return 0;
+}
+#endif
+
+/* Kinect v2 cameras on USB, found by their ids through libusb whatever
+ * the OpenNI2 driver reports; 0 without libusb. */
+static int
+usb_v2_count(void)
+{
+	int v2 = 0;
+#ifdef HAVE_LIBUSB
+	libusb_context *ctx = NULL;
+
+	if (for_each_kinect(&ctx, count_v2, &v2, 1) < 0)
+		return 0;
+#endif
+	return v2;
+}
+
+static void
+warn_usbfs(int v2)
+{
+	long mb;
+
+	if (v2 < 2)
+		return;
+	mb = usbfs_memory_mb();
+	/* 0 means no limit. */
+	if (mb > 0 && mb < (long)v2 * V2_USBFS_MB)
+		tool_warn("usbfs_memory_mb is %ld but %d Kinect v2 need at least %d; "
+		    "raise it with 'echo 256 | sudo tee " USBFS_PARAM "'",
+		    mb, v2, v2 * V2_USBFS_MB);
+}
+
+void
+usb_check_memory(int n)
+{
+	int v2;
+
+	if (n < 2)
+		return;
+	v2 = usb_v2_count();
+	warn_usbfs(v2 < n ? v2 : n);
+}
+
 #ifdef HAVE_OPENNI2
-/* Prints OpenNI2's device list; returns the number of devices or -1. */
+/* The folder OpenNI2 loads its drivers from: Drivers/ next to the library
+ * (Debian's default; OpenNI.ini's [Drivers] Repository= overrides it). */
+const char *
+oni_drivers_dir(void)
+{
+	static char dir[4096];
+	Dl_info info;
+	char *slash;
+	void *sym = dlsym(RTLD_DEFAULT, "oniInitialize");
+
+	if (sym == NULL || dladdr(sym, &info) == 0 || info.dli_fname == NULL)
+		return "OpenNI2/Drivers next to libOpenNI2.so.0";
+	snprintf(dir, sizeof dir, "%s", info.dli_fname);
+	if ((slash = strrchr(dir, '/')) != NULL)
+		*slash = '\0';
+	snprintf(dir + strlen(dir), sizeof dir - strlen(dir), "/OpenNI2/Drivers");
+	return dir;
+}
+
+const char *
+oni_device_hint(void)
+{
+	static char buf[1024];
+
+	snprintf(buf, sizeof buf,
+	    "a Kinect needs an OpenNI2 driver, libfreenect2's libfreenect2-openni2.so (v2) "
+	    "or libfreenect's libFreenectDriver.so (v1), copied as NAME.so.0 into %s, "
+	    "with its udev rules; check 'lsusb -d 045e:' (Kinect v2 045e:02d8, v1 "
+	    "045e:02ae) and kcap --list; kcap --sim needs no sensor", oni_drivers_dir());
+	return buf;
+}
+
+/* Prints OpenNI2's device list, one line per sensor; returns the number
+ * of sensors or -1. */
 static int
 list_openni(void)
 {
@@ -225,10 +298,46 @@ list_openni(void)
 		oniShutdown();
 		return -1;
 	}
-	for (i = 0; i < n; i++)
-		printf("openni%d\t%s\t%s\t%04x:%04x\t%s\n", i, devs[i].uri, devs[i].vendor,
-		    (unsigned)devs[i].usbVendorId, (unsigned)devs[i].usbProductId,
-		    devs[i].name);
+	if (n > 0) {
+		const char **uri = calloc((size_t)n, sizeof *uri);
+		int *group = calloc((size_t)n, sizeof *group), *first = calloc((size_t)n, sizeof *first);
+		int g, ng;
+
+		if (uri == NULL || group == NULL || first == NULL) {
+			free(uri);
+			free(group);
+			free(first);
+			oniReleaseDeviceList(devs);
+			oniShutdown();
+			tool_error("out of memory");
+			return -1;
+		}
+		for (i = 0; i < n; i++)
+			uri[i] = devs[i].uri;
+		ng = kcap_uri_group(uri, n, group, first);
+		for (g = 0; g < ng; g++) {
+			const OniDeviceInfo *d = &devs[first[g]];
+			char key[1024], serial[128], modes[256];
+			int w, h;
+			size_t len = 0;
+
+			kcap_uri_key(d->uri, key, sizeof key);
+			if (!kcap_uri_serial(d->uri, serial, sizeof serial))
+				snprintf(serial, sizeof serial, "-");
+			modes[0] = '\0';
+			for (i = 0; i < n; i++)
+				if (group[i] == g && kcap_uri_depth_size(uri[i], &w, &h) && len < sizeof modes)
+					len += (size_t)snprintf(modes + len, sizeof modes - len,
+					    "%s%dx%d", len > 0 ? "," : "", w, h);
+			printf("openni%d\t%s\t%s\t%s %s\t%04x:%04x\t%s\n", g, key, serial,
+			    d->vendor, d->name, (unsigned)d->usbVendorId, (unsigned)d->usbProductId,
+			    len > 0 ? modes : "default");
+		}
+		n = ng;
+		free(uri);
+		free(group);
+		free(first);
+	}
 	oniReleaseDeviceList(devs);
 	oniShutdown();
 	return n;
@@ -242,7 +351,7 @@ usb_list(void)
 #ifdef HAVE_LIBUSB
 	libusb_context *ctx = NULL;
 
-	found = for_each_kinect(&ctx, list_one, &v2);
+	found = for_each_kinect(&ctx, list_one, &v2, 0);
 	if (found < 0)
 		return EXIT_DATA;
 #else
@@ -252,13 +361,20 @@ usb_list(void)
 	if ((onis = list_openni()) < 0)
 		return EXIT_DATA;
 #endif
-	if (found == 0 && onis == 0)
+	if (found == 0 && onis == 0) {
 		printf("no Kinect sensors found\n");
-	if (v2 >= 2) {
-		int vid[2] = { KINECT_VID, KINECT_VID }, pid[2] = { 0x02d8, 0x02d8 };
-
-		usb_check_memory(2, vid, pid);
+		/* What was looked for, and where to look next. */
+		printf("  USB: no Microsoft device 045e:02d8 or 02c4 (Kinect v2), 02ae or "
+		    "02bf (Kinect v1); check 'lsusb -d 045e:', the power supply and a USB 3 port\n");
+#ifdef HAVE_OPENNI2
+		printf("  OpenNI2: no device; %s\n", oni_device_hint());
+#endif
+	} else if (found > 0 && onis == 0) {
+#ifdef HAVE_OPENNI2
+		printf("  OpenNI2: no device, though a Kinect is on USB; %s\n", oni_device_hint());
+#endif
 	}
+	warn_usbfs(v2);
 	if (close_stdout() < 0)
 		return EXIT_DATA;
 	return EXIT_SUCCESS;
@@ -309,7 +425,7 @@ usb_reset(long n)
 #ifdef HAVE_LIBUSB
 	libusb_context *ctx = NULL;
 	struct reset_arg ra = { n, 0 };
-	int found = for_each_kinect(&ctx, reset_one, &ra);
+	int found = for_each_kinect(&ctx, reset_one, &ra, 0);
 
 	if (found < 0)
 		return EXIT_DATA;

@@ -6,6 +6,7 @@
 #ifndef KSKEL_KCAP_H
 #define KSKEL_KCAP_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "ksk.h"
@@ -84,6 +85,22 @@ int cap_run(const cap_opts *o, const char *const outname[], int force);
 
 
 /*
+ * OpenNI2 URIs to sensors (kcap-uri.c): a driver may announce one sensor
+ * under several URIs (libfreenect2: one per depth mode).
+ */
+/* The sensor's identity in URI: before '?', plus its serial if any. */
+void kcap_uri_key(const char *uri, char *key, size_t size);
+int kcap_uri_same_sensor(const char *a, const char *b);
+/* The serial= or depth-size=WxH parameter of URI; 0 if it has none. */
+int kcap_uri_serial(const char *uri, char *buf, size_t size);
+int kcap_uri_depth_size(const char *uri, int *w, int *h);
+/* Puts URI[i]'s sensor number in GROUP[i] (in order of first appearance)
+ * and each sensor's first URI in FIRST[]; returns the number of sensors. */
+int kcap_uri_group(const char *const uri[], int n, int group[], int first[]);
+/* The URI to open for sensor G: its 640x480 depth mode, else the bare one. */
+int kcap_uri_pick(const char *const uri[], int n, const int group[], int g);
+
+/*
  * The clean stop on SIGINT and SIGTERM (kcap-stop.c): install the handlers
  * before opening any output, then poll.
  */
@@ -95,8 +112,12 @@ int kcap_stop_requested(void);
  */
 int usb_list(void);
 int usb_reset(long n);
-/* Warns when two Kinect v2 (USB product ids PID[0], PID[1]) are opened and
- * usbfs_memory_mb is below what they need. */
-void usb_check_memory(int n, const int *vid, const int *pid);
+/* Before capturing from N sensors: warns when N >= 2, libusb finds two or
+ * more Kinect v2 and usbfs_memory_mb is below what they need. */
+void usb_check_memory(int n);
+/* With OpenNI2: the folder its drivers are loaded from, and the next step
+ * when it finds no device (one line, no final period). */
+const char *oni_drivers_dir(void);
+const char *oni_device_hint(void);
 
 #endif
