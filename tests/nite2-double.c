@@ -56,7 +56,7 @@ typedef struct _OniRecorder _OniRecorder;
 #include "kcap-device.h"
 
 /* Milliseconds to wait for a depth frame before the tracker gives up. */
-#define DEPTH_WAIT_MS 3000
+#define DEPTH_WAIT_MS 1000
 
 #define MAX_USERS 8
 #define MAX_IDS 64

@@ -45,6 +45,12 @@ typedef struct _OniRecorder _OniRecorder;
 	"not in Debian) must be unpacked and its Redist folder given with --nite or " \
 	"KSKEL_NITE2 (see kcap(1), HARDWARE SETUP); kcap --sim needs no sensor or NiTE2"
 
+/* Seconds without a frame after OpenNI2 reports the end of a recording
+ * before its sensor is taken as done (OniFile reports the end as soon as it
+ * has sent the last frame, which may still be on its way). */
+#define EOF_IDLE 0.5
+/* Seconds an .oni device is kept open at least; see close_all(). */
+#define PLAYER_SETTLE 0.2
 /* Seconds a reader may take to notice the end before it is left behind. */
 #define JOIN_WAIT 2
 #define STATUS_EVERY 0.5
@@ -76,7 +82,10 @@ typedef struct sensor {
 	OniDeviceHandle dev;
 #endif
 	int have_dev;
-	long oni_frames;        /* frames in a recording, 0 = live */
+	int recording;          /* an .oni file played once */
+	double opened_at;       /* tool_now() when the device was opened */
+	int eof;                /* OpenNI2 said the recording ended (under lock) */
+	double last_at;         /* tool_now() of the last frame queued (under lock) */
 	int user_pref;
 	int follow;             /* user being followed, 0 = none */
 	long limit;             /* frames to read, 0 = no limit */
@@ -88,6 +97,8 @@ typedef struct sensor {
 	ksk_frame *ring;
 	int cap, head, count;
 	long nread, dropped, written;
+	long lost;              /* gaps in the tracker's frame index */
+	int64_t last_index;
 	int ended, end_status, exited;
 	int cur_user, cur_state;
 	/* Writer side. */
@@ -393,11 +404,16 @@ reader(void *arg)
 			s->ring[(s->head + s->count) % s->cap] = s->scratch;
 			s->count++;
 		}
+		/* Frames the driver or OpenNI2 lost before the tracker saw them
+		 * (OpenNI2 keeps only the newest frame of a stream). */
+		if (s->nread > 0 && s->scratch.index > s->last_index + 1)
+			s->lost += s->scratch.index - s->last_index - 1;
+		s->last_index = s->scratch.index;
 		s->nread++;
+		s->last_at = tool_now();
 		s->cur_user = (int)s->scratch.view[0].user;
 		s->cur_state = s->scratch.view[0].state;
-		if ((s->limit > 0 && s->nread >= s->limit)
-		    || (s->oni_frames > 0 && s->scratch.index >= s->oni_frames))
+		if (s->limit > 0 && s->nread >= s->limit)
 			s->ended = 1;
 		stop = s->ended;
 		pthread_cond_broadcast(&wake);
@@ -529,6 +545,26 @@ oni_error(void)
 	return n > 0 ? buf : "unknown error";
 }
 
+static sensor *cb_sv;          /* the sensors, for the device callback */
+static int cb_n;
+
+/* OpenNI2's device state callback: notes the end of a recording. */
+static void ONI_CALLBACK_TYPE
+on_device_state(const OniDeviceInfo *info, OniDeviceState state, void *cookie)
+{
+	int i;
+
+	(void)cookie;
+	if (state != ONI_DEVICE_STATE_EOF || info == NULL)
+		return;
+	pthread_mutex_lock(&lock);
+	for (i = 0; i < cb_n; i++)
+		if (cb_sv[i].recording && strcmp(cb_sv[i].device, info->uri) == 0)
+			cb_sv[i].eof = 1;
+	pthread_cond_broadcast(&wake);
+	pthread_mutex_unlock(&lock);
+}
+
 /*
  * Opens sensor S's device through OpenNI2: WANT is a URI or .oni file, or
  * an index among the physical sensors OpenNI2 lists (IDX when WANT is
@@ -536,7 +572,7 @@ oni_error(void)
  * SV[0..S->id-1] are the sensors already open: one is never opened twice.
  */
 static int
-open_device(sensor *sv, sensor *s, const char *want, int idx)
+open_device(sensor *sv, sensor *s, const char *want, int idx, double speed)
 {
 	OniDeviceInfo *list = NULL;
 	OniBool no = 0;
@@ -600,18 +636,22 @@ open_device(sensor *sv, sensor *s, const char *want, int idx)
 		return -1;
 	}
 	s->have_dev = 1;
-	/* A recording: play it once and end with it. */
+	s->opened_at = tool_now();
+	/* A recording: play it once and end with it.  Its end is OpenNI2's
+	 * EOF state (on_device_state()): Debian's OniFile reports 0 for the
+	 * stream's NUMBER_OF_FRAMES, and a probe stream made only to ask
+	 * sometimes crashed OniFile's player thread at close. */
 	if (oniDeviceIsPropertySupported(s->dev, ONI_DEVICE_PROPERTY_PLAYBACK_REPEAT_ENABLED)) {
-		OniStreamHandle st;
-		int frames = 0, size = (int)sizeof frames;
+		float sp = (float)speed;
 
+		s->recording = 1;
 		oniDeviceSetProperty(s->dev, ONI_DEVICE_PROPERTY_PLAYBACK_REPEAT_ENABLED,
 		    &no, (int)sizeof no);
-		if (oniDeviceCreateStream(s->dev, ONI_SENSOR_DEPTH, &st) == ONI_STATUS_OK) {
-			if (oniStreamGetProperty(st, ONI_STREAM_PROPERTY_NUMBER_OF_FRAMES,
-			    &frames, &size) == ONI_STATUS_OK && frames > 0)
-				s->oni_frames = frames;
-			oniStreamDestroy(st);
+		if (speed > 0.0 && oniDeviceSetProperty(s->dev, ONI_DEVICE_PROPERTY_PLAYBACK_SPEED,
+		    &sp, (int)sizeof sp) != ONI_STATUS_OK) {
+			tool_error("sensor %d: %s: cannot set the playback speed: %s",
+			    s->id, s->device, oni_error());
+			return -1;
 		}
 	}
 	/* NiTE2 takes a C++ openni::Device, built by OpenNI2's own header. */
@@ -639,6 +679,20 @@ close_all(sensor *sv, int n, int nite_up, int oni_up)
 		if (sv[i].cppdev != NULL)
 			kcap_cpp_device_free(sv[i].cppdev);
 		sv[i].cppdev = NULL;
+		if (sv[i].have_dev && sv[i].recording) {
+			/* Debian's OniFile crashes (SIGSEGV, about one time in
+			 * three) when a recording is closed right after it was
+			 * opened, before its player thread has settled; 0.1 s
+			 * after the open it does not (open, close, shutdown in a
+			 * loop).  Only failed starts close that early. */
+			double left = PLAYER_SETTLE - (tool_now() - sv[i].opened_at);
+
+			if (left > 0) {
+				struct timespec ts = { 0, (long)(left * 1e9) };
+
+				nanosleep(&ts, NULL);
+			}
+		}
 		if (sv[i].have_dev)
 			oniDeviceClose(sv[i].dev);
 	}
@@ -736,11 +790,20 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 			goto out;
 		}
 		oni_up = 1;
+		cb_sv = sv;
+		cb_n = n;
+		{
+			static OniDeviceCallbacks cbs;
+			OniCallbackHandle cbh;
+
+			cbs.deviceStateChanged = on_device_state;
+			oniRegisterDeviceCallbacks(&cbs, NULL, &cbh);
+		}
 		/* From libusb, before any sensor is opened: the driver may not
 		 * fill in the USB ids. */
 		usb_check_memory(n);
 		for (i = 0; i < n; i++)
-			if (open_device(sv, &sv[i], o->device[i], i) < 0) {
+			if (open_device(sv, &sv[i], o->device[i], i, o->speed) < 0) {
 				status = EXIT_DATA;
 				goto out;
 			}
@@ -810,6 +873,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 	t0 = tool_now();
 	for (i = 0; i < n; i++) {
 		sv[i].fps_t = t0;
+		sv[i].last_at = t0;
 		if (pthread_create(&sv[i].thread, NULL, reader, &sv[i]) != 0) {
 			tool_error("sensor %d: cannot start a reader thread", i);
 			status = EXIT_DATA;
@@ -843,6 +907,12 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 		}
 		if (kcap_stop_requested() || (o->seconds > 0 && now - t0 >= o->seconds))
 			stopping = 1;
+		for (i = 0; i < n; i++)
+			if (sv[i].eof && !sv[i].ended && now - sv[i].last_at >= EOF_IDLE) {
+				/* The recording has ended and its frames are in. */
+				sv[i].ended = 1;
+				sv[i].end_status = NITE_STATUS_OK;
+			}
 		all_done = 1;
 		for (i = 0; i < n; i++)
 			if (sv[i].started && !sv[i].ended && !sv[i].exited)
@@ -890,7 +960,12 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 	for (i = 0; i < n; i++) {
 		sensor *s = &sv[i];
 
-		if (s->ended && s->end_status != NITE_STATUS_OK) {
+		if (kcap_stop_requested())
+			/* What was taken, for whoever pressed Control-C. */
+			tool_warn("sensor %d: stopped by a signal after %ld frames", i, s->nread);
+		else if (s->recording && s->eof && s->nread > 0)
+			tool_warn("sensor %d: end of the recording after %ld frames", i, s->nread);
+		else if (s->ended && s->end_status != NITE_STATUS_OK) {
 			if (s->nread == 0) {
 				tool_error("sensor %d: no frames from the tracker (NiTE status %d)",
 				    i, s->end_status);
@@ -902,6 +977,9 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 		if (s->dropped > 0)
 			tool_warn("sensor %d: %ld of %ld frames dropped (queue full)",
 			    i, s->dropped, s->nread);
+		if (s->lost > 0)
+			tool_warn("sensor %d: %ld frames lost before the tracker (gaps in "
+			    "the device's frame index)", i, s->lost);
 	}
 out:
 	for (i = 0; i < n; i++) {

@@ -22,7 +22,8 @@ usage(FILE *fp, int status)
 	    "            [--truth FILE] [--actor-scale X] [--realtime] [FAULT OPTIONS]\n"
 	    "            [-o FILE ...]\n"
 	    "       %s [-f] [-d DEVICE ...] [--nite PATH] [--nite-only] [--user WHO]\n"
-	    "            [--seconds S | --frames N] [--queue N] [--smoothing X] [-o FILE ...]\n"
+	    "            [--seconds S | --frames N] [--queue N] [--smoothing X] [--speed X]\n"
+	    "            [-o FILE ...]\n"
 	    "       %s --list\n"
 	    "       %s --reset N\n", progname, progname, progname, progname);
 	if (status == EXIT_SUCCESS)
@@ -54,6 +55,7 @@ usage(FILE *fp, int status)
 		    "      --user WHO         first, largest or a user id (default first)\n"
 		    "      --queue N          frames queued per sensor before drops (default 64)\n"
 		    "      --smoothing X      NiTE2 skeleton smoothing, 0..1 (default: NiTE's)\n"
+		    "      --speed X          play .oni recordings X times as fast (default 1)\n"
 		    "      --list             list Kinect sensors on USB and OpenNI2 devices\n"
 		    "      --reset N          reset Kinect sensor N of --list over USB\n"
 		    "Both:\n"
@@ -70,7 +72,7 @@ enum {
 	O_SIM = 256, O_VIEWS, O_SEED, O_TRUTH, O_SCALE, O_JITTER, O_DEPTH, O_FOLD,
 	O_SWAP, O_LOSS, O_DROP, O_TURN, O_FTILT, O_FOFF, O_TSJIT, O_CLOCK,
 	O_NITE, O_NITE_ONLY, O_USER, O_QUEUE, O_SMOOTH, O_LIST, O_RESET,
-	O_SECONDS, O_FRAMES, O_REALTIME
+	O_SECONDS, O_FRAMES, O_REALTIME, O_SPEED
 };
 
 /* Sleeps until frame K of a capture that started at T0 is due at
@@ -199,6 +201,7 @@ main(int argc, char *argv[])
 		{ "user",         required_argument, NULL, O_USER },
 		{ "queue",        required_argument, NULL, O_QUEUE },
 		{ "smoothing",    required_argument, NULL, O_SMOOTH },
+		{ "speed",        required_argument, NULL, O_SPEED },
 		{ "list",         no_argument,       NULL, O_LIST },
 		{ "reset",        required_argument, NULL, O_RESET },
 		{ "seconds",      required_argument, NULL, O_SECONDS },
@@ -273,6 +276,7 @@ main(int argc, char *argv[])
 			break;
 		case O_QUEUE: co.queue = (int)opt_long("queue", optarg, 1, 4096); hw_opt = 1; break;
 		case O_SMOOTH: co.smoothing = (float)opt_double("smoothing", optarg, 0, 1); hw_opt = 1; break;
+		case O_SPEED: co.speed = opt_double("speed", optarg, 0.1, 100); hw_opt = 1; break;
 		case O_LIST: list = 1; break;
 		case O_RESET: reset = opt_long("reset", optarg, 0, 255); break;
 		case O_SECONDS: seconds = opt_double("seconds", optarg, 0.001, 1e7); break;

@@ -76,6 +76,7 @@ typedef struct cap_opts {
 	long frames;             /* 0 = no limit */
 	int queue;               /* frames per sensor queue */
 	float smoothing;         /* NiTE skeleton smoothing, <0 = leave */
+	double speed;            /* playback speed of recordings, 0 = leave */
 } cap_opts;
 
 /* Captures from o->nsensors sensors into the files OUTNAME[] ("-" or NULL:
