@@ -38,7 +38,19 @@ typedef struct _OniRecorder _OniRecorder;
 #include "common.h"
 #include "kcap.h"
 #include "nite2.h"
+#include "kcap-device.h"
 
+/* The next step after any failure to find NiTE2. */
+#define NITE_HINT "NiTE 2.2 for Linux x64 (NiTE-Linux-x64-2.2, not free software, " \
+	"not in Debian) must be unpacked and its Redist folder given with --nite or " \
+	"KSKEL_NITE2 (see kcap(1), HARDWARE SETUP); kcap --sim needs no sensor or NiTE2"
+
+/* Seconds without a frame after OpenNI2 reports the end of a recording
+ * before its sensor is taken as done (OniFile reports the end as soon as it
+ * has sent the last frame, which may still be on its way). */
+#define EOF_IDLE 0.5
+/* Seconds an .oni device is kept open at least; see close_all(). */
+#define PLAYER_SETTLE 0.2
 /* Seconds a reader may take to notice the end before it is left behind. */
 #define JOIN_WAIT 2
 #define STATUS_EVERY 0.5
@@ -65,12 +77,15 @@ typedef struct sensor {
 	char device[512];
 	NiteUserTrackerHandle ut;
 	int have_ut;
-	unsigned char cppdev[NITE_CPP_DEVICE_SIZE];
+	void *cppdev;           /* the openni::Device handed to NiTE2 */
 #ifdef HAVE_OPENNI2
 	OniDeviceHandle dev;
 #endif
 	int have_dev;
-	long oni_frames;        /* frames in a recording, 0 = live */
+	int recording;          /* an .oni file played once */
+	double opened_at;       /* tool_now() when the device was opened */
+	int eof;                /* OpenNI2 said the recording ended (under lock) */
+	double last_at;         /* tool_now() of the last frame queued (under lock) */
 	int user_pref;
 	int follow;             /* user being followed, 0 = none */
 	long limit;             /* frames to read, 0 = no limit */
@@ -82,6 +97,8 @@ typedef struct sensor {
 	ksk_frame *ring;
 	int cap, head, count;
 	long nread, dropped, written;
+	long lost;              /* gaps in the tracker's frame index */
+	int64_t last_index;
 	int ended, end_status, exited;
 	int cur_user, cur_state;
 	/* Writer side. */
@@ -96,15 +113,7 @@ typedef struct sensor {
 
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 static pthread_cond_t wake = PTHREAD_COND_INITIALIZER;
-static volatile sig_atomic_t got_signal;
 static volatile int stopping;   /* under lock */
-
-static void
-on_stop(int sig)
-{
-	(void)sig;
-	got_signal = 1;
-}
 
 static int64_t
 host_now_us(void)
@@ -144,9 +153,17 @@ nite_load(const char *opt)
 	if (p == NULL || *p == '\0') {
 		snprintf(api.lib, sizeof api.lib, "libNiTE2.so");
 		searched = 1;
-	} else if (is_dir(p))
+	} else if (is_dir(p)) {
 		snprintf(api.lib, sizeof api.lib, "%s/libNiTE2.so", p);
-	else
+		if (access(api.lib, F_OK) != 0) {
+			tool_error("no libNiTE2.so in the folder '%s'; %s", p, NITE_HINT);
+			return -1;
+		}
+	} else if (access(p, F_OK) != 0) {
+		/* Neither a folder nor a file: say so, not "cannot load". */
+		tool_error("%s: %s; %s", p, strerror(errno), NITE_HINT);
+		return -1;
+	} else
 		snprintf(api.lib, sizeof api.lib, "%s", p);
 	/* NiTE2 needs OpenNI2's symbols; a failure here shows up below. */
 	dlopen("libOpenNI2.so.0", RTLD_NOW | RTLD_GLOBAL);
@@ -154,16 +171,18 @@ nite_load(const char *opt)
 	api.dl = dlopen(api.lib, RTLD_NOW | RTLD_LOCAL);
 	if (api.dl == NULL) {
 		if (searched)
-			tool_error("cannot load NiTE2: %s; install NiTE 2.2 for Linux x64 "
-			    "and set KSKEL_NITE2 or --nite to its Redist folder", dlerror());
+			tool_error("cannot load NiTE2 (%s; searched --nite, KSKEL_NITE2, "
+			    "NITE2_REDIST64 and the library path); %s", dlerror(), NITE_HINT);
 		else
-			tool_error("cannot load NiTE2 from '%s': %s", api.lib, dlerror());
+			tool_error("cannot load NiTE2 from '%s': %s; %s", api.lib, dlerror(),
+			    NITE_HINT);
 		return -1;
 	}
 #define SYM(field, name) do { \
 		void *sym_ = dlsym(api.dl, name); \
 		if (sym_ == NULL) { \
-			tool_error("'%s' is not NiTE2: no symbol '%s'", api.lib, name); \
+			tool_error("'%s' is not NiTE2: no symbol '%s'; %s", api.lib, name, \
+			    NITE_HINT); \
 			return -1; \
 		} \
 		memcpy(&api.field, &sym_, sizeof sym_); \
@@ -385,11 +404,16 @@ reader(void *arg)
 			s->ring[(s->head + s->count) % s->cap] = s->scratch;
 			s->count++;
 		}
+		/* Frames the driver or OpenNI2 lost before the tracker saw them
+		 * (OpenNI2 keeps only the newest frame of a stream). */
+		if (s->nread > 0 && s->scratch.index > s->last_index + 1)
+			s->lost += s->scratch.index - s->last_index - 1;
+		s->last_index = s->scratch.index;
 		s->nread++;
+		s->last_at = tool_now();
 		s->cur_user = (int)s->scratch.view[0].user;
 		s->cur_state = s->scratch.view[0].state;
-		if ((s->limit > 0 && s->nread >= s->limit)
-		    || (s->oni_frames > 0 && s->scratch.index >= s->oni_frames))
+		if (s->limit > 0 && s->nread >= s->limit)
 			s->ended = 1;
 		stop = s->ended;
 		pthread_cond_broadcast(&wake);
@@ -449,6 +473,30 @@ show_status(sensor *sv, int n, double now)
 	fflush(stderr);
 }
 
+/*
+ * Why niteInitializeUserTracker*() failed, as far as can be told from
+ * outside, and what to do next.  The working directory is NiTE's folder.
+ */
+static void
+tracker_failed(const sensor *s, int st, int nite_only)
+{
+	struct stat sb;
+
+	if (stat("NiTE2/s.dat", &sb) != 0)
+		tool_error("sensor %d: cannot start the NiTE2 user tracker (status %d): "
+		    "no data file '%s/NiTE2/s.dat'; unpack NiTE 2.2's whole Redist folder, "
+		    "with NiTE.ini and NiTE2/, and give that folder", s->id, st, api.dir);
+	else if (nite_only)
+		tool_error("sensor %d: NiTE2 found no device to track (status %d); is a "
+		    "Kinect attached with its OpenNI2 driver? see kcap --list, or give a "
+		    "device or .oni recording with -d", s->id, st);
+	else
+		tool_error("sensor %d: NiTE2 would not track '%s' (status %d); NiTE 2.2 "
+		    "tracks only a Kinect with 640x480 depth and a complete NiTE2/ data "
+		    "folder in '%s' (see kcap(1), HARDWARE SETUP)", s->id, s->device, st,
+		    api.dir);
+}
+
 static ksk_header *
 capture_header(const sensor *s)
 {
@@ -497,16 +545,40 @@ oni_error(void)
 	return n > 0 ? buf : "unknown error";
 }
 
-/* Opens sensor S's device through OpenNI2; fills VID and PID. */
-static int
-open_device(sensor *s, const char *want, int idx, int *vid, int *pid)
+static sensor *cb_sv;          /* the sensors, for the device callback */
+static int cb_n;
+
+/* OpenNI2's device state callback: notes the end of a recording. */
+static void ONI_CALLBACK_TYPE
+on_device_state(const OniDeviceInfo *info, OniDeviceState state, void *cookie)
 {
-	OniDeviceInfo *list = NULL, info;
+	int i;
+
+	(void)cookie;
+	if (state != ONI_DEVICE_STATE_EOF || info == NULL)
+		return;
+	pthread_mutex_lock(&lock);
+	for (i = 0; i < cb_n; i++)
+		if (cb_sv[i].recording && strcmp(cb_sv[i].device, info->uri) == 0)
+			cb_sv[i].eof = 1;
+	pthread_cond_broadcast(&wake);
+	pthread_mutex_unlock(&lock);
+}
+
+/*
+ * Opens sensor S's device through OpenNI2: WANT is a URI or .oni file, or
+ * an index among the physical sensors OpenNI2 lists (IDX when WANT is
+ * NULL); a driver may list one sensor under several URIs (kcap-uri.c).
+ * SV[0..S->id-1] are the sensors already open: one is never opened twice.
+ */
+static int
+open_device(sensor *sv, sensor *s, const char *want, int idx, double speed)
+{
+	OniDeviceInfo *list = NULL;
 	OniBool no = 0;
-	const char *uri = want;
 	char *end = NULL;
 	long k = idx;
-	int n = 0;
+	int n = 0, i, ng = 0, rc = 0;
 
 	if (oniGetDeviceList(&list, &n) != ONI_STATUS_OK) {
 		tool_error("OpenNI2: %s", oni_error());
@@ -515,42 +587,79 @@ open_device(sensor *s, const char *want, int idx, int *vid, int *pid)
 	if (want != NULL)
 		k = strtol(want, &end, 10);
 	if (want == NULL || (*want != '\0' && *end == '\0')) {
-		if (k < 0 || k >= n) {
-			tool_error("sensor %d: no OpenNI2 device %ld (found %d); "
-			    "see kcap --list and kcap(1), HARDWARE SETUP", s->id, k, n);
-			oniReleaseDeviceList(list);
+		const char **uri = calloc((size_t)n + 1, sizeof *uri);
+		int *group = calloc((size_t)n + 1, sizeof *group);
+		int *first = calloc((size_t)n + 1, sizeof *first);
+
+		if (uri == NULL || group == NULL || first == NULL) {
+			tool_error("out of memory");
+			rc = -1;
+		} else {
+			for (i = 0; i < n; i++)
+				uri[i] = list[i].uri;
+			ng = kcap_uri_group(uri, n, group, first);
+			if (k < 0 || k >= ng) {
+				if (ng == 0)
+					tool_error("sensor %d: no OpenNI2 device %ld: OpenNI2 found "
+					    "no device; %s", s->id, k, oni_device_hint());
+				else
+					tool_error("sensor %d: no OpenNI2 device %ld: OpenNI2 found "
+					    "%d sensor%s (see kcap --list)", s->id, k, ng,
+					    ng == 1 ? "" : "s");
+				rc = -1;
+			} else
+				snprintf(s->device, sizeof s->device, "%s",
+				    uri[kcap_uri_pick(uri, n, group, (int)k)]);
+		}
+		free(uri);
+		free(group);
+		free(first);
+	} else
+		snprintf(s->device, sizeof s->device, "%s", want);
+	oniReleaseDeviceList(list);
+	if (rc < 0)
+		return -1;
+	for (i = 0; i < s->id; i++)
+		if (kcap_uri_same_sensor(sv[i].device, s->device)) {
+			tool_error("sensor %d: '%s' is sensor %d's device '%s' again; give "
+			    "two different sensors (see kcap --list)", s->id, s->device, i,
+			    sv[i].device);
 			return -1;
 		}
-		uri = list[k].uri;
-	}
-	snprintf(s->device, sizeof s->device, "%s", uri);
-	oniReleaseDeviceList(list);
 	if (oniDeviceOpen(s->device, &s->dev) != ONI_STATUS_OK) {
-		tool_error("sensor %d: cannot open '%s': %s", s->id, s->device,
-		    oni_error());
+		if (strstr(s->device, "://") == NULL && access(s->device, F_OK) != 0)
+			tool_error("sensor %d: %s: %s; give an .oni recording, a device index "
+			    "or a URI of kcap --list", s->id, s->device, strerror(errno));
+		else
+			tool_error("sensor %d: cannot open '%s': %s; see kcap --list",
+			    s->id, s->device, oni_error());
 		return -1;
 	}
 	s->have_dev = 1;
-	if (oniDeviceGetInfo(s->dev, &info) == ONI_STATUS_OK) {
-		*vid = info.usbVendorId;
-		*pid = info.usbProductId;
-	}
-	/* A recording: play it once and end with it. */
+	s->opened_at = tool_now();
+	/* A recording: play it once and end with it.  Its end is OpenNI2's
+	 * EOF state (on_device_state()): Debian's OniFile reports 0 for the
+	 * stream's NUMBER_OF_FRAMES, and a probe stream made only to ask
+	 * sometimes crashed OniFile's player thread at close. */
 	if (oniDeviceIsPropertySupported(s->dev, ONI_DEVICE_PROPERTY_PLAYBACK_REPEAT_ENABLED)) {
-		OniStreamHandle st;
-		int frames = 0, size = (int)sizeof frames;
+		float sp = (float)speed;
 
+		s->recording = 1;
 		oniDeviceSetProperty(s->dev, ONI_DEVICE_PROPERTY_PLAYBACK_REPEAT_ENABLED,
 		    &no, (int)sizeof no);
-		if (oniDeviceCreateStream(s->dev, ONI_SENSOR_DEPTH, &st) == ONI_STATUS_OK) {
-			if (oniStreamGetProperty(st, ONI_STREAM_PROPERTY_NUMBER_OF_FRAMES,
-			    &frames, &size) == ONI_STATUS_OK && frames > 0)
-				s->oni_frames = frames;
-			oniStreamDestroy(st);
+		if (speed > 0.0 && oniDeviceSetProperty(s->dev, ONI_DEVICE_PROPERTY_PLAYBACK_SPEED,
+		    &sp, (int)sizeof sp) != ONI_STATUS_OK) {
+			tool_error("sensor %d: %s: cannot set the playback speed: %s",
+			    s->id, s->device, oni_error());
+			return -1;
 		}
 	}
-	memset(s->cppdev, 0, sizeof s->cppdev);
-	memcpy(s->cppdev + NITE_CPP_DEVICE_HANDLE_OFFSET, &s->dev, sizeof s->dev);
+	/* NiTE2 takes a C++ openni::Device, built by OpenNI2's own header. */
+	if ((s->cppdev = kcap_cpp_device_new(s->dev)) == NULL) {
+		tool_error("sensor %d: cannot make an openni::Device for '%s' (out of "
+		    "memory, or OpenNI.h's layout is not NiTE 2.2's)", s->id, s->device);
+		return -1;
+	}
 	return 0;
 }
 #endif
@@ -566,9 +675,27 @@ close_all(sensor *sv, int n, int nite_up, int oni_up)
 	if (nite_up)
 		api.shutdown();
 #ifdef HAVE_OPENNI2
-	for (i = 0; i < n; i++)
+	for (i = 0; i < n; i++) {
+		if (sv[i].cppdev != NULL)
+			kcap_cpp_device_free(sv[i].cppdev);
+		sv[i].cppdev = NULL;
+		if (sv[i].have_dev && sv[i].recording) {
+			/* Debian's OniFile crashes (SIGSEGV, about one time in
+			 * three) when a recording is closed right after it was
+			 * opened, before its player thread has settled; 0.1 s
+			 * after the open it does not (open, close, shutdown in a
+			 * loop).  Only failed starts close that early. */
+			double left = PLAYER_SETTLE - (tool_now() - sv[i].opened_at);
+
+			if (left > 0) {
+				struct timespec ts = { 0, (long)(left * 1e9) };
+
+				nanosleep(&ts, NULL);
+			}
+		}
 		if (sv[i].have_dev)
 			oniDeviceClose(sv[i].dev);
+	}
 	if (oni_up)
 		oniShutdown();
 #else
@@ -624,21 +751,14 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 {
 	static sensor sv[KCAP_MAX_SENSORS];
 	static ksk_frame wf;
-	struct sigaction sa;
 	sigset_t block, old;
 	int n = o->nsensors, i, saved, status = EXIT_SUCCESS, nite_up = 0, oni_up = 0;
-	int vid[KCAP_MAX_SENSORS] = { 0, 0 }, pid[KCAP_MAX_SENSORS] = { 0, 0 };
 	int all_done, left_behind = 0, shown = 0;
 	double t0, last_status = 0.0;
 
 	memset(sv, 0, sizeof sv);
 	/* Our own handlers first: tool_out_open() then leaves them alone. */
-	memset(&sa, 0, sizeof sa);
-	sa.sa_handler = on_stop;
-	sa.sa_flags = SA_RESTART;
-	sigemptyset(&sa.sa_mask);
-	sigaction(SIGINT, &sa, NULL);
-	sigaction(SIGTERM, &sa, NULL);
+	kcap_stop_install();
 
 	for (i = 0; i < n; i++) {
 		sensor *s = &sv[i];
@@ -670,15 +790,24 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 			goto out;
 		}
 		oni_up = 1;
+		cb_sv = sv;
+		cb_n = n;
+		{
+			static OniDeviceCallbacks cbs;
+			OniCallbackHandle cbh;
+
+			cbs.deviceStateChanged = on_device_state;
+			oniRegisterDeviceCallbacks(&cbs, NULL, &cbh);
+		}
+		/* From libusb, before any sensor is opened: the driver may not
+		 * fill in the USB ids. */
+		usb_check_memory(n);
 		for (i = 0; i < n; i++)
-			if (open_device(&sv[i], o->device[i], i, &vid[i], &pid[i]) < 0) {
+			if (open_device(sv, &sv[i], o->device[i], i, o->speed) < 0) {
 				status = EXIT_DATA;
 				goto out;
 			}
-		usb_check_memory(n, vid, pid);
 #else
-		(void)vid;
-		(void)pid;
 		tool_error("built without OpenNI2: only --nite-only can capture");
 		status = EXIT_DATA;
 		goto out;
@@ -705,8 +834,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 		    : api.init_tracker_by_device(s->cppdev, &s->ut);
 
 		if (st != NITE_STATUS_OK) {
-			tool_error("sensor %d: cannot start the NiTE2 user tracker (status %d); "
-			    "is its data folder '%s/NiTE2' complete?", i, (int)st, api.dir);
+			tracker_failed(s, (int)st, o->nite_only);
 			leave_nite_dir(saved);
 			status = EXIT_DATA;
 			goto out;
@@ -745,6 +873,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 	t0 = tool_now();
 	for (i = 0; i < n; i++) {
 		sv[i].fps_t = t0;
+		sv[i].last_at = t0;
 		if (pthread_create(&sv[i].thread, NULL, reader, &sv[i]) != 0) {
 			tool_error("sensor %d: cannot start a reader thread", i);
 			status = EXIT_DATA;
@@ -776,8 +905,14 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 			stopping = 1;
 			break;
 		}
-		if (got_signal || (o->seconds > 0 && now - t0 >= o->seconds))
+		if (kcap_stop_requested() || (o->seconds > 0 && now - t0 >= o->seconds))
 			stopping = 1;
+		for (i = 0; i < n; i++)
+			if (sv[i].eof && !sv[i].ended && now - sv[i].last_at >= EOF_IDLE) {
+				/* The recording has ended and its frames are in. */
+				sv[i].ended = 1;
+				sv[i].end_status = NITE_STATUS_OK;
+			}
 		all_done = 1;
 		for (i = 0; i < n; i++)
 			if (sv[i].started && !sv[i].ended && !sv[i].exited)
@@ -825,18 +960,26 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 	for (i = 0; i < n; i++) {
 		sensor *s = &sv[i];
 
-		if (s->ended && s->end_status != NITE_STATUS_OK) {
+		if (kcap_stop_requested())
+			/* What was taken, for whoever pressed Control-C. */
+			tool_warn("sensor %d: stopped by a signal after %ld frames", i, s->nread);
+		else if (s->recording && s->eof && s->nread > 0)
+			tool_warn("sensor %d: end of the recording after %ld frames", i, s->nread);
+		else if (s->ended && s->end_status != NITE_STATUS_OK) {
 			if (s->nread == 0) {
 				tool_error("sensor %d: no frames from the tracker (NiTE status %d)",
 				    i, s->end_status);
 				status = EXIT_DATA;
-			} else if (!got_signal)
+			} else if (!kcap_stop_requested())
 				tool_warn("sensor %d: tracker stopped after %ld frames (NiTE status %d)",
 				    i, s->nread, s->end_status);
 		}
 		if (s->dropped > 0)
 			tool_warn("sensor %d: %ld of %ld frames dropped (queue full)",
 			    i, s->dropped, s->nread);
+		if (s->lost > 0)
+			tool_warn("sensor %d: %ld frames lost before the tracker (gaps in "
+			    "the device's frame index)", i, s->lost);
 	}
 out:
 	for (i = 0; i < n; i++) {
