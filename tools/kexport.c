@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* kexport.c - export a KSK skeleton stream as BVH, CSV or TSV */
+/* kexport.c - export a KSK skeleton stream as BVH, CSV, TSV or a NumPy .npy array */
 #include <config.h>
 
 #include <getopt.h>
@@ -12,7 +12,7 @@
 #include "common.h"
 #include "geom.h"
 
-enum { T_BVH = 1, T_CSV, T_TSV };
+enum { T_BVH = 1, T_CSV, T_TSV, T_NPY };
 
 /* The BVH hierarchy: NiTE joints, parents first. */
 static const int bvh_order[KSK_NITE_JOINTS] = {
@@ -53,11 +53,14 @@ typedef struct pose {
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-c] [-t bvh|csv|tsv] [-u UNIT] [-w VIEW] [-o FILE] [FILE]\n", progname);
+	fprintf(fp, "usage: %s [-c] [-t bvh|csv|tsv|npy] [-u UNIT] [-w VIEW] [--up AXIS] [-o FILE] [FILE]\n",
+	    progname);
 	if (status == EXIT_SUCCESS)
-		fputs("Export a skeleton stream as BVH (15 NiTE joints), CSV or TSV.\n\n"
-		    "  -t, --type TYPE    bvh, csv or tsv (default: from the -o extension)\n"
-		    "  -u, --unit UNIT    BVH length unit: mm, cm (default), m, in or mm per unit\n"
+		fputs("Export a skeleton stream as BVH (15 NiTE joints), CSV, TSV or .npy.\n\n"
+		    "  -t, --type TYPE    bvh, csv, tsv or npy (default: from the -o extension)\n"
+		    "  -u, --unit UNIT    BVH and npy length unit: mm, cm (BVH default), m (npy\n"
+		    "                     default), in or mm per unit\n"
+		    "      --up AXIS      npy: the up axis to write, y (default) or z\n"
 		    "  -w, --view N       the view to export (default 0)\n"
 		    "  -c, --conf         CSV/TSV: add a confidence column per joint\n"
 		    "  -o, --output FILE  write to FILE (default: standard output)\n"
@@ -447,6 +450,79 @@ export_table(tool_in *in, FILE *fp, int view, char sep, int conf)
 	return rc < 0 ? -1 : 0;
 }
 
+/*
+ * A NumPy .npy file, version 1.0: float32, little-endian, C order, shape
+ * (frames, joints, 3), the header padded with spaces to a multiple of 64
+ * bytes as numpy.save does, so the file is the one np.save would write.
+ * Frames whose view is not tracked are NaN (kimport skips such frames).
+ * The frame count comes first, so the frames are held in memory
+ * (12 bytes per joint and frame).
+ */
+static int
+export_npy(tool_in *in, FILE *fp, int view, double unit, int up_z)
+{
+	const ksk_header *h = in->h;
+	int nj = ksk_header_joints(h), j, k, rc;
+	size_t n = 0, cap = 0, per = (size_t)nj * 3, i, hl;
+	float *v = NULL, *nv;
+	char head[256];
+	ksk_frame f;
+
+	ksk_frame_init(&f, h);
+	while ((rc = tool_in_next(in, &f)) == 1) {
+		const ksk_view *w = &f.view[view];
+
+		if (n == cap) {
+			cap = cap ? cap * 2 : 1024;
+			if (cap > SIZE_MAX / sizeof *v / per || (nv = realloc(v, cap * per * sizeof *v)) == NULL) {
+				tool_error("out of memory");
+				free(v);
+				return -1;
+			}
+			v = nv;
+		}
+		for (j = 0; j < nj; j++) {
+			float *p = v + n * per + (size_t)j * 3;
+			double x = w->joint[j][0] / unit, y = w->joint[j][1] / unit, z = w->joint[j][2] / unit;
+
+			if (w->state != KSK_STATE_TRACKED) {
+				p[0] = p[1] = p[2] = NAN;
+				continue;
+			}
+			/* Y up to Z up, right-handed: (x, y, z) -> (x, -z, y). */
+			p[0] = (float)x;
+			p[1] = (float)(up_z ? -z : y);
+			p[2] = (float)(up_z ? y : z);
+		}
+		n++;
+	}
+	if (rc < 0) {
+		free(v);
+		return -1;
+	}
+	hl = (size_t)snprintf(head, sizeof head,
+	    "{'descr': '<f4', 'fortran_order': False, 'shape': (%zu, %d, 3), }", n, nj);
+	fwrite("\x93NUMPY\x01\x00", 1, 8, fp);
+	k = (int)(64 - (10 + hl + 1) % 64) % 64;
+	fputc((int)((hl + (size_t)k + 1) & 0xff), fp);
+	fputc((int)((hl + (size_t)k + 1) >> 8), fp);
+	fputs(head, fp);
+	fprintf(fp, "%*s\n", k, "");
+	for (i = 0; i < n * per; i++) {
+		uint32_t u;
+		unsigned char b[4];
+
+		memcpy(&u, &v[i], sizeof u);
+		b[0] = (unsigned char)u;
+		b[1] = (unsigned char)(u >> 8);
+		b[2] = (unsigned char)(u >> 16);
+		b[3] = (unsigned char)(u >> 24);
+		fwrite(b, 1, 4, fp);
+	}
+	free(v);
+	return 0;
+}
+
 int
 main(int argc, char *argv[])
 {
@@ -455,14 +531,15 @@ main(int argc, char *argv[])
 		{ "unit", required_argument, NULL, 'u' },
 		{ "view", required_argument, NULL, 'w' },
 		{ "conf", no_argument, NULL, 'c' },
+		{ "up", required_argument, NULL, 'U' },
 		{ "output", required_argument, NULL, 'o' },
 		{ "help", no_argument, NULL, 'h' },
 		{ "version", no_argument, NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
 	const char *out = NULL, *in_path = "-";
-	int c, type = 0, view = 0, conf = 0, rc;
-	double unit = 10;
+	int c, type = 0, view = 0, conf = 0, rc, up_z = 0;
+	double unit = 0;
 	tool_in in;
 	tool_out *o;
 
@@ -476,8 +553,10 @@ main(int argc, char *argv[])
 				type = T_CSV;
 			else if (strcmp(optarg, "tsv") == 0)
 				type = T_TSV;
+			else if (strcmp(optarg, "npy") == 0)
+				type = T_NPY;
 			else {
-				tool_error("invalid value '%s' for --type: not bvh, csv or tsv", optarg);
+				tool_error("invalid value '%s' for --type: not bvh, csv, tsv or npy", optarg);
 				return EXIT_USAGE;
 			}
 			break;
@@ -495,6 +574,13 @@ main(int argc, char *argv[])
 			break;
 		case 'w': view = (int)opt_long("view", optarg, 0, KSK_MAX_VIEWS - 1); break;
 		case 'c': conf = 1; break;
+		case 'U':
+			if (strcmp(optarg, "y") != 0 && strcmp(optarg, "z") != 0) {
+				tool_error("invalid value '%s' for --up: not y or z", optarg);
+				return EXIT_USAGE;
+			}
+			up_z = optarg[0] == 'z';
+			break;
 		case 'o': out = optarg; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
@@ -516,11 +602,15 @@ main(int argc, char *argv[])
 			type = T_CSV;
 		else if (ext != NULL && strcmp(ext, ".tsv") == 0)
 			type = T_TSV;
+		else if (ext != NULL && strcmp(ext, ".npy") == 0)
+			type = T_NPY;
 	}
 	if (type == 0) {
-		tool_error("no output type; use -t bvh, csv or tsv");
+		tool_error("no output type; use -t bvh, csv, tsv or npy");
 		return EXIT_USAGE;
 	}
+	if (unit == 0)
+		unit = type == T_NPY ? 1000 : 10;
 	if (tool_in_open(&in, in_path, KSK_KIND_SKELETON) < 0)
 		return EXIT_DATA;
 	if (view >= ksk_header_views(in.h)) {
@@ -534,6 +624,8 @@ main(int argc, char *argv[])
 	}
 	if (type == T_BVH)
 		rc = export_bvh(&in, tool_out_fp(o), view, unit);
+	else if (type == T_NPY)
+		rc = export_npy(&in, tool_out_fp(o), view, unit, up_z);
 	else
 		rc = export_table(&in, tool_out_fp(o), view, type == T_CSV ? ',' : '\t', conf);
 	tool_in_close(&in);

@@ -238,6 +238,8 @@ kimp_parse(kimp_motion *m, int format, const char *data, size_t len, const kimp_
 		return kimp_parse_azure_csv(m, data, len, o);
 	case KIMP_CSV:
 		return kimp_parse_csv(m, data, len, o);
+	case KIMP_NPY:
+		return kimp_parse_npy(m, data, len, o);
 	}
 	return kimp_fail(m, 0, "unknown format");
 }

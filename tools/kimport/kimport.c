@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* kimport.c - import BVH, NTU RGB+D, Azure Kinect and CSV motion as KSK skeleton streams */
+/* kimport.c - import BVH, NTU RGB+D, Azure Kinect, CSV and NumPy motion as KSK skeleton streams */
 #include <config.h>
 
 #include <ctype.h>
@@ -21,17 +21,18 @@ static const struct {
 	int format;
 } formats[] = {
 	{ "bvh", KIMP_BVH }, { "ntu", KIMP_NTU }, { "azure-json", KIMP_AZURE_JSON },
-	{ "azure-csv", KIMP_AZURE_CSV }, { "csv", KIMP_CSV }, { NULL, 0 }
+	{ "azure-csv", KIMP_AZURE_CSV }, { "csv", KIMP_CSV }, { "npy", KIMP_NPY }, { NULL, 0 }
 };
 
 static void
 usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-afz] [-t TYPE] [-u UNIT] [-r HZ] [-b ID] [-m FILE] [-j JOINT=NAME]\n"
-	    "       [--time-column NAME] [--time-unit UNIT] [-o FILE] [FILE]\n", progname);
+	    "       [--time-column NAME] [--time-unit UNIT] [--up AXIS] [--member NAME]\n"
+	    "       [-o FILE] [FILE]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Import motion as a 15-joint NiTE skeleton stream in millimetres.\n\n"
-		    "  -t, --type TYPE       bvh, ntu, azure-json, azure-csv or csv (default: guessed)\n"
+		    "  -t, --type TYPE       bvh, ntu, azure-json, azure-csv, csv or npy (default: guessed)\n"
 		    "  -u, --unit UNIT       source unit: mm, cm, m, in, cmu or mm per unit\n"
 		    "  -r, --rate HZ         frame rate of a source without times\n"
 		    "  -b, --body ID         import the body with this id (default: the most tracked)\n"
@@ -40,6 +41,8 @@ usage(FILE *fp, int status)
 		    "  -j, --joint J=NAME    map NiTE joint J to the source's NAME\n"
 		    "      --time-column NAME  CSV column of times ('-': none)\n"
 		    "      --time-unit UNIT  unit of that column: s, ms or us\n"
+		    "      --up AXIS         npy: the source's up axis, y (default) or z\n"
+		    "      --member NAME     npz: the array to import\n"
 		    "  -o, --output FILE     write to FILE (default: standard output)\n"
 		    "  -z, --deflate         compress frame chunks\n"
 		    "  -f, --force           write binary data even to a terminal\n"
@@ -193,7 +196,12 @@ guess_format(const char *path, const char *data, size_t len)
 			return KIMP_NTU;
 		if (strcasecmp(ext, ".json") == 0)
 			return KIMP_AZURE_JSON;
+		if (strcasecmp(ext, ".npy") == 0 || strcasecmp(ext, ".npz") == 0)
+			return KIMP_NPY;
 	}
+	if ((len >= 6 && memcmp(data, "\x93NUMPY", 6) == 0) ||
+	    (len >= 4 && memcmp(data, "PK\3\4", 4) == 0))
+		return KIMP_NPY;
 	for (i = 0; i < len && isspace((unsigned char)data[i]); i++)
 		;
 	if (len - i >= 9 && strncasecmp(data + i, "HIERARCHY", 9) == 0)
@@ -356,7 +364,7 @@ write_track(const kimp_motion *m, const kimp_track *t, int user,
 int
 main(int argc, char *argv[])
 {
-	enum { OPT_TIME_COLUMN = 256, OPT_TIME_UNIT };
+	enum { OPT_TIME_COLUMN = 256, OPT_TIME_UNIT, OPT_UP, OPT_MEMBER };
 	static const struct option longopts[] = {
 		{ "type", required_argument, NULL, 't' },
 		{ "unit", required_argument, NULL, 'u' },
@@ -367,6 +375,8 @@ main(int argc, char *argv[])
 		{ "joint", required_argument, NULL, 'j' },
 		{ "time-column", required_argument, NULL, OPT_TIME_COLUMN },
 		{ "time-unit", required_argument, NULL, OPT_TIME_UNIT },
+		{ "up", required_argument, NULL, OPT_UP },
+		{ "member", required_argument, NULL, OPT_MEMBER },
 		{ "output", required_argument, NULL, 'o' },
 		{ "deflate", no_argument, NULL, 'z' },
 		{ "force", no_argument, NULL, 'f' },
@@ -392,7 +402,7 @@ main(int argc, char *argv[])
 			for (i = 0; formats[i].name != NULL && strcmp(formats[i].name, optarg) != 0; i++)
 				;
 			if (formats[i].name == NULL) {
-				tool_error("invalid value '%s' for --type: not bvh, ntu, azure-json, azure-csv or csv", optarg);
+				tool_error("invalid value '%s' for --type: not bvh, ntu, azure-json, azure-csv, csv or npy", optarg);
 				return EXIT_USAGE;
 			}
 			format = formats[i].format;
@@ -426,6 +436,20 @@ main(int argc, char *argv[])
 				tool_error("invalid value '%s' for --time-unit: not s, ms or us", optarg);
 				return EXIT_USAGE;
 			}
+			break;
+		case OPT_UP:
+			if (strcmp(optarg, "y") != 0 && strcmp(optarg, "z") != 0) {
+				tool_error("invalid value '%s' for --up: not y or z", optarg);
+				return EXIT_USAGE;
+			}
+			opts.up_axis = optarg[0];
+			break;
+		case OPT_MEMBER:
+			if (strlen(optarg) >= sizeof opts.member) {
+				tool_error("invalid value '%s' for --member: too long", optarg);
+				return EXIT_USAGE;
+			}
+			strcpy(opts.member, optarg);
 			break;
 		case 'o': out = optarg; break;
 		case 'z': flags |= KSK_WRITE_DEFLATE; break;

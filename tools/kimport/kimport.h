@@ -19,7 +19,8 @@ enum {
 	KIMP_NTU,
 	KIMP_AZURE_JSON,
 	KIMP_AZURE_CSV,
-	KIMP_CSV
+	KIMP_CSV,
+	KIMP_NPY
 };
 
 #define KIMP_MAX_BODIES 1024
@@ -50,6 +51,8 @@ typedef struct kimp_opts {
 	double time_scale;      /* us per time-column unit; 0 = from the column name, else ms */
 	char time_column[KSK_MAX_NAME + 1];   /* CSV: "" = guess, "-" = none */
 	kimp_map map;
+	int up_axis;            /* npy: 'y' (default) or 'z', the source's up axis */
+	char member[256];       /* npz: the array to read; "" = the only one */
 } kimp_opts;
 
 typedef struct kimp_motion {
@@ -77,6 +80,8 @@ int kimp_parse_ntu(kimp_motion *m, const char *data, size_t len, const kimp_opts
 int kimp_parse_azure_json(kimp_motion *m, const char *data, size_t len, const kimp_opts *o);
 int kimp_parse_azure_csv(kimp_motion *m, const char *data, size_t len, const kimp_opts *o);
 int kimp_parse_csv(kimp_motion *m, const char *data, size_t len, const kimp_opts *o);
+/* A NumPy .npy array (frames, joints, 3), or one member of a .npz (kimport-npy.c). */
+int kimp_parse_npy(kimp_motion *m, const char *data, size_t len, const kimp_opts *o);
 int kimp_parse(kimp_motion *m, int format, const char *data, size_t len, const kimp_opts *o);
 
 /* Helpers shared by the parsers (kimport-util.c). */
