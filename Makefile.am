@@ -102,3 +102,4 @@ include mk/train.am
 include mk/metric.am
 include mk/corr.am
 include mk/experiment.am
+include mk/python.am

@@ -89,6 +89,23 @@ dnl libFuzzer: make fuzz (clang with libclang-rt-14-dev).
 AC_ARG_VAR([FUZZ_CC], [C compiler with -fsanitize=fuzzer for make fuzz (default: clang)])
 : ${FUZZ_CC:=clang}
 
+dnl The ksk Python package (issue 23): pure Python over libksk, installed
+dnl where Debian's /usr/bin/python3 looks (PREFIX/lib/python3/dist-packages,
+dnl not a version's site-packages); bash completions where bash-completion
+dnl looks, else DATADIR/bash-completion/completions.
+AC_ARG_WITH([python3dir], [AS_HELP_STRING([--with-python3dir=DIR],
+  [install the ksk Python package in DIR (default: PREFIX/lib/python3/dist-packages)])],
+  [python3dir=$withval], [python3dir='${prefix}/lib/python3/dist-packages'])
+AC_SUBST([python3dir])
+AC_ARG_VAR([PYTHON3], [Python 3 for the tests of the ksk package (default: /usr/bin/python3)])
+: ${PYTHON3:=/usr/bin/python3}
+AC_ARG_WITH([bash-completion-dir], [AS_HELP_STRING([--with-bash-completion-dir=DIR],
+  [install bash completions in DIR (default: bash-completion's completionsdir under PREFIX)])],
+  [bashcompdir=$withval],
+  [bashcompdir=`$PKG_CONFIG --define-variable=prefix='${prefix}' --define-variable=datadir='${datadir}' --variable=completionsdir bash-completion 2>/dev/null`
+   test -n "$bashcompdir" || bashcompdir='${datadir}/bash-completion/completions'])
+AC_SUBST([bashcompdir])
+
 WARN_CFLAGS="-Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wno-unused-parameter"
 AC_SUBST([WARN_CFLAGS])
 
