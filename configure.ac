@@ -32,6 +32,11 @@ dnl zlib is required: CRC-32 and deflate in the format.
 PKG_CHECK_MODULES([ZLIB], [zlib], [],
   [AC_MSG_ERROR([zlib not found; on Debian: apt-get install zlib1g-dev])])
 
+dnl yajl is required: kimport's Azure Kinect JSON (a streaming parser, so
+dnl very large offline-processor files are read in constant extra memory).
+PKG_CHECK_MODULES([YAJL], [yajl], [],
+  [AC_MSG_ERROR([yajl not found; on Debian: apt-get install libyajl-dev])])
+
 dnl libusb: kcap --list and --reset.
 AC_ARG_WITH([libusb], [AS_HELP_STRING([--without-libusb], [build kcap without USB listing and reset])],
   [], [with_libusb=check])
