@@ -103,3 +103,4 @@ include mk/metric.am
 include mk/corr.am
 include mk/experiment.am
 include mk/python.am
+include mk/completion.am
