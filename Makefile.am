@@ -103,3 +103,5 @@ include mk/metric.am
 include mk/corr.am
 include mk/experiment.am
 include mk/survey.am
+include mk/python.am
+include mk/completion.am
