@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "ksk.h"
+#include "bodyup.h"
 #include "common.h"
 #include "geom.h"
 #include "rng.h"
@@ -19,8 +20,9 @@
 
 enum { M_STATIC, M_DYNAMIC };
 enum { C_AUTO, C_LABELS, C_LOWEST };
-enum { F_NONE, F_LINE, F_FEW, F_RANSAC };
-static const char *const fallback_name[] = { "no", "collinear", "few", "ransac" };
+enum { F_NONE, F_LINE, F_FEW, F_RANSAC, F_TILT, F_AREA, F_SENSOR, F_NOSENSOR };
+static const char *const fallback_name[] = { "no", "collinear", "few", "ransac", "tilted", "small",
+	"sensor-tilted", "no-sensor" };
 
 struct opts {
 	const char *out;
@@ -36,6 +38,11 @@ struct opts {
 	double line_ratio;
 	double foot_offset;
 	long max_frames;
+	double max_tilt;	/* deg between a plane and the body axis */
+	double min_spread;	/* mm, second singular value of the contacts */
+	double block_s;		/* bootstrap block length, s */
+	long boot;		/* bootstrap replicates */
+	double doubt_angle, doubt_height;
 };
 
 struct plane {
@@ -52,7 +59,11 @@ struct fit {
 	double tilt_sd;		/* standard error of the normal across the line, deg */
 	size_t npoints, inliers;
 	int dynamic;		/* the plane came from the dynamic fit */
+	int body;		/* the plane came from the body axis */
 	int fallback;		/* why static was used where dynamic was asked for */
+	double angle_sd, height_sd;	/* block bootstrap; NaN: not estimated */
+	size_t nblocks;		/* time blocks with contact points */
+	double body_angle;	/* deg between the normal and the body axis; NaN: none */
 };
 
 static void
@@ -281,6 +292,275 @@ ransac_plane(struct points *P, vec3 up, const struct opts *o, struct plane *pl,
 	return 0;
 }
 
+/*
+ * Time blocks for the bootstrap.  Frame i belongs to block i / L; a
+ * block holds the body axes of its frames and the contact points from
+ * FIRST up to the next block's FIRST (points are added in frame order).
+ * Resampling whole blocks, not points, keeps the correlation between
+ * neighbouring frames (a foot standing still gives many points that are
+ * one measurement), so the spread of the refits is the uncertainty of
+ * the plane over takes, not the much smaller one of independent points.
+ */
+struct block {
+	size_t first;		/* first contact point */
+	bodyup axis;		/* torso axes of its frames */
+	double low;		/* low foot height along the body axis; NaN: no points */
+};
+
+struct blocks {
+	struct block *b;
+	size_t n, cap;
+	size_t len;		/* frames per block */
+};
+
+/* Makes block K exist; returns 0, or -1 after a message. */
+static int
+blk_need(struct blocks *B, size_t k)
+{
+	while (B->n <= k) {
+		if (B->n == B->cap) {
+			size_t ncap = B->cap ? 2 * B->cap : 64;
+			struct block *q = realloc(B->b, ncap * sizeof *q);
+
+			if (q == NULL) {
+				tool_error("out of memory");
+				return -1;
+			}
+			B->b = q;
+			B->cap = ncap;
+		}
+		memset(&B->b[B->n], 0, sizeof B->b[B->n]);
+		B->b[B->n].low = NAN;
+		B->n++;
+	}
+	return 0;
+}
+
+static size_t
+blk_end(const struct blocks *B, const struct points *P, size_t k)
+{
+	return k + 1 < B->n ? B->b[k + 1].first : P->n;
+}
+
+/* Sums of the selected points of one block: count, sum, sum of products. */
+struct mom {
+	double n, s[3], ss[3][3];
+};
+
+static void
+mom_add(struct mom *m, const struct mom *a)
+{
+	int r, l;
+
+	m->n += a->n;
+	for (r = 0; r < 3; r++) {
+		m->s[r] += a->s[r];
+		for (l = 0; l < 3; l++)
+			m->ss[r][l] += a->ss[r][l];
+	}
+}
+
+/* The moments of every block's points that SEL selects (see selected()),
+ * into M[B->n].  Returns 0, or -1 after a message. */
+static int
+blk_moments(struct points *P, const struct blocks *B, const struct plane *sel, double tol,
+    struct mom *m)
+{
+	size_t i, k = 0;
+	long j, len;
+
+	memset(m, 0, B->n * sizeof *m);
+	for (i = 0; i < P->n; i += (size_t)len) {
+		if ((len = pts_chunk(P, i)) < 0)
+			return -1;
+		for (j = 0; j < len; j++) {
+			double u[3];
+			int r, l;
+
+			while (k + 1 < B->n && B->b[k + 1].first <= i + (size_t)j)
+				k++;
+			if (!selected(sel, tol, P->buf[j]))
+				continue;
+			u[0] = P->buf[j].x, u[1] = P->buf[j].y, u[2] = P->buf[j].z;
+			m[k].n++;
+			for (r = 0; r < 3; r++) {
+				m[k].s[r] += u[r];
+				for (l = 0; l < 3; l++)
+					m[k].ss[r][l] += u[r] * u[l];
+			}
+		}
+	}
+	return 0;
+}
+
+/* The least-squares plane of summed moments M, normal along UP; 0 when
+ * fewer than 3 points. */
+static int
+mom_plane(const struct mom *m, vec3 up, struct plane *pl)
+{
+	double a[8][8] = { { 0 } }, vec[8][8], val[8];
+	int r, l;
+
+	if (m->n < 3)
+		return 0;
+	for (r = 0; r < 3; r++)
+		for (l = 0; l < 3; l++)
+			a[r][l] = m->ss[r][l] - m->s[r] * m->s[l] / m->n;
+	sym_eigen(3, a, val, vec);
+	pl->n = v3_unit(v3(vec[0][2], vec[1][2], vec[2][2]));
+	if (v3_dot(pl->n, up) < 0)
+		pl->n = v3_scale(pl->n, -1);
+	pl->d = -v3_dot(pl->n, v3(m->s[0] / m->n, m->s[1] / m->n, m->s[2] / m->n));
+	return 1;
+}
+
+static double
+angle_deg(vec3 a, vec3 b)
+{
+	return acos(fmin(1, fmax(-1, v3_dot(v3_unit(a), v3_unit(b))))) * RAD2DEG;
+}
+
+static int
+cmp_dbl(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+
+	return x < y ? -1 : x > y;
+}
+
+/* The median of the N values V (sorted in place). */
+static double
+median(double *v, size_t n)
+{
+	qsort(v, n, sizeof *v, cmp_dbl);
+	return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
+}
+
+/*
+ * The low foot height of every block along UP: the 10th percentile of
+ * its points' heights, so that a frame or two of a foot tracked through
+ * the floor does not set it.  Returns 0, or -1 after a message.
+ */
+static int
+blk_lows(struct points *P, struct blocks *B, vec3 up)
+{
+	double *h = NULL;
+	size_t k, cap = 0;
+
+	for (k = 0; k < B->n; k++) {
+		size_t a = B->b[k].first, e = blk_end(B, P, k), i;
+
+		B->b[k].low = NAN;
+		if (e <= a)
+			continue;
+		if (e - a > cap) {
+			double *q = realloc(h, (e - a) * sizeof *h);
+
+			if (q == NULL) {
+				free(h);
+				tool_error("out of memory");
+				return -1;
+			}
+			h = q;
+			cap = e - a;
+		}
+		for (i = a; i < e; i++) {
+			vec3 p;
+
+			if (pts_get(P, i, &p) < 0) {
+				free(h);
+				return -1;
+			}
+			h[i - a] = v3_dot(up, p);
+		}
+		qsort(h, e - a, sizeof *h, cmp_dbl);
+		B->b[k].low = h[(size_t)floor(0.1 * (double)(e - a - 1) + 0.5)];
+	}
+	free(h);
+	return 0;
+}
+
+/*
+ * The block bootstrap of the plane EST fitted by method KIND (0: least
+ * squares through the moments M, 1: the sensor's normal through the mean
+ * point, 2: the body axis through the median block low): the RMS angle
+ * between the refitted normals and EST's and the RMS height of the
+ * refitted planes at the point C.  NaN when fewer than two blocks have
+ * points.
+ */
+static void
+bootstrap(const struct blocks *B, const struct mom *m, int kind, const struct plane *est,
+    vec3 c, vec3 up, const struct opts *o, double *asd, double *hsd)
+{
+	rng_state rs;
+	double sa = 0, sh = 0, *lows = NULL;
+	size_t *use = NULL, nu = 0, k;
+	long r, good = 0;
+
+	*asd = *hsd = NAN;
+	if ((use = malloc((B->n + 1) * sizeof *use)) == NULL ||
+	    (lows = malloc((B->n + 1) * sizeof *lows)) == NULL)
+		goto out;
+	for (k = 0; k < B->n; k++)
+		if (kind == 2 ? isfinite(B->b[k].low) && B->b[k].axis.n > 0 : m[k].n > 0)
+			use[nu++] = k;
+	if (nu < 2 || o->boot < 1)
+		goto out;
+	rng_seed(&rs, o->seed);
+	for (r = 0; r < o->boot; r++) {
+		struct plane pl = *est;
+		struct mom sum;
+		bodyup ax;
+		size_t q;
+
+		memset(&sum, 0, sizeof sum);
+		memset(&ax, 0, sizeof ax);
+		for (q = 0; q < nu; q++) {
+			size_t b = use[rng_below(&rs, nu)];
+
+			if (kind == 2) {
+				ax.sum = v3_add(ax.sum, B->b[b].axis.sum);
+				ax.n += B->b[b].axis.n;
+				lows[q] = B->b[b].low;
+			} else {
+				mom_add(&sum, &m[b]);
+			}
+		}
+		if (kind == 0 && !mom_plane(&sum, up, &pl))
+			continue;
+		if (kind == 1) {
+			if (!(sum.n > 0))
+				continue;
+			pl.d = -v3_dot(pl.n, v3(sum.s[0] / sum.n, sum.s[1] / sum.n, sum.s[2] / sum.n));
+		}
+		if (kind == 2) {
+			double spread;
+
+			if (!bodyup_mean(&ax, &pl.n, &spread))
+				continue;
+			/* The lows were taken along the take's axis: tilting the
+			 * plane about C leaves its height there. */
+			pl.d = -median(lows, nu);
+			pl.d = pl.d - v3_dot(pl.n, c) + v3_dot(est->n, c);
+		}
+		{
+			double a = angle_deg(pl.n, est->n), h = v3_dot(pl.n, c) + pl.d -
+			    (v3_dot(est->n, c) + est->d);
+
+			sa += a * a;
+			sh += h * h;
+			good++;
+		}
+	}
+	if (good > 0) {
+		*asd = sqrt(sa / (double)good);
+		*hsd = sqrt(sh / (double)good);
+	}
+out:
+	free(use);
+	free(lows);
+}
+
 static void
 fmt_plane(char *buf, size_t len, const struct plane *pl)
 {
@@ -290,7 +570,8 @@ fmt_plane(char *buf, size_t len, const struct plane *pl)
 int
 main(int argc, char *argv[])
 {
-	enum { O_RANSAC = 256, O_RTOL, O_RITER, O_SEED, O_RATIO, O_OFFSET, O_MAXF };
+	enum { O_RANSAC = 256, O_RTOL, O_RITER, O_SEED, O_RATIO, O_OFFSET, O_MAXF, O_TILT,
+		O_SPREAD, O_BLOCK, O_BOOT, O_DANGLE, O_DHEIGHT };
 	static const struct option longopts[] = {
 		{ "method",            required_argument, NULL, 'm' },
 		{ "contacts",          required_argument, NULL, 'c' },
@@ -302,6 +583,12 @@ main(int argc, char *argv[])
 		{ "foot-offset",       required_argument, NULL, O_OFFSET },
 		{ "world",             no_argument,       NULL, 'w' },
 		{ "max-frames",        required_argument, NULL, O_MAXF },
+		{ "max-tilt",          required_argument, NULL, O_TILT },
+		{ "min-spread",        required_argument, NULL, O_SPREAD },
+		{ "block",             required_argument, NULL, O_BLOCK },
+		{ "bootstrap",         required_argument, NULL, O_BOOT },
+		{ "doubt-angle",       required_argument, NULL, O_DANGLE },
+		{ "doubt-height",      required_argument, NULL, O_DHEIGHT },
 		{ "output",            required_argument, NULL, 'o' },
 		{ "quiet",             no_argument,       NULL, 'q' },
 		{ "force",             no_argument,       NULL, 'f' },
@@ -311,7 +598,9 @@ main(int argc, char *argv[])
 	};
 	struct opts o = {
 		.method = M_DYNAMIC, .contacts = C_AUTO, .ransac_tol = 20,
-		.ransac_iters = 500, .seed = 1, .line_ratio = 0.2, .max_frames = 10000000
+		.ransac_iters = 500, .seed = 1, .line_ratio = 0.2, .max_frames = 10000000,
+		.max_tilt = 20, .min_spread = 30, .block_s = 1, .boot = 200,
+		.doubt_angle = 3, .doubt_height = 30
 	};
 	const char *inpath, *src = "";
 	struct fbuf b;
@@ -321,7 +610,14 @@ main(int argc, char *argv[])
 	double sensor_conf = 0;
 	static struct points P;
 	static struct fbuf_frame fr;
-	vec3 up;
+	struct blocks blk;
+	struct mom *mom = NULL;
+	bodyup_joints bj;
+	bodyup body;
+	vec3 up, bup = v3(0, 1, 0), cen = v3(0, 0, 0);
+	double bspread = 0;
+	int have_bj, have_body = 0, world_in = 0, doubtful = 0;
+	size_t nset = 0;
 	size_t i, np = 0;
 	tool_in in;
 	tool_out *out;
@@ -329,10 +625,12 @@ main(int argc, char *argv[])
 	ksk_writer *w = NULL;
 	ksk_frame f;
 	quat qw;
-	char buf[256];
+	char buf[256], why[256] = "";
 
 	tool_init(argc, argv);
 	memset(&b, 0, sizeof b);
+	memset(&blk, 0, sizeof blk);
+	memset(&body, 0, sizeof body);
 	while ((c = getopt_long(argc, argv, "m:c:wo:qfhV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'm':
@@ -365,6 +663,12 @@ main(int argc, char *argv[])
 		case O_OFFSET: o.foot_offset = opt_double("foot-offset", optarg, -1000, 1000); break;
 		case 'w': o.world = 1; break;
 		case O_MAXF: o.max_frames = opt_long("max-frames", optarg, 1, 1000000000); break;
+		case O_TILT: o.max_tilt = opt_double("max-tilt", optarg, 0, 90); break;
+		case O_SPREAD: o.min_spread = opt_double("min-spread", optarg, 0, 1e5); break;
+		case O_BLOCK: o.block_s = opt_double("block", optarg, 0.001, 3600); break;
+		case O_BOOT: o.boot = opt_long("bootstrap", optarg, 0, 100000); break;
+		case O_DANGLE: o.doubt_angle = opt_double("doubt-angle", optarg, 0, 180); break;
+		case O_DHEIGHT: o.doubt_height = opt_double("doubt-height", optarg, 0, 1e5); break;
 		case 'o': o.out = optarg; break;
 		case 'q': o.quiet = 1; break;
 		case 'f': o.force = 1; break;
@@ -400,23 +704,27 @@ main(int argc, char *argv[])
 		tool_header_error(inpath, "no joint '%s' in the joint set", lf < 0 ? "l_foot" : "r_foot");
 		goto fail;
 	}
+	have_bj = bodyup_find(in.h, &bj) == 0;
 	if (fbuf_open(&b, 1, ksk_header_joints(in.h), (size_t)o.max_frames) < 0 ||
 	    spool_open(&P.sp, sizeof(vec3)) < 0) {
 		tool_syserror("cannot create a temporary file in %s", spool_dir());
 		goto fail;
 	}
 
-	/* Pass 1: buffer the frames, average the sensor's floor planes. */
+	/* Pass 1: buffer the frames, average the sensor's floor planes, sum
+	 * the torso axes per time block. */
 	{
 		vec3 sn = v3(0, 0, 0);
-		double sd = 0, sw = 0;
+		double sd = 0, sw = 0, rate = ksk_header_rate(in.h);
 		size_t ns = 0;
 		int floors = (ksk_header_fields(in.h) & KSK_F_FLOOR) != 0;
 
+		blk.len = (size_t)fmax(1, floor((rate > 0 ? rate : 30) * o.block_s + 0.5));
 		ksk_frame_init(&f, in.h);
 		while ((rc = tool_in_next(&in, &f)) > 0) {
 			const ksk_view *v = &f.view[0];
 			int e = fbuf_add(&b, &f);
+			vec3 u;
 
 			if (e == -1) {
 				tool_frame_error(inpath, (int64_t)b.n,
@@ -426,6 +734,13 @@ main(int argc, char *argv[])
 			if (e < 0) {
 				io_error(1);
 				goto fail;
+			}
+			if (blk_need(&blk, (b.n - 1) / blk.len) < 0)
+				goto fail;
+			if (have_bj && v->state == KSK_STATE_TRACKED &&
+			    bodyup_axis(&bj, &v->joint[0][0], &u)) {
+				bodyup_add(&blk.b[(b.n - 1) / blk.len].axis, u);
+				bodyup_add(&body, u);
 			}
 			if (floors && v->floor_conf > 0 && isfinite(v->floor_conf) &&
 			    finite3(v->floor) && isfinite(v->floor[3])) {
@@ -456,9 +771,42 @@ main(int argc, char *argv[])
 	}
 	if (!(ksk_header_fields(in.h) & KSK_F_LABELS))
 		labels = 0;
-	up = sensor.n;
 
-	/* The contact points. */
+	/*
+	 * The body axis: the mean torso axis, usable when at least 10 frames
+	 * have one and they agree (a take of people lying down has no up).
+	 */
+	if (body.n >= 10 && bodyup_mean(&body, &bup, &bspread) && bspread <= 45)
+		have_body = 1;
+	memset(&ft, 0, sizeof ft);
+	ft.angle_sd = ft.height_sd = ft.body_angle = NAN;
+
+	/* A stream already in world space has its floor at y = 0 with +Y up;
+	 * it passes through once its bodies agree that +Y is up. */
+	if (ksk_header_space(in.h) == KSK_SPACE_WORLD) {
+		ft.pl.n = v3(0, 1, 0);
+		ft.pl.d = 0;
+		ft.conf = 1;
+		ft.angle_sd = ft.height_sd = 0;
+		if (have_body) {
+			ft.body_angle = angle_deg(ft.pl.n, bup);
+			if (ft.body_angle > o.max_tilt) {
+				tool_header_error(inpath, "world-space stream whose body axis is %.1f deg from +Y (at most %g): not a floor frame",
+				    ft.body_angle, o.max_tilt);
+				goto fail;
+			}
+		}
+		src = "world space";
+		world_in = 1;
+		if (!o.quiet)
+			tool_frame_error(inpath, -1, "world-space stream: floor y = 0 passed through%s",
+			    have_body ? "" : " (no body axis to check it against)");
+		goto write;
+	}
+	up = have_sensor ? sensor.n : have_body ? bup : v3(0, 1, 0);
+
+	/* The contact points, each frame's after the points of the frames
+	 * before, so that a time block's points are one run. */
 	if (o.contacts == C_LABELS && !labels) {
 		tool_frame_error(inpath, -1, "no contact labels in the stream (label it with klabel, or use --contacts lowest)");
 		goto fail;
@@ -473,6 +821,8 @@ main(int argc, char *argv[])
 				io_error(0);
 				goto fail;
 			}
+			while (nset <= i / blk.len)
+				blk.b[nset++].first = P.n;
 			if (fr.view[0].state != KSK_STATE_TRACKED)
 				continue;
 			for (k = 0; k < 2; k++) {
@@ -495,6 +845,8 @@ main(int argc, char *argv[])
 				io_error(0);
 				goto fail;
 			}
+			while (nset <= i / blk.len)
+				blk.b[nset++].first = P.n;
 			if (fr.view[0].state != KSK_STATE_TRACKED ||
 			    !finite3(p + 3 * lf) || !finite3(p + 3 * rf))
 				continue;
@@ -505,14 +857,24 @@ main(int argc, char *argv[])
 			np++;
 		}
 	}
+	while (nset < blk.n)
+		blk.b[nset++].first = P.n;
 	if (np == 0) {
 		tool_frame_error(inpath, -1, "no foot contacts for a %s fit",
 		    o.method == M_DYNAMIC ? "dynamic" : "static");
 		goto fail;
 	}
+	if ((mom = calloc(blk.n + 1, sizeof *mom)) == NULL) {
+		tool_error("out of memory");
+		goto fail;
+	}
 
-	/* The plane. */
-	memset(&ft, 0, sizeof ft);
+	/*
+	 * The plane: dynamic, then static (the sensor's normal), then the body
+	 * axis through the low foot points; each candidate must agree with the
+	 * body axis, and a dynamic one must rest on contacts that cover an
+	 * area, not one foot's jitter.
+	 */
 	ft.npoints = np;
 	if (o.method == M_DYNAMIC) {
 		double sv[3] = { 0, 0, 0 };
@@ -521,8 +883,8 @@ main(int argc, char *argv[])
 		if (np < 3) {
 			ft.fallback = F_FEW;
 			if (!o.quiet)
-				tool_frame_error(inpath, -1, "%zu foot contact%s, too few for a plane: static plane instead",
-				    np, np == 1 ? "" : "s");
+				tool_frame_error(inpath, -1, "%zu foot contact%s, too few for a plane: %s plane instead",
+				    np, np == 1 ? "" : "s", have_sensor ? "static" : "body-axis");
 		} else {
 			if ((o.ransac ? ransac_plane(&P, up, &o, &ft.pl, sv, &m) :
 			    ls_plane(&P, NULL, 0, up, &ft.pl, sv, &m)) < 0)
@@ -530,8 +892,8 @@ main(int argc, char *argv[])
 			if (m < 3) {
 				ft.fallback = F_RANSAC;
 				if (!o.quiet)
-					tool_frame_error(inpath, -1, "no plane through 3 or more foot contacts within %g mm: static plane instead",
-					    o.ransac_tol);
+					tool_frame_error(inpath, -1, "no plane through 3 or more foot contacts within %g mm: %s plane instead",
+					    o.ransac_tol, have_sensor ? "static" : "body-axis");
 			} else {
 				ft.inliers = m;
 				ft.ratio = sv[0] > 0 ? sv[1] / sv[0] : 0;
@@ -542,25 +904,43 @@ main(int argc, char *argv[])
 				ft.fallback = ft.dynamic ? F_NONE : F_LINE;
 				ft.conf = (1 - ft.flat) * (double)m / (double)np;
 				if (ft.fallback && !o.quiet)
-					tool_frame_error(inpath, -1, "contact points lie near a line (singular value ratio %.3f below %.3f): static plane instead",
-					    ft.ratio, o.line_ratio);
+					tool_frame_error(inpath, -1, "contact points lie near a line (singular value ratio %.3f below %.3f): %s plane instead",
+					    ft.ratio, o.line_ratio, have_sensor ? "static" : "body-axis");
+				if (ft.dynamic && have_body && angle_deg(ft.pl.n, bup) > o.max_tilt) {
+					ft.dynamic = 0;
+					ft.fallback = F_TILT;
+					if (!o.quiet)
+						tool_frame_error(inpath, -1, "%s plane rejected: its normal is %.1f deg from the body axis (at most %g): %s plane instead",
+						    o.ransac ? "ransac" : "dynamic", angle_deg(ft.pl.n, bup), o.max_tilt,
+						    have_sensor ? "static" : "body-axis");
+				} else if (ft.dynamic && sv[1] < o.min_spread) {
+					ft.dynamic = 0;
+					ft.fallback = F_AREA;
+					if (!o.quiet)
+						tool_frame_error(inpath, -1, "%s plane rejected: the contact points spread %.1f x %.1f mm, no area (at least %g mm across): %s plane instead",
+						    o.ransac ? "ransac" : "dynamic", sv[0], sv[1], o.min_spread,
+						    have_sensor ? "static" : "body-axis");
+				}
 			}
 		}
+		if (ft.dynamic) {
+			struct mom tot;
+			size_t k;
+
+			if (blk_moments(&P, &blk, o.ransac ? &ft.pl : NULL, o.ransac_tol, mom) < 0)
+				goto fail;
+			memset(&tot, 0, sizeof tot);
+			for (k = 0; k < blk.n; k++)
+				mom_add(&tot, &mom[k]);
+			cen = v3(tot.s[0] / tot.n, tot.s[1] / tot.n, tot.s[2] / tot.n);
+			bootstrap(&blk, mom, 0, &ft.pl, cen, up, &o, &ft.angle_sd, &ft.height_sd);
+		}
 	}
-	if (!ft.dynamic) {
-		vec3 cen = v3(0, 0, 0);
+	if (!ft.dynamic && have_sensor) {
 		double e = 0;
 		long k, len;
 
-		if (!have_sensor) {
-			if (ft.fallback == F_LINE)
-				tool_frame_error(inpath, -1, "no floor plane from the sensor to fall back on (--line-ratio 0 keeps the dynamic plane)");
-			else if (ft.fallback)
-				tool_frame_error(inpath, -1, "no floor plane from the sensor to fall back on");
-			else
-				tool_frame_error(inpath, -1, "no floor plane from the sensor for the static fit");
-			goto fail;
-		}
+		cen = v3(0, 0, 0);
 		for (i = 0; i < np; i += (size_t)len) {
 			if ((len = pts_chunk(&P, i)) < 0)
 				goto fail;
@@ -583,7 +963,105 @@ main(int argc, char *argv[])
 		ft.conf = sensor_conf;
 		if (!o.ransac || o.method == M_STATIC)
 			ft.inliers = np;
+		if (have_body && angle_deg(ft.pl.n, bup) > o.max_tilt) {
+			if (!o.quiet)
+				tool_frame_error(inpath, -1, "static plane rejected: the sensor's normal is %.1f deg from the body axis (at most %g): body-axis plane instead",
+				    angle_deg(ft.pl.n, bup), o.max_tilt);
+			ft.fallback = F_SENSOR;
+			ft.body = 1;
+		} else {
+			/* The sensor's normal is taken as given: only the
+			 * height has a data-driven uncertainty. */
+			if (blk_moments(&P, &blk, NULL, 0, mom) < 0)
+				goto fail;
+			bootstrap(&blk, mom, 1, &ft.pl, cen, up, &o, &ft.angle_sd, &ft.height_sd);
+			ft.angle_sd = 0;
+		}
+	} else if (!ft.dynamic) {
+		if (o.method == M_STATIC) {
+			tool_frame_error(inpath, -1, "no floor plane from the sensor for the static fit");
+			goto fail;
+		}
+		ft.body = 1;
+		if (!ft.fallback)
+			ft.fallback = F_NOSENSOR;
 	}
+	if (ft.body) {
+		size_t k, nl = 0;
+		double *lows;
+
+		if (!have_body) {
+			if (ft.fallback == F_LINE)
+				tool_frame_error(inpath, -1, "no floor plane from the sensor to fall back on (--line-ratio 0 keeps the dynamic plane)");
+			else if (ft.fallback == F_SENSOR)
+				tool_frame_error(inpath, -1, "no floor plane: the sensor's disagrees with the body axis");
+			else
+				tool_frame_error(inpath, -1, "no floor plane from the sensor to fall back on");
+			if (body.n > 0 && bodyup_mean(&body, &bup, &bspread))
+				tool_frame_error(inpath, -1, "and no body axis: the torso axes of %.0f frames spread %.1f deg (at most 45)",
+				    body.n, bspread);
+			else
+				tool_frame_error(inpath, -1, "and no body axis: %.0f frames with neck and hips (at least 10)", body.n);
+			goto fail;
+		}
+		if (blk_lows(&P, &blk, bup) < 0)
+			goto fail;
+		if ((lows = malloc((blk.n + 1) * sizeof *lows)) == NULL) {
+			tool_error("out of memory");
+			goto fail;
+		}
+		for (k = 0; k < blk.n; k++)
+			if (isfinite(blk.b[k].low))
+				lows[nl++] = blk.b[k].low;
+		ft.pl.n = bup;
+		ft.pl.d = nl > 0 ? -median(lows, nl) : 0;
+		free(lows);
+		if (nl == 0) {
+			tool_frame_error(inpath, -1, "no foot contacts for a body-axis plane");
+			goto fail;
+		}
+		cen = v3(0, 0, 0);
+		{
+			long k2, len;
+			double e = 0;
+
+			for (i = 0; i < np; i += (size_t)len) {
+				if ((len = pts_chunk(&P, i)) < 0)
+					goto fail;
+				for (k2 = 0; k2 < len; k2++) {
+					double h = v3_dot(ft.pl.n, P.buf[k2]) + ft.pl.d;
+
+					cen = v3_add(cen, P.buf[k2]);
+					e += h * h;
+				}
+			}
+			ft.rms = sqrt(e / (double)np);
+		}
+		cen = v3_scale(cen, 1 / (double)np);
+		/* Confidence: how well the torso axes agree. */
+		ft.conf = cos(bspread / RAD2DEG);
+		ft.inliers = np;
+		bootstrap(&blk, NULL, 2, &ft.pl, cen, up, &o, &ft.angle_sd, &ft.height_sd);
+	}
+	if (have_body)
+		ft.body_angle = angle_deg(ft.pl.n, bup);
+	for (i = 0; i < blk.n; i++)
+		ft.nblocks += blk_end(&blk, &P, i) > blk.b[i].first;
+	/* Doubtful: the bootstrap says the plane would move by more than the
+	 * limits over a like take, or cannot say; or the normal is the torso
+	 * axis, which leans with the posture as much as the floor tilts. */
+	why[0] = '\0';
+	if (!isfinite(ft.angle_sd))
+		snprintf(why, sizeof why, "uncertainty unknown (contact points in %zu time block%s, at least 2)",
+		    ft.nblocks, ft.nblocks == 1 ? "" : "s");
+	else if (ft.angle_sd > o.doubt_angle)
+		snprintf(why, sizeof why, "normal uncertain by %.2f deg (above %g)", ft.angle_sd, o.doubt_angle);
+	else if (ft.height_sd > o.doubt_height)
+		snprintf(why, sizeof why, "height uncertain by %.1f mm (above %g)", ft.height_sd, o.doubt_height);
+	else if (ft.body)
+		snprintf(why, sizeof why, "the normal is the mean torso axis, which leans with the posture (axes spread %.1f deg)",
+		    bspread);
+	doubtful = why[0] != '\0';
 	ft.pl.d += o.foot_offset;
 	if (ft.conf < 0)
 		ft.conf = 0;
@@ -591,17 +1069,31 @@ main(int argc, char *argv[])
 		ft.conf = 1;
 
 	if (!o.quiet) {
+		const char *meth = ft.dynamic ? (o.ransac ? "ransac" : "dynamic") : ft.body ? "body-axis" : "static";
+
 		tool_frame_error(inpath, -1, "%s plane from %zu %s%s: normal (%.4f, %.4f, %.4f), height %.1f mm, confidence %.3f",
-		    ft.dynamic ? (o.ransac ? "ransac" : "dynamic") : "static", np, src,
-		    ft.fallback ? " (fallback)" : "", ft.pl.n.x, ft.pl.n.y, ft.pl.n.z, ft.pl.d, ft.conf);
+		    meth, np, src, ft.fallback ? " (fallback)" : "", ft.pl.n.x, ft.pl.n.y, ft.pl.n.z, ft.pl.d, ft.conf);
 		if (ft.dynamic)
-			tool_frame_error(inpath, -1, "%zu inliers, %.1f mm rms off the plane, singular value ratios %.3f and %.3f, normal uncertain by %.2f deg",
-			    ft.inliers, ft.rms, ft.ratio, ft.flat, ft.tilt_sd);
+			tool_frame_error(inpath, -1, "%zu inliers, %.1f mm rms off the plane, singular value ratios %.3f and %.3f",
+			    ft.inliers, ft.rms, ft.ratio, ft.flat);
+		if (isfinite(ft.angle_sd))
+			tool_frame_error(inpath, -1, "block bootstrap over %zu blocks of %zu frames: normal uncertain by %.2f deg, height by %.1f mm%s",
+			    ft.nblocks, blk.len, ft.angle_sd, ft.height_sd,
+			    ft.dynamic || ft.body ? "" : " (the sensor's normal taken as given)");
+		else
+			tool_frame_error(inpath, -1, "uncertainty unknown: contact points in %zu time block%s of %zu frames (at least 2)",
+			    ft.nblocks, ft.nblocks == 1 ? "" : "s", blk.len);
+		if (have_body)
+			tool_frame_error(inpath, -1, "body axis: %.2f deg from the normal, torso axes spread %.1f deg",
+			    ft.body_angle, bspread);
 		if (have_sensor)
 			tool_frame_error(inpath, -1, "sensor floor: normal %.2f deg away, height %.1f mm",
 			    acos(fmin(1, fmax(-1, v3_dot(ft.pl.n, sensor.n)))) * RAD2DEG, sensor.d);
+		if (doubtful)
+			tool_frame_error(inpath, -1, "plane doubtful: %s", why);
 	}
 
+write:
 	/* Pass 2: the frames with the plane, optionally in the floor frame. */
 	if (!(oh = ksk_header_dup(in.h))) {
 		tool_error("out of memory");
@@ -610,7 +1102,8 @@ main(int argc, char *argv[])
 	rc = ksk_header_set_fields(oh, ksk_header_fields(oh) | KSK_F_FLOOR);
 	fmt_plane(buf, sizeof buf, &ft.pl);
 	rc |= ksk_header_set_meta(oh, "floor.plane", buf);
-	rc |= ksk_header_set_meta(oh, "floor.method", ft.dynamic ? (o.ransac ? "ransac" : "dynamic") : "static");
+	rc |= ksk_header_set_meta(oh, "floor.method", world_in ? "world" : ft.dynamic ?
+	    (o.ransac ? "ransac" : "dynamic") : ft.body ? "body" : "static");
 	rc |= ksk_header_set_meta(oh, "floor.fallback", fallback_name[ft.fallback]);
 	rc |= ksk_header_set_meta(oh, "floor.contacts", src);
 	snprintf(buf, sizeof buf, "%.4f", ft.conf);
@@ -619,6 +1112,18 @@ main(int argc, char *argv[])
 	rc |= ksk_header_set_meta(oh, "floor.ratio", buf);
 	snprintf(buf, sizeof buf, "%zu %zu", ft.npoints, ft.inliers);
 	rc |= ksk_header_set_meta(oh, "floor.points", buf);
+	if (isfinite(ft.angle_sd))
+		snprintf(buf, sizeof buf, "%.3f %.1f", ft.angle_sd, ft.height_sd);
+	else
+		snprintf(buf, sizeof buf, "unknown");
+	rc |= ksk_header_set_meta(oh, "floor.uncertainty", buf);
+	rc |= ksk_header_set_meta(oh, "floor.verdict", doubtful ? "doubtful" : "good");
+	if (doubtful)
+		rc |= ksk_header_set_meta(oh, "floor.doubt", why);
+	if (isfinite(ft.body_angle)) {
+		snprintf(buf, sizeof buf, "%.2f", ft.body_angle);
+		rc |= ksk_header_set_meta(oh, "floor.body_angle", buf);
+	}
 	qw = quat_between(ft.pl.n, v3(0, 1, 0));
 	snprintf(buf, sizeof buf, "%.9g %.9g %.9g %.9g 0 %.3f 0", qw.w, qw.x, qw.y, qw.z, ft.pl.d);
 	rc |= ksk_header_set_meta(oh, "floor.pose", buf);
@@ -672,6 +1177,8 @@ main(int argc, char *argv[])
 	ksk_header_free(oh);
 	spool_close(&P.sp);
 	fbuf_free(&b);
+	free(blk.b);
+	free(mom);
 	return EXIT_SUCCESS;
 
 fail:
@@ -683,5 +1190,7 @@ fail:
 	ksk_header_free(oh);
 	spool_close(&P.sp);
 	fbuf_free(&b);
+	free(blk.b);
+	free(mom);
 	return EXIT_DATA;
 }
