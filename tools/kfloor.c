@@ -803,7 +803,12 @@ main(int argc, char *argv[])
 			    have_body ? "" : " (no body axis to check it against)");
 		goto write;
 	}
-	up = have_sensor ? sensor.n : have_body ? bup : v3(0, 1, 0);
+	/* Up for picking the lower foot: the sensor's floor, else the
+	 * camera's +Y (NiTE's up; sensors stand roughly level) unless the
+	 * bodies say it is far off, since the torso axis leans with the
+	 * posture and would make the nearer foot the lower one. */
+	up = have_sensor ? sensor.n : !have_body || angle_deg(bup, v3(0, 1, 0)) <= 30 ?
+	    v3(0, 1, 0) : bup;
 
 	/* The contact points, each frame's after the points of the frames
 	 * before, so that a time block's points are one run. */
