@@ -23,8 +23,15 @@ typedef struct params {
 	double span;		/* ms each side of a frame for its speed */
 	double rest[2];		/* mm; NaN: estimate */
 	double rest_pct;	/* percentile for the estimate */
+	double rest_win;	/* ms each side for the local resting height; 0: the take's */
+	int fixed;		/* thresholds as given, not adapted to the take */
 	int view;
 } params;
+
+struct thresholds {
+	double h_on, h_off, v_on, v_off;
+	double gait;		/* m/s; NaN: none */
+};
 
 typedef struct take {
 	ksk_frame *f;
@@ -47,7 +54,8 @@ usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-af] [-l LABELS [-p]] [-v VIEW] [-c REF] [--height-on MM]\n"
 	    "              [--height-off MM] [--speed-on MPS] [--speed-off MPS]\n"
-	    "              [--speed-span MS] [--min-run MS] [--rest MM] [-o FILE] [FILE]\n",
+	    "              [--speed-span MS] [--min-run MS] [--rest MM] [--rest-window MS]\n"
+	    "              [--fixed] [-o FILE] [FILE]\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Label foot contacts and phase, from a label file or detected from the feet.\n\n"
@@ -59,9 +67,12 @@ usage(FILE *fp, int status)
 		    "      --height-off MM   contact ends above this height (default 50)\n"
 		    "      --speed-on MPS    contact starts below this speed, m/s (default 0.3)\n"
 		    "      --speed-off MPS   contact ends above this speed, m/s (default 0.5)\n"
-		    "      --speed-span MS   speed over MS ms each side of a frame (default 66.7)\n"
+		    "      --speed-span MS   speed over MS ms each side of a frame (default 33.3)\n"
 		    "      --min-run MS      shortest contact or swing, ms (default 100)\n"
 		    "      --rest MM         resting height of the foot joints (default: estimated)\n"
+		    "      --rest-window MS  estimate it over MS ms each side of a frame (1000;\n"
+		    "                        0: over the whole take)\n"
+		    "      --fixed           do not raise the thresholds to suit the take's gait\n"
 		    "  -c, --compare REF     report precision, recall and F1 against REF's contacts\n"
 		    "  -o, --output FILE     write to FILE instead of standard output\n"
 		    "  -f, --force           write binary data even to a terminal\n"
@@ -293,31 +304,126 @@ prepare(take *tk, const params *pp, const char *name)
 	return 0;
 }
 
+/* The P-th percentile of the finite values of HH at tracked frames. */
+static double
+percentile(const take *tk, const double *hh, double *tmp, double p)
+{
+	long i, n = 0;
+
+	for (i = 0; i < tk->n; i++)
+		if (tk->ok[i] && isfinite(hh[i]))
+			tmp[n++] = hh[i];
+	if (n == 0)
+		return NAN;
+	qsort(tmp, (size_t)n, sizeof *tmp, cmp_double);
+	return tmp[(long)floor(p / 100 * (double)(n - 1) + 0.5)];
+}
+
+/* The K-th smallest of the N values V (reordered): Hoare's selection. */
+static double
+select_kth(double *v, long n, long k)
+{
+	long lo = 0, hi = n - 1;
+
+	while (lo < hi) {
+		double piv = v[(lo + hi) / 2];
+		long i = lo, j = hi;
+
+		while (i <= j) {
+			while (v[i] < piv)
+				i++;
+			while (v[j] > piv)
+				j--;
+			if (i <= j) {
+				double t = v[i];
+
+				v[i] = v[j];
+				v[j] = t;
+				i++;
+				j--;
+			}
+		}
+		if (k <= j)
+			hi = j;
+		else if (k >= i)
+			lo = i;
+		else
+			break;
+	}
+	return v[k];
+}
+
 /*
- * Detects the contacts of one foot (JOINT, label FOOT) over the take.
- * H and V are scratch arrays of n doubles.
+ * Heights of JOINT above the floor, less its resting height: REST when
+ * it is a number, else the P-th percentile of the joint's own heights
+ * within REST_WIN ms either side of each frame, so that a foot that
+ * rests higher for a while (a mocap floor that is not level, a marker
+ * that slipped) is still at rest there.  TMP holds n + 1 doubles.
  */
 static void
-detect(take *tk, const params *pp, int foot, int joint, double rest, double *hh, double *vv)
+heights(take *tk, const params *pp, int joint, double rest, double *hh, double *tmp)
 {
+	long i, w = (long)floor(pp->rest_win * 1000 / tk->period + 0.5);
+
+	for (i = 0; i < tk->n; i++) {
+		const double *pl = tk->plane[i];
+		const float *p = tk->f[i].view[pp->view].joint[joint];
+
+		hh[i] = pl[0] * p[0] + pl[1] * p[1] + pl[2] * p[2] + pl[3];
+		if (!tk->ok[i] || !isfinite(hh[i]))
+			hh[i] = NAN;
+	}
+	if (!isnan(rest)) {
+		for (i = 0; i < tk->n; i++)
+			hh[i] -= rest;
+		return;
+	}
+	{
+		double *loc = tmp, *win = NULL;
+		long m;
+
+		/* One rest for the take without a window (or the memory for
+		 * one). */
+		if (pp->rest_win <= 0 || w < 1 || 2 * w + 1 >= tk->n ||
+		    (win = malloc((size_t)(2 * w + 2) * sizeof *win)) == NULL) {
+			double r = percentile(tk, hh, tmp, pp->rest_pct);
+
+			for (i = 0; i < tk->n; i++)
+				hh[i] -= r;
+			return;
+		}
+		for (i = 0; i < tk->n; i++) {
+			long a = i - w < 0 ? 0 : i - w, b = i + w >= tk->n ? tk->n - 1 : i + w, k;
+
+			loc[i] = NAN;
+			if (isnan(hh[i]))
+				continue;
+			for (m = 0, k = a; k <= b; k++)
+				if (!isnan(hh[k]))
+					win[m++] = hh[k];
+			loc[i] = select_kth(win, m, (long)floor(pp->rest_pct / 100 * (double)(m - 1) + 0.5));
+		}
+		free(win);
+		for (i = 0; i < tk->n; i++)
+			hh[i] -= loc[i];
+	}
+}
+
+/* Horizontal speed of JOINT in m/s: the central difference over SPAN
+ * frames each side (fewer where a contiguous run ends); NaN where
+ * untracked.  Where a frame period is longer than 1.5 times --speed-span
+ * (5 Hz), the central difference would span most of a swing: the slower
+ * of the backward and the forward difference is taken instead, since a
+ * foot that lands or lifts rests on one side of its frame (the faster,
+ * with SWING, for the speed of the swings). */
+static void
+speeds(take *tk, const params *pp, int joint, int swing, double *vv)
+{
+	long i, span = (long)floor(pp->span * 1000 / tk->period + 0.5);
 	int view = pp->view;
-	long i, m = (long)floor(pp->min_run * 1000 / tk->period + 0.5);
-	long span = (long)floor(pp->span * 1000 / tk->period + 0.5);
-	int pass;
 
 	if (span < 1)
 		span = 1;
-
-	if (m < 1)
-		m = 1;
-	for (i = 0; i < tk->n; i++) {
-		const double *pl = tk->plane[i];
-		const float *p = tk->f[i].view[view].joint[joint];
-
-		hh[i] = pl[0] * p[0] + pl[1] * p[1] + pl[2] * p[2] + pl[3] - rest;
-	}
-	/* Horizontal speed: central difference over SPAN frames each side,
-	 * fewer where a contiguous run ends. */
 	for (i = 0; i < tk->n; i++) {
 		long a = i, b = i;
 		double d[3], dn;
@@ -332,32 +438,123 @@ detect(take *tk, const params *pp, int foot, int joint, double rest, double *hh,
 			b++;
 		if (a == b)
 			continue;
-		for (k = 0; k < 3; k++)
-			d[k] = (double)tk->f[b].view[view].joint[joint][k] -
-			    tk->f[a].view[view].joint[joint][k];
-		dn = d[0] * tk->plane[i][0] + d[1] * tk->plane[i][1] + d[2] * tk->plane[i][2];
-		for (k = 0; k < 3; k++)
-			d[k] -= dn * tk->plane[i][k];
-		/* mm/µs * 1000 = m/s */
-		vv[i] = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * 1000 / (tk->t[b] - tk->t[a]);
-	}
-	/* Hysteresis, restarted after every break. */
-	{
-		int state = -1;
+		{
+			long e[3][2] = { { a, b }, { a, i }, { i, b } };
+			int side, sparse = tk->period > 1.5 * pp->span * 1000;
 
-		for (i = 0; i < tk->n; i++) {
-			if (tk->brk[i])
-				state = -1;
-			if (isnan(vv[i]) || !isfinite(hh[i])) {
-				tk->f[i].contact[foot] = KSK_CONTACT_UNKNOWN;
-				state = -1;
-				continue;
+			for (side = sparse; side < (sparse ? 3 : 1); side++) {
+				long x = e[side][0], y = e[side][1];
+				double sp;
+
+				if (x == y)
+					continue;
+				for (k = 0; k < 3; k++)
+					d[k] = (double)tk->f[y].view[view].joint[joint][k] -
+					    tk->f[x].view[view].joint[joint][k];
+				dn = d[0] * tk->plane[i][0] + d[1] * tk->plane[i][1] + d[2] * tk->plane[i][2];
+				for (k = 0; k < 3; k++)
+					d[k] -= dn * tk->plane[i][k];
+				/* mm/µs * 1000 = m/s */
+				sp = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * 1000 / (tk->t[y] - tk->t[x]);
+				if (isnan(vv[i]) || (swing ? sp > vv[i] : sp < vv[i]))
+					vv[i] = sp;
 			}
-			if (state == 1)
-				state = hh[i] <= pp->h_off && vv[i] <= pp->v_off;
-			else
-				state = hh[i] < pp->h_on && vv[i] < pp->v_on;
-			tk->f[i].contact[foot] = (int8_t)state;
+		}
+	}
+}
+
+/*
+ * The thresholds, adapted to the take's gait: GAIT is the 95th
+ * percentile of the faster foot's speed (m/s), the speed of its swings.
+ * A fast gait rolls onto the toes while the ankle already moves at a
+ * quarter of that speed and has risen about 30 mm per m/s (at most
+ * 100 mm), and lands at a tenth of it; the options are the floors, and
+ * a slow take (the simulator's steps, 1.1 m/s) keeps them as they are.
+ * --fixed keeps the options whatever the gait.
+ */
+static void
+adapt(const params *pp, double gait, struct thresholds *th)
+{
+	th->h_on = pp->h_on;
+	th->h_off = pp->h_off;
+	th->v_on = pp->v_on;
+	th->v_off = pp->v_off;
+	th->gait = gait;
+	if (pp->fixed || !isfinite(gait))
+		return;
+	th->v_on = fmax(th->v_on, 0.10 * gait);
+	th->v_off = fmax(th->v_off, 0.25 * gait);
+	th->h_off = fmax(th->h_off, fmin(100, 30 * gait));
+}
+
+/*
+ * Hysteresis over each contiguous run of known frames, in both
+ * directions: a frame is in contact when it lies in a stretch of frames
+ * inside the 'off' thresholds that holds at least one frame inside the
+ * 'on' thresholds.  Both the heel strike (before the foot is slow) and
+ * the roll onto the toes (after it starts to move) stay in the stance,
+ * and noise around one threshold cannot flicker.  OUT gets 1, 0 or -1
+ * (unknown) per frame.
+ */
+static void
+hysteresis(const take *tk, const double *hh, const double *vv, const struct thresholds *th,
+    int8_t *out)
+{
+	long s = 0, i;
+
+	while (s < tk->n) {
+		long e;
+		int core = 0;
+
+		if (isnan(vv[s]) || isnan(hh[s])) {
+			out[s++] = KSK_CONTACT_UNKNOWN;
+			continue;
+		}
+		if (!(hh[s] <= th->h_off && vv[s] <= th->v_off)) {
+			out[s++] = 0;
+			continue;
+		}
+		for (e = s; e < tk->n && (e == s || !tk->brk[e]) && !isnan(vv[e]) && !isnan(hh[e]) &&
+		    hh[e] <= th->h_off && vv[e] <= th->v_off; e++)
+			core |= hh[e] < th->h_on && vv[e] < th->v_on;
+		for (i = s; i < e; i++)
+			out[i] = (int8_t)core;
+		s = e;
+	}
+}
+
+/*
+ * Detects the contacts of one foot (label FOOT) from its joints J[0..NJ)
+ * (the foot joint, then a heel or toe where the stream has them): a
+ * foot is down when any of its joints is.  Short runs are then merged
+ * into their neighbours.  HH, VV, TMP are scratch arrays of n + 1
+ * doubles, LAB of n bytes; TH gets the thresholds of the foot joint.
+ */
+static void
+detect(take *tk, const params *pp, int foot, const int *jt, int nj, double rest, double gait,
+    double *hh, double *vv, double *tmp, int8_t *lab, struct thresholds *th)
+{
+	long i, m = (long)floor(pp->min_run * 1000 / tk->period + 0.5);
+	int pass, q;
+
+	if (m < 1)
+		m = 1;
+	for (q = 0; q < nj; q++) {
+		struct thresholds t;
+
+		heights(tk, pp, jt[q], q == 0 ? rest : NAN, hh, tmp);
+		speeds(tk, pp, jt[q], 0, vv);
+		adapt(pp, gait, &t);
+		hysteresis(tk, hh, vv, &t, lab);
+		if (q == 0)
+			*th = t;
+		for (i = 0; i < tk->n; i++) {
+			int8_t *c = &tk->f[i].contact[foot];
+
+			if (q == 0 || *c == KSK_CONTACT_UNKNOWN)
+				*c = lab[i];
+			else if (lab[i] == 1)
+				*c = 1;
 		}
 	}
 	/* Runs shorter than M frames between two runs of the other label
@@ -383,26 +580,14 @@ detect(take *tk, const params *pp, int foot, int joint, double rest, double *hh,
 	}
 }
 
-/* The P-th percentile of the finite values of HH at tracked frames. */
-static double
-percentile(const take *tk, const double *hh, double *tmp, double p)
-{
-	long i, n = 0;
-
-	for (i = 0; i < tk->n; i++)
-		if (tk->ok[i] && isfinite(hh[i]))
-			tmp[n++] = hh[i];
-	if (n == 0)
-		return NAN;
-	qsort(tmp, (size_t)n, sizeof *tmp, cmp_double);
-	return tmp[(long)floor(p / 100 * (double)(n - 1) + 0.5)];
-}
-
 static int
-auto_contacts(take *tk, const params *pp, const char *name, double rest_out[2])
+auto_contacts(take *tk, const params *pp, const char *name, double rest_out[2],
+    struct thresholds th[2], int njoints[2])
 {
-	static const char *const jn[2] = { "l_foot", "r_foot" };
-	double *hh = NULL, *vv = NULL;
+	static const char *const jn[2][3] = { { "l_foot", "l_heel", "l_toe" }, { "r_foot", "r_heel", "r_toe" } };
+	double *hh = NULL, *vv = NULL, *tmp = NULL;
+	int8_t *lab = NULL;
+	double gait = NAN;
 	int foot, status = -1;
 
 	if (pp->view >= ksk_header_views(tk->h)) {
@@ -410,8 +595,8 @@ auto_contacts(take *tk, const params *pp, const char *name, double rest_out[2])
 		return -1;
 	}
 	for (foot = 0; foot < 2; foot++)
-		if (ksk_header_find_joint(tk->h, jn[foot]) < 0) {
-			tool_header_error(name, "no '%s' joint", jn[foot]);
+		if (ksk_header_find_joint(tk->h, jn[foot][0]) < 0) {
+			tool_header_error(name, "no '%s' joint", jn[foot][0]);
 			return -1;
 		}
 	if (tk->n == 0)
@@ -420,35 +605,56 @@ auto_contacts(take *tk, const params *pp, const char *name, double rest_out[2])
 	tk->brk = malloc((size_t)tk->n);
 	tk->ok = malloc((size_t)tk->n);
 	tk->plane = malloc((size_t)tk->n * sizeof *tk->plane);
-	hh = malloc((size_t)tk->n * sizeof *hh);
-	vv = malloc((size_t)tk->n * sizeof *vv);
+	hh = malloc((size_t)(tk->n + 1) * sizeof *hh);
+	vv = malloc((size_t)(tk->n + 1) * sizeof *vv);
+	tmp = malloc((size_t)(tk->n + 1) * sizeof *tmp);
+	lab = malloc((size_t)tk->n);
 	if (tk->t == NULL || tk->brk == NULL || tk->ok == NULL || tk->plane == NULL ||
-	    hh == NULL || vv == NULL) {
+	    hh == NULL || vv == NULL || tmp == NULL || lab == NULL) {
 		tool_error("out of memory");
 		goto out;
 	}
 	frame_times(tk);
 	if (prepare(tk, pp, name) < 0)
 		goto out;
+	/* The gait's swing speed, shared by both feet (a foot that mostly
+	 * stands would otherwise set its own thresholds too tight); at 5 Hz
+	 * from the faster side of each frame, since a central difference
+	 * there averages a swing with the stances around it. */
 	for (foot = 0; foot < 2; foot++) {
-		int j = ksk_header_find_joint(tk->h, jn[foot]);
-		double rest = pp->rest[foot];
+		double v;
 
-		if (isnan(rest)) {
-			detect(tk, pp, foot, j, 0, hh, vv);
-			rest = percentile(tk, hh, vv, pp->rest_pct);
-			if (isnan(rest)) {
+		speeds(tk, pp, ksk_header_find_joint(tk->h, jn[foot][0]), 1, vv);
+		v = percentile(tk, vv, tmp, 95);
+		if (isfinite(v) && !(v <= gait))
+			gait = v;
+	}
+	for (foot = 0; foot < 2; foot++) {
+		int jt[3], nj = 0, q;
+
+		for (q = 0; q < 3; q++)
+			if ((jt[nj] = ksk_header_find_joint(tk->h, jn[foot][q])) >= 0)
+				nj++;
+		njoints[foot] = nj;
+		/* The recorded resting height: the given one, else the take's
+		 * percentile (the detection itself rests on local ones). */
+		rest_out[foot] = pp->rest[foot];
+		if (isnan(rest_out[foot])) {
+			heights(tk, pp, jt[0], 0, hh, tmp);
+			rest_out[foot] = percentile(tk, hh, tmp, pp->rest_pct);
+			if (isnan(rest_out[foot])) {
 				tool_error("%s: no tracked frame in view %d", name, pp->view);
 				goto out;
 			}
 		}
-		rest_out[foot] = rest;
-		detect(tk, pp, foot, j, rest, hh, vv);
+		detect(tk, pp, foot, jt, nj, pp->rest[foot], gait, hh, vv, tmp, lab, &th[foot]);
 	}
 	status = 0;
 out:
 	free(hh);
 	free(vv);
+	free(tmp);
+	free(lab);
 	return status;
 }
 
@@ -853,7 +1059,7 @@ opt_num(const char *name, double min, double max)
 int
 main(int argc, char *argv[])
 {
-	enum { O_HON = 256, O_HOFF, O_VON, O_VOFF, O_MINRUN, O_REST, O_SPAN };
+	enum { O_HON = 256, O_HOFF, O_VON, O_VOFF, O_MINRUN, O_REST, O_SPAN, O_RWIN, O_FIXED };
 	static const struct option longopts[] = {
 		{ "labels",     required_argument, NULL, 'l' },
 		{ "auto-phase", no_argument,       NULL, 'p' },
@@ -866,6 +1072,8 @@ main(int argc, char *argv[])
 		{ "min-run",    required_argument, NULL, O_MINRUN },
 		{ "speed-span", required_argument, NULL, O_SPAN },
 		{ "rest",       required_argument, NULL, O_REST },
+		{ "rest-window", required_argument, NULL, O_RWIN },
+		{ "fixed",      no_argument,       NULL, O_FIXED },
 		{ "compare",    required_argument, NULL, 'c' },
 		{ "output",     required_argument, NULL, 'o' },
 		{ "force",      no_argument,       NULL, 'f' },
@@ -883,6 +1091,8 @@ main(int argc, char *argv[])
 	const char *path = "-", *outpath = "-", *lpath = NULL, *refpath = NULL;
 	int c, force = 0, autoc = 0, autoph = 0, status = EXIT_DATA, in_open = 0;
 	double rest_used[2] = { NAN, NAN };
+	struct thresholds th[2] = { { 0, 0, 0, 0, NAN }, { 0, 0, 0, 0, NAN } };
+	int njoints[2] = { 1, 1 };
 	long ncycles = 0, i;
 	char buf[256];
 
@@ -894,7 +1104,9 @@ main(int argc, char *argv[])
 	pp.v_on = 0.3;
 	pp.v_off = 0.5;
 	pp.min_run = 100;
-	pp.span = 66.7;
+	pp.span = 33.3;
+	pp.rest_win = 1000;
+	pp.fixed = 0;
 	pp.rest[0] = pp.rest[1] = NAN;
 	pp.rest_pct = 5;
 	pp.view = 0;
@@ -911,6 +1123,8 @@ main(int argc, char *argv[])
 		case O_MINRUN: pp.min_run = opt_num("min-run", 0, 1e6); break;
 		case O_SPAN: pp.span = opt_num("speed-span", 0, 1e6); break;
 		case O_REST: pp.rest[0] = pp.rest[1] = opt_num("rest", -1000, 1000); break;
+		case O_RWIN: pp.rest_win = opt_num("rest-window", 0, 1e7); break;
+		case O_FIXED: pp.fixed = 1; break;
 		case 'c': refpath = optarg; break;
 		case 'o': outpath = optarg; break;
 		case 'f': force = 1; break;
@@ -959,7 +1173,7 @@ main(int argc, char *argv[])
 		goto out;
 	if ((autoc || autoph) && tk.n > 0 && find_period(&tk, tool_name(path)) < 0)
 		goto out;
-	if (autoc && auto_contacts(&tk, &pp, tool_name(path), rest_used) < 0)
+	if (autoc && auto_contacts(&tk, &pp, tool_name(path), rest_used, th, njoints) < 0)
 		goto out;
 	if (lpath != NULL)
 		apply_file(&tk, &lf);
@@ -973,9 +1187,18 @@ main(int argc, char *argv[])
 	}
 	if (autoc) {
 		snprintf(buf, sizeof buf, "view %d height-on %g height-off %g speed-on %g speed-off %g "
-		    "speed-span %g min-run %g rest %.1f %.1f", pp.view, pp.h_on, pp.h_off, pp.v_on,
-		    pp.v_off, pp.span, pp.min_run, rest_used[0], rest_used[1]);
+		    "speed-span %g min-run %g rest %.1f %.1f rest-window %g%s", pp.view, pp.h_on, pp.h_off, pp.v_on,
+		    pp.v_off, pp.span, pp.min_run, rest_used[0], rest_used[1], pp.rest_win,
+		    pp.fixed ? " fixed" : "");
 		if (ksk_header_set_meta(h, "label.auto", buf) != KSK_OK) {
+			tool_error("out of memory");
+			goto out;
+		}
+		/* The thresholds the take's own motion set, per foot. */
+		snprintf(buf, sizeof buf, "gait %.2f left %.1f %.1f %.3f %.3f joints %d right %.1f %.1f %.3f %.3f joints %d",
+		    th[0].gait, th[0].h_on, th[0].h_off, th[0].v_on, th[0].v_off, njoints[0],
+		    th[1].h_on, th[1].h_off, th[1].v_on, th[1].v_off, njoints[1]);
+		if (ksk_header_set_meta(h, "label.thresholds", buf) != KSK_OK) {
 			tool_error("out of memory");
 			goto out;
 		}
