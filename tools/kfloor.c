@@ -71,7 +71,9 @@ usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-fqw] [-m static|dynamic] [-c auto|labels|lowest] [--ransac]\n"
 	    "       [--ransac-tol MM] [--ransac-iterations N] [--seed N] [--line-ratio R]\n"
-	    "       [--foot-offset MM] [--max-frames N] [-o FILE] [FILE]\n", progname);
+	    "       [--foot-offset MM] [--max-frames N] [--max-tilt DEG] [--min-spread MM]\n"
+	    "       [--block S] [--bootstrap N] [--doubt-angle DEG] [--doubt-height MM]\n"
+	    "       [-o FILE] [FILE]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Estimate the floor plane of a one-view stream and store it in every frame.\n\n"
 		    "  -m, --method M            dynamic (plane through the foot contacts, the\n"
@@ -87,6 +89,12 @@ usage(FILE *fp, int status)
 		    "      --foot-offset MM      height of the foot joint above the sole (0)\n"
 		    "  -w, --world               transform into the floor frame (+Y up, y = 0)\n"
 		    "      --max-frames N        refuse streams longer than N frames (10000000)\n"
+		    "      --max-tilt DEG        reject planes this far from the body axis (20)\n"
+		    "      --min-spread MM       reject dynamic planes on contacts spread less (30)\n"
+		    "      --block S             bootstrap time blocks, seconds (1)\n"
+		    "      --bootstrap N         bootstrap refits (200)\n"
+		    "      --doubt-angle DEG     doubtful above this normal uncertainty (3)\n"
+		    "      --doubt-height MM     doubtful above this height uncertainty (30)\n"
 		    "  -o, --output FILE         write to FILE\n"
 		    "  -q, --quiet               no summary on stderr\n"
 		    "  -f, --force               write binary data even to a terminal\n"
