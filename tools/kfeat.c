@@ -93,6 +93,17 @@ forward(const char *path, const char *outpath, int force, int phase_mode)
 		tool_header_error(name, "no timestamps and no frame rate");
 		goto out;
 	}
+	/* Features are heights and yaws about +Y: a camera-space stream
+	 * without floor planes has neither, and its inverse would be labelled
+	 * world space all the same. */
+	if (ksk_header_space(in.h) == KSK_SPACE_ROOT) {
+		tool_header_error(name, "root-relative stream; kfeat needs world space or floor planes");
+		goto out;
+	}
+	if (ksk_header_space(in.h) != KSK_SPACE_WORLD && !(ksk_header_fields(in.h) & KSK_F_FLOOR)) {
+		tool_header_error(name, "camera-space stream without floor planes (run kfloor -w)");
+		goto out;
+	}
 	if ((fh = ksk_header_new(KSK_KIND_FEATURE)) == NULL ||
 	    (v = calloc((size_t)L.nchannels, sizeof *v)) == NULL) {
 		tool_error("out of memory");
