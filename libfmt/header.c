@@ -762,11 +762,14 @@ static const char *const axis_name = "xyz";
 
 static int
 bad_value(char *msg, size_t msglen, int code, const ksk_header *h, int view,
-    int joint, const char *what, int axis)
+    int joint, const char *what, int axis, double value)
 {
-	if (joint >= 0 && axis >= 0)
+	if (joint >= 0 && axis >= 0 && !isfinite(value))
 		snprintf(msg, msglen, "view %d joint '%s' %c is not finite", view,
 		    h->joint[joint], axis_name[axis]);
+	else if (joint >= 0 && axis >= 0)
+		snprintf(msg, msglen, "view %d joint '%s' %c is %g, beyond +-%g mm", view,
+		    h->joint[joint], axis_name[axis], value, (double)KSK_MAX_COORD);
 	else if (joint >= 0)
 		snprintf(msg, msglen, "view %d joint '%s' %s is not in 0..1", view,
 		    h->joint[joint], what);
@@ -775,6 +778,20 @@ bad_value(char *msg, size_t msglen, int code, const ksk_header *h, int view,
 	else
 		snprintf(msg, msglen, "%s is invalid", what);
 	return code;
+}
+
+/* Finite and within +-MAX (false for a NaN). */
+static int
+in_bound(float v, float max)
+{
+	return v >= -max && v <= max;
+}
+
+/* A time within +-KSK_MAX_TIME_US, so that differences cannot overflow. */
+static int
+valid_time(int64_t t)
+{
+	return t >= -KSK_MAX_TIME_US && t <= KSK_MAX_TIME_US;
 }
 
 static int
@@ -815,9 +832,11 @@ frame_walk(const ksk_header *h, ksk_frame *f, unsigned char *p, float *values,
 	U32(f->segment);
 	if (h->kind == KSK_KIND_FEATURE) {
 		I64(f->device_us);
+		if (!valid_time(f->device_us))
+			return bad_value(msg, msglen, code, h, -1, -1, "time", -1, 0);
 		if (enc && f->nvalues != h->nchannels)
 			return bad_value(msg, msglen, code, h, -1, -1,
-			    "number of values", -1);
+			    "number of values", -1, 0);
 		if (!enc) {
 			f->values = values;
 			f->nvalues = h->nchannels;
@@ -829,12 +848,22 @@ frame_walk(const ksk_header *h, ksk_frame *f, unsigned char *p, float *values,
 				    h->channels[k].name);
 				return code;
 			}
+			if (!in_bound(f->values[k], KSK_MAX_FEATURE)) {
+				snprintf(msg, msglen, "channel '%s' is %g, beyond +-%g",
+				    h->channels[k].name, (double)f->values[k],
+				    (double)KSK_MAX_FEATURE);
+				return code;
+			}
 		}
 		return KSK_OK;
 	}
 	if (h->fields & KSK_F_TIME) {
 		I64(f->device_us);
 		I64(f->host_us);
+		if (!valid_time(f->device_us))
+			return bad_value(msg, msglen, code, h, -1, -1, "device time", -1, 0);
+		if (!valid_time(f->host_us))
+			return bad_value(msg, msglen, code, h, -1, -1, "host time", -1, 0);
 	}
 	if (h->fields & KSK_F_LABELS) {
 		for (k = 0; k < 2; k++) {
@@ -846,14 +875,14 @@ frame_walk(const ksk_header *h, ksk_frame *f, unsigned char *p, float *values,
 			if (f->contact[k] < KSK_CONTACT_UNKNOWN ||
 			    f->contact[k] > KSK_CONTACT_YES)
 				return bad_value(msg, msglen, code, h, -1, -1,
-				    k ? "right contact label" : "left contact label", -1);
+				    k ? "right contact label" : "left contact label", -1, 0);
 		}
 		F32(f->phase);
 		if (!isnan(f->phase) && !(f->phase >= 0 && f->phase < 6.2831855f))
-			return bad_value(msg, msglen, code, h, -1, -1, "phase", -1);
+			return bad_value(msg, msglen, code, h, -1, -1, "phase", -1, 0);
 	}
 	if (enc && f->nviews != h->nviews)
-		return bad_value(msg, msglen, code, h, -1, -1, "number of views", -1);
+		return bad_value(msg, msglen, code, h, -1, -1, "number of views", -1, 0);
 	if (!enc)
 		f->nviews = h->nviews;
 	for (v = 0; v < h->nviews; v++) {
@@ -864,38 +893,39 @@ frame_walk(const ksk_header *h, ksk_frame *f, unsigned char *p, float *values,
 			U32(w->user);
 			if (w->state < KSK_STATE_NONE || w->state > KSK_STATE_LOST)
 				return bad_value(msg, msglen, code, h, v, -1,
-				    "tracking state", -1);
+				    "tracking state", -1, 0);
 		}
 		for (j = 0; j < h->njoints; j++)
 			for (k = 0; k < 3; k++) {
 				F32(w->joint[j][k]);
-				if (!isfinite(w->joint[j][k]))
+				if (!in_bound(w->joint[j][k], KSK_MAX_COORD))
 					return bad_value(msg, msglen, code, h, v, j,
-					    NULL, k);
+					    NULL, k, w->joint[j][k]);
 			}
 		if (h->fields & KSK_F_CONF) {
 			for (j = 0; j < h->njoints; j++) {
 				F32(w->conf[j]);
 				if (!valid_conf(w->conf[j]))
 					return bad_value(msg, msglen, code, h, v, j,
-					    "confidence", -1);
+					    "confidence", -1, 0);
 			}
 			F32(w->avg_conf);
 			if (!valid_conf(w->avg_conf))
 				return bad_value(msg, msglen, code, h, v, -1,
-				    "average confidence", -1);
+				    "average confidence", -1, 0);
 		}
 		if (h->fields & KSK_F_FLOOR) {
 			for (k = 0; k < 4; k++) {
 				F32(w->floor[k]);
-				if (!isfinite(w->floor[k]))
+				/* (a, b, c) is a unit normal; a little slack for rounding. */
+				if (!in_bound(w->floor[k], k < 3 ? 1.001f : KSK_MAX_COORD))
 					return bad_value(msg, msglen, code, h, v, -1,
-					    "floor plane", -1);
+					    "floor plane", -1, 0);
 			}
 			F32(w->floor_conf);
 			if (!valid_conf(w->floor_conf))
 				return bad_value(msg, msglen, code, h, v, -1,
-				    "floor confidence", -1);
+				    "floor confidence", -1, 0);
 		}
 	}
 	return KSK_OK;

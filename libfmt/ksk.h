@@ -84,6 +84,17 @@ const char *ksk_strerror(int err);
 #define KSK_MAX_CHUNK (256u << 20)   /* bytes of any chunk payload */
 #define KSK_MAX_DIMS 4               /* dimensions of a tensor */
 
+/*
+ * Value bounds.  A reader refuses a frame with a value beyond these
+ * (KSK_E_CORRUPT, naming the value), and a writer refuses to write one
+ * (KSK_E_USAGE), so that no tool meets a number it cannot draw or compute
+ * with: no loop's trip count, pixel or time difference can overflow.
+ */
+#define KSK_MAX_COORD 1e5f           /* |x|, |y|, |z| of a joint, |d| of a floor, mm;
+                                        a floor's |a|, |b|, |c| are at most 1.001 */
+#define KSK_MAX_TIME_US INT64_C(1000000000000000000)  /* |device_us|, |host_us|: 31,700 years */
+#define KSK_MAX_FEATURE 1e6f         /* |value| of a feature channel, in its unit */
+
 /* Stream kinds. */
 enum {
 	KSK_KIND_SKELETON = 1,
