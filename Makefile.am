@@ -68,6 +68,9 @@ regen-golden: all
 
 # libFuzzer harnesses (clang + libclang-rt-14-dev); each runs FUZZ_SECONDS.
 FUZZ_SECONDS = 60
+# KSK_FUZZ_NO_CRC: the harnesses' libksk skips CRC checks, so mutations
+# reach the decoders behind them (libpng's and zlib's fuzzers do the same).
+FUZZ_CFLAGS = -g -O1 -fsanitize=fuzzer,address,undefined -DKSK_FUZZ_NO_CRC
 FUZZERS = tests/fuzz/fuzz-reader
 FUZZ_SRC_LIB = $(libfmt_libksk_la_SOURCES:%.h=)
 fuzz: $(FUZZERS)
@@ -80,7 +83,7 @@ fuzz: $(FUZZERS)
 	done
 tests/fuzz/fuzz-reader: $(top_srcdir)/tests/fuzz/fuzz-reader.c $(libfmt_libksk_la_SOURCES)
 	@mkdir -p tests/fuzz
-	$(FUZZ_CC) -g -O1 -fsanitize=fuzzer,address,undefined -I$(top_builddir) -I$(top_srcdir)/libfmt \
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -I$(top_builddir) -I$(top_srcdir)/libfmt \
 	  -o $@ $(top_srcdir)/tests/fuzz/fuzz-reader.c \
 	  $(addprefix $(top_srcdir)/,$(filter %.c,$(libfmt_libksk_la_SOURCES))) $(ZLIB_LIBS)
 CLEANFILES = $(FUZZERS)
@@ -102,3 +105,4 @@ include mk/train.am
 include mk/metric.am
 include mk/corr.am
 include mk/experiment.am
+include mk/hostile.am

@@ -85,6 +85,12 @@ tag_text(const unsigned char *tag, char out[5])
 	out[4] = '\0';
 }
 
+#ifdef KSK_FUZZ_NO_CRC
+#define KSK_CHECK_CRC_OFF 1
+#else
+#define KSK_CHECK_CRC_OFF 0
+#endif
+
 /*
  * Reads one chunk into r->payload.  TAG receives its tag.  MAX bounds the
  * payload length.  Returns KSK_OK, or an error; a clean end of file
@@ -145,7 +151,10 @@ read_chunk(ksk_reader *r, unsigned char tag[4], uint32_t max)
 	if (len > 0)
 		want = crc32(want, r->payload.data, len);
 	crc = ksk__get_u32(tail);
-	if (crc != (uint32_t)want)
+	/* KSK_FUZZ_NO_CRC is defined only when building the fuzzing harnesses
+	 * (make fuzz): random mutations almost never keep a CRC right, so the
+	 * fuzzer could not reach the decoders behind it.  Never in a release. */
+	if (crc != (uint32_t)want && !KSK_CHECK_CRC_OFF)
 		return rfail(r, KSK_E_CORRUPT, "chunk '%s' CRC is 0x%08x, expected 0x%08x",
 		    t, crc, (uint32_t)want);
 	return KSK_OK;
@@ -187,7 +196,7 @@ read_prologue(ksk_reader *r)
 	if (read_exact(r, p + 8, sizeof(p) - 8, NULL, "the prologue") != KSK_OK)
 		return r->err;
 	crc = (uint32_t)crc32(0L, p, 16);
-	if (ksk__get_u32(p + 16) != crc)
+	if (ksk__get_u32(p + 16) != crc && !KSK_CHECK_CRC_OFF)
 		return rfail(r, KSK_E_CORRUPT, "prologue CRC is 0x%08x, expected 0x%08x",
 		    ksk__get_u32(p + 16), crc);
 	major = ksk__get_u16(p + 8);
