@@ -141,9 +141,10 @@ header_line(packer *p, char *line)
 		else
 			return bad(p, "invalid or duplicate channel '%s'", f[1]);
 	} else if (strcmp(f[0], "#meta") == 0 && (n == 3 || n == 2)) {
-		const char *v = n == 3 ? f[2] : "";
+		char empty[1] = "";     /* writable: meta_unescape works in place */
+		char *v = n == 3 ? f[2] : empty;
 
-		if (meta_unescape((char *)v) < 0)
+		if (meta_unescape(v) < 0)
 			return bad(p, "bad escape in the value of '%s'", f[1]);
 		if (ksk_header_get_meta(p->h, f[1]) != NULL)
 			return bad(p, "metadata key '%s' appears twice", f[1]);
