@@ -572,25 +572,40 @@ curves(FILE *fp, const struct cmdline *cl, const ktab *t)
 	return 0;
 }
 
-/* Runs gnuplot on SCRIPT (LEN bytes) with its standard output on OUT. */
+/*
+ * Runs gnuplot on SCRIPT (LEN bytes) and copies what it prints to OUT.
+ * gnuplot exits 0 even when it cannot write its picture (a full disk,
+ * /dev/full), so it never writes OUT itself: it reads the script from an
+ * unlinked temporary file and prints into a pipe, and kplot's own writes
+ * (checked here and by tool_out_commit) carry the errors.
+ */
 static int
-run_gnuplot(const char *script, size_t len, FILE *out)
+run_gnuplot(const char *script, size_t len, FILE *out, const char *name)
 {
 	const char *prog = getenv("GNUPLOT");
-	struct sigaction ign, old;
-	struct stat st;
-	int fds[2], status;
+	char buf[65536];
+	int fds[2], status, sfd, ok = 0;
+	uint64_t total = 0;
+	FILE *sf;
+	ssize_t n;
 	pid_t pid;
-	FILE *in;
 
 	if (prog == NULL || *prog == '\0')
 		prog = "gnuplot";
-	if (fflush(out) != 0) {
-		tool_syserror("write error");
+	if ((sf = tmpfile()) == NULL) {
+		tool_syserror("cannot make a temporary file");
 		return -1;
 	}
+	if (fwrite(script, 1, len, sf) != len || fflush(sf) != 0 ||
+	    fseek(sf, 0, SEEK_SET) != 0) {
+		tool_syserror("cannot write a temporary file");
+		fclose(sf);
+		return -1;
+	}
+	sfd = fileno(sf);
 	if (pipe(fds) < 0) {
 		tool_syserror("pipe");
+		fclose(sf);
 		return -1;
 	}
 	fflush(stderr);
@@ -598,29 +613,34 @@ run_gnuplot(const char *script, size_t len, FILE *out)
 		tool_syserror("fork");
 		close(fds[0]);
 		close(fds[1]);
+		fclose(sf);
 		return -1;
 	}
 	if (pid == 0) {
-		close(fds[1]);
-		if (dup2(fds[0], 0) < 0 || dup2(fileno(out), 1) < 0)
-			_exit(127);
 		close(fds[0]);
+		if (dup2(sfd, 0) < 0 || dup2(fds[1], 1) < 0)
+			_exit(127);
+		close(fds[1]);
 		execlp(prog, prog, (char *)NULL);
 		tool_syserror("cannot run '%s'", prog);
 		_exit(127);
 	}
-	close(fds[0]);
-	memset(&ign, 0, sizeof ign);
-	ign.sa_handler = SIG_IGN;
-	sigemptyset(&ign.sa_mask);
-	sigaction(SIGPIPE, &ign, &old);
-	if ((in = fdopen(fds[1], "w")) != NULL) {
-		fwrite(script, 1, len, in);
-		fclose(in);
-	} else {
-		close(fds[1]);
+	close(fds[1]);
+	fclose(sf);
+	for (;;) {
+		n = read(fds[0], buf, sizeof buf);
+		if (n < 0 && errno == EINTR)
+			continue;
+		if (n <= 0)
+			break;
+		total += (uint64_t)n;
+		/* After a write error, keep draining so gnuplot can finish. */
+		if (ok == 0 && fwrite(buf, 1, (size_t)n, out) != (size_t)n)
+			ok = errno ? errno : EIO;
 	}
-	sigaction(SIGPIPE, &old, NULL);
+	if (n < 0)
+		ok = ok ? ok : errno;
+	close(fds[0]);
 	while (waitpid(pid, &status, 0) < 0)
 		if (errno != EINTR) {
 			tool_syserror("waitpid");
@@ -636,7 +656,12 @@ run_gnuplot(const char *script, size_t len, FILE *out)
 		tool_error("'%s' failed with exit status %d", prog, WEXITSTATUS(status));
 		return -1;
 	}
-	if (fstat(fileno(out), &st) == 0 && S_ISREG(st.st_mode) && st.st_size == 0) {
+	if (ok != 0) {
+		errno = ok;
+		tool_syserror("%s: write error", name);
+		return -1;
+	}
+	if (total == 0) {
 		tool_error("'%s' wrote no image", prog);
 		return -1;
 	}
@@ -698,7 +723,7 @@ main(int argc, char *argv[])
 	if (cl.script)
 		rc = fwrite(script, 1, len, tool_out_fp(o)) == len ? 0 : -1;
 	else
-		rc = run_gnuplot(script, len, tool_out_fp(o));
+		rc = run_gnuplot(script, len, tool_out_fp(o), tool_out_name(o));
 	if (rc < 0) {
 		tool_out_discard(o);
 		o = NULL;
