@@ -143,6 +143,11 @@ read_seed(seed *sd, const char *path, const nn_model *m, const feat_layout *L,
 			    "seed window needs", tool_name(path), n, offset, c->steps);
 		goto bad;
 	}
+	/* Read on to the end marker: a seed cut short is refused, not used. */
+	while ((rc = tool_in_next(&in, &f)) == 1)
+		;
+	if (rc < 0)
+		goto bad;
 	sd->segment = seg;
 	free(v);
 	free(map);
@@ -298,6 +303,11 @@ main(int argc, char *argv[])
 		tool_header_error(model_path, "the model has no frame rate");
 		goto done;
 	}
+	/* Below this, step times (steps / rate) would leave int64 microseconds. */
+	if (rate < 1e-3) {
+		tool_header_error(model_path, "frame rate %g Hz is under 0.001", rate);
+		goto done;
+	}
 	if (steps < 0)
 		steps = (long)floor(seconds * rate + 0.5);
 	if ((sd.v = malloc((size_t)T * m.net.c.nout * sizeof *sd.v)) == NULL ||
@@ -369,8 +379,9 @@ main(int argc, char *argv[])
 		t_us = sd.t_us + (int64_t)(k * 1e6 / rate + 0.5);
 		r = feat_inverse(&inv, v, t_us, sd.segment, &of);
 		if (r != FEAT_OK) {
-			tool_error("%s: step %ld: the prediction %s", tool_name(model_path),
-			    k, feat_strerror(r));
+			tool_frame_error(tool_name(model_path), offset + T - 1 + k,
+			    "the model predicts a frame that cannot be made: %s",
+			    feat_strerror(r));
 			goto done;
 		}
 		of.index = offset + T - 1 + k;
