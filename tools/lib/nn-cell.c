@@ -63,9 +63,11 @@ exp_(float x)
 	p = p * r + 1.6666665459e-1f;
 	p = p * r + 5.0000001201e-1f;
 	p = p * r * r + r + 1.0f;
-	/* A NaN x stays NaN through p (the loss check catches it); n's
-	 * conversion is then the CPU's, whose value does not matter. */
-	s.i = ((int)n + 127) << 23;
+	/* A NaN x stays NaN through p (the loss check catches it), but must
+	 * not reach the conversion and shift: n >= -126 is false for a NaN,
+	 * which so becomes -126, and (n + 127) << 23 is never negative. */
+	n = n >= -126.0f ? n : -126.0f;
+	s.i = (int)((unsigned)((int)n + 127) << 23);
 	return p * s.f;
 }
 

@@ -1188,6 +1188,14 @@ nn_model_read(nn_model *m, ksk_reader *r, int bmax, char *why, size_t wl)
 					    t.name);
 					goto bad;
 				}
+				/* Finite but huge weights overflow the forward
+				 * pass into NaNs. */
+				if (fabsf(t.data[k]) > NN_MAX_WEIGHT) {
+					why_set(why, wl, "tensor '%s' element %zu is %g, "
+					    "beyond +-%g", t.name, k, (double)t.data[k],
+					    (double)NN_MAX_WEIGHT);
+					goto bad;
+				}
 				m->net.theta[nt->off + k] = t.data[k];
 			}
 		} else {
@@ -1226,14 +1234,16 @@ nn_model_read(nn_model *m, ksk_reader *r, int bmax, char *why, size_t wl)
 			goto bad;
 		}
 		m->in_src[i] = (int)s;
-		if (!(vec[V_IN_STD][i] > 0) || !isfinite(vec[V_IN_MEAN][i])) {
+		if (!(vec[V_IN_STD][i] >= NN_MIN_STD && vec[V_IN_STD][i] <= NN_MAX_STD) ||
+		    !(fabsf(vec[V_IN_MEAN][i]) <= NN_MAX_STD)) {
 			why_set(why, wl, "bad input standardisation");
 			goto bad;
 		}
 	}
 	for (i = 0; i < c.nout; i++)
-		if (!(vec[V_OUT_STD][i] > 0) || !isfinite(vec[V_OUT_MEAN][i]) ||
-		    !(vec[V_LOSS][i] >= 0) || !isfinite(vec[V_LOSS][i])) {
+		if (!(vec[V_OUT_STD][i] >= NN_MIN_STD && vec[V_OUT_STD][i] <= NN_MAX_STD) ||
+		    !(fabsf(vec[V_OUT_MEAN][i]) <= NN_MAX_STD) ||
+		    !(vec[V_LOSS][i] >= 0 && vec[V_LOSS][i] <= NN_MAX_LOSS_W)) {
 			why_set(why, wl, "bad output standardisation or loss weights");
 			goto bad;
 		}
@@ -1244,6 +1254,11 @@ nn_model_read(nn_model *m, ksk_reader *r, int bmax, char *why, size_t wl)
 			goto bad;
 		}
 		for (k = 0; k < m->net.nparam; k++) {
+			if (!(vec[V_ADAM_V][k] >= 0)) {
+				why_set(why, wl, "tensor '%s' element %zu is negative",
+				    vec_name[V_ADAM_V], k);
+				goto bad;
+			}
 			m->net.adam_m[k] = vec[V_ADAM_M][k];
 			m->net.adam_v[k] = vec[V_ADAM_V][k];
 		}

@@ -40,6 +40,16 @@ enum { NN_TANH, NN_RELU };
 #define NN_MAX_UNITS 8192
 #define NN_MAX_STEPS 64
 #define NN_MAX_BATCH 4096
+/*
+ * What a model reader accepts (nn_model_read): |weight| <= NN_MAX_WEIGHT;
+ * standard deviations in [NN_MIN_STD, NN_MAX_STD]; |mean| <= NN_MAX_STD;
+ * loss weights in [0, NN_MAX_LOSS_W]; Adam's second moments >= 0.  A net
+ * trained on kfeat's features stays orders of magnitude inside them.
+ */
+#define NN_MAX_WEIGHT 1e4f
+#define NN_MIN_STD 1e-9f
+#define NN_MAX_STD 1e7f
+#define NN_MAX_LOSS_W 1e6f
 
 typedef struct nn_config {
 	int cell;		/* NN_RNN, NN_LSTM, NN_GRU */
