@@ -84,7 +84,7 @@ layout(kt_data *d)
 }
 
 int
-kt_data_load(kt_data *d, const char *path, int steps)
+kt_data_load(kt_data *d, const char *path, int steps, size_t max_bytes)
 {
 	tool_in in;
 	ksk_frame f;
@@ -112,11 +112,20 @@ kt_data_load(kt_data *d, const char *path, int steps)
 			size_t ncap = cap ? 2 * cap : 1024;
 			float *v;
 			uint32_t *s;
-			if (ncap * (size_t)d->nch > KT_MAX_VALUES) {
-				ncap = KT_MAX_VALUES / (size_t)d->nch;
+			/* What a frame costs in all (KT_FRAME_BYTES), checked
+			 * before allocating, so that a deflated stream cannot
+			 * make ktrain take more than --max-memory. */
+			size_t per = KT_FRAME_BYTES(d->nch), most = max_bytes / per;
+
+			if (most > KT_MAX_VALUES / (size_t)d->nch)
+				most = KT_MAX_VALUES / (size_t)d->nch;
+			if (ncap > most) {
+				ncap = most;
 				if (ncap <= cap) {
 					tool_frame_error(path, d->nframes,
-					    "more data than ktrain holds in memory");
+					    "more than %zu frames of %zu bytes; raise "
+					    "--max-memory (%zu MiB)", most, per,
+					    max_bytes >> 20);
 					goto bad;
 				}
 			}
@@ -703,8 +712,8 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 		if (!isfinite(st->loss)) {
 			if (o->progress)
 				fputc('\n', stderr);
-			tool_error("epoch %d: the loss is not finite (%g); lower "
-			    "--lr", st->epoch + 1, st->loss);
+			tool_error("%s: epoch %d: the loss is not finite (%g); lower "
+			    "--lr", tool_name(d->path), st->epoch + 1, st->loss);
 			goto out;
 		}
 		st->epoch++;

@@ -62,6 +62,7 @@ usage(FILE *fp, int status)
 		    "      --log FILE             per-epoch TSV log\n"
 		    "      --checkpoint FILE      write a checkpoint after every epoch\n"
 		    "      --resume FILE          continue from a checkpoint\n"
+		    "      --max-memory MIB       refuse data needing more (1024)\n"
 		    "  -j, --threads N            threads (all cores)\n"
 		    "\nGrid search:\n"
 		    "      --grid GRID            stage1, stage2, stage3 or KEY=V,V;KEY=V,...\n"
@@ -256,6 +257,7 @@ typedef struct cmdline {
 	double odrop, ordrop, vsplit;
 	const char *grid, *results, *job_dir, *output, *validation, *resume;
 	int threads_set;
+	long max_mib;
 } cmdline;
 
 static void
@@ -674,7 +676,7 @@ enum {
 	OPT_DROP, OPT_RDROP, OPT_STEPS, OPT_PATIENCE, OPT_MINDELTA, OPT_LR,
 	OPT_DRATE, OPT_DSTEPS, OPT_BETA1, OPT_BETA2, OPT_EPS, OPT_VAL, OPT_VSPLIT,
 	OPT_LOG, OPT_CKPT, OPT_RESUME, OPT_GRID, OPT_FOLDS, OPT_FOLD, OPT_EMIT,
-	OPT_JOBDIR, OPT_RESULTS, OPT_MERGE, OPT_OVERRIDE
+	OPT_JOBDIR, OPT_RESULTS, OPT_MERGE, OPT_OVERRIDE, OPT_MAXMEM
 };
 
 int
@@ -716,6 +718,7 @@ main(int argc, char *argv[])
 		{ "results", required_argument, NULL, OPT_RESULTS },
 		{ "merge", no_argument, NULL, OPT_MERGE },
 		{ "override-dropout", optional_argument, NULL, OPT_OVERRIDE },
+		{ "max-memory", required_argument, NULL, OPT_MAXMEM },
 		{ "force", no_argument, NULL, 'f' },
 		{ "output", required_argument, NULL, 'o' },
 		{ "help", no_argument, NULL, 'h' },
@@ -756,6 +759,7 @@ main(int argc, char *argv[])
 	cl.folds = 3;
 	cl.fold = -1;
 	cl.job_dir = ".";
+	cl.max_mib = 1024;
 	ncpu = sysconf(_SC_NPROCESSORS_ONLN);
 	cl.threads = ncpu > 0 ? (int)ncpu : 1;
 	if ((cl.o.weights = calloc((size_t)argc + 1, sizeof *cl.o.weights)) == NULL) {
@@ -807,6 +811,7 @@ main(int argc, char *argv[])
 		case OPT_JOBDIR: cl.job_dir = optarg; break;
 		case OPT_RESULTS: cl.results = optarg; break;
 		case OPT_MERGE: cl.merge = 1; break;
+		case OPT_MAXMEM: cl.max_mib = opt_long("max-memory", optarg, 1, 1L << 20); break;
 		case OPT_OVERRIDE:
 			if (parse_override(&cl, optarg) < 0)
 				usage_error("invalid value '%s' for --override-dropout: "
@@ -854,7 +859,7 @@ main(int argc, char *argv[])
 	}
 	blas_set_threads(cl.threads);
 	cl.o.progress = tool_stderr_tty();
-	if (kt_data_load(&d, input, cl.steps) < 0) {
+	if (kt_data_load(&d, input, cl.steps, (size_t)cl.max_mib << 20) < 0) {
 		free(cl.o.weights);
 		return EXIT_DATA;
 	}
@@ -864,7 +869,7 @@ main(int argc, char *argv[])
 		    tool_name(input), cl.steps + 1);
 		status = EXIT_DATA;
 	} else if (cl.validation != NULL && (kt_data_load(&vd, cl.validation,
-	    cl.steps) < 0 || kt_data_same_layout(&d, &vd) < 0))
+	    cl.steps, (size_t)cl.max_mib << 20) < 0 || kt_data_same_layout(&d, &vd) < 0))
 		status = EXIT_DATA;
 	else if (cl.fold >= 0)
 		status = one_fold(&cl, &d);

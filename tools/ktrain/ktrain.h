@@ -24,7 +24,12 @@ typedef struct kt_data {
 } kt_data;
 
 /* Reads PATH; 0 or -1 after a message. */
-int kt_data_load(kt_data *d, const char *path, int steps);
+/* Bytes ktrain holds per frame of a stream of NCH channels: the values,
+ * their normalised inputs and targets (at most 2 NCH), segment, window
+ * start and masks.  man/ktrain.1 states it. */
+#define KT_FRAME_BYTES(nch) (12 * (size_t)(nch) + 16)
+/* Reads PATH; refuses more frames than MAX_BYTES / KT_FRAME_BYTES. */
+int kt_data_load(kt_data *d, const char *path, int steps, size_t max_bytes);
 /* 0 if B has the same inputs and outputs as A, else -1 after a message. */
 int kt_data_same_layout(const kt_data *a, const kt_data *b);
 void kt_data_free(kt_data *d);
