@@ -23,6 +23,11 @@ enum { V_FRONT, V_SIDE, V_TOP };
 #define MAX_DIM 8192
 #define MAX_OUT_FRAMES 10000000      /* 92 hours at 30 Hz */
 
+/* --max-frames: frames held per input stream, checked before allocating
+ * (FRAME_BYTES each, as man/krender.1 says), so that a small deflated
+ * stream cannot make krender take gigabytes. */
+static long max_frames = 1000000;
+
 typedef struct sframe {
 	double t;               /* seconds from the first frame */
 	uint32_t segment;
@@ -70,6 +75,7 @@ usage(FILE *fp, int status)
 		    "  -c, --caption      write frame, time, phase and contacts on the picture\n"
 		    "  -o, --output FILE  PNG: a name with %d for the frame number\n"
 		    "  -f, --force        write video even to a terminal\n"
+		    "      --max-frames N refuse inputs longer than N frames (1000000)\n"
 		    "  -h, --help         display this help and exit\n"
 		    "  -V, --version      output version information and exit\n", fp);
 	exit(status);
@@ -121,10 +127,13 @@ load(stream *s, const char *path)
 			int64_t ncap = s->cap ? s->cap * 2 : 1024;
 			void *a, *b;
 
-			if ((uint64_t)ncap > SIZE_MAX / sizeof *s->p) {
-				tool_error("%s: too many frames", tool_name(path));
+			if (s->n >= max_frames) {
+				tool_frame_error(tool_name(path), s->n, "more than %ld "
+				    "frames; raise --max-frames", max_frames);
 				goto fail;
 			}
+			if (ncap > max_frames)
+				ncap = max_frames;
 			a = realloc(s->f, (size_t)ncap * sizeof *s->f);
 			if (a != NULL)
 				s->f = a;
@@ -363,6 +372,10 @@ draw_grid(cairo_t *cr, const scene *sc, int v)
 
 	cairo_set_source_rgb(cr, 0.78, 0.78, 0.78);
 	cairo_set_line_width(cr, 1);
+	/* At most about 200 lines a direction whatever the scale: coarser
+	 * steps for a wide view, so the trip count cannot blow up. */
+	while (((h1 - h0) / step > 200 || (v1 - v0) / step > 200) && step < 1e12)
+		step *= 10;
 	if (sc->view[v] == V_TOP) {
 		for (g = floor(h0 / step) * step; g <= h1; g += step) {
 			to_px(sc, v, g, v0, &x0, &y0);
@@ -386,6 +399,8 @@ draw_grid(cairo_t *cr, const scene *sc, int v)
 	cairo_move_to(cr, x0, y0);
 	cairo_line_to(cr, x1, y1);
 	step = 250;
+	while ((h1 - h0) / step > 200 && step < 1e12)
+		step *= 10;
 	for (g = ceil(h0 / step) * step; g <= h1; g += step) {
 		to_px(sc, v, g, sc->floor_y, &x0, &y0);
 		cairo_move_to(cr, x0, y0);
@@ -694,6 +709,7 @@ main(int argc, char *argv[])
 		{ "caption", no_argument, NULL, 'c' },
 		{ "output", required_argument, NULL, 'o' },
 		{ "force", no_argument, NULL, 'f' },
+		{ "max-frames", required_argument, NULL, 'M' },
 		{ "help", no_argument, NULL, 'h' },
 		{ "version", no_argument, NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
@@ -748,6 +764,7 @@ main(int argc, char *argv[])
 		case 'c': sc.caption = 1; break;
 		case 'o': out = optarg; break;
 		case 'f': force = 1; break;
+		case 'M': max_frames = opt_long("max-frames", optarg, 1, 100000000L); break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
 		default: usage(stderr, EXIT_USAGE); break;
