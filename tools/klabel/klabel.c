@@ -14,6 +14,12 @@
 #include "klabel.h"
 
 #define MAX_FRAMES (1L << 21)
+/* Bytes klabel holds per frame: the frame itself and its derived series
+ * (man/klabel.1 says about 2.5 KB). */
+#define FRAME_BYTES (sizeof(ksk_frame) + 64)
+/* --max-frames: checked before allocating, so a small deflated stream
+ * cannot make klabel take gigabytes. */
+static long max_frames = 200000;
 #define TWO_PI 6.283185307179586
 
 typedef struct params {
@@ -47,7 +53,7 @@ usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-af] [-l LABELS [-p]] [-v VIEW] [-c REF] [--height-on MM]\n"
 	    "              [--height-off MM] [--speed-on MPS] [--speed-off MPS]\n"
-	    "              [--speed-span MS] [--min-run MS] [--rest MM] [-o FILE] [FILE]\n",
+	    "              [--speed-span MS] [--min-run MS] [--rest MM] [--max-frames N] [-o FILE] [FILE]\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Label foot contacts and phase, from a label file or detected from the feet.\n\n"
@@ -65,6 +71,7 @@ usage(FILE *fp, int status)
 		    "  -c, --compare REF     report precision, recall and F1 against REF's contacts\n"
 		    "  -o, --output FILE     write to FILE instead of standard output\n"
 		    "  -f, --force           write binary data even to a terminal\n"
+		    "      --max-frames N    refuse streams longer than N frames (200000)\n"
 		    "  -h, --help            display this help and exit\n"
 		    "  -V, --version         output version information and exit\n", fp);
 	exit(status);
@@ -142,13 +149,14 @@ load(take *tk, tool_in *in)
 			long ncap = tk->cap ? tk->cap * 2 : 256;
 			ksk_frame *q;
 
-			if (tk->n >= MAX_FRAMES) {
+			if (tk->n >= max_frames) {
 				tool_frame_error(tool_name(in->path), tk->n,
-				    "too many frames (at most %ld)", MAX_FRAMES);
+				    "more than %ld frames of %zu bytes; raise "
+				    "--max-frames", max_frames, FRAME_BYTES);
 				return -1;
 			}
-			if (ncap > MAX_FRAMES)
-				ncap = MAX_FRAMES;
+			if (ncap > max_frames)
+				ncap = max_frames;
 			if ((q = realloc(tk->f, (size_t)ncap * sizeof *q)) == NULL) {
 				tool_error("out of memory");
 				return -1;
@@ -853,7 +861,7 @@ opt_num(const char *name, double min, double max)
 int
 main(int argc, char *argv[])
 {
-	enum { O_HON = 256, O_HOFF, O_VON, O_VOFF, O_MINRUN, O_REST, O_SPAN };
+	enum { O_HON = 256, O_HOFF, O_VON, O_VOFF, O_MINRUN, O_REST, O_SPAN, O_MAXF };
 	static const struct option longopts[] = {
 		{ "labels",     required_argument, NULL, 'l' },
 		{ "auto-phase", no_argument,       NULL, 'p' },
@@ -869,6 +877,7 @@ main(int argc, char *argv[])
 		{ "compare",    required_argument, NULL, 'c' },
 		{ "output",     required_argument, NULL, 'o' },
 		{ "force",      no_argument,       NULL, 'f' },
+		{ "max-frames", required_argument, NULL, O_MAXF },
 		{ "help",       no_argument,       NULL, 'h' },
 		{ "version",    no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
@@ -914,6 +923,7 @@ main(int argc, char *argv[])
 		case 'c': refpath = optarg; break;
 		case 'o': outpath = optarg; break;
 		case 'f': force = 1; break;
+		case O_MAXF: max_frames = opt_long("max-frames", optarg, 1, MAX_FRAMES); break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
 		default:  usage(stderr, EXIT_USAGE); break;
