@@ -17,7 +17,10 @@
 #include "rng.h"
 
 /* The whole input is held in memory, since every variant re-reads it. */
-#define MAX_BYTES ((size_t)1 << 30)
+/* --max-memory: the bytes of input kaugment holds (4 per channel and
+ * sizeof(struct rec) = 40 per frame), checked before allocating, so that
+ * a small deflated stream cannot make it take gigabytes. */
+static size_t max_bytes = (size_t)1 << 30;
 
 struct rec {
 	int64_t index, device_us, host_us;
@@ -51,6 +54,7 @@ usage(FILE *fp, int status)
 		    "                             (default unit:mm,unit:mm/ms)\n"
 		    "  -o, --output=FILE          write to FILE instead of standard output\n"
 		    "  -f, --force                write binary data even to a terminal\n"
+		    "      --max-memory MIB       refuse input needing more (1024)\n"
 		    "  -h, --help                 display this help and exit\n"
 		    "  -V, --version              output version information and exit\n"
 		    "\nLIST: comma-separated glob patterns on channel names, or unit:UNIT;\n"
@@ -251,10 +255,15 @@ augment(const char *path, const char *outpath, int force, const struct opts *op)
 			struct rec *nr;
 			float *nv;
 
-			if (ncap > MAX_BYTES / per) {
-				tool_frame_error(name, (int64_t)nframes,
-				    "input too large (kaugment holds at most 1 GiB)");
-				goto out;
+			if (ncap > max_bytes / per) {
+				ncap = max_bytes / per;
+				if (ncap <= cap) {
+					tool_frame_error(name, (int64_t)nframes,
+					    "more than %zu frames of %zu bytes; raise "
+					    "--max-memory (%zu MiB)", ncap, per,
+					    max_bytes >> 20);
+					goto out;
+				}
 			}
 			if ((nr = realloc(rec, ncap * sizeof *rec)) == NULL) {
 				tool_error("out of memory");
@@ -379,6 +388,7 @@ main(int argc, char *argv[])
 		{ "scale-channels", required_argument, NULL, 'S' },
 		{ "output",         required_argument, NULL, 'o' },
 		{ "force",          no_argument,       NULL, 'f' },
+		{ "max-memory",     required_argument, NULL, 'M' },
 		{ "help",           no_argument,       NULL, 'h' },
 		{ "version",        no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
@@ -398,6 +408,7 @@ main(int argc, char *argv[])
 		case 'c': check_list("noise-channels", optarg); op.noise_list = optarg; break;
 		case 'S': check_list("scale-channels", optarg); op.scale_list = optarg; break;
 		case 'o': outpath = optarg; break;
+		case 'M': max_bytes = (size_t)opt_long("max-memory", optarg, 1, 1L << 20) << 20; break;
 		case 'f': force = 1; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
