@@ -64,7 +64,7 @@ read_exact(ksk_reader *r, void *p, size_t n, size_t *got, const char *what)
 	if (k == n)
 		return KSK_OK;
 	if (ferror(r->fp))
-		return rfail(r, KSK_E_IO, "read failed: %s", strerror(errno));
+		return rfail(r, KSK_E_IO, "read error: %s", strerror(errno));
 	return rfail(r, KSK_E_TRUNCATED, "stream ends inside %s (got %zu of %zu bytes)",
 	    what, k, n);
 }
@@ -114,7 +114,7 @@ read_chunk(ksk_reader *r, unsigned char tag[4], uint32_t max)
 		return rfail(r, KSK_E_TRUNCATED, "stream ends without an end marker");
 	if (got < sizeof(head)) {
 		if (ferror(r->fp))
-			return rfail(r, KSK_E_IO, "read failed: %s", strerror(errno));
+			return rfail(r, KSK_E_IO, "read error: %s", strerror(errno));
 		return rfail(r, KSK_E_TRUNCATED,
 		    "stream ends inside a chunk header (got %zu of 8 bytes)", got);
 	}
@@ -175,7 +175,7 @@ read_prologue(ksk_reader *r)
 		r->offset += got;
 		if (got == 0) {
 			if (ferror(r->fp))
-				return rfail(r, KSK_E_IO, "read failed: %s", strerror(errno));
+				return rfail(r, KSK_E_IO, "read error: %s", strerror(errno));
 			if (i == 0)
 				return rfail(r, KSK_E_TRUNCATED, "empty stream");
 			return rfail(r, KSK_E_TRUNCATED, "stream ends inside the magic");

@@ -80,7 +80,7 @@ put_chunk(ksk_writer *w, const char *tag, const unsigned char *payload,
 	if (fwrite(head, 1, sizeof(head), w->fp) != sizeof(head) ||
 	    (len > 0 && fwrite(payload, 1, len, w->fp) != len) ||
 	    fwrite(tail, 1, sizeof(tail), w->fp) != sizeof(tail))
-		return wfail(w, KSK_E_IO, "write failed: %s", strerror(errno));
+		return wfail(w, KSK_E_IO, "write error: %s", strerror(errno));
 	return KSK_OK;
 }
 
@@ -113,7 +113,7 @@ flush_frames(ksk_writer *w)
 	w->frames.len = 0;
 	w->pending = 0;
 	if (rc == KSK_OK && fflush(w->fp) != 0)
-		rc = wfail(w, KSK_E_IO, "write failed: %s", strerror(errno));
+		rc = wfail(w, KSK_E_IO, "write error: %s", strerror(errno));
 	return rc;
 }
 
@@ -162,13 +162,13 @@ ksk_writer_open(FILE *fp, const ksk_header *h, unsigned flags)
 		return w;
 	}
 	if (fwrite(pro, 1, sizeof(pro), fp) != sizeof(pro))
-		wfail(w, KSK_E_IO, "write failed: %s", strerror(errno));
+		wfail(w, KSK_E_IO, "write error: %s", strerror(errno));
 	else
 		put_chunk(w, KSK_TAG_HEADER, hb.data, hb.len);
 	ksk__buf_free(&hb);
 	/* The header goes out at once, so a reader can start. */
 	if (w->err == KSK_OK && fflush(fp) != 0)
-		wfail(w, KSK_E_IO, "write failed: %s", strerror(errno));
+		wfail(w, KSK_E_IO, "write error: %s", strerror(errno));
 	return w;
 }
 
@@ -264,7 +264,7 @@ ksk_writer_flush(ksk_writer *w)
 		return w->err;
 	rc = flush_frames(w);
 	if (rc == KSK_OK && fflush(w->fp) != 0)
-		rc = wfail(w, KSK_E_IO, "write failed: %s", strerror(errno));
+		rc = wfail(w, KSK_E_IO, "write error: %s", strerror(errno));
 	return rc;
 }
 
@@ -280,7 +280,7 @@ ksk_writer_close(ksk_writer *w)
 		ksk__put_u64(end, (uint64_t)w->count);
 		if (put_chunk(w, KSK_TAG_END, end, sizeof(end)) == KSK_OK &&
 		    fflush(w->fp) != 0)
-			wfail(w, KSK_E_IO, "write failed: %s", strerror(errno));
+			wfail(w, KSK_E_IO, "write error: %s", strerror(errno));
 	}
 	rc = w->err;
 	ksk_writer_abort(w);

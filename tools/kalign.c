@@ -386,7 +386,8 @@ struct work {
 static int
 io_error(int writing)
 {
-	tool_syserror("cannot %s a temporary file in %s", writing ? "write" : "read", spool_dir());
+	tool_syserror("cannot %s a temporary file in %s",
+	    writing || *spool_write_failed() ? "write" : "read", spool_dir());
 	return -1;
 }
 

@@ -258,7 +258,7 @@ main(int argc, char *argv[])
 		goto fail;
 	}
 	if ((w = tool_writer_open(o, h, 0)) == NULL)
-		goto fail_out;
+		goto fail;	/* O is still ours to discard */
 	if (run(&s, &in, w, o) < 0) {
 		tool_writer_discard(w, o);
 		goto fail_out;

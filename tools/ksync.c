@@ -166,7 +166,8 @@ next_frame(stream *s)
 			struct fbuf_frame fb;
 
 			if (fbuf_read(&s->win, s->replay, &fb) < 0) {
-				tool_syserror("cannot read a temporary file in %s", spool_dir());
+				tool_syserror("cannot %s a temporary file in %s",
+				    *spool_write_failed() ? "write" : "read", spool_dir());
 				return -1;
 			}
 			fbuf_get(&s->win, &fb, &s->fr);
@@ -543,7 +544,8 @@ estimate_offset(stream *s, double max_offset, double *offset, double *corr)
 		}
 	}
 	if (!found) {
-		tool_error("no offset to try: the streams overlap too little%s",
+		tool_frame_error(tool_name(s[1].path), -1, "no offset to try against %s: "
+		    "the streams overlap too little%s", tool_name(s[0].path),
 		    max_offset > 0 ? " within --max-offset" : "");
 		free(xr); free(xi); free(yr); free(yi); free(px); free(py);
 		return -1;
@@ -928,13 +930,15 @@ main(int argc, char *argv[])
 		}
 	}
 	if ((w = tool_writer_open(o, h, 0)) == NULL) {
+		tool_out_discard(o);	/* a failed open leaves O to us */
 		o = NULL;
 		goto out;
 	}
 	ksk_frame_init(&f, ksk_writer_header(w));
 	for (size_t i = 0; i < ob.n; i++) {
 		if (fbuf_read(&ob, i, &fb) < 0) {
-			tool_syserror("cannot read a temporary file in %s", spool_dir());
+			tool_syserror("cannot %s a temporary file in %s",
+				    *spool_write_failed() ? "write" : "read", spool_dir());
 			tool_writer_discard(w, o);
 			w = NULL;
 			o = NULL;

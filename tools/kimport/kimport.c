@@ -345,8 +345,7 @@ write_track(const kimp_motion *m, const kimp_track *t, int user,
 			return -1;
 		}
 	}
-	if ((j = ksk_writer_close(w)) != KSK_OK) {
-		tool_error("%s: %s", tool_out_name(o), ksk_strerror(j));
+	if (tool_writer_close(w, tool_out_name(o)) < 0) {
 		tool_out_discard(o);
 		return -1;
 	}

@@ -1006,6 +1006,7 @@ main(int argc, char *argv[])
 	if (refpath != NULL && compare(&tk, refpath) < 0)
 		goto out;
 	if ((w = tool_writer_open(o, h, 0)) == NULL) {
+		tool_out_discard(o);	/* a failed open leaves O to us */
 		o = NULL;
 		goto out;
 	}

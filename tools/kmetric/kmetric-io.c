@@ -39,9 +39,11 @@ km_weights_rule(km_weights *ws, const char *text, const char *file, long line)
 	}
 	memcpy(num, eq + 1, (size_t)(e - eq - 1));
 	num[e - eq - 1] = '\0';
-	if (parse_double(num, &w) < 0 || w < 0) {
+	/* The bound of ktrain's loss weights (NN_MAX_LOSS_W): beyond it a
+	 * weighted sum of squares in mm^2 could overflow. */
+	if (parse_double(num, &w) < 0 || w < 0 || w > 1e6) {
 		if (file != NULL)
-			tool_line_error(file, line, "weight '%s' is not a number >= 0", num);
+			tool_line_error(file, line, "weight '%s' is not a number in 0..1e6", num);
 		return -1;
 	}
 	glen = (size_t)(eq - b);
@@ -176,6 +178,19 @@ km_weights_from_model(km_weights *ws, const char *path)
 		return -1;
 	}
 	rc = rules_from_text(ws, v, path);
+	/* Read the tensors to the end marker: a model cut short is damaged,
+	 * and its weights are not to be trusted either. */
+	if (rc == 0) {
+		ksk_tensor t;
+		int r;
+
+		while ((r = ksk_reader_next_tensor(in.r, &t)) == 1)
+			;
+		if (r < 0) {
+			tool_reader_error(path, in.r);
+			rc = -1;
+		}
+	}
 	tool_in_close(&in);
 	return rc;
 }

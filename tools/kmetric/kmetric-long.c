@@ -168,11 +168,13 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 		}
 	}
 	if (rf->npose == 0) {
-		tool_error("no tracked frame in the reference");
+		tool_frame_error(tool_name(rf->take[0].path), -1, "no tracked frame in "
+		    "the reference%s", rf->ntake > 1 ? " or the ones after it" : "");
 		goto out;
 	}
 	if (npairs == 0) {
-		tool_error("reference too short for its energy at %g Hz", rate);
+		tool_frame_error(tool_name(rf->take[0].path), -1, "reference too short "
+		    "for its energy at %g Hz", rate);
 		goto out;
 	}
 	rf->energy = esum / npairs;

@@ -469,7 +469,7 @@ tool_out_commit(tool_out *o)
 
 	if (o->path == NULL) {
 		if (fflush(stdout) != 0 || ferror(stdout)) {
-			tool_syserror("write error");
+			tool_syserror("<stdout>: write error");
 			rc = -1;
 		}
 		out_free(o);
@@ -551,15 +551,32 @@ tool_writer_put(ksk_writer *w, tool_out *o, const ksk_frame *f)
 }
 
 int
+tool_writer_close(ksk_writer *w, const char *file)
+{
+	int rc;
+
+	if (ksk_writer_error(w) != KSK_OK || ksk_writer_flush(w) != KSK_OK) {
+		tool_writer_error(file, w);
+		ksk_writer_abort(w);
+		return -1;
+	}
+	/* ksk_writer_close frees W, its message with it: what can still fail
+	 * (the end marker's write) is an I/O error, whose errno is left. */
+	errno = 0;
+	if ((rc = ksk_writer_close(w)) == KSK_OK)
+		return 0;
+	if (rc == KSK_E_IO && errno != 0)
+		tool_syserror("%s: write error", tool_name(file));
+	else
+		tool_error("%s: %s", tool_name(file), ksk_strerror(rc));
+	return -1;
+}
+
+int
 tool_writer_finish(ksk_writer *w, tool_out *o)
 {
-	if (ksk_writer_error(w) == KSK_OK && ksk_writer_flush(w) == KSK_OK &&
-	    ksk_writer_close(w) == KSK_OK)
+	if (tool_writer_close(w, tool_out_name(o)) == 0)
 		return tool_out_commit(o);
-	if (ksk_writer_error(w) != KSK_OK) {
-		tool_writer_error(tool_out_name(o), w);
-		ksk_writer_abort(w);
-	}
 	tool_out_discard(o);
 	return -1;
 }
@@ -611,11 +628,11 @@ close_stdout(void)
 	int rc = 0;
 
 	if (fflush(stdout) != 0 || ferror(stdout)) {
-		tool_syserror("write error");
+		tool_syserror("<stdout>: write error");
 		rc = -1;
 	}
 	if (fclose(stdout) != 0 && rc == 0) {
-		tool_syserror("write error");
+		tool_syserror("<stdout>: write error");
 		rc = -1;
 	}
 	return rc;

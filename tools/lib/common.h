@@ -112,6 +112,9 @@ int tool_writer_put(ksk_writer *w, tool_out *o, const ksk_frame *f);
 /* Closes W (end marker) and commits O; returns 0, or -1 after a message
  * (the output is then discarded). */
 int tool_writer_finish(ksk_writer *w, tool_out *o);
+/* Closes W (end marker) and frees it; returns 0, or -1 after a message
+ * naming FILE (with strerror's text for an I/O failure). */
+int tool_writer_close(ksk_writer *w, const char *file);
 /* Aborts W and discards O. */
 void tool_writer_discard(ksk_writer *w, tool_out *o);
 

@@ -80,9 +80,23 @@ spool_close(struct spool *s)
 	memset(s, 0, sizeof *s);
 }
 
+/* Set when writes a spool had buffered failed as it turned to reading, so
+ * that the message says "write" (a full TMPDIR), not "read". */
+static inline int *
+spool_write_failed(void)
+{
+	static int failed;
+
+	return &failed;
+}
+
 static inline int
 spool_seek(struct spool *s, size_t i, int writing)
 {
+	if (s->writing && !writing && fflush(s->fp) != 0) {
+		*spool_write_failed() = 1;
+		return -1;
+	}
 	/* C wants a seek between a write and a read on one stream. */
 	if (i != s->at || writing != s->writing) {
 		if (i > (size_t)INT64_MAX / s->size ||
