@@ -162,6 +162,11 @@ read_seed(seed *sd, const char *path, const nn_model *m, const feat_layout *L,
 			    "seed window needs", tool_name(path), n, offset, c->steps);
 		goto bad;
 	}
+	/* Read on to the end marker: a seed cut short is refused, not used. */
+	while ((rc = tool_in_next(&in, &f)) == 1)
+		;
+	if (rc < 0)
+		goto bad;
 	sd->segment = seg;
 	free(v);
 	free(map);
@@ -314,12 +319,13 @@ rollout_step(run *u, rollout *r, int w, long k, const nn_real *y)
 	t_us = r->sd.t_us + (int64_t)(k * 1e6 / u->rate + 0.5);
 	if ((rc = feat_inverse(&r->inv, r->v, t_us, r->sd.segment, &r->of)) != FEAT_OK) {
 		if (u->n > 1)
-			tool_error("%s: step %ld of the rollout from %s: the "
-			    "prediction %s", tool_name(u->model_path), k,
-			    tool_name(r->seed_path), feat_strerror(rc));
+			tool_frame_error(tool_name(u->model_path), u->offset + T - 1 + k,
+			    "the model predicts a frame that cannot be made from "
+			    "%s: %s", tool_name(r->seed_path), feat_strerror(rc));
 		else
-			tool_error("%s: step %ld: the prediction %s",
-			    tool_name(u->model_path), k, feat_strerror(rc));
+			tool_frame_error(tool_name(u->model_path), u->offset + T - 1 + k,
+			    "the model predicts a frame that cannot be made: %s",
+			    feat_strerror(rc));
 		return -1;
 	}
 	r->of.index = u->offset + T - 1 + k;
@@ -440,6 +446,11 @@ load_model(run *u)
 	}
 	if (!(u->rate > 0)) {
 		tool_header_error(u->model_path, "the model has no frame rate");
+		return -1;
+	}
+	/* Below this, step times (steps / rate) would leave int64 microseconds. */
+	if (u->rate < 1e-3) {
+		tool_header_error(u->model_path, "frame rate %g Hz is under 0.001", u->rate);
 		return -1;
 	}
 	return 0;
