@@ -33,8 +33,11 @@ typedef struct stats {
 	float min[KSK_MAX_VIEWS][KSK_MAX_JOINTS][3];
 	float max[KSK_MAX_VIEWS][KSK_MAX_JOINTS][3];
 	int64_t frames, tracked[KSK_MAX_VIEWS], segments, contacts[2];
-	int64_t first_t, last_t;
-	double span;            /* seconds, summed over segments */
+	/* [0] the host clock, [1] the device clock: streams that tools
+	 * generate (krollout, kfeat -i) carry a device time only and host
+	 * time 0, so the duration falls back to the device clock. */
+	int64_t first_t[2], last_t[2];
+	double span[2];         /* seconds, summed over segments */
 	uint32_t last_segment;
 	double csum[KSK_MAX_CHANNELS];
 	float cmin[KSK_MAX_CHANNELS], cmax[KSK_MAX_CHANNELS];
@@ -85,18 +88,22 @@ print_header(const char *name, const ksk_header *h)
 static void
 add_frame(stats *s, const ksk_header *h, const ksk_frame *f)
 {
-	int v, j, k;
-	int64_t t = ksk_header_kind(h) == KSK_KIND_FEATURE ||
-	    !(ksk_header_fields(h) & KSK_F_TIME) ? f->device_us : f->host_us;
+	int v, j, k, c;
+	int64_t t[2] = { ksk_header_kind(h) == KSK_KIND_FEATURE ||
+	    !(ksk_header_fields(h) & KSK_F_TIME) ? f->device_us : f->host_us,
+	    f->device_us };
 
 	if (s->frames == 0 || f->segment != s->last_segment) {
-		if (s->frames > 0)
-			s->span += (s->last_t - s->first_t) / 1e6;
+		for (c = 0; c < 2; c++) {
+			if (s->frames > 0)
+				s->span[c] += (s->last_t[c] - s->first_t[c]) / 1e6;
+			s->first_t[c] = t[c];
+		}
 		s->segments++;
-		s->first_t = t;
 	}
 	s->last_segment = f->segment;
-	s->last_t = t;
+	for (c = 0; c < 2; c++)
+		s->last_t[c] = t[c];
 	for (k = 0; k < 2; k++)
 		s->contacts[k] += f->contact[k] == KSK_CONTACT_YES;
 	for (k = 0; k < f->nvalues; k++) {
@@ -129,8 +136,11 @@ add_frame(stats *s, const ksk_header *h, const ksk_frame *f)
 static void
 print_stats(const stats *s, const ksk_header *h)
 {
-	double dur = s->span + (s->last_t - s->first_t) / 1e6;
+	double dur = s->span[0] + (s->last_t[0] - s->first_t[0]) / 1e6;
 	int v, j, k;
+
+	if (dur == 0)
+		dur = s->span[1] + (s->last_t[1] - s->first_t[1]) / 1e6;
 
 	printf("frames: %lld\n", (long long)s->frames);
 	printf("segments: %lld\n", (long long)s->segments);
