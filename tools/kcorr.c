@@ -142,8 +142,26 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 }
 
 /*
+ * Columns of kmetric(1)'s long-term tables that say what was measured
+ * (the window asked for, the duration and frames it had), not how well:
+ * correlating them with scores would only say which rollouts were longer.
+ */
+static int
+descriptive(const char *name)
+{
+	static const char *const names[] = { "window_s", "dur_s", "frames" };
+	size_t i;
+
+	for (i = 0; i < sizeof(names) / sizeof(names[0]); i++)
+		if (strcmp(name, names[i]) == 0)
+			return 1;
+	return 0;
+}
+
+/*
  * Keeps the metric rows that --where selects; without -m, the metrics are
- * then every column but the key and the --where columns.
+ * then every column but the key, the --where columns and the descriptive
+ * ones.
  */
 static int
 apply_where(struct cmdline *cl, ktab *t)
@@ -164,13 +182,17 @@ apply_where(struct cmdline *cl, ktab *t)
 			return -1;
 		}
 	}
-	if (cl->nwhere == 0 || cl->nmets > 0)
+	if (cl->nmets > 0)
 		return 0;
 	for (c = 1; c < t->ncols && cl->nmets < MAX_SELECT; c++) {
 		for (i = 0; i < cl->nwhere && strcmp(t->name[c], cl->where[i]) != 0; i++)
 			;
-		if (i == cl->nwhere)
+		if (i == cl->nwhere && !descriptive(t->name[c]))
 			cl->mets[cl->nmets++] = t->name[c];
+	}
+	if (cl->nmets == 0) {
+		tool_line_error(tool_name(cl->metrics), t->header_line, "no metric column");
+		return -1;
 	}
 	if (c < t->ncols) {
 		tool_line_error(tool_name(cl->metrics), t->header_line,
