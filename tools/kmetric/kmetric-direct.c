@@ -224,6 +224,10 @@ add_pose_columns(km_table *tb, const met_direct_result *r, double rate, int worl
 	km_row_add(tb, "f1_r", r->f1[1]);
 	snprintf(name, sizeof(name), "fse_%shz_mm2", rn);
 	km_row_add(tb, name, r->fse);
+	snprintf(name, sizeof(name), "fse_xy_%shz_mm2", rn);
+	km_row_add(tb, name, r->fse_xy);
+	snprintf(name, sizeof(name), "fse_xz_%shz_mm2", rn);
+	km_row_add(tb, name, r->fse_xz);
 	snprintf(name, sizeof(name), "slide_%shz_mm_s", rn);
 	km_row_add(tb, name, r->slide);
 	snprintf(name, sizeof(name), "slideh_%shz_mm_s", rn);

@@ -182,7 +182,8 @@ ref_prepare(struct ref *rf, const km_opts *o, double rate)
 		goto out;
 	}
 	if (nwin == 0) {
-		tool_error("reference has no window of %d frames at %g Hz", W, rate);
+		tool_error("reference has no window of %d frames at %g Hz; "
+		    "use a shorter --match-window (now %g s)", W, rate, o->match_window);
 		goto out;
 	}
 	if ((double)nwin * W * rf->dim > (double)KM_MAX_VALUES) {
@@ -308,7 +309,13 @@ series_compute(struct series *s, const km_take *t, const struct ref *rf,
 		long i;
 		int j;
 
-		s->lle[k] = met_lle(&t->skel, p, lenref);
+		/* the start frames are the LLE's own reference (the seed's
+		 * last frame is exactly it): averaging them in would dilute
+		 * the error of the generated frames.  Start frames that are
+		 * the whole stream make its average bones the reference, and
+		 * every frame is measured. */
+		s->lle[k] = k < nstart && nstart < t->n ? NAN :
+		    met_lle(&t->skel, p, lenref);
 		s->energy[k] = k > 0 && t->segment[k - 1] == t->segment[k] ?
 		    met_energy(t->nj, km_pose(t, k - 1), p) : NAN;
 		/* mean energy of the last L steps of this segment, normalised:
@@ -467,12 +474,29 @@ add_feet(km_table *tb, const km_take *t, long nt, long stride, double rate)
 	km_rate_name(rn, sizeof(rn), rate);
 	snprintf(name, sizeof(name), "fse_%shz_mm2", rn);
 	km_row_add(tb, name, met_feet_fse(&f));
+	snprintf(name, sizeof(name), "fse_xy_%shz_mm2", rn);
+	km_row_add(tb, name, met_feet_fse_xy(&f));
+	snprintf(name, sizeof(name), "fse_xz_%shz_mm2", rn);
+	km_row_add(tb, name, met_feet_fse_xz(&f));
 	snprintf(name, sizeof(name), "slide_%shz_mm_s", rn);
 	km_row_add(tb, name, met_feet_slide(&f));
 	snprintf(name, sizeof(name), "slideh_%shz_mm_s", rn);
 	km_row_add(tb, name, met_feet_slide_h(&f));
 	snprintf(name, sizeof(name), "skate_%shz", rn);
 	km_row_add(tb, name, t->space == KSK_SPACE_WORLD ? met_feet_skate(&f) : NAN);
+}
+
+/* Whether a foot rate before the FI-th gives the same stride. */
+static int
+stride_seen(const km_opts *o, int fi, double rate)
+{
+	long st = lround(rate / o->foot_rates[fi]);
+	int i;
+
+	for (i = 0; i < fi; i++)
+		if (lround(rate / o->foot_rates[i]) == st)
+			return 1;
+	return 0;
 }
 
 static int
@@ -496,7 +520,11 @@ long_rows(km_table *tb, const km_opts *o, const km_take *t, struct series *s,
 		add_feet(tb, t, nt, 1, rate);
 		for (fi = 0; fi < o->nfoot_rates; fi++) {
 			long st = lround(rate / o->foot_rates[fi]);
-			add_feet(tb, t, nt, st, rate / st);
+
+			/* the stream's own rate and a repeated rate give columns
+			 * already in the row */
+			if (st > 1 && !stride_seen(o, fi, rate))
+				add_feet(tb, t, nt, st, rate / st);
 		}
 		mean_over(s->lle, nt, &v, NULL, NULL);
 		km_row_add(tb, "lle_mm2", v);

@@ -254,7 +254,7 @@ void
 met_feet_add(met_feet *f, const met_skel *s, const float (*prev)[3],
     const int8_t cprev[2], const float (*cur)[3], const int8_t ccur[2])
 {
-	double sq = 0;
+	double sq = 0, sq_xy = 0, sq_xz = 0;
 	int i, n = 0;
 
 	for (i = 0; i < 2; i++) {
@@ -274,6 +274,8 @@ met_feet_add(met_feet *f, const met_skel *s, const float (*prev)[3],
 		if (cprev[i] == KSK_CONTACT_YES && ccur[i] == KSK_CONTACT_YES) {
 			double d2 = dx * dx + dy * dy + dz * dz;
 			sq += d2;
+			sq_xy += dx * dx + dy * dy;
+			sq_xz += dx * dx + dz * dz;
 			n++;
 			f->slide_sum += sqrt(d2);
 			f->slide_h_sum += h;
@@ -282,6 +284,8 @@ met_feet_add(met_feet *f, const met_skel *s, const float (*prev)[3],
 	}
 	if (n > 0) {
 		f->fse_sum += sq / n;
+		f->fse_xy_sum += sq_xy / n;
+		f->fse_xz_sum += sq_xz / n;
 		f->fse_steps++;
 	}
 }
@@ -290,6 +294,18 @@ double
 met_feet_fse(const met_feet *f)
 {
 	return f->fse_steps > 0 ? f->fse_sum / f->fse_steps : NAN;
+}
+
+double
+met_feet_fse_xy(const met_feet *f)
+{
+	return f->fse_steps > 0 ? f->fse_xy_sum / f->fse_steps : NAN;
+}
+
+double
+met_feet_fse_xz(const met_feet *f)
+{
+	return f->fse_steps > 0 ? f->fse_xz_sum / f->fse_steps : NAN;
 }
 
 double
@@ -426,6 +442,8 @@ met_direct_result_get(const met_direct *m, met_direct_result *r)
 	r->f1[0] = met_contacts_f1(&m->contacts, 0);
 	r->f1[1] = met_contacts_f1(&m->contacts, 1);
 	r->fse = met_feet_fse(&m->feet);
+	r->fse_xy = met_feet_fse_xy(&m->feet);
+	r->fse_xz = met_feet_fse_xz(&m->feet);
 	r->slide = met_feet_slide(&m->feet);
 	r->slide_h = met_feet_slide_h(&m->feet);
 	r->skate = met_feet_skate(&m->feet);

@@ -90,6 +90,9 @@ typedef struct met_feet {
 	/* Thesis FSE: feet in contact in both frames. */
 	double fse_sum;     /* sum over steps of the per-step mean of |d|^2 */
 	int64_t fse_steps;  /* steps with at least one foot in contact */
+	/* The same in two planes: XY, the front view the questionnaire asked
+	 * about (thesis 11.2, Table 11.2), and XZ, the floor plane. */
+	double fse_xy_sum, fse_xz_sum;
 	/* Peers: per foot in contact in both frames. */
 	double slide_sum;   /* sum of |d| (mm) */
 	double slide_h_sum; /* sum of the horizontal |d| (mm) */
@@ -109,6 +112,8 @@ void met_feet_add(met_feet *f, const met_skel *s, const float (*prev)[3],
     const int8_t cprev[2], const float (*cur)[3], const int8_t ccur[2]);
 /* Results: NaN where nothing was counted. */
 double met_feet_fse(const met_feet *f);        /* mm^2 per step */
+double met_feet_fse_xy(const met_feet *f);     /* mm^2 per step, front view */
+double met_feet_fse_xz(const met_feet *f);     /* mm^2 per step, floor plane */
 double met_feet_slide(const met_feet *f);      /* mm/s, 3-D */
 double met_feet_slide_h(const met_feet *f);    /* mm/s, horizontal */
 double met_feet_skate(const met_feet *f);      /* ratio */
@@ -156,6 +161,7 @@ typedef struct met_direct_result {
 	double mse, mae, wmse;      /* features; NaN without features */
 	double accuracy, f1[2];     /* contacts */
 	double fse;                 /* mm^2 per step */
+	double fse_xy, fse_xz;      /* the same in the XY and XZ planes */
 	double slide, slide_h;      /* mm/s */
 	double skate;               /* ratio */
 	double lle;                 /* mm^2 */

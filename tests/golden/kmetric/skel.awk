@@ -6,7 +6,9 @@
 # not move), a 2 s cycle whose arm amplitude grows slowly so that no two
 # windows are alike; frozen: the first walk pose repeated; jitter: walk
 # plus uniform noise of +-d mm on every coordinate.  Optional edit: joint
-# ej (1-based), axis ea (1..3) of frame ef moved by ed mm.
+# ej (1-based), axis ea (1..3) of frame ef moved by ed mm; slide also by
+# dy and dz mm along +Y and +Z per frame; grow: the head raised by grow mm
+# in every frame but the first (the head-neck bone that much longer).
 function joint(name, parent) { print "#joint\t" name "\t" parent }
 # Park and Miller's minimal standard generator: the same numbers in every
 # awk (exact in double precision), unlike rand().
@@ -45,13 +47,16 @@ BEGIN {
 			cl = bl > 0 ? 0 : 1; cr = br > 0 ? 0 : 1
 		}
 		for (j = 1; j <= 15; j++) {
-			if (mode == "slide")
-				X[j] += d * k
+			if (mode == "slide") {
+				X[j] += d * k; Y[j] += dy * k; Z[j] += dz * k
+			}
 			if (mode == "jitter") {
 				X[j] += d * (2 * urand() - 1); Y[j] += d * (2 * urand() - 1)
 				Z[j] += d * (2 * urand() - 1)
 			}
 		}
+		if (k > 0 && grow > 0)
+			Y[1] += grow	# the head, so the vertical head-neck bone
 		if (k == ef && ej > 0) {
 			if (ea == 1) X[ej] += ed; else if (ea == 2) Y[ej] += ed; else Z[ej] += ed
 		}
