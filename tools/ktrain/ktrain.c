@@ -249,6 +249,14 @@ put_word(FILE *fp, const char *w)
 	fputc('\'', fp);
 }
 
+enum {
+	OPT_CELL = 256, OPT_ACT, OPT_LAYERS, OPT_UNITS, OPT_DLAYERS, OPT_DUNITS,
+	OPT_DROP, OPT_RDROP, OPT_STEPS, OPT_PATIENCE, OPT_MINDELTA, OPT_LR,
+	OPT_DRATE, OPT_DSTEPS, OPT_BETA1, OPT_BETA2, OPT_EPS, OPT_VAL, OPT_VSPLIT,
+	OPT_LOG, OPT_CKPT, OPT_RESUME, OPT_GRID, OPT_FOLDS, OPT_FOLD, OPT_EMIT,
+	OPT_JOBDIR, OPT_RESULTS, OPT_MERGE, OPT_OVERRIDE
+};
+
 typedef struct cmdline {
 	nn_config net;
 	kt_opts o;
@@ -256,6 +264,7 @@ typedef struct cmdline {
 	double odrop, ordrop, vsplit;
 	const char *grid, *results, *job_dir, *output, *validation, *resume;
 	int threads_set;
+	unsigned char given[512];	/* options on the command line, by code */
 } cmdline;
 
 static void
@@ -590,6 +599,83 @@ bad:
 	return EXIT_DATA;
 }
 
+/*
+ * A resumed run goes on with the checkpoint's net and optimiser.  An option
+ * given on the command line that says otherwise is refused rather than
+ * silently ignored (or silently obeyed half-way through a schedule); the
+ * optimiser options not given are taken from the checkpoint, so that
+ * `ktrain --resume FILE` alone goes on as the run began.  Only --epochs
+ * and --patience may differ: they say how much longer to train.
+ * 0, or -1 after a message.
+ */
+static int
+resume_check(cmdline *cl, const nn_model *m)
+{
+	const nn_config *c = &m->net.c;
+	struct { int code; const char *opt, *meta; double *v; } t[] = {
+		{ OPT_LR, "lr", "train.lr", &cl->o.adam.lr },
+		{ OPT_DRATE, "decay-rate", "train.decay_rate", &cl->o.adam.decay_rate },
+		{ OPT_DSTEPS, "decay-steps", "train.decay_steps", &cl->o.adam.decay_steps },
+		{ OPT_BETA1, "beta1", "train.beta1", &cl->o.adam.beta1 },
+		{ OPT_BETA2, "beta2", "train.beta2", &cl->o.adam.beta2 },
+		{ OPT_EPS, "epsilon", "train.epsilon", &cl->o.adam.eps },
+		{ OPT_MINDELTA, "min-delta", "train.min_delta", &cl->o.min_delta },
+	};
+	struct { int code; const char *opt; double given, ckpt; } n[] = {
+		{ OPT_CELL, "cell", cl->net.cell, c->cell },
+		{ OPT_ACT, "activation", cl->net.act, c->act },
+		{ OPT_LAYERS, "layers", cl->net.layers, c->layers },
+		{ OPT_UNITS, "units", cl->net.units, c->units },
+		{ OPT_DLAYERS, "dense-layers", cl->net.dense_layers, c->dense_layers },
+		{ OPT_DUNITS, "dense-units", cl->net.dense_units, c->dense_units },
+		{ OPT_DROP, "dropout", cl->net.dropout, c->dropout },
+		{ OPT_RDROP, "recurrent-dropout", cl->net.rdropout, c->rdropout },
+	};
+	const char *v;
+	char *end;
+	double x;
+	size_t i;
+
+	for (i = 0; i < sizeof n / sizeof n[0]; i++)
+		if (cl->given[n[i].code] && fabs(n[i].given - n[i].ckpt) > 1e-12) {
+			tool_header_error(cl->resume, "--%s differs from the checkpoint's "
+			    "net; resume without it or start afresh", n[i].opt);
+			return -1;
+		}
+	for (i = 0; i < sizeof t / sizeof t[0]; i++) {
+		if ((v = ksk_header_get_meta(m->h, t[i].meta)) == NULL)
+			continue;	/* an older checkpoint: the command line's */
+		x = strtod(v, &end);
+		if (end == v)
+			continue;
+		if (!cl->given[t[i].code])
+			*t[i].v = x;
+		else if (*t[i].v != x) {
+			tool_header_error(cl->resume, "--%s %.17g differs from the "
+			    "checkpoint's %.17g", t[i].opt, *t[i].v, x);
+			return -1;
+		}
+	}
+	/* the batch sized the checkpoint's buffers when it was read */
+	if ((v = ksk_header_get_meta(m->h, "train.batch")) != NULL &&
+	    strtol(v, &end, 10) != cl->o.batch && end != v) {
+		tool_header_error(cl->resume, "--batch %d differs from the "
+		    "checkpoint's %s; resume with --batch %s", cl->o.batch, v, v);
+		return -1;
+	}
+	if ((v = ksk_header_get_meta(m->h, "train.seed")) != NULL &&
+	    (x = strtod(v, &end), end != v)) {
+		if (!cl->given['s'])
+			cl->o.seed = (uint64_t)x;
+		else if ((double)cl->o.seed != x) {
+			tool_header_error(cl->resume, "--seed %llu differs from the "
+			    "checkpoint's %s", (unsigned long long)cl->o.seed, v);
+			return -1;
+		}
+	}
+	return 0;
+}
+
 static int
 train_plain(cmdline *cl, const kt_data *d, const kt_data *vd)
 {
@@ -638,6 +724,11 @@ train_plain(cmdline *cl, const kt_data *d, const kt_data *vd)
 			kt_state_free(&st);
 			return EXIT_DATA;
 		}
+		if (resume_check(cl, &m) < 0) {
+			nn_model_free(&m);
+			kt_state_free(&st);
+			return EXIT_USAGE;
+		}
 	} else if (kt_model_new(&m, &st, &cl->o, cl->net, d, d->win, ntw) < 0)
 		return EXIT_DATA;
 	rc = kt_train(&m, &st, &cl->o, d, d->win, ntw, vd, vw, nvw);
@@ -669,13 +760,6 @@ parse_override(cmdline *cl, const char *arg)
 	return 0;
 }
 
-enum {
-	OPT_CELL = 256, OPT_ACT, OPT_LAYERS, OPT_UNITS, OPT_DLAYERS, OPT_DUNITS,
-	OPT_DROP, OPT_RDROP, OPT_STEPS, OPT_PATIENCE, OPT_MINDELTA, OPT_LR,
-	OPT_DRATE, OPT_DSTEPS, OPT_BETA1, OPT_BETA2, OPT_EPS, OPT_VAL, OPT_VSPLIT,
-	OPT_LOG, OPT_CKPT, OPT_RESUME, OPT_GRID, OPT_FOLDS, OPT_FOLD, OPT_EMIT,
-	OPT_JOBDIR, OPT_RESULTS, OPT_MERGE, OPT_OVERRIDE
-};
 
 int
 main(int argc, char *argv[])
@@ -763,6 +847,8 @@ main(int argc, char *argv[])
 		return EXIT_DATA;
 	}
 	while ((c = getopt_long(argc, argv, "b:e:s:w:j:fo:hV", longopts, NULL)) != -1) {
+		if (c >= 0 && c < (int)sizeof cl.given)
+			cl.given[c] = 1;
 		switch (c) {
 		case OPT_CELL: case OPT_ACT: case OPT_LAYERS: case OPT_UNITS:
 		case OPT_DLAYERS: case OPT_DUNITS: case OPT_DROP: case OPT_RDROP:
