@@ -17,14 +17,15 @@
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-fk] [-o FILE] [-s SEED] [-O N] [-t SECONDS | -n STEPS]\n"
-	    "       [--yaw-abs W] [--pos-abs W] [--root-abs W] [-F FILE] MODEL [SEED]\n",
+	fprintf(fp, "usage: %s [-fk] [-o FILE] [-S TAKE] [-O N] [-t SECONDS | -n STEPS]\n"
+	    "       [--yaw-abs W] [--pos-abs W] [--root-abs W] [-F FILE] MODEL [TAKE]\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Generate motion from a model: feed each prediction back as the newest\n"
 		    "input step and rebuild world skeletons from the predicted features.\n\n"
-		    "  -s, --seed FILE       take to start from: a world skeleton or a feature\n"
-		    "                        stream (default: the SEED operand, or stdin)\n"
+		    "  -S, --start FILE      take to start from: a world skeleton or a feature\n"
+		    "                        stream (default: the TAKE operand, or stdin);\n"
+		    "                        -s, --seed FILE is its old, deprecated name\n"
 		    "  -O, --offset N        the seed window starts at frame N (0)\n"
 		    "  -t, --seconds S       generate S seconds (60)\n"
 		    "  -n, --steps N         generate N frames\n"
@@ -190,13 +191,14 @@ put_step(nn_model *m, int t, const float *v)
 		x[j] = (v[m->in_src[j]] - m->in_mean[j]) / m->in_std[j];
 }
 
-enum { OPT_YAW = 256, OPT_POS, OPT_ROOT };
+enum { OPT_YAW = 256, OPT_POS, OPT_ROOT, OPT_OLDSEED };
 
 int
 main(int argc, char *argv[])
 {
 	static const struct option longopts[] = {
-		{ "seed", required_argument, NULL, 's' },
+		{ "start", required_argument, NULL, 'S' },
+		{ "seed", required_argument, NULL, OPT_OLDSEED },
 		{ "offset", required_argument, NULL, 'O' },
 		{ "seconds", required_argument, NULL, 't' },
 		{ "steps", required_argument, NULL, 'n' },
@@ -233,9 +235,15 @@ main(int argc, char *argv[])
 
 	tool_init(argc, argv);
 	blas_fix_kernels(argv);
-	while ((c = getopt_long(argc, argv, "s:O:t:n:F:kj:fo:hV", longopts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "S:s:O:t:n:F:kj:fo:hV", longopts, NULL)) != -1) {
 		switch (c) {
-		case 's': seed_path = optarg; break;
+		case 'S': seed_path = optarg; break;
+		case 's': case OPT_OLDSEED:
+			/* the suite's other --seed options take a random seed */
+			tool_warn("%s FILE is deprecated: use -S/--start FILE (elsewhere "
+			    "--seed is a random seed)", c == 's' ? "-s" : "--seed");
+			seed_path = optarg;
+			break;
 		case 'O': offset = opt_long("offset", optarg, 0, 1000000000L); break;
 		case 't': seconds = opt_double("seconds", optarg, 0, 1e7); steps = -1; break;
 		case 'n': steps = opt_long("steps", optarg, 0, 100000000L); break;
