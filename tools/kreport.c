@@ -21,6 +21,8 @@
 
 struct cmdline {
 	const char *corr, *agree, *output, *title;
+	/* section headings, so a report can say where its numbers come from */
+	const char *metrics_heading, *corr_heading;
 	char *figures[MAX_FIGURES];
 	size_t nfig;
 	char *cols[MAX_SELECT];
@@ -46,6 +48,8 @@ usage(FILE *fp, int status)
 		    "  -a, --agreement FILE    kcorr's rater agreement (kcorr -a)\n"
 		    "  -F, --figure PATH[=CAPTION]  link a figure (repeatable)\n"
 		    "  -l, --title TITLE       title (default \"Experiment report\")\n"
+		    "  -M, --metrics-heading TEXT       heading of the metric table\n"
+		    "  -K, --correlations-heading TEXT  heading of the correlations\n"
 		    "  -p, --precision N       significant digits of metrics (default 3)\n"
 		    "  -o, --output FILE       write to FILE instead of standard output\n"
 		    "  -h, --help              display this help and exit\n"
@@ -63,6 +67,8 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 		{ "agreement",    required_argument, NULL, 'a' },
 		{ "figure",       required_argument, NULL, 'F' },
 		{ "title",        required_argument, NULL, 'l' },
+		{ "metrics-heading", required_argument, NULL, 'M' },
+		{ "correlations-heading", required_argument, NULL, 'K' },
 		{ "precision",    required_argument, NULL, 'p' },
 		{ "output",       required_argument, NULL, 'o' },
 		{ "help",         no_argument,       NULL, 'h' },
@@ -77,7 +83,9 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 	memset(cl, 0, sizeof *cl);
 	cl->precision = 3;
 	cl->title = "Experiment report";
-	while ((c = getopt_long(argc, argv, "c:w:k:a:F:l:p:o:hV", longopts, NULL)) != -1) {
+	cl->metrics_heading = "Metrics";
+	cl->corr_heading = "Correlation with human scores";
+	while ((c = getopt_long(argc, argv, "c:w:k:a:F:l:M:K:p:o:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'c':
 			k = ktab_split_list(optarg, cl->cols + cl->ncols, MAX_SELECT - cl->ncols);
@@ -114,6 +122,8 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 			cl->figures[cl->nfig++] = optarg;
 			break;
 		case 'l': cl->title = optarg; break;
+		case 'M': cl->metrics_heading = optarg; break;
+		case 'K': cl->corr_heading = optarg; break;
 		case 'p': cl->precision = opt_long("precision", optarg, 1, 15); break;
 		case 'o': cl->output = optarg; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
@@ -311,7 +321,9 @@ metrics_section(FILE *out, const struct cmdline *cl, ktab *t)
 		}
 	free(refs);
 
-	fputs("## Metrics\n\n| ", out);
+	fputs("## ", out);
+	md_text(out, cl->metrics_heading);
+	fputs("\n\n| ", out);
 	md_text(out, t[0].name[0][0] != '\0' ? t[0].name[0] : "item");
 	for (k = 0; k < ncol; k++) {
 		fputs(" | ", out);
@@ -503,7 +515,7 @@ is_best(const struct corr *c, size_t m, size_t s, long col)
 }
 
 static void
-corr_section(FILE *out, const struct corr *c)
+corr_section(FILE *out, const struct corr *c, const char *heading)
 {
 	static const char *stat_name[] = { "Pearson", "Spearman", "Kendall" };
 	size_t m, s, g, ngroups = 0;
@@ -521,7 +533,9 @@ corr_section(FILE *out, const struct corr *c)
 	group[ngroups] = c->c_rho;
 	gname[ngroups++] = "Spearman";
 
-	fputs("## Correlation with human scores\n\n| metric", out);
+	fputs("## ", out);
+	md_text(out, heading);
+	fputs("\n\n| metric", out);
 	for (g = 0; g < ngroups; g++)
 		for (s = 0; s < c->ns; s++) {
 			fprintf(out, " | %s ", gname[g]);
@@ -782,7 +796,7 @@ main(int argc, char *argv[])
 	if (cl.ntables > 0 && metrics_section(out, &cl, t) < 0)
 		goto out;
 	if (cl.corr != NULL)
-		corr_section(out, &corr);
+		corr_section(out, &corr, cl.corr_heading);
 	if (cl.agree != NULL && agreement_section(out, &at, cl.agree) < 0)
 		goto out;
 	figures_section(out, &cl);

@@ -26,6 +26,8 @@ kt_data_free(kt_data *d)
 		ksk_header_free(d->h);
 	free(d->v);
 	free(d->seg);
+	free(d->index);
+	free(d->time);
 	free(d->in_ch);
 	free(d->out_ch);
 	free(d->in_src);
@@ -112,6 +114,7 @@ kt_data_load(kt_data *d, const char *path, int steps)
 			size_t ncap = cap ? 2 * cap : 1024;
 			float *v;
 			uint32_t *s;
+			int64_t *ix, *tm;
 			if (ncap * (size_t)d->nch > KT_MAX_VALUES) {
 				ncap = KT_MAX_VALUES / (size_t)d->nch;
 				if (ncap <= cap) {
@@ -126,7 +129,13 @@ kt_data_load(kt_data *d, const char *path, int steps)
 			s = realloc(d->seg, ncap * sizeof *s);
 			if (s != NULL)
 				d->seg = s;
-			if (v == NULL || s == NULL) {
+			ix = realloc(d->index, ncap * sizeof *ix);
+			if (ix != NULL)
+				d->index = ix;
+			tm = realloc(d->time, ncap * sizeof *tm);
+			if (tm != NULL)
+				d->time = tm;
+			if (v == NULL || s == NULL || ix == NULL || tm == NULL) {
 				tool_error("out of memory");
 				goto bad;
 			}
@@ -140,6 +149,8 @@ kt_data_load(kt_data *d, const char *path, int steps)
 			}
 		memcpy(d->v + (size_t)d->nframes * d->nch, f.values,
 		    (size_t)d->nch * sizeof *d->v);
+		d->index[d->nframes] = f.index;
+		d->time[d->nframes] = f.device_us;
 		d->seg[d->nframes++] = f.segment;
 	}
 	if (rc < 0)
@@ -624,6 +635,24 @@ write_log(const kt_opts *o, const kt_state *st)
 	return tool_out_commit(out);
 }
 
+/* The weights only (no Adam state) of every --keep-every epoch and of
+ * the last, named so that a glob lists them in order. */
+static int
+keep_epoch(const nn_model *m, const kt_state *st, const kt_opts *o)
+{
+	char path[4096];
+
+	if (o->keep_every <= 0 || (st->epoch % o->keep_every != 0 &&
+	    st->epoch < o->epochs && !st->stopped))
+		return 0;
+	if (snprintf(path, sizeof path, "%s/epoch-%04d.ksm", o->keep_dir,
+	    st->epoch) >= (int)sizeof path) {
+		tool_error("%s: --keep-dir path too long", o->keep_dir);
+		return -1;
+	}
+	return kt_model_save(m, st, o, path, 1, 0);
+}
+
 int
 kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
     const int32_t *tw, int ntw, const kt_data *vd, const int32_t *vw, int nvw)
@@ -728,6 +757,8 @@ kt_train(nn_model *m, kt_state *st, const kt_opts *o, const kt_data *d,
 			goto out;
 		if (o->checkpoint != NULL &&
 		    kt_model_save(m, st, o, o->checkpoint, 1, 1) < 0)
+			goto out;
+		if (keep_epoch(m, st, o) < 0)
 			goto out;
 	}
 	rc = 0;

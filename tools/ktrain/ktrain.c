@@ -2,11 +2,13 @@
 /* ktrain.c - train a recurrent net on feature windows; the thesis' grid search */
 #include <config.h>
 
+#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "blas.h"
@@ -62,6 +64,10 @@ usage(FILE *fp, int status)
 		    "      --log FILE             per-epoch TSV log\n"
 		    "      --checkpoint FILE      write a checkpoint after every epoch\n"
 		    "      --resume FILE          continue from a checkpoint\n"
+		    "      --predict FILE         write the net's one-step predictions on the\n"
+		    "                             validation windows (or all) as features\n"
+		    "      --keep-every N         keep the weights of every N-th epoch ...\n"
+		    "      --keep-dir DIR         ... as DIR/epoch-NNNN.ksm\n"
 		    "  -j, --threads N            threads (all cores)\n"
 		    "\nGrid search:\n"
 		    "      --grid GRID            stage1, stage2, stage3 or KEY=V,V;KEY=V,...\n"
@@ -254,7 +260,8 @@ enum {
 	OPT_DROP, OPT_RDROP, OPT_STEPS, OPT_PATIENCE, OPT_MINDELTA, OPT_LR,
 	OPT_DRATE, OPT_DSTEPS, OPT_BETA1, OPT_BETA2, OPT_EPS, OPT_VAL, OPT_VSPLIT,
 	OPT_LOG, OPT_CKPT, OPT_RESUME, OPT_GRID, OPT_FOLDS, OPT_FOLD, OPT_EMIT,
-	OPT_JOBDIR, OPT_RESULTS, OPT_MERGE, OPT_OVERRIDE
+	OPT_JOBDIR, OPT_RESULTS, OPT_MERGE, OPT_OVERRIDE, OPT_PREDICT,
+	OPT_KEEPEVERY, OPT_KEEPDIR
 };
 
 typedef struct cmdline {
@@ -263,6 +270,7 @@ typedef struct cmdline {
 	int steps, threads, folds, fold, emit, merge, override, force;
 	double odrop, ordrop, vsplit;
 	const char *grid, *results, *job_dir, *output, *validation, *resume;
+	const char *predict;
 	int threads_set;
 	unsigned char given[512];	/* options on the command line, by code */
 } cmdline;
@@ -732,6 +740,15 @@ train_plain(cmdline *cl, const kt_data *d, const kt_data *vd)
 	} else if (kt_model_new(&m, &st, &cl->o, cl->net, d, d->win, ntw) < 0)
 		return EXIT_DATA;
 	rc = kt_train(&m, &st, &cl->o, d, d->win, ntw, vd, vw, nvw);
+	if (rc == 0 && cl->predict != NULL) {
+		/* the validation windows, or every window without any */
+		if (vd != NULL)
+			rc = kt_predict(&m, vd, vw, nvw, cl->predict, 1);
+		else if (nvw > 0)
+			rc = kt_predict(&m, d, vw, nvw, cl->predict, 1);
+		else
+			rc = kt_predict(&m, d, d->win, d->nwin, cl->predict, 1);
+	}
 	if (rc == 0)
 		rc = kt_model_save(&m, &st, &cl->o, cl->output, cl->force, 0);
 	nn_model_free(&m);
@@ -791,6 +808,9 @@ main(int argc, char *argv[])
 		{ "log", required_argument, NULL, OPT_LOG },
 		{ "checkpoint", required_argument, NULL, OPT_CKPT },
 		{ "resume", required_argument, NULL, OPT_RESUME },
+		{ "predict", required_argument, NULL, OPT_PREDICT },
+		{ "keep-every", required_argument, NULL, OPT_KEEPEVERY },
+		{ "keep-dir", required_argument, NULL, OPT_KEEPDIR },
 		{ "threads", required_argument, NULL, 'j' },
 		{ "grid", required_argument, NULL, OPT_GRID },
 		{ "folds", required_argument, NULL, OPT_FOLDS },
@@ -885,6 +905,9 @@ main(int argc, char *argv[])
 		case OPT_LOG: cl.o.log = optarg; break;
 		case OPT_CKPT: cl.o.checkpoint = optarg; break;
 		case OPT_RESUME: cl.resume = optarg; break;
+		case OPT_PREDICT: cl.predict = optarg; break;
+		case OPT_KEEPEVERY: cl.o.keep_every = (int)opt_long("keep-every", optarg, 1, 1000000); break;
+		case OPT_KEEPDIR: cl.o.keep_dir = optarg; break;
 		case 'j': cl.threads = (int)opt_long("threads", optarg, 1, 256); cl.threads_set = 1; break;
 		case OPT_GRID: cl.grid = optarg; break;
 		case OPT_FOLDS: cl.folds = (int)opt_long("folds", optarg, 2, 64); break;
@@ -927,6 +950,10 @@ main(int argc, char *argv[])
 		usage_error("--emit-jobs needs the data FILE%s%s", "", "");
 	if (cl.resume != NULL && (cl.grid != NULL || cl.fold >= 0))
 		usage_error("--resume works on a plain training run%s%s", "", "");
+	if ((cl.predict != NULL || cl.o.keep_every > 0) && (cl.grid != NULL || cl.fold >= 0))
+		usage_error("--predict and --keep-every work on a plain training run%s%s", "", "");
+	if ((cl.o.keep_every > 0) != (cl.o.keep_dir != NULL))
+		usage_error("--keep-every and --keep-dir go together%s%s", "", "");
 	if (cl.grid != NULL && cl.fold >= 0)
 		usage_error("--fold runs one fold of one configuration; use it "
 		    "without --grid%s%s", "", "");
@@ -937,6 +964,11 @@ main(int argc, char *argv[])
 		status = emit_jobs(&cl, &g, input);
 		free(cl.o.weights);
 		return status;
+	}
+	if (cl.o.keep_dir != NULL && mkdir(cl.o.keep_dir, 0777) < 0 && errno != EEXIST) {
+		tool_syserror("%s", cl.o.keep_dir);
+		free(cl.o.weights);
+		return EXIT_DATA;
 	}
 	blas_set_threads(cl.threads);
 	cl.o.progress = tool_stderr_tty();

@@ -15,6 +15,7 @@ typedef struct kt_data {
 	int nframes, nch;
 	float *v;		/* nframes x nch */
 	uint32_t *seg;
+	int64_t *index, *time;	/* each frame's index and device time */
 	int nin, nout;
 	int *in_ch, *out_ch;	/* stream channel of each input / output */
 	int *in_src;		/* output index of each input */
@@ -38,6 +39,10 @@ typedef struct kt_opts {
 	const char **weights;	/* GLOB=W, in order */
 	const char *log, *checkpoint;
 	int progress;
+	/* --keep-every N --keep-dir DIR: the weights of every N-th epoch
+	 * (and the last) as DIR/epoch-NNNN.ksm, for per-epoch curves */
+	int keep_every;
+	const char *keep_dir;
 } kt_opts;
 
 /* What a checkpoint keeps besides the model. */
@@ -79,5 +84,12 @@ int kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
  * ckpt.* metadata; 0 or -1 after a message. */
 int kt_checkpoint_load(nn_model *m, kt_state *st, const char *path, int bmax);
 void kt_state_free(kt_state *st);
+
+/* Writes M's one-step predictions of the target frames of windows
+ * WIN[NWIN] of D to PATH as a feature stream of M's target channels,
+ * each with its target frame's index, segment and time.  0 or -1 after
+ * a message; a failed run leaves no file. */
+int kt_predict(nn_model *m, const kt_data *d, const int32_t *win, int nwin,
+    const char *path, int force);
 
 #endif
