@@ -57,6 +57,14 @@ SLURM_OPTS ?=
 ROLLOUT_SECONDS ?= 60
 ROLLOUT_OPTS ?=
 WINDOWS ?= 5,10,20,60
+# The final net keeps its weights every KEEP_EVERY epochs (and at its
+# last); each is rolled out for ROLLOUT_SECONDS and measured, for the
+# long-term metrics over the epochs of Figures 9.6-9.9.
+KEEP_EVERY ?= 50
+# The movement each of Figures 9.1-9.9 shows, as in the thesis; a movement
+# not studied gives way to the first one that is.
+FIG_MOVES ?= 1=lr-punch 2=llr-punch2 3=llrr-step 4=llrr-step 5=lr-punch \
+    6=llr-punch1 7=llrr-step 8=llr-punch2 9=lr-punch
 # The window of the report's metric table (Table 9.1 uses 20 s).
 REPORT_WINDOW ?= 20
 # Human scores to correlate metrics with, and the metric table they rate.
@@ -72,15 +80,20 @@ MOVES := $(MOVEMENTS:%=$(OUT)/%)
 all: $(OUT)/report.md
 	@echo "experiment: report in $(OUT)/report.md"
 
-# The reduced study behind `make demo`: short takes, tiny nets with a
-# learning rate 30 times the thesis' (so they learn in a few epochs), a grid
-# of 2 + 2 + 2 configurations and 2 folds, 20 s rollouts.
+# The reduced study behind `make demo`, chosen by measurement (see the
+# README): the thesis' 120 s takes, nets of 2 x 64 recurrent and 2 x 64
+# dense units with a learning rate 30 times the thesis' (so they learn in
+# a few epochs), a grid of 2 + 2 + 2 configurations and 2 folds of 6
+# epochs, a final net of 30 epochs kept every 10, 20 s rollouts.  Nets of
+# 1 x 32 units on 40 s takes froze within seconds (total body energy a
+# tenth of the reference's); these keep moving over the 20 s the
+# questionnaire showed.
 demo:
 	@$(MAKE) -f $(lastword $(MAKEFILE_LIST)) OUT=$(OUT) \
-	    SIM_SECONDS=40 FOLDS=2 ROLLOUT_SECONDS=20 WINDOWS=5,10,20 \
-	    GRID1='cell=gru,lstm' GRID2='units=32,64' GRID3='dropout=0.1,0.3' \
-	    TRAIN_OPTS='--layers 1 --units 32 --dense-layers 1 --dense-units 32 --epochs 8 --patience 3 --lr 0.003' \
-	    FINAL_OPTS='--epochs 30 --patience 8' AUGMENT_OPTS='-n 4 -d 1' all
+	    SIM_SECONDS=120 FOLDS=2 ROLLOUT_SECONDS=20 WINDOWS=5,10,20 KEEP_EVERY=10 \
+	    GRID1='cell=gru,lstm' GRID2='units=64,96' GRID3='dropout=0.1,0.3' \
+	    TRAIN_OPTS='--layers 2 --units 64 --dense-layers 2 --dense-units 64 --epochs 6 --patience 3 --lr 0.003' \
+	    FINAL_OPTS='--epochs 30 --patience 10' AUGMENT_OPTS='-n 4 -d 1' all
 
 # ---- recording ------------------------------------------------------------
 ifeq ($(DATA),)
@@ -156,11 +169,33 @@ $(OUT)/%/stage3.best: $(OUT)/%/stage3.jobs
 	ktrain --merge $(OVERRIDE) --results $(M)/stage3.tsv $(M)/stage3/*.tsv > $@.tmp && mv $@.tmp $@
 
 # The final net, on all of the movement's data, resumable from its
-# checkpoint after an interruption.
+# checkpoint after an interruption; with its one-step predictions on the
+# validation windows (Table 9.1's short-term columns) and its weights
+# every KEEP_EVERY epochs (Figures 9.6-9.9).
 $(OUT)/%/net.ksm: $(OUT)/%/stage3.best $(OUT)/%/train.ksf
 	ktrain -s $(SEED) $(TRAIN_OPTS) $$(cat $<) $(FINAL_OPTS) $(VALIDATION) --log $(M)/train-log.tsv \
+	    --keep-every $(KEEP_EVERY) --keep-dir $(M)/epochs --predict $(M)/pred.ksf \
 	    --checkpoint $(M)/net.ckpt $$(test -f $(M)/net.ckpt && echo --resume $(M)/net.ckpt) \
 	    $(M)/train.ksf -o $@
+$(OUT)/%/pred.ksf: $(OUT)/%/net.ksm ;
+
+# The direct metrics (7.1) of the one-step predictions against the data.
+$(OUT)/%/direct.tsv: $(OUT)/%/pred.ksf $(OUT)/%/train.ksf
+	kmetric --truth $(M)/train.ksf --model $(M)/net.ksm --name $* $< -o $@
+
+# Each kept epoch rolled out and measured: one long-term table whose key
+# is the epoch, and the same one row per epoch for kplot -t long.
+$(OUT)/%/epochs-long.tsv: $(OUT)/%/net.ksm $(OUT)/%/take.ksk
+	@rm -f $@.tmp; first=yes; for e in $(M)/epochs/epoch-*.ksm; do \
+	    n=$${e##*/epoch-}; n=$${n%.ksm}; n=$$(expr $$n + 0); \
+	    krollout -t $(ROLLOUT_SECONDS) $(ROLLOUT_OPTS) $$e $(M)/take.ksk -o $(M)/epochs/rollout.ksk && \
+	    kmetric --long --ref $(M)/take.ksk --name $$n -w $(WINDOWS) $(M)/epochs/rollout.ksk \
+	        -o $(M)/epochs/long.tsv || exit 1; \
+	    if [ $$first = yes ]; then sed '1s/^name/epoch/' $(M)/epochs/long.tsv; \
+	    else tail -n +2 $(M)/epochs/long.tsv; fi >> $@.tmp; first=no; \
+	done; rm -f $(M)/epochs/rollout.ksk $(M)/epochs/long.tsv; mv $@.tmp $@
+$(OUT)/%/epochs-wide.tsv: $(OUT)/%/epochs-long.tsv
+	awk -f $(EXPERIMENTS)/widen.awk $< > $@.tmp && mv $@.tmp $@
 
 # ---- rollout and metrics (7, 9) ---------------------------------------------
 $(OUT)/%/rollout.ksk: $(OUT)/%/net.ksm $(OUT)/%/take.ksk
@@ -179,6 +214,49 @@ $(OUT)/%/curve.png: $(OUT)/%/long.tsv
 
 VIDEOS = $(if $(RENDER),$(MOVES:%=%/rollout.mp4))
 
+# Figures 9.1-9.9, each for the movement the thesis showed (FIG_MOVES):
+# the validation loss beside one direct metric per epoch (9.1-9.5, from
+# the training log), and one long-term metric per epoch at each window
+# (9.6-9.9, from the rollouts of the kept epochs).
+figmove = $(or $(filter $(patsubst $(1)=%,%,$(filter $(1)=%,$(FIG_MOVES))),$(MOVEMENTS)),$(firstword $(MOVEMENTS)))
+define fig9_direct
+$(OUT)/fig9-$(1).png: $(OUT)/$(call figmove,$(1))/net.ksm
+	kplot -t epochs -L -y val_loss,$(2) -l 'Figure 9.$(1): $(call figmove,$(1)), $(3) per epoch' \
+	    $(OUT)/$(call figmove,$(1))/train-log.tsv -o $$@
+endef
+$(eval $(call fig9_direct,1,tbmse_mm2,validation loss and total body error))
+$(eval $(call fig9_direct,2,tbe_mm2,validation loss and total body energy))
+$(eval $(call fig9_direct,3,contact_acc,validation loss and foot contact accuracy))
+$(eval $(call fig9_direct,4,fse_mm2,validation loss and foot slide error))
+$(eval $(call fig9_direct,5,lle_mm2,validation loss and limb length error))
+define fig9_long
+$(OUT)/fig9-$(1).png: $(OUT)/$(call figmove,$(1))/epochs-wide.tsv
+	kplot -t long -y $(2) -l 'Figure 9.$(1): $(call figmove,$(1)), $(3) over the epochs' $$< -o $$@
+endef
+$(eval $(call fig9_long,6,bme,long-term body matching error))
+$(eval $(call fig9_long,7,fse,long-term foot slide error))
+$(eval $(call fig9_long,8,tbe,long-term total body energy (normalised)))
+$(eval $(call fig9_long,9,lle,long-term limb length error))
+FIG9 = $(foreach n,1 2 3 4 5 6 7 8 9,$(OUT)/fig9-$(n).png)
+FIG9_NAMES = 1=total-body-error 2=total-body-energy 3=foot-contact-accuracy \
+    4=foot-slide-error 5=limb-length-error 6=body-matching-error-long-term \
+    7=foot-slide-error-long-term 8=total-body-energy-long-term 9=limb-length-error-long-term
+fig9name = $(subst -, ,$(patsubst $(1)=%,%,$(filter $(1)=%,$(FIG9_NAMES))))
+FIG9_CAPTIONS = $(foreach n,1 2 3 4 5,-F fig9-$(n).png='Figure 9.$(n): $(call figmove,$(n)), $(call fig9name,$(n)) and validation loss per epoch (computed by this run)') \
+    $(foreach n,6 7 8 9,-F fig9-$(n).png='Figure 9.$(n): $(call figmove,$(n)), $(call fig9name,$(n)) per epoch at each window (computed by this run)')
+
+# Figures 10.1-10.3: each question's mean score per movement, from SCORES.
+define fig10
+$(OUT)/fig10-$(1).png: $(SCORES)
+	@mkdir -p $(OUT)
+	gnuplot -e "in='$$<'; col='$(2)'; title='Figure 10.$(1): $(3)'; out='$$@.tmp.png'" \
+	    $(EXPERIMENTS)/fig10.gp && mv $$@.tmp.png $$@
+endef
+$(eval $(call fig10,1,sim,how similar is the animation to the reference video?))
+$(eval $(call fig10,2,slide,how much foot sliding is seen from the front view?))
+$(eval $(call fig10,3,nat,does the animation feel natural?))
+FIG10 = $(OUT)/fig10-1.png $(OUT)/fig10-2.png $(OUT)/fig10-3.png
+
 # Figures 11.1-11.3: the metric that predicts each human score best.
 $(OUT)/fig11-1.png: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
@@ -188,7 +266,7 @@ $(OUT)/fig11-2.png: $(SCORED_METRICS) $(SCORES)
 	kplot -x FSE_XY -y slide -s $(SCORES) -l 'Foot slide score' $(SCORED_METRICS) -o $@
 $(OUT)/fig11-3.png: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
-	kplot -x BME -y nat -s $(SCORES) -l 'Naturalness score' $(SCORED_METRICS) -o $@
+	kplot -x LLE -y nat -s $(SCORES) -l 'Naturalness score' $(SCORED_METRICS) -o $@
 FIGURES = $(OUT)/fig11-1.png $(OUT)/fig11-2.png $(OUT)/fig11-3.png
 
 # ---- the tables and the report -----------------------------------------------
@@ -196,23 +274,34 @@ $(OUT)/metrics.tsv: $(MOVES:%=%/long.tsv)
 	{ head -n 1 $<; for f in $^; do tail -n +2 $$f; done; } > $@.tmp && mv $@.tmp $@
 # Table 9.1: the final epoch's validation metrics beside the long-term
 # ones over REPORT_WINDOW seconds, one row per movement.
-$(OUT)/%/table91.tsv: $(OUT)/%/long.tsv $(OUT)/%/net.ksm
+$(OUT)/%/table91.tsv: $(OUT)/%/long.tsv $(OUT)/%/direct.tsv $(OUT)/%/net.ksm
 	awk -v name=$* -v w=$(REPORT_WINDOW) -f $(EXPERIMENTS)/table91.awk \
-	    $(M)/train-log.tsv $< > $@.tmp && mv $@.tmp $@
+	    $(M)/train-log.tsv $(M)/direct.tsv $< > $@.tmp && mv $@.tmp $@
 $(OUT)/table91.tsv: $(MOVES:%=%/table91.tsv)
 	{ head -n 1 $<; for f in $^; do tail -n +2 $$f; done; } > $@.tmp && mv $@.tmp $@
 
 $(OUT)/correlations.tsv: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
 	kcorr -s $(SCORES) $(SCORED_METRICS) -o $@
+# Where each number comes from: Table 9.1 and Figures 9.x are this run's;
+# Table 11.4 and Figures 10.x and 11.x are those of SCORES and
+# SCORED_METRICS, by default the thesis' published data points.
+SCORES_SOURCE = $(if $(filter $(SAMPLES)/thesis-scores.tsv,$(SCORES)),the questionnaire of the thesis (its Tables 11.1-11.3),$(notdir $(SCORES)))
+METRICS_SOURCE = $(if $(filter $(SAMPLES)/thesis-metrics.tsv,$(SCORED_METRICS)),the data points published in the thesis (its Tables 11.1-11.3) and not this run,$(notdir $(SCORED_METRICS)))
 $(OUT)/report.md: $(OUT)/table91.tsv $(OUT)/metrics.tsv $(OUT)/correlations.tsv $(MOVES:%=%/epochs.png) \
-	    $(MOVES:%=%/curve.png) $(FIGURES) $(VIDEOS)
+	    $(MOVES:%=%/curve.png) $(FIG9) $(FIG10) $(FIGURES) $(VIDEOS)
 	kreport -l 'kskel experiment' -k $(OUT)/correlations.tsv \
+	    -M 'Table 9.1, computed by this run: validation loss, one-step predictions on the validation windows (val_mse, val_mae, ca, fse, lle, tbe) and the $(REPORT_WINDOW) s rollout' \
+	    -K 'Table 11.4 from $(METRICS_SOURCE) against $(SCORES_SOURCE)' \
 	    $(foreach m,$(MOVEMENTS),-F $(m)/epochs.png='$(m): loss per epoch' \
 	        -F $(m)/curve.png='$(m): body matching, limb length and energy over the rollout') \
-	    -F fig11-1.png='Figure 11.1: body matching error against the similarity score' \
-	    -F fig11-2.png='Figure 11.2: front-view foot slide against the foot slide score' \
-	    -F fig11-3.png='Figure 11.3: body matching error against the naturalness score' \
+	    $(FIG9_CAPTIONS) \
+	    -F fig10-1.png='Figure 10.1: question 1 (similarity), mean score per movement, from $(SCORES_SOURCE)' \
+	    -F fig10-2.png='Figure 10.2: question 3 (foot sliding), mean score per movement, from $(SCORES_SOURCE)' \
+	    -F fig10-3.png='Figure 10.3: question 5 (naturalness), mean score per movement, from $(SCORES_SOURCE)' \
+	    -F fig11-1.png='Figure 11.1: body matching error against the similarity score, from $(METRICS_SOURCE)' \
+	    -F fig11-2.png='Figure 11.2b: front-view foot slide (FSE_XY) against the foot slide score, from $(METRICS_SOURCE)' \
+	    -F fig11-3.png='Figure 11.3: limb length error against the naturalness score, from $(METRICS_SOURCE)' \
 	    $(if $(RENDER),$(foreach m,$(MOVEMENTS),-F $(m)/rollout.mp4='$(m): rollout over its reference')) \
 	    $(OUT)/table91.tsv -o $@
 
