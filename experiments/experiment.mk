@@ -245,10 +245,13 @@ fig9name = $(subst -, ,$(patsubst $(1)=%,%,$(filter $(1)=%,$(FIG9_NAMES))))
 FIG9_CAPTIONS = $(foreach n,1 2 3 4 5,-F fig9-$(n).png='Figure 9.$(n): $(call figmove,$(n)), $(call fig9name,$(n)) and validation loss per epoch (computed by this run)') \
     $(foreach n,6 7 8 9,-F fig9-$(n).png='Figure 9.$(n): $(call figmove,$(n)), $(call fig9name,$(n)) per epoch at each window (computed by this run)')
 
-# Figures 10.1-10.3: each question's mean score per movement, from SCORES.
-define fig10
-$(OUT)/fig10-$(1).png: $(SCORES)
+# Figures 10.1-10.3: each question's mean score per movement, from SCORES
+# (means as given, or averaged over the raters of a per-rating table).
+$(OUT)/score-means.tsv: $(SCORES)
 	@mkdir -p $(OUT)
+	awk -f $(EXPERIMENTS)/means.awk $< > $@.tmp && mv $@.tmp $@
+define fig10
+$(OUT)/fig10-$(1).png: $(OUT)/score-means.tsv
 	gnuplot -e "in='$$<'; col='$(2)'; title='Figure 10.$(1): $(3)'; out='$$@.tmp.png'" \
 	    $(EXPERIMENTS)/fig10.gp && mv $$@.tmp.png $$@
 endef
