@@ -35,6 +35,7 @@ bin_kcat_SOURCES = tools/kcat.c
 dist_man1_MANS = man/kinfo.1 man/kdump.1 man/kpack.1 man/kcat.1
 dist_man3_MANS = man/libksk.3
 dist_man5_MANS = man/ksk.5
+dist_man7_MANS = man/kskel.7
 
 check_PROGRAMS = tests/mkbad tests/ksk-check tests/fuzz/replay-reader
 tests_mkbad_SOURCES = tests/mkbad.c
@@ -57,7 +58,8 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/bin:$(abs_top_builddir)/tests:'
 	export SAMPLES TOP_SRCDIR TOP_BUILDDIR CC CXX SHARED_DATA KSKEL_SANITIZED;
 TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
 	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
-	tests/common.test tests/fuzz.test tests/limits.test tests/faults.test
+	tests/common.test tests/fuzz.test tests/limits.test tests/faults.test \
+	tests/manexamples.test
 EXTRA_DIST = $(TESTS) tests/lib.sh tests/golden samples README.md HACKING.md \
 	bench/README bench/soak.sh bench/kmetric-bench.c bench/kmetric-bench.sh \
 	tests/fuzz/corpus
