@@ -73,6 +73,8 @@ SCORES ?= $(SAMPLES)/thesis-scores.tsv
 SCORED_METRICS ?= $(SAMPLES)/thesis-metrics.tsv
 RENDER ?= $(shell command -v ffmpeg >/dev/null 2>&1 && echo yes)
 FPS ?= 30
+# More krender options for the videos (a smaller -s makes them cheaper).
+RENDER_OPTS ?=
 
 M = $(OUT)/$*
 MOVES := $(MOVEMENTS:%=$(OUT)/%)
@@ -206,8 +208,13 @@ $(OUT)/%/long.tsv: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
 $(OUT)/%/curve.tsv: $(OUT)/%/long.tsv ;
 $(OUT)/%/epochs.png: $(OUT)/%/net.ksm
 	kplot -t epochs -l '$* training' $(M)/train-log.tsv -o $@
-$(OUT)/%/rollout.mp4: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
-	krender -T y4m -F $(FPS) $^ | ffmpeg -loglevel error -y -f yuv4mpegpipe -i - $@.tmp.mp4 && mv $@.tmp.mp4 $@
+# The reference as long as the rollout, so that a video lasts as long as
+# the motion it shows (not the whole take).
+$(OUT)/%/take-cut.ksk: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
+	last=$$(kdump $< | grep -v '^#' | tail -n 1 | cut -f 1); \
+	    kdump $(M)/take.ksk | awk -F '\t' -v n="$$last" '/^#/ || $$1 <= n' | kpack -o $@
+$(OUT)/%/rollout.mp4: $(OUT)/%/rollout.ksk $(OUT)/%/take-cut.ksk
+	krender -T y4m -F $(FPS) $(RENDER_OPTS) $^ | ffmpeg -loglevel error -y -f yuv4mpegpipe -i - $@.tmp.mp4 && mv $@.tmp.mp4 $@
 
 $(OUT)/%/curve.png: $(OUT)/%/long.tsv
 	kplot -t epochs -x t_s -y bme_mm2,lle_mm2,tbe_mm2 -l '$*: rollout against its reference' $(M)/curve.tsv -o $@
