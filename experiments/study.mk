@@ -91,11 +91,11 @@ $(STUDY_DIR)/correlations.tsv: $(SURVEY_SCORES) $(STUDY_DIR)/metrics.tsv
 	    -a $(STUDY_DIR)/agreement.tsv $(STUDY_DIR)/metrics.tsv -o $@
 # Figures 10.1-10.3: the distribution of each question's scores per item.
 $(STUDY_DIR)/fig10-1.png: $(SURVEY_SCORES)
-	$(GNUPLOT) -e "in='$<'; q='sim'; out='$@'; label='Figure 10.1: how similar is the animation to the reference?'" $(EXPERIMENTS)/fig10.gp
+	$(GNUPLOT) -e "in='$<'; q='sim'; out='$@'; label='Figure 10.1: how similar is the animation to the reference?'" $(EXPERIMENTS)/fig10-survey.gp
 $(STUDY_DIR)/fig10-2.png: $(SURVEY_SCORES)
-	$(GNUPLOT) -e "in='$<'; q='slide'; out='$@'; label='Figure 10.2: foot sliding seen from the front (10: none)'" $(EXPERIMENTS)/fig10.gp
+	$(GNUPLOT) -e "in='$<'; q='slide'; out='$@'; label='Figure 10.2: foot sliding seen from the front (10: none)'" $(EXPERIMENTS)/fig10-survey.gp
 $(STUDY_DIR)/fig10-3.png: $(SURVEY_SCORES)
-	$(GNUPLOT) -e "in='$<'; q='nat'; out='$@'; label='Figure 10.3: does the animation feel natural?'" $(EXPERIMENTS)/fig10.gp
+	$(GNUPLOT) -e "in='$<'; q='nat'; out='$@'; label='Figure 10.3: does the animation feel natural?'" $(EXPERIMENTS)/fig10-survey.gp
 STUDY_FIGURES = $(STUDY_DIR)/fig10-1.png $(STUDY_DIR)/fig10-2.png $(STUDY_DIR)/fig10-3.png
 
 study-analysis: $(STUDY_DIR)/correlations.tsv $(STUDY_FIGURES)

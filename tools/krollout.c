@@ -18,15 +18,16 @@
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-fk] [-o FILE]... [-s SEED]... [-O N] [-t SECONDS | -n STEPS]\n"
-	    "       [--yaw-abs W] [--pos-abs W] [--root-abs W] [-F FILE]... MODEL [SEED...]\n",
+	fprintf(fp, "usage: %s [-fk] [-o FILE]... [-S TAKE]... [-O N] [-t SECONDS | -n STEPS]\n"
+	    "       [--yaw-abs W] [--pos-abs W] [--root-abs W] [-F FILE]... MODEL [TAKE...]\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Generate motion from a model: feed each prediction back as the newest\n"
 		    "input step and rebuild world skeletons from the predicted features.\n\n"
-		    "  -s, --seed FILE       take to start from: a world skeleton or a feature\n"
-		    "                        stream (default: the SEED operands, or stdin);\n"
-		    "                        several seeds roll out together, one -o each\n"
+		    "  -S, --start FILE      take to start from: a world skeleton or a feature\n"
+		    "                        stream (default: the TAKE operands, or stdin);\n"
+		    "                        several takes roll out together, one -o each;\n"
+		    "                        -s, --seed FILE is its old, deprecated name\n"
 		    "  -O, --offset N        the seed window starts at frame N (0)\n"
 		    "  -t, --seconds S       generate S seconds (60)\n"
 		    "  -n, --steps N         generate N frames\n"
@@ -456,13 +457,14 @@ load_model(run *u)
 	return 0;
 }
 
-enum { OPT_YAW = 256, OPT_POS, OPT_ROOT, OPT_BF16 };
+enum { OPT_YAW = 256, OPT_POS, OPT_ROOT, OPT_BF16, OPT_OLDSEED };
 
 int
 main(int argc, char *argv[])
 {
 	static const struct option longopts[] = {
-		{ "seed", required_argument, NULL, 's' },
+		{ "start", required_argument, NULL, 'S' },
+		{ "seed", required_argument, NULL, OPT_OLDSEED },
 		{ "offset", required_argument, NULL, 'O' },
 		{ "seconds", required_argument, NULL, 't' },
 		{ "steps", required_argument, NULL, 'n' },
@@ -491,9 +493,14 @@ main(int argc, char *argv[])
 	memset(&u, 0, sizeof u);
 	u.blend = (feat_blend)FEAT_BLEND_DEFAULT;
 	u.steps = -1;
-	while ((c = getopt_long(argc, argv, "s:O:t:n:F:kj:fo:hV", longopts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "S:s:O:t:n:F:kj:fo:hV", longopts, NULL)) != -1) {
 		switch (c) {
-		case 's':
+		case 's': case OPT_OLDSEED:
+			/* the suite's other --seed options take a random seed */
+			tool_warn("%s FILE is deprecated: use -S/--start FILE (elsewhere "
+			    "--seed is a random seed)", c == 's' ? "-s" : "--seed");
+			/* FALLTHROUGH */
+		case 'S':
 			if (nseed == MAX_SEEDS)
 				usage_error("at most %d seeds", MAX_SEEDS);
 			seeds[nseed++] = optarg;
@@ -531,7 +538,7 @@ main(int argc, char *argv[])
 	}
 	u.model_path = argv[0];
 	if (argc > 1 && nseed > 0) {
-		tool_error("seeds given both with -s and as operands");
+		tool_error("takes given both with -S and as operands");
 		usage(stderr, EXIT_USAGE);
 	}
 	for (i = 1; i < argc; i++) {

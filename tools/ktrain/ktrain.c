@@ -2,11 +2,13 @@
 /* ktrain.c - train a recurrent net on feature windows; the thesis' grid search */
 #include <config.h>
 
+#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "blas.h"
@@ -63,6 +65,10 @@ usage(FILE *fp, int status)
 		    "      --checkpoint FILE      write a checkpoint after every epoch\n"
 		    "      --resume FILE          continue from a checkpoint\n"
 		    "      --max-memory MIB       refuse data needing more (1024)\n"
+		    "      --predict FILE         write the net's one-step predictions on the\n"
+		    "                             validation windows (or all) as features\n"
+		    "      --keep-every N         keep the weights of every N-th epoch ...\n"
+		    "      --keep-dir DIR         ... as DIR/epoch-NNNN.ksm\n"
 		    "  -j, --threads N            threads (all cores)\n"
 		    "      --bf16                 products in bfloat16 (CPUs with AVX512-BF16 or AMX)\n"
 		    "\nGrid search:\n"
@@ -251,15 +257,26 @@ put_word(FILE *fp, const char *w)
 	fputc('\'', fp);
 }
 
+enum {
+	OPT_CELL = 256, OPT_ACT, OPT_LAYERS, OPT_UNITS, OPT_DLAYERS, OPT_DUNITS,
+	OPT_DROP, OPT_RDROP, OPT_STEPS, OPT_PATIENCE, OPT_MINDELTA, OPT_LR,
+	OPT_DRATE, OPT_DSTEPS, OPT_BETA1, OPT_BETA2, OPT_EPS, OPT_VAL, OPT_VSPLIT,
+	OPT_LOG, OPT_CKPT, OPT_RESUME, OPT_GRID, OPT_FOLDS, OPT_FOLD, OPT_EMIT,
+	OPT_JOBDIR, OPT_RESULTS, OPT_MERGE, OPT_OVERRIDE, OPT_PREDICT,
+	OPT_KEEPEVERY, OPT_KEEPDIR, OPT_BF16, OPT_MAXMEM
+};
+
 typedef struct cmdline {
 	nn_config net;
 	kt_opts o;
 	int steps, threads, folds, fold, emit, merge, override, force;
 	double odrop, ordrop, vsplit;
 	const char *grid, *results, *job_dir, *output, *validation, *resume;
+	const char *predict;
 	int threads_set;
 	int bf16;		/* --bf16: products in bfloat16 */
 	long max_mib;
+	unsigned char given[512];	/* options on the command line, by code */
 } cmdline;
 
 static void
@@ -596,6 +613,83 @@ bad:
 	return EXIT_DATA;
 }
 
+/*
+ * A resumed run goes on with the checkpoint's net and optimiser.  An option
+ * given on the command line that says otherwise is refused rather than
+ * silently ignored (or silently obeyed half-way through a schedule); the
+ * optimiser options not given are taken from the checkpoint, so that
+ * `ktrain --resume FILE` alone goes on as the run began.  Only --epochs
+ * and --patience may differ: they say how much longer to train.
+ * 0, or -1 after a message.
+ */
+static int
+resume_check(cmdline *cl, const nn_model *m)
+{
+	const nn_config *c = &m->net.c;
+	struct { int code; const char *opt, *meta; double *v; } t[] = {
+		{ OPT_LR, "lr", "train.lr", &cl->o.adam.lr },
+		{ OPT_DRATE, "decay-rate", "train.decay_rate", &cl->o.adam.decay_rate },
+		{ OPT_DSTEPS, "decay-steps", "train.decay_steps", &cl->o.adam.decay_steps },
+		{ OPT_BETA1, "beta1", "train.beta1", &cl->o.adam.beta1 },
+		{ OPT_BETA2, "beta2", "train.beta2", &cl->o.adam.beta2 },
+		{ OPT_EPS, "epsilon", "train.epsilon", &cl->o.adam.eps },
+		{ OPT_MINDELTA, "min-delta", "train.min_delta", &cl->o.min_delta },
+	};
+	struct { int code; const char *opt; double given, ckpt; } n[] = {
+		{ OPT_CELL, "cell", cl->net.cell, c->cell },
+		{ OPT_ACT, "activation", cl->net.act, c->act },
+		{ OPT_LAYERS, "layers", cl->net.layers, c->layers },
+		{ OPT_UNITS, "units", cl->net.units, c->units },
+		{ OPT_DLAYERS, "dense-layers", cl->net.dense_layers, c->dense_layers },
+		{ OPT_DUNITS, "dense-units", cl->net.dense_units, c->dense_units },
+		{ OPT_DROP, "dropout", cl->net.dropout, c->dropout },
+		{ OPT_RDROP, "recurrent-dropout", cl->net.rdropout, c->rdropout },
+	};
+	const char *v;
+	char *end;
+	double x;
+	size_t i;
+
+	for (i = 0; i < sizeof n / sizeof n[0]; i++)
+		if (cl->given[n[i].code] && fabs(n[i].given - n[i].ckpt) > 1e-12) {
+			tool_header_error(cl->resume, "--%s differs from the checkpoint's "
+			    "net; resume without it or start afresh", n[i].opt);
+			return -1;
+		}
+	for (i = 0; i < sizeof t / sizeof t[0]; i++) {
+		if ((v = ksk_header_get_meta(m->h, t[i].meta)) == NULL)
+			continue;	/* an older checkpoint: the command line's */
+		x = strtod(v, &end);
+		if (end == v)
+			continue;
+		if (!cl->given[t[i].code])
+			*t[i].v = x;
+		else if (*t[i].v != x) {
+			tool_header_error(cl->resume, "--%s %.17g differs from the "
+			    "checkpoint's %.17g", t[i].opt, *t[i].v, x);
+			return -1;
+		}
+	}
+	/* the batch sized the checkpoint's buffers when it was read */
+	if ((v = ksk_header_get_meta(m->h, "train.batch")) != NULL &&
+	    strtol(v, &end, 10) != cl->o.batch && end != v) {
+		tool_header_error(cl->resume, "--batch %d differs from the "
+		    "checkpoint's %s; resume with --batch %s", cl->o.batch, v, v);
+		return -1;
+	}
+	if ((v = ksk_header_get_meta(m->h, "train.seed")) != NULL &&
+	    (x = strtod(v, &end), end != v)) {
+		if (!cl->given['s'])
+			cl->o.seed = (uint64_t)x;
+		else if ((double)cl->o.seed != x) {
+			tool_header_error(cl->resume, "--seed %llu differs from the "
+			    "checkpoint's %s", (unsigned long long)cl->o.seed, v);
+			return -1;
+		}
+	}
+	return 0;
+}
+
 static int
 train_plain(cmdline *cl, const kt_data *d, const kt_data *vd)
 {
@@ -644,9 +738,23 @@ train_plain(cmdline *cl, const kt_data *d, const kt_data *vd)
 			kt_state_free(&st);
 			return EXIT_DATA;
 		}
+		if (resume_check(cl, &m) < 0) {
+			nn_model_free(&m);
+			kt_state_free(&st);
+			return EXIT_USAGE;
+		}
 	} else if (kt_model_new(&m, &st, &cl->o, cl->net, d, d->win, ntw) < 0)
 		return EXIT_DATA;
 	rc = kt_train(&m, &st, &cl->o, d, d->win, ntw, vd, vw, nvw);
+	if (rc == 0 && cl->predict != NULL) {
+		/* the validation windows, or every window without any */
+		if (vd != NULL)
+			rc = kt_predict(&m, vd, vw, nvw, cl->predict, 1);
+		else if (nvw > 0)
+			rc = kt_predict(&m, d, vw, nvw, cl->predict, 1);
+		else
+			rc = kt_predict(&m, d, d->win, d->nwin, cl->predict, 1);
+	}
 	if (rc == 0)
 		rc = kt_model_save(&m, &st, &cl->o, cl->output, cl->force, 0);
 	nn_model_free(&m);
@@ -675,13 +783,6 @@ parse_override(cmdline *cl, const char *arg)
 	return 0;
 }
 
-enum {
-	OPT_CELL = 256, OPT_ACT, OPT_LAYERS, OPT_UNITS, OPT_DLAYERS, OPT_DUNITS,
-	OPT_DROP, OPT_RDROP, OPT_STEPS, OPT_PATIENCE, OPT_MINDELTA, OPT_LR,
-	OPT_DRATE, OPT_DSTEPS, OPT_BETA1, OPT_BETA2, OPT_EPS, OPT_VAL, OPT_VSPLIT,
-	OPT_LOG, OPT_CKPT, OPT_RESUME, OPT_GRID, OPT_FOLDS, OPT_FOLD, OPT_EMIT,
-	OPT_JOBDIR, OPT_RESULTS, OPT_MERGE, OPT_OVERRIDE, OPT_BF16, OPT_MAXMEM
-};
 
 int
 main(int argc, char *argv[])
@@ -713,6 +814,9 @@ main(int argc, char *argv[])
 		{ "log", required_argument, NULL, OPT_LOG },
 		{ "checkpoint", required_argument, NULL, OPT_CKPT },
 		{ "resume", required_argument, NULL, OPT_RESUME },
+		{ "predict", required_argument, NULL, OPT_PREDICT },
+		{ "keep-every", required_argument, NULL, OPT_KEEPEVERY },
+		{ "keep-dir", required_argument, NULL, OPT_KEEPDIR },
 		{ "threads", required_argument, NULL, 'j' },
 		{ "bf16", no_argument, NULL, OPT_BF16 },
 		{ "grid", required_argument, NULL, OPT_GRID },
@@ -772,6 +876,8 @@ main(int argc, char *argv[])
 		return EXIT_DATA;
 	}
 	while ((c = getopt_long(argc, argv, "b:e:s:w:j:fo:hV", longopts, NULL)) != -1) {
+		if (c >= 0 && c < (int)sizeof cl.given)
+			cl.given[c] = 1;
 		switch (c) {
 		case OPT_CELL: case OPT_ACT: case OPT_LAYERS: case OPT_UNITS:
 		case OPT_DLAYERS: case OPT_DUNITS: case OPT_DROP: case OPT_RDROP:
@@ -808,6 +914,9 @@ main(int argc, char *argv[])
 		case OPT_LOG: cl.o.log = optarg; break;
 		case OPT_CKPT: cl.o.checkpoint = optarg; break;
 		case OPT_RESUME: cl.resume = optarg; break;
+		case OPT_PREDICT: cl.predict = optarg; break;
+		case OPT_KEEPEVERY: cl.o.keep_every = (int)opt_long("keep-every", optarg, 1, 1000000); break;
+		case OPT_KEEPDIR: cl.o.keep_dir = optarg; break;
 		case 'j': cl.threads = (int)opt_long("threads", optarg, 1, 256); cl.threads_set = 1; break;
 		case OPT_BF16: cl.bf16 = 1; break;
 		case OPT_GRID: cl.grid = optarg; break;
@@ -852,6 +961,10 @@ main(int argc, char *argv[])
 		usage_error("--emit-jobs needs the data FILE%s%s", "", "");
 	if (cl.resume != NULL && (cl.grid != NULL || cl.fold >= 0))
 		usage_error("--resume works on a plain training run%s%s", "", "");
+	if ((cl.predict != NULL || cl.o.keep_every > 0) && (cl.grid != NULL || cl.fold >= 0))
+		usage_error("--predict and --keep-every work on a plain training run%s%s", "", "");
+	if ((cl.o.keep_every > 0) != (cl.o.keep_dir != NULL))
+		usage_error("--keep-every and --keep-dir go together%s%s", "", "");
 	if (cl.grid != NULL && cl.fold >= 0)
 		usage_error("--fold runs one fold of one configuration; use it "
 		    "without --grid%s%s", "", "");
@@ -862,6 +975,11 @@ main(int argc, char *argv[])
 		status = emit_jobs(&cl, &g, input);
 		free(cl.o.weights);
 		return status;
+	}
+	if (cl.o.keep_dir != NULL && mkdir(cl.o.keep_dir, 0777) < 0 && errno != EEXIST) {
+		tool_syserror("%s", cl.o.keep_dir);
+		free(cl.o.weights);
+		return EXIT_DATA;
 	}
 	blas_set_threads(cl.threads);
 	if (cl.bf16 && blas_set_bf16(1) < 0) {

@@ -15,6 +15,7 @@ typedef struct kt_data {
 	int nframes, nch;
 	float *v;		/* nframes x nch */
 	uint32_t *seg;
+	int64_t *index, *time;	/* each frame's index and device time */
 	int nin, nout;
 	int *in_ch, *out_ch;	/* stream channel of each input / output */
 	int *in_src;		/* output index of each input */
@@ -26,8 +27,9 @@ typedef struct kt_data {
 /* Reads PATH; 0 or -1 after a message. */
 /* Bytes ktrain holds per frame of a stream of NCH channels: the values,
  * their normalised inputs and targets (at most 2 NCH), segment, window
- * start and masks.  man/ktrain.1 states it. */
-#define KT_FRAME_BYTES(nch) (12 * (size_t)(nch) + 16)
+ * start and masks (16), index and time (16, for --predict).
+ * man/ktrain.1 states it. */
+#define KT_FRAME_BYTES(nch) (12 * (size_t)(nch) + 32)
 /* Reads PATH; refuses more frames than MAX_BYTES / KT_FRAME_BYTES. */
 int kt_data_load(kt_data *d, const char *path, int steps, size_t max_bytes);
 /* 0 if B has the same inputs and outputs as A, else -1 after a message. */
@@ -43,6 +45,10 @@ typedef struct kt_opts {
 	const char **weights;	/* GLOB=W, in order */
 	const char *log, *checkpoint;
 	int progress;
+	/* --keep-every N --keep-dir DIR: the weights of every N-th epoch
+	 * (and the last) as DIR/epoch-NNNN.ksm, for per-epoch curves */
+	int keep_every;
+	const char *keep_dir;
 } kt_opts;
 
 /* What a checkpoint keeps besides the model. */
@@ -84,5 +90,12 @@ int kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
  * ckpt.* metadata; 0 or -1 after a message. */
 int kt_checkpoint_load(nn_model *m, kt_state *st, const char *path, int bmax);
 void kt_state_free(kt_state *st);
+
+/* Writes M's one-step predictions of the target frames of windows
+ * WIN[NWIN] of D to PATH as a feature stream of M's target channels,
+ * each with its target frame's index, segment and time.  0 or -1 after
+ * a message; a failed run leaves no file. */
+int kt_predict(nn_model *m, const kt_data *d, const int32_t *win, int nwin,
+    const char *path, int force);
 
 #endif
