@@ -16,6 +16,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "krender-avatar.h"
 
 enum { O_PNG = 1, O_SVG, O_PDF, O_Y4M };
 enum { V_FRONT, V_SIDE, V_TOP };
@@ -38,6 +39,7 @@ typedef struct stream {
 	int parent[KSK_MAX_JOINTS];
 	int side[KSK_MAX_JOINTS];       /* -1 left, 1 right, 0 centre */
 	int lfoot, rfoot, head, neck, torso, lsh, rsh;
+	int role[KSK_MAX_JOINTS];       /* for --body */
 	int64_t n, cap;
 	sframe *f;
 	float (*p)[KSK_MAX_JOINTS][3];
@@ -58,7 +60,7 @@ typedef struct box {
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-cf] [-v VIEWS] [-s WxH] [-T TYPE] [-F FPS] [-n FRAME] [-o FILE]\n"
+	fprintf(fp, "usage: %s [-bcf] [-v VIEWS] [-s WxH] [-T TYPE] [-F FPS] [-n FRAME] [-o FILE]\n"
 	    "       [FILE [FILE2]]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Draw stick figures of one skeleton stream, or two overlaid.\n\n"
@@ -68,6 +70,7 @@ usage(FILE *fp, int status)
 		    "  -F, --fps HZ       output frame rate; frames in between are interpolated\n"
 		    "  -n, --frame N      draw only output frame N\n"
 		    "  -c, --caption      write frame, time, phase and contacts on the picture\n"
+		    "  -b, --body         draw shaded bodies instead of stick figures\n"
 		    "  -o, --output FILE  PNG: a name with %d for the frame number\n"
 		    "  -f, --force        write video even to a terminal\n"
 		    "  -h, --help         display this help and exit\n"
@@ -98,6 +101,7 @@ load(stream *s, const char *path)
 
 		s->parent[j] = ksk_header_joint_parent(in.h, j);
 		s->side[j] = strncmp(nm, "l_", 2) == 0 ? -1 : strncmp(nm, "r_", 2) == 0 ? 1 : 0;
+		s->role[j] = avatar_role(nm);
 		if (strcmp(nm, "l_foot") == 0)
 			s->lfoot = j;
 		if (strcmp(nm, "r_foot") == 0)
@@ -254,6 +258,8 @@ typedef struct scene {
 	int caption;
 	int nstreams;
 	stream *s[2];
+	int body;               /* --body: krender-avatar.c draws the figures */
+	avatar_body bodies[2];
 } scene;
 
 /*
@@ -486,6 +492,33 @@ draw_figure(cairo_t *cr, const scene *sc, int v, const stream *s, const double r
 	}
 }
 
+/* The figures of every stream as shaded bodies (--body). */
+static void
+draw_bodies(cairo_t *cr, const scene *sc, int v, const double col[2][3])
+{
+	double pw = (double)sc->w / sc->nviews, depth;
+	avatar_view av;
+	int i;
+
+	to_px(sc, v, 0, 0, &av.x0, &av.y0);
+	av.view = sc->view[v] == V_FRONT ? AV_FRONT : sc->view[v] == V_SIDE ? AV_SIDE : AV_TOP;
+	av.scale = sc->scale;
+	av.px0 = pw * v;
+	av.px1 = pw * (v + 1);
+	av.height = sc->h;
+	av.floor_y = sc->floor_y;
+	av.have_floor = sc->have_floor;
+	depth = avatar_depth_centre(&sc->bodies[0], (const float (*)[3])sc->s[0]->cur, av.view);
+	avatar_floor(cr, &av, depth);
+	for (i = sc->nstreams - 1; i >= 0; i--)
+		if (sc->s[i]->curf.state != KSK_STATE_NONE)
+			avatar_shadow(cr, &sc->bodies[i], (const float (*)[3])sc->s[i]->cur, &av, depth);
+	for (i = sc->nstreams - 1; i >= 0; i--)
+		if (sc->s[i]->curf.state != KSK_STATE_NONE)
+			avatar_draw(cr, &sc->bodies[i], (const float (*)[3])sc->s[i]->cur,
+			    sc->s[i]->curf.contact, &av, col[i]);
+}
+
 static const char *
 contact_text(int c)
 {
@@ -508,7 +541,9 @@ draw(cairo_t *cr, scene *sc, int64_t k, double t)
 		cairo_rectangle(cr, pw * v, 0, pw, sc->h);
 		cairo_clip(cr);
 		draw_grid(cr, sc, v);
-		for (i = sc->nstreams - 1; i >= 0; i--)
+		if (sc->body)
+			draw_bodies(cr, sc, v, col);
+		for (i = sc->nstreams - 1; i >= 0 && !sc->body; i--)
 			draw_figure(cr, sc, v, sc->s[i], col[i]);
 		if (sc->caption) {
 			cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
@@ -692,6 +727,7 @@ main(int argc, char *argv[])
 		{ "fps", required_argument, NULL, 'F' },
 		{ "frame", required_argument, NULL, 'n' },
 		{ "caption", no_argument, NULL, 'c' },
+		{ "body", no_argument, NULL, 'b' },
 		{ "output", required_argument, NULL, 'o' },
 		{ "force", no_argument, NULL, 'f' },
 		{ "help", no_argument, NULL, 'h' },
@@ -717,7 +753,7 @@ main(int argc, char *argv[])
 	sc.view[0] = V_FRONT;
 	sc.view[1] = V_SIDE;
 	sc.view[2] = V_TOP;
-	while ((c = getopt_long(argc, argv, "v:s:T:F:n:co:fhV", longopts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "v:s:T:F:n:cbo:fhV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'v':
 			if (parse_views(optarg, &sc) < 0) {
@@ -746,6 +782,7 @@ main(int argc, char *argv[])
 		case 'F': fps = opt_double("fps", optarg, 0.1, 1000); break;
 		case 'n': only = opt_long("frame", optarg, 0, 1L << 30); break;
 		case 'c': sc.caption = 1; break;
+		case 'b': sc.body = 1; break;
 		case 'o': out = optarg; break;
 		case 'f': force = 1; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
@@ -798,6 +835,9 @@ main(int argc, char *argv[])
 			goto done;
 		sc.s[i] = &st[i];
 		sc.nstreams++;
+		if (sc.body)
+			avatar_fit(&sc.bodies[i], st[i].nj, st[i].parent, st[i].role, st[i].n,
+			    (const float (*)[KSK_MAX_JOINTS][3])st[i].p);
 	}
 	sc.floor_y = st[0].floor_y;
 	sc.have_floor = st[0].have_floor;
