@@ -536,7 +536,7 @@ avatar_floor(cairo_t *cr, const avatar_view *v, double depth_mm)
 	cairo_rectangle(cr, x0, y0, x1 - x0, y1 - y0);
 	cairo_set_source_rgba(cr, 0.86, 0.86, 0.82, 0.6);
 	cairo_fill(cr);
-	cairo_set_source_rgba(cr, 0.65, 0.65, 0.62, 0.8);
+	cairo_set_source_rgba(cr, 0.74, 0.74, 0.71, 0.8);
 	cairo_set_line_width(cr, 0.7);
 	/* at most a few hundred lines whatever the coordinates */
 	for (g = floor(h0 / step) * step, n = 0; g <= h1 && n < 400; g += step, n++) {
@@ -567,7 +567,7 @@ avatar_shadow(cairo_t *cr, const avatar_body *b, const float pose[][3],
 	n = build(b, pose, s);
 	cairo_save(cr);
 	cairo_push_group(cr);
-	cairo_set_source_rgb(cr, 0.15, 0.15, 0.18);
+	cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
 	for (i = 0; i < n; i++) {
 		double x[MAX_SPH] = { 0 }, y[MAX_SPH] = { 0 }, r[MAX_SPH] = { 0 };
 
@@ -608,7 +608,7 @@ avatar_shadow(cairo_t *cr, const avatar_body *b, const float pose[][3],
 		cairo_fill(cr);
 	}
 	cairo_pop_group_to_source(cr);
-	cairo_paint_with_alpha(cr, 0.28);
+	cairo_paint_with_alpha(cr, 0.35);
 	cairo_restore(cr);
 }
 
@@ -649,7 +649,8 @@ avatar_draw(cairo_t *cr, const avatar_body *b, const float pose[][3],
 		c[2] = f[2];
 		project(v, c, &x, &y);
 		cairo_new_path(cr);
-		cairo_arc(cr, x, y, 6, 0, 2 * M_PI);
+		/* krender's 6 pixels, smaller on a small body */
+		cairo_arc(cr, x, y, clampd(0.9 * b->ankle_r * v->scale, 3.5, 6), 0, 2 * M_PI);
 		cairo_set_source_rgb(cr, 0.85, 0.1, 0.1);
 		cairo_fill_preserve(cr);
 		cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
