@@ -179,6 +179,15 @@ $(OUT)/%/curve.png: $(OUT)/%/long.tsv
 
 VIDEOS = $(if $(RENDER),$(MOVES:%=%/rollout.mp4))
 
+# A body people can judge (thesis 12): the rollout half way through over
+# its reference as shaded bodies (krender -b), and with RENDER its video.
+BODY ?= $(shell command -v krender >/dev/null 2>&1 && echo yes)
+$(OUT)/%/body.png: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
+	krender -b -c -F $(FPS) -n $$(awk 'BEGIN { print int($(ROLLOUT_SECONDS) * $(FPS) / 2) }') $^ -o $@
+$(OUT)/%/rollout-body.mp4: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
+	krender -b -T y4m -F $(FPS) $^ | ffmpeg -loglevel error -y -f yuv4mpegpipe -i - $@.tmp.mp4 && mv $@.tmp.mp4 $@
+BODIES = $(if $(BODY),$(MOVES:%=%/body.png)) $(if $(and $(BODY),$(RENDER)),$(MOVES:%=%/rollout-body.mp4))
+
 # Figures 11.1-11.3: the metric that predicts each human score best.
 $(OUT)/fig11-1.png: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
@@ -206,7 +215,7 @@ $(OUT)/correlations.tsv: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
 	kcorr -s $(SCORES) $(SCORED_METRICS) -o $@
 $(OUT)/report.md: $(OUT)/table91.tsv $(OUT)/metrics.tsv $(OUT)/correlations.tsv $(MOVES:%=%/epochs.png) \
-	    $(MOVES:%=%/curve.png) $(FIGURES) $(VIDEOS)
+	    $(MOVES:%=%/curve.png) $(FIGURES) $(VIDEOS) $(BODIES)
 	kreport -l 'kskel experiment' -k $(OUT)/correlations.tsv \
 	    $(foreach m,$(MOVEMENTS),-F $(m)/epochs.png='$(m): loss per epoch' \
 	        -F $(m)/curve.png='$(m): body matching, limb length and energy over the rollout') \
@@ -214,6 +223,8 @@ $(OUT)/report.md: $(OUT)/table91.tsv $(OUT)/metrics.tsv $(OUT)/correlations.tsv 
 	    -F fig11-2.png='Figure 11.2: front-view foot slide against the foot slide score' \
 	    -F fig11-3.png='Figure 11.3: body matching error against the naturalness score' \
 	    $(if $(RENDER),$(foreach m,$(MOVEMENTS),-F $(m)/rollout.mp4='$(m): rollout over its reference')) \
+	    $(if $(BODY),$(foreach m,$(MOVEMENTS),-F $(m)/body.png='$(m): the rollout half way, as bodies over its reference')) \
+	    $(if $(and $(BODY),$(RENDER)),$(foreach m,$(MOVEMENTS),-F $(m)/rollout-body.mp4='$(m): rollout as bodies over its reference')) \
 	    $(OUT)/table91.tsv -o $@
 
 clean:
