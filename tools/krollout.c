@@ -12,13 +12,16 @@
 #include "blas.h"
 #include "common.h"
 #include "featmap.h"
+#include "krollout-push.h"
 #include "nn.h"
 
 static void
 usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-fk] [-o FILE] [-s SEED] [-O N] [-t SECONDS | -n STEPS]\n"
-	    "       [--yaw-abs W] [--pos-abs W] [--root-abs W] [-F FILE] MODEL [SEED]\n",
+	    "       [--yaw-abs W] [--pos-abs W] [--root-abs W] [-F FILE]\n"
+	    "       [--push SECONDS [--push-size S] [--push-type TYPE] [--push-joint J]\n"
+	    "       [--push-axis AXIS]] MODEL [SEED]\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Generate motion from a model: feed each prediction back as the newest\n"
@@ -32,6 +35,11 @@ usage(FILE *fp, int status)
 		    "      --pos-abs W       weight of the predicted positions (1)\n"
 		    "      --root-abs W      weight of the absolute root position (0.5)\n"
 		    "  -F, --features FILE   also write the predicted features\n"
+		    "      --push SECONDS    push the body this long after the seed window\n"
+		    "      --push-size S     mm for an offset, mm/s for an impulse (100)\n"
+		    "      --push-type TYPE  offset or impulse (offset)\n"
+		    "      --push-joint J    the joint pushed (root: the torso, default)\n"
+		    "      --push-axis AXIS  x, y, z or -x, -y, -z of the body's frame (x)\n"
 		    "  -k, --keep-seed       write the seed window's frames first\n"
 		    "  -j, --threads N       threads sharing large products (1)\n"
 		    "  -f, --force           write binary data even to a terminal\n"
@@ -190,7 +198,8 @@ put_step(nn_model *m, int t, const float *v)
 		x[j] = (v[m->in_src[j]] - m->in_mean[j]) / m->in_std[j];
 }
 
-enum { OPT_YAW = 256, OPT_POS, OPT_ROOT };
+enum { OPT_YAW = 256, OPT_POS, OPT_ROOT, OPT_PUSH, OPT_PUSH_SIZE, OPT_PUSH_TYPE,
+	OPT_PUSH_JOINT, OPT_PUSH_AXIS };
 
 int
 main(int argc, char *argv[])
@@ -203,6 +212,11 @@ main(int argc, char *argv[])
 		{ "yaw-abs", required_argument, NULL, OPT_YAW },
 		{ "pos-abs", required_argument, NULL, OPT_POS },
 		{ "root-abs", required_argument, NULL, OPT_ROOT },
+		{ "push", required_argument, NULL, OPT_PUSH },
+		{ "push-size", required_argument, NULL, OPT_PUSH_SIZE },
+		{ "push-type", required_argument, NULL, OPT_PUSH_TYPE },
+		{ "push-joint", required_argument, NULL, OPT_PUSH_JOINT },
+		{ "push-axis", required_argument, NULL, OPT_PUSH_AXIS },
 		{ "features", required_argument, NULL, 'F' },
 		{ "keep-seed", no_argument, NULL, 'k' },
 		{ "threads", required_argument, NULL, 'j' },
@@ -230,6 +244,7 @@ main(int argc, char *argv[])
 	float *v = NULL;
 	const char *lwhy;
 	int64_t t_us;
+	push pu = { 0, 0, 100, PUSH_OFFSET, NULL, 0, 1, -1, 0 };
 
 	tool_init(argc, argv);
 	blas_fix_kernels(argv);
@@ -242,6 +257,21 @@ main(int argc, char *argv[])
 		case OPT_YAW: blend.yaw_abs = opt_double("yaw-abs", optarg, 0, 1); break;
 		case OPT_POS: blend.pos_abs = opt_double("pos-abs", optarg, 0, 1); break;
 		case OPT_ROOT: blend.root_abs = opt_double("root-abs", optarg, 0, 1); break;
+		case OPT_PUSH: pu.on = 1; pu.at_s = opt_double("push", optarg, 0, 1e7); break;
+		case OPT_PUSH_SIZE: pu.size = opt_double("push-size", optarg, -1e5, 1e5); break;
+		case OPT_PUSH_TYPE:
+			if ((pu.type = push_parse_type(optarg)) < 0) {
+				tool_error("invalid value '%s' for --push-type: not offset or impulse", optarg);
+				return EXIT_USAGE;
+			}
+			break;
+		case OPT_PUSH_JOINT: pu.joint = optarg; break;
+		case OPT_PUSH_AXIS:
+			if (push_parse_axis(&pu, optarg) < 0) {
+				tool_error("invalid value '%s' for --push-axis: not x, y, z, -x, -y or -z", optarg);
+				return EXIT_USAGE;
+			}
+			break;
 		case 'F': feat_path = optarg; break;
 		case 'k': keep = 1; break;
 		case 'j': threads = (int)opt_long("threads", optarg, 1, 256); break;
@@ -300,6 +330,11 @@ main(int argc, char *argv[])
 	}
 	if (steps < 0)
 		steps = (long)floor(seconds * rate + 0.5);
+	if (pu.on && push_resolve(&pu, &L, rate, &lwhy) < 0) {
+		tool_error("invalid value '%s' for --push-joint: %s", pu.joint, lwhy);
+		status = EXIT_USAGE;
+		goto done;
+	}
 	if ((sd.v = malloc((size_t)T * m.net.c.nout * sizeof *sd.v)) == NULL ||
 	    (v = malloc((size_t)m.net.c.nout * sizeof *v)) == NULL) {
 		tool_error("out of memory");
@@ -318,6 +353,15 @@ main(int argc, char *argv[])
 	if ((sh = feat_skeleton_header(&L, rate)) == NULL) {
 		tool_error("out of memory");
 		goto done;
+	}
+	if (pu.on) {
+		char d[256];
+
+		push_describe(&pu, d, sizeof d);
+		if (ksk_header_set_meta(sh, "rollout.push", d) < 0) {
+			tool_error("out of memory");
+			goto done;
+		}
 	}
 	if ((w = tool_writer_open(out, sh, 0)) == NULL)
 		goto done;
@@ -366,6 +410,8 @@ main(int argc, char *argv[])
 		for (i = 0; i < m.net.c.nout; i++)
 			v[i] = (float)(y[i] * m.out_std[i] + m.out_mean[i]);
 		tidy(&L, v);
+		if (pu.on && k == pu.step)
+			push_apply(&pu, &L, v, 1 / rate);
 		t_us = sd.t_us + (int64_t)(k * 1e6 / rate + 0.5);
 		r = feat_inverse(&inv, v, t_us, sd.segment, &of);
 		if (r != FEAT_OK) {

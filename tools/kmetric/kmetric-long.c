@@ -566,8 +566,9 @@ int
 km_long(km_opts *o, int argc, char **argv)
 {
 	static struct ref rf;
-	km_sink out, curve;
-	FILE *cfp = NULL;
+	km_sink out, curve, recov;
+	FILE *cfp = NULL, *rfp = NULL;
+	int open_recov = 0, recov_header = 0;
 	km_table tb;
 	int refused, open_out = 0, open_curve = 0;
 	int i, status = EXIT_SUCCESS, curve_header = 0;
@@ -595,6 +596,13 @@ km_long(km_opts *o, int argc, char **argv)
 			goto done;
 		}
 		open_curve = 1;
+	}
+	if (o->recovery != NULL) {
+		if ((rfp = km_sink_open(&recov, o->recovery, &refused)) == NULL) {
+			status = refused ? EXIT_USAGE : EXIT_DATA;
+			goto done;
+		}
+		open_recov = 1;
 	}
 	for (i = 0; i < argc; i++) {
 		km_take t;
@@ -655,12 +663,20 @@ km_long(km_opts *o, int argc, char **argv)
 			rc = long_rows(&tb, o, &t, &s, &rf, rate, key);
 		if (rc == 0 && cfp != NULL)
 			curve_rows(cfp, &curve_header, &s, rate, key);
+		if (rc == 0 && rfp != NULL)
+			rc = km_recovery_rows(rfp, &recov_header, o, key, argv[i], s.bmew,
+			    s.smooth, s.n, rf.W, rate);
 		series_free(&s);
 		km_take_free(&t);
 		if (rc < 0)
 			goto fail;
 	}
 	/* the table goes last: a failed curve leaves no table behind */
+	if (open_recov) {
+		open_recov = 0;
+		if (km_sink_commit(&recov) < 0)
+			goto fail;
+	}
 	if (open_curve) {
 		open_curve = 0;
 		if (km_sink_commit(&curve) < 0)
@@ -673,6 +689,8 @@ km_long(km_opts *o, int argc, char **argv)
 fail:
 	status = EXIT_DATA;
 done:
+	if (open_recov)
+		km_sink_discard(&recov);
 	if (open_curve)
 		km_sink_discard(&curve);
 	if (open_out)

@@ -21,7 +21,9 @@ usage(FILE *fp, int status)
 	    "       %s --long --ref FILE [-o FILE] [--name NAME] [--rate HZ]\n"
 	    "               [--window S,...] [--foot-rate HZ,...] [--match-window S]\n"
 	    "               [--start-frames N] [--deadlock X] [--chaos X] [--cover-mse MM2]\n"
-	    "               [--contact-height MM] [--curve FILE] [--scan] [ROLLOUT...]\n",
+	    "               [--contact-height MM] [--curve FILE] [--scan]\n"
+	    "               [--recovery FILE --push-at S [--pre S] [--hold S] [--band X]\n"
+	    "               [--band-mm2 MM2]] [ROLLOUT...]\n",
 	    progname, progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Measure predictions against the truth (direct metrics), or generated\n"
@@ -47,6 +49,12 @@ usage(FILE *fp, int status)
 		    "                         a foot below MM is in contact (not the labels)\n"
 		    "      --curve FILE       write the energy and body matching curve to FILE\n"
 		    "      --scan             match poses by scanning the reference (slow; a check)\n"
+		    "      --recovery FILE    write the recovery from a push to FILE\n"
+		    "      --push-at S        the push's time in the rollout, seconds\n"
+		    "      --pre S            the level before the push over S seconds (default 2)\n"
+		    "      --hold S           recovered once S seconds are in the band (default 1)\n"
+		    "      --band X           within X times the level before (default 0.25)\n"
+		    "      --band-mm2 MM2     plus MM2 for the body matching error (default 1)\n"
 		    "  -h, --help             display this help and exit\n"
 		    "  -V, --version          output version information and exit\n", fp);
 	exit(status);
@@ -86,7 +94,8 @@ main(int argc, char *argv[])
 {
 	enum { O_RATE = 256, O_BONES, O_MODEL, O_WEIGHTS, O_WEIGHT, O_FOOT_RATE,
 	    O_MATCH_WINDOW, O_START_FRAMES, O_DEADLOCK, O_CHAOS, O_COVER_MSE,
-	    O_CURVE, O_SCAN, O_CONTACT_HEIGHT };
+	    O_CURVE, O_SCAN, O_CONTACT_HEIGHT, O_RECOVERY, O_PUSH_AT, O_PRE, O_HOLD,
+	    O_BAND, O_BAND_MM2 };
 	static const struct option longopts[] = {
 		{ "truth",        required_argument, NULL, 't' },
 		{ "long",         no_argument,       NULL, 'l' },
@@ -108,6 +117,12 @@ main(int argc, char *argv[])
 		{ "curve",        required_argument, NULL, O_CURVE },
 		{ "scan",         no_argument,       NULL, O_SCAN },
 		{ "contact-height", required_argument, NULL, O_CONTACT_HEIGHT },
+		{ "recovery",     required_argument, NULL, O_RECOVERY },
+		{ "push-at",      required_argument, NULL, O_PUSH_AT },
+		{ "pre",          required_argument, NULL, O_PRE },
+		{ "hold",         required_argument, NULL, O_HOLD },
+		{ "band",         required_argument, NULL, O_BAND },
+		{ "band-mm2",     required_argument, NULL, O_BAND_MM2 },
 		{ "help",         no_argument,       NULL, 'h' },
 		{ "version",      no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
@@ -129,6 +144,11 @@ main(int argc, char *argv[])
 	o.chaos = 4;
 	o.cover_mse = INFINITY;
 	o.contact_height = NAN;
+	o.push_at = NAN;
+	o.pre = 2;
+	o.hold = 1;
+	o.band = 0.25;
+	o.band_mm2 = 1;
 	while ((c = getopt_long(argc, argv, "t:lr:o:n:w:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 't': o.truth = optarg; break;
@@ -173,6 +193,12 @@ main(int argc, char *argv[])
 		case O_CONTACT_HEIGHT:
 			o.contact_height = opt_double("contact-height", optarg, 0, 1e6);
 			break;
+		case O_RECOVERY: o.recovery = optarg; break;
+		case O_PUSH_AT: o.push_at = opt_double("push-at", optarg, 0, 1e7); break;
+		case O_PRE: o.pre = opt_double("pre", optarg, 1e-3, 1e4); break;
+		case O_HOLD: o.hold = opt_double("hold", optarg, 0, 1e4); break;
+		case O_BAND: o.band = opt_double("band", optarg, 0, 1e6); break;
+		case O_BAND_MM2: o.band_mm2 = opt_double("band-mm2", optarg, 0, 1e12); break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
 		default: usage(stderr, EXIT_USAGE); break;
@@ -200,6 +226,15 @@ main(int argc, char *argv[])
 			tool_error("--ref, --curve, --scan and --contact-height belong to --long");
 			usage(stderr, EXIT_USAGE);
 		}
+	}
+	if ((o.recovery != NULL) != !isnan(o.push_at) || (o.recovery != NULL && !o.lng)) {
+		tool_error("--recovery and --push-at go together, with --long");
+		usage(stderr, EXIT_USAGE);
+	}
+	if (o.recovery != NULL && strcmp(o.recovery, "-") == 0 &&
+	    (o.output == NULL || strcmp(o.output, "-") == 0)) {
+		tool_error("--recovery and the table cannot both go to standard output");
+		usage(stderr, EXIT_USAGE);
 	}
 	if (o.curve != NULL && strcmp(o.curve, "-") == 0 &&
 	    (o.output == NULL || strcmp(o.output, "-") == 0)) {

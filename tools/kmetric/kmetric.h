@@ -62,6 +62,9 @@ typedef struct km_opts {
 	int scan;               /* --scan: no tree, a scan of every pose */
 	double contact_height;  /* mm, NaN: contacts from the labels */
 	km_weights weights;
+	/* --recovery (kmetric-recovery.c) */
+	const char *recovery;
+	double push_at, pre, hold, band, band_mm2;
 } km_opts;
 
 /*
@@ -139,6 +142,17 @@ void km_row_add(km_table *tb, const char *name, double v);
 /* Prints the row (and the header line before the first).  Returns 0, or
  * -1 after a message when the columns differ from the first row's. */
 int km_row_end(km_table *tb, const char *input);
+
+/*
+ * Recovery from a push at O->push_at seconds (one row of the --recovery
+ * table, with its header line first when *HEADER is 0): BMEW and SMOOTH
+ * are the rollout's windowed body matching error (window W frames,
+ * indexed by its first frame) and energy of the last second over the
+ * reference's, N frames at RATE.  0, or -1 after a message naming PATH.
+ */
+int km_recovery_rows(FILE *fp, int *header, const km_opts *o, const char *key,
+    const char *path, const double *bmew, const double *smooth, long n, int W,
+    double rate);
 
 int km_direct(km_opts *o, int argc, char **argv);
 int km_long(km_opts *o, int argc, char **argv);
