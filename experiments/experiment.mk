@@ -64,6 +64,12 @@ REPORT_WINDOW ?= 20
 SCORES ?= $(SAMPLES)/thesis-scores.tsv
 SCORED_METRICS ?= $(SAMPLES)/thesis-metrics.tsv
 RENDER ?= $(shell command -v ffmpeg >/dev/null 2>&1 && echo yes)
+# Push recovery (thesis 12): rollouts of PUSH_SECONDS pushed at PUSH_AT s
+# by each of PUSH_SIZES (mm, or mm/s with PUSH_OPTS='--push-type impulse').
+PUSH_SIZES ?= 0 100 200 400 800
+PUSH_AT ?= 5
+PUSH_SECONDS ?= 20
+PUSH_OPTS ?=
 FPS ?= 30
 
 M = $(OUT)/$*
@@ -188,6 +194,25 @@ $(OUT)/%/rollout-body.mp4: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
 	krender -b -T y4m -F $(FPS) $^ | ffmpeg -loglevel error -y -f yuv4mpegpipe -i - $@.tmp.mp4 && mv $@.tmp.mp4 $@
 BODIES = $(if $(BODY),$(MOVES:%=%/body.png)) $(if $(and $(BODY),$(RENDER)),$(MOVES:%=%/rollout-body.mp4))
 
+# ---- push recovery (thesis 12) ---------------------------------------------
+# One pushed rollout per size, its recovery (kmetric --recovery), and one
+# table of every movement's recovery time against push size, plotted with
+# a curve per movement (gaps where it did not recover).
+$(OUT)/%/recovery.tsv: $(OUT)/%/net.ksm $(OUT)/%/take.ksk
+	for s in $(PUSH_SIZES); do \
+	    krollout -t $(PUSH_SECONDS) $(ROLLOUT_OPTS) --push $(PUSH_AT) --push-size $$s $(PUSH_OPTS) \
+	        $(M)/net.ksm $(M)/take.ksk -o $(M)/push-$$s.ksk && \
+	    kmetric --long --ref $(M)/take.ksk -w $(PUSH_SECONDS) --name $*/$$s --push-at $(PUSH_AT) \
+	        --recovery $(M)/push-$$s.tsv -o /dev/null $(M)/push-$$s.ksk || exit 1; \
+	done
+	for s in $(PUSH_SIZES); do echo "$(M)/push-$$s.tsv $$s"; done | \
+	    awk -v mv=$* -f $(EXPERIMENTS)/recovery.awk > $@.tmp && mv $@.tmp $@
+$(OUT)/recovery.tsv: $(MOVES:%=%/recovery.tsv)
+	{ head -n 1 $<; for f in $^; do tail -n +2 $$f; done; } > $@.tmp && mv $@.tmp $@
+$(OUT)/recovery.png: $(OUT)/recovery.tsv
+	kplot -t epochs -x push_size -y recovery_s -b movement \
+	    -l 'Recovery time (s) against push size, pushed at $(PUSH_AT) s' $< -o $@
+
 # Figures 11.1-11.3: the metric that predicts each human score best.
 $(OUT)/fig11-1.png: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
@@ -215,13 +240,14 @@ $(OUT)/correlations.tsv: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
 	kcorr -s $(SCORES) $(SCORED_METRICS) -o $@
 $(OUT)/report.md: $(OUT)/table91.tsv $(OUT)/metrics.tsv $(OUT)/correlations.tsv $(MOVES:%=%/epochs.png) \
-	    $(MOVES:%=%/curve.png) $(FIGURES) $(VIDEOS) $(BODIES)
+	    $(MOVES:%=%/curve.png) $(FIGURES) $(VIDEOS) $(BODIES) $(OUT)/recovery.png
 	kreport -l 'kskel experiment' -k $(OUT)/correlations.tsv \
 	    $(foreach m,$(MOVEMENTS),-F $(m)/epochs.png='$(m): loss per epoch' \
 	        -F $(m)/curve.png='$(m): body matching, limb length and energy over the rollout') \
 	    -F fig11-1.png='Figure 11.1: body matching error against the similarity score' \
 	    -F fig11-2.png='Figure 11.2: front-view foot slide against the foot slide score' \
 	    -F fig11-3.png='Figure 11.3: body matching error against the naturalness score' \
+	    -F recovery.png='Push recovery: seconds until body matching and energy are back in the band of before the push, per movement and push size (recovery.tsv; gaps: did not recover)' \
 	    $(if $(RENDER),$(foreach m,$(MOVEMENTS),-F $(m)/rollout.mp4='$(m): rollout over its reference')) \
 	    $(if $(BODY),$(foreach m,$(MOVEMENTS),-F $(m)/body.png='$(m): the rollout half way, as bodies over its reference')) \
 	    $(if $(and $(BODY),$(RENDER)),$(foreach m,$(MOVEMENTS),-F $(m)/rollout-body.mp4='$(m): rollout as bodies over its reference')) \
