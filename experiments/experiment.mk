@@ -72,6 +72,12 @@ REPORT_WINDOW ?= 20
 SCORES ?= $(SAMPLES)/thesis-scores.tsv
 SCORED_METRICS ?= $(SAMPLES)/thesis-metrics.tsv
 RENDER ?= $(shell command -v ffmpeg >/dev/null 2>&1 && echo yes)
+# Push recovery (thesis 12): rollouts of PUSH_SECONDS pushed at PUSH_AT s
+# by each of PUSH_SIZES (mm, or mm/s with PUSH_OPTS='--push-type impulse').
+PUSH_SIZES ?= 0 100 200 400 800
+PUSH_AT ?= 5
+PUSH_SECONDS ?= 20
+PUSH_OPTS ?=
 FPS ?= 30
 # More krender options for the videos (a smaller -s makes them cheaper).
 RENDER_OPTS ?=
@@ -267,6 +273,34 @@ $(eval $(call fig10,2,slide,how much foot sliding is seen from the front view?))
 $(eval $(call fig10,3,nat,does the animation feel natural?))
 FIG10 = $(OUT)/fig10-1.png $(OUT)/fig10-2.png $(OUT)/fig10-3.png
 
+# A body people can judge (thesis 12): the rollout half way through over
+# its reference as shaded bodies (krender -b), and with RENDER its video.
+BODY ?= $(shell command -v krender >/dev/null 2>&1 && echo yes)
+$(OUT)/%/body.png: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
+	krender -b -c -F $(FPS) -n $$(awk 'BEGIN { print int($(ROLLOUT_SECONDS) * $(FPS) / 2) }') $^ -o $@
+$(OUT)/%/rollout-body.mp4: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk
+	krender -b -T y4m -F $(FPS) $^ | ffmpeg -loglevel error -y -f yuv4mpegpipe -i - $@.tmp.mp4 && mv $@.tmp.mp4 $@
+BODIES = $(if $(BODY),$(MOVES:%=%/body.png)) $(if $(and $(BODY),$(RENDER)),$(MOVES:%=%/rollout-body.mp4))
+
+# ---- push recovery (thesis 12) ---------------------------------------------
+# One pushed rollout per size, its recovery (kmetric --recovery), and one
+# table of every movement's recovery time against push size, plotted with
+# a curve per movement (gaps where it did not recover).
+$(OUT)/%/recovery.tsv: $(OUT)/%/net.ksm $(OUT)/%/take.ksk
+	for s in $(PUSH_SIZES); do \
+	    krollout -t $(PUSH_SECONDS) $(ROLLOUT_OPTS) --push $(PUSH_AT) --push-size $$s $(PUSH_OPTS) \
+	        $(M)/net.ksm $(M)/take.ksk -o $(M)/push-$$s.ksk && \
+	    kmetric --long --ref $(M)/take.ksk -w $(PUSH_SECONDS) --name $*/$$s --push-at $(PUSH_AT) \
+	        --recovery $(M)/push-$$s.tsv -o /dev/null $(M)/push-$$s.ksk || exit 1; \
+	done
+	for s in $(PUSH_SIZES); do echo "$(M)/push-$$s.tsv $$s"; done | \
+	    awk -v mv=$* -f $(EXPERIMENTS)/recovery.awk > $@.tmp && mv $@.tmp $@
+$(OUT)/recovery.tsv: $(MOVES:%=%/recovery.tsv)
+	{ head -n 1 $<; for f in $^; do tail -n +2 $$f; done; } > $@.tmp && mv $@.tmp $@
+$(OUT)/recovery.png: $(OUT)/recovery.tsv
+	kplot -t epochs -x push_size -y recovery_s -b movement \
+	    -l 'Recovery time (s) against push size, pushed at $(PUSH_AT) s' $< -o $@
+
 # Figures 11.1-11.3: the metric that predicts each human score best.
 $(OUT)/fig11-1.png: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
@@ -299,7 +333,7 @@ $(OUT)/correlations.tsv: $(SCORED_METRICS) $(SCORES)
 SCORES_SOURCE = $(if $(filter $(SAMPLES)/thesis-scores.tsv,$(SCORES)),the questionnaire of the thesis (its Tables 11.1-11.3),$(notdir $(SCORES)))
 METRICS_SOURCE = $(if $(filter $(SAMPLES)/thesis-metrics.tsv,$(SCORED_METRICS)),the data points published in the thesis (its Tables 11.1-11.3) and not this run,$(notdir $(SCORED_METRICS)))
 $(OUT)/report.md: $(OUT)/table91.tsv $(OUT)/metrics.tsv $(OUT)/correlations.tsv $(MOVES:%=%/epochs.png) \
-	    $(MOVES:%=%/curve.png) $(FIG9) $(FIG10) $(FIGURES) $(VIDEOS)
+	    $(MOVES:%=%/curve.png) $(FIG9) $(FIG10) $(FIGURES) $(VIDEOS) $(BODIES) $(OUT)/recovery.png
 	kreport -l 'kskel experiment' -k $(OUT)/correlations.tsv \
 	    -M 'Table 9.1, computed by this run: validation loss, one-step predictions on the validation windows (val_mse, val_mae, ca, fse, lle, tbe) and the $(REPORT_WINDOW) s rollout' \
 	    -K 'Table 11.4 from $(METRICS_SOURCE) against $(SCORES_SOURCE)' \
@@ -312,7 +346,10 @@ $(OUT)/report.md: $(OUT)/table91.tsv $(OUT)/metrics.tsv $(OUT)/correlations.tsv 
 	    -F fig11-1.png='Figure 11.1: body matching error against the similarity score, from $(METRICS_SOURCE)' \
 	    -F fig11-2.png='Figure 11.2b: front-view foot slide (FSE_XY) against the foot slide score, from $(METRICS_SOURCE)' \
 	    -F fig11-3.png='Figure 11.3: limb length error against the naturalness score, from $(METRICS_SOURCE)' \
+	    -F recovery.png='Push recovery: seconds until body matching and energy are back in the band of before the push, per movement and push size (recovery.tsv; gaps: did not recover)' \
 	    $(if $(RENDER),$(foreach m,$(MOVEMENTS),-F $(m)/rollout.mp4='$(m): rollout over its reference')) \
+	    $(if $(BODY),$(foreach m,$(MOVEMENTS),-F $(m)/body.png='$(m): the rollout half way, as bodies over its reference')) \
+	    $(if $(and $(BODY),$(RENDER)),$(foreach m,$(MOVEMENTS),-F $(m)/rollout-body.mp4='$(m): rollout as bodies over its reference')) \
 	    $(OUT)/table91.tsv -o $@
 
 clean:

@@ -13,13 +13,16 @@
 #include "blas.h"
 #include "common.h"
 #include "featmap.h"
+#include "krollout-push.h"
 #include "nn.h"
 
 static void
 usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-fk] [-o FILE]... [-S TAKE]... [-O N] [-t SECONDS | -n STEPS]\n"
-	    "       [--yaw-abs W] [--pos-abs W] [--root-abs W] [-F FILE]... MODEL [TAKE...]\n",
+	    "       [--yaw-abs W] [--pos-abs W] [--root-abs W] [-F FILE]...\n"
+	    "       [--push SECONDS [--push-size S] [--push-type TYPE] [--push-joint J]\n"
+	    "       [--push-axis AXIS]] MODEL [TAKE...]\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Generate motion from a model: feed each prediction back as the newest\n"
@@ -35,6 +38,11 @@ usage(FILE *fp, int status)
 		    "      --pos-abs W       weight of the predicted positions (1)\n"
 		    "      --root-abs W      weight of the absolute root position (0.5)\n"
 		    "  -F, --features FILE   also write the predicted features (one per seed)\n"
+		    "      --push SECONDS    push the body this long after the seed window\n"
+		    "      --push-size S     mm for an offset, mm/s for an impulse (100)\n"
+		    "      --push-type TYPE  offset or impulse (offset)\n"
+		    "      --push-joint J    the joint pushed (root: the torso, default)\n"
+		    "      --push-axis AXIS  x, y, z or -x, -y, -z of the body's frame (x)\n"
 		    "  -k, --keep-seed       write the seed window's frames first\n"
 		    "  -j, --threads N       threads sharing large products (1)\n"
 		    "      --bf16            products of batches in bfloat16 (AVX512-BF16, AMX)\n"
@@ -245,6 +253,7 @@ typedef struct run {
 	int keep, force, n;
 	rollout *ro;
 	ksk_header *sh, *fh;	/* skeleton and feature output headers */
+	push pu;		/* --push: the same push for every rollout */
 } run;
 
 /* Opens writers on rollout R's outputs. */
@@ -317,6 +326,8 @@ rollout_step(run *u, rollout *r, int w, long k, const nn_real *y)
 	for (i = 0; i < m->net.c.nout; i++)
 		r->v[i] = (float)(y[i] * m->out_std[i] + m->out_mean[i]);
 	tidy(&u->L, r->v);
+	if (u->pu.on && k == u->pu.step)
+		push_apply(&u->pu, &u->L, r->v, 1 / u->rate);
 	t_us = r->sd.t_us + (int64_t)(k * 1e6 / u->rate + 0.5);
 	if ((rc = feat_inverse(&r->inv, r->v, t_us, r->sd.segment, &r->of)) != FEAT_OK) {
 		if (u->n > 1)
@@ -403,6 +414,13 @@ make_headers(run *u)
 
 	if ((u->sh = feat_skeleton_header(&u->L, u->rate)) == NULL)
 		goto nomem;
+	if (u->pu.on) {
+		char d[256];
+
+		push_describe(&u->pu, d, sizeof d);
+		if (ksk_header_set_meta(u->sh, "rollout.push", d) < 0)
+			goto nomem;
+	}
 	for (i = 0; i < u->n && u->ro[i].feat_path == NULL; i++)
 		;
 	if (i == u->n)
@@ -457,7 +475,8 @@ load_model(run *u)
 	return 0;
 }
 
-enum { OPT_YAW = 256, OPT_POS, OPT_ROOT, OPT_BF16, OPT_OLDSEED };
+enum { OPT_YAW = 256, OPT_POS, OPT_ROOT, OPT_BF16, OPT_OLDSEED, OPT_PUSH,
+	OPT_PUSH_SIZE, OPT_PUSH_TYPE, OPT_PUSH_JOINT, OPT_PUSH_AXIS };
 
 int
 main(int argc, char *argv[])
@@ -471,10 +490,20 @@ main(int argc, char *argv[])
 		{ "yaw-abs", required_argument, NULL, OPT_YAW },
 		{ "pos-abs", required_argument, NULL, OPT_POS },
 		{ "root-abs", required_argument, NULL, OPT_ROOT },
+		{ "push", required_argument, NULL, OPT_PUSH },
+		{ "push-size", required_argument, NULL, OPT_PUSH_SIZE },
+		{ "push-type", required_argument, NULL, OPT_PUSH_TYPE },
+		{ "push-joint", required_argument, NULL, OPT_PUSH_JOINT },
+		{ "push-axis", required_argument, NULL, OPT_PUSH_AXIS },
 		{ "features", required_argument, NULL, 'F' },
 		{ "keep-seed", no_argument, NULL, 'k' },
 		{ "threads", required_argument, NULL, 'j' },
 		{ "bf16", no_argument, NULL, OPT_BF16 },
+		{ "push", required_argument, NULL, OPT_PUSH },
+		{ "push-size", required_argument, NULL, OPT_PUSH_SIZE },
+		{ "push-type", required_argument, NULL, OPT_PUSH_TYPE },
+		{ "push-joint", required_argument, NULL, OPT_PUSH_JOINT },
+		{ "push-axis", required_argument, NULL, OPT_PUSH_AXIS },
 		{ "force", no_argument, NULL, 'f' },
 		{ "output", required_argument, NULL, 'o' },
 		{ "help", no_argument, NULL, 'h' },
@@ -493,6 +522,7 @@ main(int argc, char *argv[])
 	memset(&u, 0, sizeof u);
 	u.blend = (feat_blend)FEAT_BLEND_DEFAULT;
 	u.steps = -1;
+	u.pu = (push){ 0, 0, 100, PUSH_OFFSET, NULL, 0, 1, -1, 0 };
 	while ((c = getopt_long(argc, argv, "S:s:O:t:n:F:kj:fo:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 's': case OPT_OLDSEED:
@@ -519,6 +549,17 @@ main(int argc, char *argv[])
 		case 'k': u.keep = 1; break;
 		case 'j': threads = (int)opt_long("threads", optarg, 1, 256); break;
 		case OPT_BF16: bf16 = 1; break;
+		case OPT_PUSH: u.pu.on = 1; u.pu.at_s = opt_double("push", optarg, 0, 1e7); break;
+		case OPT_PUSH_SIZE: u.pu.size = opt_double("push-size", optarg, -1e5, 1e5); break;
+		case OPT_PUSH_TYPE:
+			if ((u.pu.type = push_parse_type(optarg)) < 0)
+				usage_error("invalid value '%s' for --push-type: not offset or impulse", optarg);
+			break;
+		case OPT_PUSH_JOINT: u.pu.joint = optarg; break;
+		case OPT_PUSH_AXIS:
+			if (push_parse_axis(&u.pu, optarg) < 0)
+				usage_error("invalid value '%s' for --push-axis: not x, y, z, -x, -y or -z", optarg);
+			break;
 		case 'f': u.force = 1; break;
 		case 'o':
 			if (nouts == MAX_SEEDS)
@@ -591,6 +632,11 @@ main(int argc, char *argv[])
 	}
 	if (load_model(&u) < 0)
 		goto done;
+	if (u.pu.on && push_resolve(&u.pu, &u.L, u.rate, &why) < 0) {
+		tool_error("invalid value '%s' for --push-joint: %s", u.pu.joint, why);
+		status = EXIT_USAGE;
+		goto done;
+	}
 	if (u.steps < 0)
 		u.steps = (long)floor(seconds * u.rate + 0.5);
 	if (make_headers(&u) < 0)
