@@ -19,20 +19,14 @@
 #include <string.h>
 
 #include "blas.h"
+#include "products.h"
 #include "tap.h"
 
-struct product {
-	int ta, tb, m, n, k;
-	float beta;
-	int weights;		/* B is registered as weights */
-	const char *what;
-};
-
 static const struct product shapes[] = {
-	{ 0, 0, 32, 4096, 1024, 0, 1, "a recurrent step of the thesis' net" },
-	{ 0, 1, 32, 1024, 4096, 0, 1, "its gradient through U^T" },
-	{ 1, 0, 1024, 512, 160, 0, 0, "a weight gradient (A transposed)" },
-	{ 0, 0, 16, 300, 500, 1, 1, "accumulating (beta 1), odd width" },
+	{ 0, 0, 32, 4096, 1024, 0, "a recurrent step of the thesis' net", 1 },
+	{ 0, 1, 32, 1024, 4096, 0, "its gradient through U^T", 1 },
+	{ 1, 0, 1024, 512, 160, 0, "a weight gradient (A transposed)", 0 },
+	{ 0, 0, 16, 300, 500, 1, "accumulating (beta 1), odd width", 1 },
 };
 
 /* bf16 by rounding the significand to 8 bits, to nearest, ties to even
@@ -44,27 +38,6 @@ emulate(float x)
 	double m = frexp(x, &e);
 
 	return ldexp(nearbyint(ldexp(m, 8)), e - 8);
-}
-
-static float *A, *B, *C0;
-
-static void
-fill(float *x, size_t n, unsigned seed)
-{
-	size_t i;
-
-	srand(seed);
-	for (i = 0; i < n; i++)
-		x[i] = (float)(rand() / (RAND_MAX + 1.0) * 2 - 1);
-}
-
-static void
-product(const struct product *p, float *c)
-{
-	int lda = p->ta ? p->m : p->k, ldb = p->tb ? p->k : p->n;
-
-	blas_sgemm(p->ta, p->tb, p->m, p->n, p->k, 1, A, lda, B, ldb, p->beta,
-	    c, p->n);
 }
 
 /* The worst error of C against the product of the operands rounded by

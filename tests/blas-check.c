@@ -15,13 +15,8 @@
 #include <string.h>
 
 #include "blas.h"
+#include "products.h"
 #include "tap.h"
-
-struct product {
-	int ta, tb, m, n, k;
-	float beta;
-	const char *what;
-};
 
 static const struct product shapes[] = {
 	{ 0, 0, 16, 512, 128, 0, "one shard's recurrent step (blocks)" },
@@ -34,27 +29,6 @@ static const struct product shapes[] = {
 	{ 0, 0, 1, 4096, 1024, 0, "a row vector (gemv)" },
 	{ 0, 1, 1, 1024, 4096, 0, "a row vector, B transposed (gemv)" },
 };
-
-static float *A, *B, *C0;
-
-static void
-fill(float *x, size_t n, unsigned seed)
-{
-	size_t i;
-
-	srand(seed);
-	for (i = 0; i < n; i++)
-		x[i] = (float)(rand() / (RAND_MAX + 1.0) * 2 - 1);
-}
-
-static void
-product(const struct product *p, float *c)
-{
-	int lda = p->ta ? p->m : p->k, ldb = p->tb ? p->k : p->n;
-
-	blas_sgemm(p->ta, p->tb, p->m, p->n, p->k, 1, A, lda, B, ldb, p->beta,
-	    c, p->n);
-}
 
 /* The worst error against a double loop, relative to the sum of the
  * terms' magnitudes. */
