@@ -46,16 +46,10 @@ awk -v N=200 'BEGIN {
 	} }' | kpack -o take.ksk && kfeat take.ksk -o take.ksf || exit 1
 # The "fast" environment: the fastest kernel set this CPU executes, as
 # ktrain's own kernel fix picks it (never AVX-512 kernels on a CPU
-# without AVX-512).
-# FAST=Zen (say) measures another set instead, one this CPU executes:
-# AVX2 kernels on an AVX-512 CPU stand for an AVX2-only one.
+# without AVX-512), or FAST=SET, another one it executes: AVX2 kernels on
+# an AVX-512 CPU stand for an AVX2-only one.
 . "$top/tests/kernels.sh"
-fast=$(fast_kernels)
-if [ -n "${FAST-}" ]; then
-	why=$(kernel_sets | awk -F'\t' -v k="$FAST" '$1 == k { print ($2 == "" ? "ok" : $2) }')
-	[ "$why" = ok ] || { echo "FAST=$FAST: ${why:-no such kernel set}" >&2; exit 2; }
-	fast=$FAST
-fi
+fast=$(bench_kernels) || exit 2
 echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
 echo "fast environment: ${fast:-no} kernels; OPENBLAS_* unset in both"
 printf 'env\tnet\tkrollout steps/s\tpytorch windows/s\tratio\n'

@@ -7,6 +7,8 @@
 #   fast_kernels   the set tools/lib/blas.c's kernel fix asks for on this
 #                  CPU (SkylakeX with AVX-512; Zen on AMD, Haswell on
 #                  others, with AVX2), or nothing
+#   bench_kernels  $FAST if set and this CPU executes it (else a message
+#                  and status 1), otherwise fast_kernels
 kernel_sets() {
 	# What each set's code needs of the CPU, as OpenBLAS' own dynamic.c
 	# checks it; a set is never run on a CPU that lacks one of these.
@@ -29,4 +31,10 @@ fast_kernels() {
 	kernel_sets | awk -F'\t' -v amd=$_amd '$2 == "" { ok[$1] = 1 } END {
 		if (ok["SkylakeX"]) print "SkylakeX"
 		else if (ok["Haswell"]) print amd ? "Zen" : "Haswell" }'
+}
+bench_kernels() {
+	[ -n "${FAST-}" ] || { fast_kernels; return 0; }
+	_why=$(kernel_sets | awk -F'\t' -v k="$FAST" '$1 == k { print ($2 == "" ? "ok" : $2) }')
+	[ "$_why" = ok ] || { echo "FAST=$FAST: ${_why:-no such kernel set}" >&2; return 1; }
+	echo "$FAST"
 }
