@@ -8,6 +8,7 @@
  * with tests/fuzz/replay.c (tests/fuzz/replay-krender).
  */
 #define main krender_main
+int krender_main(int argc, char *argv[]);
 #include "../../tools/krender.c"
 #undef main
 
