@@ -10,6 +10,12 @@
  *	./ktrain-sgemm lstm 1024 512
  *	./ktrain-sgemm lstm 1024 512 rollout 32
  *
+ *	./ktrain-sgemm peak 2048
+ *
+ * "peak N" times one N x N x N sgemm (the best of 5): the rate OpenBLAS
+ * reaches where nothing but the FMA units limits it, the machine's
+ * practical peak beside which the other figures are read.
+ *
  * With "rollout N" it times instead the forward shapes of one krollout
  * step of N rollouts in one batch (a window of 5 steps each) and prints
  * the GFLOP/s and the FLOPs of that step: their quotient is the ceiling
@@ -57,6 +63,29 @@ main(int argc, char **argv)
 
 	int roll = 0;
 
+	if (argc == 3 && strcmp(argv[1], "peak") == 0) {
+		int N = atoi(argv[2]), i;
+		double best = 0;
+		if (N < 64 || N > 8192)
+			return 2;
+		A = calloc((size_t)N * N, sizeof *A);
+		B = calloc((size_t)N * N, sizeof *B);
+		C = calloc((size_t)N * N, sizeof *C);
+		if (A == NULL || B == NULL || C == NULL)
+			return 1;
+		for (i = 0; i < N * N; i++)
+			A[i] = B[i] = (float)(i % 7) * 0.1f;
+		for (i = 0; i < 6; i++) {
+			double t0 = now(), r;
+			cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, N, N, N,
+			    1, A, N, B, N, 0, C, N);
+			r = 2.0 * N * N * N / (now() - t0) * 1e-9;
+			if (i > 0 && r > best)
+				best = r;
+		}
+		printf("%.1f\n", best);
+		return 0;
+	}
 	if (argc == 6 && strcmp(argv[4], "rollout") == 0)
 		roll = atoi(argv[5]);
 	if ((argc != 4 && roll < 1) || roll > 4096) {

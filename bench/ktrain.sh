@@ -59,6 +59,10 @@ median() {
 fast=$(bench_kernels) || exit 2
 echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
 echo "fast environment: ${fast:-no} kernels; OPENBLAS_* unset in both"
+# The machine's practical FMA peak: one 2048^3 sgemm on the fast kernels.
+for t in 2 1; do
+	echo "sgemm 2048^3, $t thread(s), ${fast:-default} kernels: $(env -u OPENBLAS_L2_SIZE ${fast:+OPENBLAS_CORETYPE=$fast} OPENBLAS_NUM_THREADS=$t ./sgemm peak 2048) GFLOP/s"
+done
 echo "openblas picks by itself: $(env -u OPENBLAS_CORETYPE ./corename) kernels"
 printf 'env\tnet\tktrain samples/s\tGFLOP/s\tsgemm GFLOP/s\t%% of sgemm\tpytorch samples/s\tratio\n'
 for env in default fast; do
