@@ -111,4 +111,24 @@ done
 # The cost of Keras' dropout (per-gate masks, 0.3 and 0.2) on the thesis' net.
 ktrain -e 3 --patience 100 --log log.tsv -o /dev/null -f data.ksf 2>/dev/null &&
 	awk -F'\t' 'NR > 2 { s += $NF; n++ } END { printf "default\tlstm 1024/512, dropout 0.3/0.2\t%.1f\n", n * 395 / s }' log.tsv
+# bf16 products (ktrain --bf16) where the CPU has them, against float32,
+# in turn ROUNDS times on the thesis' net (BF16_NET='cell H D' another).
+set -- ${BF16_NET:-lstm 1024 512}
+if ktrain --bf16 --cell "$1" --units 8 --dense-units 8 -e 1 -o /dev/null -f data.ksf 2>bf.err; then
+	: >f32.txt; : >bf.txt; r=0
+	while [ $r -lt "${ROUNDS:-3}" ]; do
+		r=$((r + 1))
+		for p in f32 bf; do
+			[ $p = bf ] && b=--bf16 || b=
+			env -u OPENBLAS_L2_SIZE ${fast:+OPENBLAS_CORETYPE=$fast} ktrain $b --cell "$1" --units "$2" \
+				--dense-units "$3" -e 3 --patience 100 --dropout 0 --recurrent-dropout 0 \
+				--log log.tsv -o /dev/null -f data.ksf 2>/dev/null &&
+			awk -F'\t' 'NR > 2 { s += $NF; n++ } END { printf "%.1f\n", n * 395 / s }' log.tsv >>$p.txt
+		done
+	done
+	awk -v a="$(median f32.txt)" -v b="$(median bf.txt)" -v n="$1 $2/$3" 'BEGIN {
+		printf "bf16\t%s\tfloat32 %.1f, bf16 %.1f samples/s: %.2fx\n", n, a, b, b / a }'
+else
+	echo "bf16: $(cat bf.err)"
+fi
 [ $torch = yes ] || echo "pytorch: python3-torch is not installed, its columns are skipped"
