@@ -385,18 +385,6 @@ ks_db_answered(sqlite3 *db, const ks_participant *p, unsigned char *answered)
 	return rc == SQLITE_DONE ? 0 : -1;
 }
 
-void
-ks_answer_free(const ks_study *s, ks_answer *a)
-{
-	int i;
-
-	for (i = 0; i < KS_MAX_QUESTIONS; i++) {
-		free(a->text[i]);
-		a->text[i] = NULL;
-	}
-	(void)s;
-}
-
 /* The rows of A: one per scale and text question, one per check option
  * ("degrade.slows", 0 or 1), so that the table reads without the study. */
 static int

@@ -120,7 +120,6 @@ int ks_db_get_answer(sqlite3 *db, const ks_study *s, const ks_participant *p, in
  * -1 error. */
 int ks_db_put_answer(sqlite3 *db, const ks_study *s, const ks_participant *p, int pos,
     const ks_answer *a);
-void ks_answer_free(const ks_study *s, ks_answer *a);
 /* The export tables, written to FP: per-rater scores (kcorr's long
  * form), the comments, and one row per rater with its attention check. */
 int ks_db_export_scores(sqlite3 *db, const char *path, const ks_study *s, FILE *fp);
@@ -149,6 +148,7 @@ void ks_buf_free(ks_buf *b);
  */
 int ks_form_parse(const ks_study *s, const char *body, size_t len, ks_answer *a,
     char *err, size_t n);
+void ks_answer_free(const ks_study *s, ks_answer *a);
 /* Nonzero when the N bytes at S are valid UTF-8 without NUL or other
  * control characters than tab, CR and LF. */
 int ks_utf8_ok(const char *s, size_t n);

@@ -177,6 +177,18 @@ urldecode(const char *s, size_t n, char *out)
 	return (long)o;
 }
 
+void
+ks_answer_free(const ks_study *s, ks_answer *a)
+{
+	int i;
+
+	for (i = 0; i < KS_MAX_QUESTIONS; i++) {
+		free(a->text[i]);
+		a->text[i] = NULL;
+	}
+	(void)s;
+}
+
 static int
 form_fail(char *err, size_t n, const char *fmt, const char *arg)
 {
