@@ -87,7 +87,7 @@ def dump(db):
 # ---- http: the routes and what bad requests do ----------------------------
 def cmd_http(port, db, linkfile):
     port = int(port)
-    (r1, t1), (r2, t2) = links(linkfile)[:2]
+    (r1, t1), (r2, t2), (r3, t3) = links(linkfile)[:3]
     st, h, _ = request(port, "GET", "/s/%s/" % t1)
     check(st == 303 and h.get("location") == "1", "a new participant starts at item 1",
           "%d %s" % (st, h.get("location")))
@@ -200,6 +200,59 @@ def cmd_http(port, db, linkfile):
               "%s gets 404" % p, "got %d" % st)
     st, h, css = request(port, "GET", "/style.css")
     check(st == 200 and h.get("content-type", "").startswith("text/css"), "the stylesheet is served")
+    behind_proxy(port, t3)
+
+
+def behind_proxy(port, token):
+    """A reverse proxy on 127.0.0.1 that mounts the server under /survey/
+    (prefix stripped, Location passed on as it is): a participant follows
+    the redirects, the stylesheet and the video, and answers, through it."""
+    import http.server
+    import re
+
+    class Proxy(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *a):
+            pass
+
+        def forward(self):
+            if not self.path.startswith("/survey/"):
+                self.send_error(404)
+                return
+            n = int(self.headers.get("Content-Length") or 0)
+            body = self.rfile.read(n) if n else None
+            hdr = {k: v for k, v in self.headers.items() if k.lower() in ("content-type", "range")}
+            st, h, data = request(port, self.command, self.path[len("/survey"):], body, hdr)
+            self.send_response(st)
+            for k in ("content-type", "location", "content-range"):
+                if k in h:
+                    self.send_header(k, h[k])
+            self.send_header("Content-Length", str(len(data)))
+            self.end_headers()
+            self.wfile.write(data)
+        do_GET = do_POST = forward
+
+    srv = http.server.ThreadingHTTPServer((HOST, 0), Proxy)
+    th = threading.Thread(target=srv.serve_forever)
+    th.start()
+    try:
+        pport = srv.server_address[1]
+        url = "/survey/s/%s/" % token
+        st, h, _ = request(pport, "GET", url)
+        url = urllib.parse.urljoin(url, h.get("location", ""))
+        st, h, page = request(pport, "GET", url)
+        page = page.decode()
+        refs = re.findall(r'(?:href|src)="([^"]*)"', page)
+        got = [request(pport, "GET", urllib.parse.urljoin(url, r))[0] for r in refs]
+        action = re.search(r'action="([^"]*)"', page).group(1)
+        st2, h2, _ = request(pport, "POST", urllib.parse.urljoin(url, action), form(4, 4, 4))
+        check(url == "/survey/s/%s/1" % token and st == 200 and len(refs) == 2 and
+              got == [200, 200] and st2 == 303 and
+              urllib.parse.urljoin(url, h2.get("location", "")) == "/survey/s/%s/2" % token,
+              "behind a reverse proxy under /survey/ every link and redirect works",
+              "%s %d %s %s %d" % (url, st, refs, got, st2))
+    finally:
+        srv.shutdown()
+        th.join()
 
 
 # ---- kill: SIGKILL in the middle of many submissions -----------------------
