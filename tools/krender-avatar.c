@@ -353,14 +353,18 @@ cmp_pt(const void *a, const void *b)
 	return p[0] < q[0] ? -1 : p[0] > q[0] ? 1 : p[1] < q[1] ? -1 : p[1] > q[1];
 }
 
-/* The outline of the circles (X[i], Y[i], R[i]) as a path. */
+/*
+ * The outline of the circles (X[i], Y[i], R[i]) as a new sub-path, always
+ * turning the same way (the way cairo_arc() does), so that a fill of many
+ * with the nonzero rule covers their union once.
+ */
 static void
 hull_path(cairo_t *cr, int n, const double *x, const double *y, const double *r)
 {
 	double pt[MAX_SPH * HULL_SEG][2], hull[MAX_SPH * HULL_SEG * 2][2];
 	int i, k, m = 0, h = 0, lo;
 
-	cairo_new_path(cr);
+	cairo_new_sub_path(cr);
 	if (n == 1) {
 		cairo_arc(cr, x[0], y[0], r[0], 0, 2 * M_PI);
 		cairo_close_path(cr);
@@ -440,6 +444,7 @@ fill_solid(cairo_t *cr, const solid *s, const avatar_view *v, const double rgb[3
 		project(v, s->c[i], &x[i], &y[i]);
 		r[i] = s->r[i] * v->scale;
 	}
+	cairo_new_path(cr);
 	hull_path(cr, s->n, x, y, r);
 	if (s->ball) {
 		/* a sphere: brightest where the normal meets the light */
@@ -565,9 +570,13 @@ avatar_shadow(cairo_t *cr, const avatar_body *b, const float pose[][3],
 	if (!v->have_floor || !(v->scale > 0) || !isfinite(depth_mm))
 		return;
 	n = build(b, pose, s);
+	/*
+	 * One path of every solid's shadow, filled once, so that overlaps do
+	 * not darken (a group would do the same, but cairo's SVG surface
+	 * leaks every group painted with an alpha).
+	 */
 	cairo_save(cr);
-	cairo_push_group(cr);
-	cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+	cairo_new_path(cr);
 	for (i = 0; i < n; i++) {
 		double x[MAX_SPH] = { 0 }, y[MAX_SPH] = { 0 }, r[MAX_SPH] = { 0 };
 
@@ -605,10 +614,10 @@ avatar_shadow(cairo_t *cr, const avatar_body *b, const float pose[][3],
 		} else {
 			hull_path(cr, s[i].n, x, y, r);
 		}
-		cairo_fill(cr);
 	}
-	cairo_pop_group_to_source(cr);
-	cairo_paint_with_alpha(cr, 0.35);
+	cairo_set_fill_rule(cr, CAIRO_FILL_RULE_WINDING);
+	cairo_set_source_rgba(cr, 0.1, 0.1, 0.1, 0.35);
+	cairo_fill(cr);
 	cairo_restore(cr);
 }
 
