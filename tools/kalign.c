@@ -32,6 +32,7 @@ struct opts {
 	double reject;
 	long iters;
 	long max_frames;
+	int strict;
 };
 
 struct pair {
@@ -55,7 +56,7 @@ usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-fq] [-m descent|horn] [-o FILE] [--report FILE] [--root NAME]\n"
 	    "       [--step S] [--iterations N] [--tolerance RAD] [--reject K] [--no-conf]\n"
-	    "       [--drop-rejected] [--max-frames N] [FILE]\n", progname);
+	    "       [--drop-rejected] [--max-frames N] [--strict] [FILE]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Rotate view 1 of a two-view stream onto view 0 and average the views.\n\n"
 		    "  -m, --method M        descent (gradient descent, default) or horn\n"
@@ -70,6 +71,7 @@ usage(FILE *fp, int status)
 		    "      --no-conf         weight all joints equally, not by confidence\n"
 		    "      --drop-rejected   leave rejected pairs out of the output\n"
 		    "      --max-frames N    refuse streams longer than N frames (10000000)\n"
+		    "      --strict          exit 1 unless the verdict is good\n"
 		    "  -q, --quiet           no summary or per-frame notes on stderr\n"
 		    "  -f, --force           write binary data even to a terminal\n"
 		    "  -h, --help            display this help and exit\n"
@@ -255,7 +257,12 @@ struct result {
 	double spread_deg;
 	double rigid_rms;	/* residual of the rigid fit, mm */
 	double align_rms;	/* residual of (q, t) on the same points, mm */
+	int verdict;		/* V_GOOD, V_DOUBTFUL, V_BAD */
+	char reasons[512];	/* why not good, '; '-separated */
 };
+
+enum { V_GOOD, V_DOUBTFUL, V_BAD };
+static const char *const verdict_name[] = { "good", "doubtful", "bad" };
 
 struct jstat {
 	double abs_sq, rel_sq, max, w;
@@ -517,6 +524,8 @@ write_report(FILE *fp, struct work *wk, const ksk_header *h,
 	fprintf(fp, "summary\trigid_mm\t%.3f\n", v3_dist(r->t, r->t_rigid));
 	fprintf(fp, "summary\trigid_rms_mm\t%.3f\n", r->rigid_rms);
 	fprintf(fp, "summary\talign_rms_mm\t%.3f\n", r->align_rms);
+	fprintf(fp, "summary\tverdict\t%s\n", verdict_name[r->verdict]);
+	fprintf(fp, "summary\tverdict_reasons\t%s\n", r->verdict ? r->reasons : "-");
 
 	fprintf(fp, "#joint\tname\tabs_rms_mm\trel_rms_mm\tmax_mm\tpairs\n");
 	for (j = 0; j < s->nj; j++) {
@@ -872,6 +881,40 @@ align(struct work *wk, const ksk_header *h, const char *name, const struct opts 
 	return repairs(wk, h, name, o, r, js);
 }
 
+/*
+ * The verdict on one view pair: good, doubtful or bad, the worst of four
+ * checks, with the reasons.  The limits sit between what the simulator
+ * and a near-frontal Kinect pair give (NTU C001-C002: 52-56 mm, 4-5 deg
+ * spread, rigid fit 3-4 deg off) and what a pair with a side view gives
+ * (C003: 82-106 mm, 7-9 deg, up to 10 deg): the Kinect guesses the depth
+ * of the limbs it sees edge-on, so a side view fits worse and its
+ * rotation moves between takes of unmoved cameras.
+ */
+static void
+judge(struct result *r)
+{
+	double rigid = quat_angle_between(r->q, r->q_rigid) * RAD2DEG;
+	double apart = quat_angle(r->q) * RAD2DEG;
+	size_t len = 0;
+
+	r->verdict = V_GOOD;
+	r->reasons[0] = '\0';
+#define CHECK(val, good, bad, fmt) do { \
+		int v_ = !((val) <= (good)) ? (!((val) <= (bad)) ? V_BAD : V_DOUBTFUL) : V_GOOD; \
+		if (v_ != V_GOOD && len < sizeof r->reasons) \
+			len += (size_t)snprintf(r->reasons + len, sizeof r->reasons - len, \
+			    "%s" fmt, len ? "; " : "", (val), v_ == V_BAD ? (bad) : (good)); \
+		if (v_ > r->verdict) \
+			r->verdict = v_; \
+	} while (0)
+	CHECK(r->median, 75.0, 150.0, "median residual %.1f mm above %.0f");
+	CHECK(r->spread_deg, 6.0, 15.0, "pair rotations spread %.2f deg above %.0f");
+	CHECK(rigid, 6.0, 15.0, "rotation-only and rigid fits differ by %.2f deg, above %.0f");
+	/* Views more than 40 degrees apart: one sees the body from the side. */
+	CHECK(apart, 40.0, 180.0, "views %.1f deg apart, above %.0f: a side view");
+#undef CHECK
+}
+
 static void
 summarise(const char *name, const struct fbuf *s, const ksk_header *h,
     const struct result *r, const struct jstat *js, const struct opts *o)
@@ -914,13 +957,15 @@ summarise(const char *name, const struct fbuf *s, const ksk_header *h,
 			    js[j].n ? sqrt(js[j].abs_sq / (double)js[j].n) : 0.0);
 		tool_frame_error(name, -1, "disagreement per joint (mm rms): %s", line);
 	}
+	tool_frame_error(name, -1, "verdict: %s%s%s", verdict_name[r->verdict],
+	    r->verdict ? ": " : "", r->reasons);
 }
 
 int
 main(int argc, char *argv[])
 {
 	enum { O_REPORT = 256, O_ROOT, O_STEP, O_ITERS, O_TOL, O_REJECT, O_NOCONF,
-		O_DROP, O_MAXF };
+		O_DROP, O_MAXF, O_STRICT };
 	static const struct option longopts[] = {
 		{ "method",        required_argument, NULL, 'm' },
 		{ "output",        required_argument, NULL, 'o' },
@@ -934,6 +979,7 @@ main(int argc, char *argv[])
 		{ "drop-rejected", no_argument,       NULL, O_DROP },
 		{ "max-frames",    required_argument, NULL, O_MAXF },
 		{ "quiet",         no_argument,       NULL, 'q' },
+		{ "strict",        no_argument,       NULL, O_STRICT },
 		{ "force",         no_argument,       NULL, 'f' },
 		{ "help",          no_argument,       NULL, 'h' },
 		{ "version",       no_argument,       NULL, 'V' },
@@ -984,6 +1030,7 @@ main(int argc, char *argv[])
 		case O_DROP: o.drop = 1; break;
 		case O_MAXF: o.max_frames = opt_long("max-frames", optarg, 1, 1000000000); break;
 		case 'q': o.quiet = 1; break;
+		case O_STRICT: o.strict = 1; break;
 		case 'f': o.force = 1; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
@@ -1052,8 +1099,14 @@ main(int argc, char *argv[])
 
 	if (align(&wk, in.h, inpath, &o, &r, js) < 0)
 		goto fail_in;
+	judge(&r);
 	if (!o.quiet)
 		summarise(inpath, &s, in.h, &r, js, &o);
+	if (o.strict && r.verdict != V_GOOD) {
+		tool_frame_error(inpath, -1, "the alignment is %s (--strict): %s", verdict_name[r.verdict],
+		    r.reasons);
+		goto fail_in;
+	}
 
 	if (o.report) {
 		if (!(rep = tool_out_open(o.report, 0, 1)))
@@ -1082,6 +1135,9 @@ main(int argc, char *argv[])
 	rc |= set_meta_num(oh, "align.rejected", "%.0f", (double)r.rejected);
 	rc |= set_meta_num(oh, "align.residual_mm", "%.3f", r.median);
 	rc |= set_meta_num(oh, "align.spread_deg", "%.4f", r.spread_deg);
+	rc |= ksk_header_set_meta(oh, "align.verdict", verdict_name[r.verdict]);
+	if (r.verdict)
+		rc |= ksk_header_set_meta(oh, "align.verdict_reasons", r.reasons);
 	if (rc != KSK_OK) {
 		tool_error("cannot set the metadata: %s", ksk_strerror(rc));
 		goto fail_in;
