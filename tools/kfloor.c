@@ -1064,7 +1064,9 @@ main(int argc, char *argv[])
 	 * limits over a like take, or cannot say; or the normal is the torso
 	 * axis, which leans with the posture as much as the floor tilts. */
 	why[0] = '\0';
-	if (!isfinite(ft.angle_sd))
+	if (!isfinite(ft.angle_sd) && o.boot == 0)
+		snprintf(why, sizeof why, "uncertainty not estimated (--bootstrap 0)");
+	else if (!isfinite(ft.angle_sd))
 		snprintf(why, sizeof why, "uncertainty unknown (contact points in %zu time block%s, at least 2)",
 		    ft.nblocks, ft.nblocks == 1 ? "" : "s");
 	else if (ft.angle_sd > o.doubt_angle)
@@ -1093,7 +1095,7 @@ main(int argc, char *argv[])
 			tool_frame_error(inpath, -1, "block bootstrap over %zu blocks of %zu frames: normal uncertain by %.2f deg, height by %.1f mm%s",
 			    ft.nblocks, blk.len, ft.angle_sd, ft.height_sd,
 			    ft.dynamic || ft.body ? "" : " (the sensor's normal taken as given)");
-		else
+		else if (o.boot > 0)
 			tool_frame_error(inpath, -1, "uncertainty unknown: contact points in %zu time block%s of %zu frames (at least 2)",
 			    ft.nblocks, ft.nblocks == 1 ? "" : "s", blk.len);
 		if (have_body)
