@@ -86,13 +86,13 @@ all: $(OUT)/report.md
 # README): the thesis' 120 s takes, nets of 2 x 64 recurrent and 2 x 64
 # dense units with a learning rate 30 times the thesis' (so they learn in
 # a few epochs), a grid of 2 + 2 + 2 configurations and 2 folds of 6
-# epochs, a final net of 30 epochs kept every 10, 20 s rollouts.  Nets of
+# epochs, a final net of 30 epochs kept every 5, 20 s rollouts.  Nets of
 # 1 x 32 units on 40 s takes froze within seconds (total body energy a
 # tenth of the reference's); these keep moving over the 20 s the
 # questionnaire showed.
 demo:
 	@$(MAKE) -f $(lastword $(MAKEFILE_LIST)) OUT=$(OUT) \
-	    SIM_SECONDS=120 FOLDS=2 ROLLOUT_SECONDS=20 WINDOWS=5,10,20 KEEP_EVERY=10 \
+	    SIM_SECONDS=120 FOLDS=2 ROLLOUT_SECONDS=20 WINDOWS=5,10,20 KEEP_EVERY=5 \
 	    GRID1='cell=gru,lstm' GRID2='units=64,96' GRID3='dropout=0.1,0.3' \
 	    TRAIN_OPTS='--layers 2 --units 64 --dense-layers 2 --dense-units 64 --epochs 6 --patience 3 --lr 0.003' \
 	    FINAL_OPTS='--epochs 30 --patience 10' AUGMENT_OPTS='-n 4 -d 1' all
