@@ -294,6 +294,7 @@ struct tool_out {
 	char *tmp;
 	FILE *fp;
 	int slot;
+	int anon;               /* an O_TMPFILE: named TMP only at commit */
 };
 
 static char *volatile temps[MAX_TEMPS];
@@ -409,15 +410,39 @@ tool_out_open(const char *path, int binary, int force)
 		tool_error("%s: too many output files", path);
 		goto fail;
 	}
-	fd = mkstemp(o->tmp);
-	if (fd < 0) {
+	/* An unnamed file in PATH's directory where the file system allows
+	 * it (Linux's O_TMPFILE): a SIGKILL, which no handler sees, then
+	 * leaves nothing behind.  It gets its temporary name only for the
+	 * moment between linkat() and rename() in tool_out_commit(). */
+	fd = -1;
+#ifdef O_TMPFILE
+	{
+		char *dir = strdup(path), *slash;
+
+		if (dir != NULL) {
+			slash = strrchr(dir, '/');
+			if (slash == NULL)
+				strcpy(dir, ".");
+			else if (slash == dir)
+				slash[1] = '\0';
+			else
+				*slash = '\0';
+			fd = open(dir, O_TMPFILE | O_WRONLY | O_CLOEXEC, 0666);
+			free(dir);
+		}
+		if (fd >= 0)
+			o->anon = 1;
+	}
+#endif
+	if (fd < 0 && (fd = mkstemp(o->tmp)) < 0) {
 		tool_syserror("%s", path);
 		goto fail;
 	}
-	temps[i] = o->tmp;
-	o->slot = i;
+	if (!o->anon)
+		temps[i] = o->tmp;
+	o->slot = o->anon ? -1 : i;
 	/* mkstemp makes 0600; give the file the usual permissions. */
-	{
+	if (!o->anon) {
 		mode_t mask = umask(0);
 
 		umask(mask);
@@ -462,6 +487,40 @@ out_free(tool_out *o)
 	free(o);
 }
 
+/* Gives O's unnamed file its temporary name (PATH.tmpXXXXXX), published
+ * for the signal handler until it is renamed over PATH. */
+static int
+name_anon(tool_out *o)
+{
+	char proc[64];
+	int i, k, plen = (int)strlen(o->path);
+
+	for (i = 0; i < MAX_TEMPS && temps[i] != NULL; i++)
+		;
+	if (i == MAX_TEMPS) {
+		tool_error("%s: too many output files", o->path);
+		return -1;
+	}
+	snprintf(proc, sizeof proc, "/proc/self/fd/%d", fileno(o->fp));
+	for (k = 0; k < 100; k++) {
+		snprintf(o->tmp + plen, 11, ".tmp%06lx",
+		    ((unsigned long)getpid() * 7919 + (unsigned long)k * 104729 +
+		    (unsigned long)time(NULL)) & 0xffffff);
+		if (linkat(AT_FDCWD, proc, AT_FDCWD, o->tmp, AT_SYMLINK_FOLLOW) == 0) {
+			temps[i] = o->tmp;
+			o->slot = i;
+			o->anon = 0;
+			return 0;
+		}
+		if (errno != EEXIST)
+			break;
+	}
+	tool_syserror("%s", o->path);
+	free(o->tmp);
+	o->tmp = NULL;	/* nothing to rename or unlink */
+	return -1;
+}
+
 int
 tool_out_commit(tool_out *o)
 {
@@ -479,6 +538,8 @@ tool_out_commit(tool_out *o)
 		tool_syserror("%s: write error", o->path);
 		rc = -1;
 	}
+	if (o->anon && rc == 0 && name_anon(o) < 0)
+		rc = -1;
 	if (fclose(o->fp) != 0 && rc == 0) {
 		tool_syserror("%s: write error", o->path);
 		rc = -1;
@@ -488,7 +549,7 @@ tool_out_commit(tool_out *o)
 		tool_syserror("%s", o->path);
 		rc = -1;
 	}
-	if (o->tmp != NULL && rc != 0)
+	if (o->tmp != NULL && rc != 0 && !o->anon)
 		unlink(o->tmp);
 	out_free(o);
 	return rc;
@@ -502,7 +563,7 @@ tool_out_discard(tool_out *o)
 	if (o->path != NULL) {
 		if (o->fp != NULL)
 			fclose(o->fp);
-		if (o->tmp != NULL)
+		if (o->tmp != NULL && !o->anon)
 			unlink(o->tmp);
 	}
 	out_free(o);
