@@ -43,13 +43,7 @@
 #include <unistd.h>
 
 #ifdef HAVE_OPENNI2
-typedef struct _OniDevice _OniDevice;
-typedef struct _OniStream _OniStream;
-typedef struct _OniRecorder _OniRecorder;
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wstrict-prototypes"
-#include <OniCAPI.h>
-#pragma GCC diagnostic pop
+#include "oni-capi.h"
 #endif
 
 #include "nite2.h"

@@ -16,14 +16,7 @@
 #include <libusb.h>
 #endif
 #ifdef HAVE_OPENNI2
-typedef struct _OniDevice _OniDevice;
-typedef struct _OniStream _OniStream;
-typedef struct _OniRecorder _OniRecorder;
-/* OpenNI2's C header declares some functions with empty parentheses. */
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wstrict-prototypes"
-#include <OniCAPI.h>
-#pragma GCC diagnostic pop
+#include "oni-capi.h"
 #endif
 
 #include "common.h"
