@@ -60,7 +60,9 @@ _kskel()
 	ktrain:--cell)                  _kskel_words "rnn lstm gru"; return ;;
 	ktrain:--activation)            _kskel_words "tanh relu"; return ;;
 	ktrain:--grid)                  _kskel_words "stage1 stage2 stage3"; return ;;
-	krollout:--seed | *:--ref | *:--truth | klabel:-c | klabel:--compare)
+	ksurvey:ksurvey)                _kskel_words "init invite serve export template"; return ;;
+	ksurvey:-t)                     _kskel_words "scores comments raters"; return ;;
+	krollout:-S | krollout:--start | krollout:--seed | *:--ref | *:--truth | klabel:-c | klabel:--compare)
 		_kskel_files '@(ksk)'; return ;;
 	*:--model)                      _kskel_files '@(ksm)'; return ;;
 	*:--scores | *:--metrics | *:--correlations | *:--agreement | *:--results)
@@ -85,10 +87,11 @@ _kskel()
 	krollout)                               ext='@(ksm)' ;;
 	kcorr | kplot | kreport)                ext='@(tsv)' ;;
 	kcap)                                   return ;;
+	ksurvey)                                ext='@(txt|db)' ;;
 	*)                                      ext='@(ksk)' ;;
 	esac
 	_kskel_files "$ext"
 }
 
 complete -F _kskel kalign kaugment kcap kcat kcorr kdump kexport kfeat kfloor kimport \
-    kinfo klabel kmetric kpack kplot krender kreport krollout ksmooth ksync ktrain
+    kinfo klabel kmetric kpack kplot krender kreport krollout ksmooth ksurvey ksync ktrain
