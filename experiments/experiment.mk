@@ -22,7 +22,10 @@ SHELL = /bin/sh
 .DELETE_ON_ERROR:
 .SECONDARY:
 
-EXPERIMENTS := $(patsubst %/,%,$(dir $(lastword $(MAKEFILE_LIST))))
+# This file, while MAKEFILE_LIST still ends with it (study.mk is included
+# at the end), for the recursive makes of demo and study.
+EXPERIMENT_MK := $(lastword $(MAKEFILE_LIST))
+EXPERIMENTS := $(patsubst %/,%,$(dir $(EXPERIMENT_MK)))
 SAMPLES ?= $(EXPERIMENTS)/../samples
 
 MOVEMENTS ?= lr-punch lr-step llrr-step llr-punch1 llr-punch2
@@ -97,7 +100,7 @@ all: $(OUT)/report.md
 # tenth of the reference's); these keep moving over the 20 s the
 # questionnaire showed.
 demo:
-	@$(MAKE) -f $(lastword $(MAKEFILE_LIST)) OUT=$(OUT) \
+	@$(MAKE) -f $(EXPERIMENT_MK) OUT=$(OUT) \
 	    SIM_SECONDS=120 FOLDS=2 ROLLOUT_SECONDS=20 WINDOWS=5,10,20 KEEP_EVERY=5 \
 	    GRID1='cell=gru,lstm' GRID2='units=64,96' GRID3='dropout=0.1,0.3' \
 	    TRAIN_OPTS='--layers 2 --units 64 --dense-layers 2 --dense-units 64 --epochs 6 --patience 3 --lr 0.003' \

@@ -48,7 +48,7 @@ STUDY_VIDEOS := $(if $(RENDER),$(STUDY_ITEMS:%=$(OUT)/%/video.$(STUDY_VIDEO)))
 
 # The reduced capture of `make demo`, so that the study runs in minutes.
 study:
-	@$(MAKE) -f $(firstword $(MAKEFILE_LIST)) OUT=$(OUT) SIM_SECONDS=40 \
+	@$(MAKE) -f $(EXPERIMENT_MK) OUT=$(OUT) SIM_SECONDS=40 \
 	    AUGMENT_OPTS='-n 4 -d 1' study-items
 
 study-items: $(STUDY_DIR)/study.txt $(STUDY_DIR)/metrics.tsv
