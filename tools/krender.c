@@ -16,7 +16,7 @@
 
 #include "ksk.h"
 #include "common.h"
-#include "krender-avatar.h"
+#include "krender/avatar.h"
 
 enum { O_PNG = 1, O_SVG, O_PDF, O_Y4M };
 enum { V_FRONT, V_SIDE, V_TOP };

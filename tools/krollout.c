@@ -13,7 +13,7 @@
 #include "blas.h"
 #include "common.h"
 #include "featmap.h"
-#include "krollout-push.h"
+#include "krollout/push.h"
 #include "nn.h"
 
 static void

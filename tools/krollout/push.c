@@ -1,12 +1,12 @@
 /* SPDX-License-Identifier: MIT */
-/* krollout-push.c - an offset or velocity impulse during a rollout */
+/* krollout/push.c - an offset or velocity impulse during a rollout */
 #include <config.h>
 
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "krollout-push.h"
+#include "push.h"
 
 int
 push_parse_type(const char *s)

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * krollout-push.h - an external push during a rollout (thesis 12: "would
+ * krollout/push.h - an external push during a rollout (thesis 12: "would
  * the animation be able to recover when interrupted by external forces").
  *
  * At one generated step the prediction is changed before it is rebuilt

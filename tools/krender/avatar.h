@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * krender-avatar.h - the shaded volumetric body that krender --body draws
+ * krender/avatar.h - the shaded volumetric body that krender --body draws
  * instead of the stick figure (thesis 12: "a more lifelike avatar ...
  * would improve the evaluation process for the participants").
  *

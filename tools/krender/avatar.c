@@ -1,12 +1,12 @@
 /* SPDX-License-Identifier: MIT */
-/* krender-avatar.c - the shaded volumetric body of krender --body */
+/* krender/avatar.c - the shaded volumetric body of krender --body */
 #include <config.h>
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "krender-avatar.h"
+#include "avatar.h"
 
 #define MAX_SPH 5               /* spheres in one solid */
 #define MAX_SOLIDS (KSK_MAX_JOINTS + 8)
