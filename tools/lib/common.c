@@ -487,7 +487,7 @@ out_free(tool_out *o)
 	free(o);
 }
 
-/* Gives O's unnamed file its temporary name (PATH.tmpXXXXXX), published
+/* Gives O's unnamed file its temporary name (PATH.tmp and six random characters), published
  * for the signal handler until it is renamed over PATH. */
 static int
 name_anon(tool_out *o)
