@@ -175,7 +175,7 @@ get_prim(int ta, int tb, int m, int n, int k, float beta, int ldc)
 	dnnl_post_ops_t po = NULL;
 	dnnl_primitive_desc_t pd = NULL;
 	prim *p;
-	int i, ok;
+	int i, ok, added = 0;
 
 	if (!tl.ready) {
 		omp_set_num_threads(1);
@@ -194,9 +194,10 @@ get_prim(int ta, int tb, int m, int n, int k, float beta, int ldc)
 		    p->k == k && p->ldc == ldc && p->beta == beta)
 			return p;
 	}
-	if (tl.nprims < PRIMS)
+	if (tl.nprims < PRIMS) {
 		p = &tl.prims[tl.nprims++];
-	else {
+		added = 1;
+	} else {
 		/* Round robin: a net has a few dozen shapes at most. */
 		p = &tl.prims[tl.next];
 		tl.next = (tl.next + 1) % PRIMS;
@@ -224,9 +225,11 @@ get_prim(int ta, int tb, int m, int n, int k, float beta, int ldc)
 	if (attr != NULL)
 		dnnl_primitive_attr_destroy(attr);
 	if (!ok) {
-		if (p->p != NULL || p->ma != NULL || p->mb != NULL || p->mc != NULL)
-			prim_free(p);
-		tl.nprims--;
+		/* A replaced slot was freed above: either way it is empty now,
+		 * and only a slot just added may be given back. */
+		prim_free(p);
+		if (added)
+			tl.nprims--;
 		return NULL;
 	}
 	p->ta = ta;
