@@ -233,35 +233,6 @@ quat_from_matrix(const double m[3][3])
 	return quat_normalize(q);
 }
 
-quat
-quat_slerp(quat a, quat b, double t)
-{
-	double d = quat_dot(a, b), th, s, wa, wb;
-	quat q;
-
-	if (d < 0) {
-		b.w = -b.w;
-		b.x = -b.x;
-		b.y = -b.y;
-		b.z = -b.z;
-		d = -d;
-	}
-	if (d > 0.9995) {
-		wa = 1 - t;
-		wb = t;
-	} else {
-		th = acos(d);
-		s = sin(th);
-		wa = sin((1 - t) * th) / s;
-		wb = sin(t * th) / s;
-	}
-	q.w = wa * a.w + wb * b.w;
-	q.x = wa * a.x + wb * b.x;
-	q.y = wa * a.y + wb * b.y;
-	q.z = wa * a.z + wb * b.z;
-	return quat_normalize(q);
-}
-
 void
 sym_eigen(int n, double a[][8], double val[], double vec[][8])
 {
@@ -402,15 +373,4 @@ quat_avg_result(const quat_avg *a)
 		return quat_identity();
 	memcpy(m, a->m, sizeof(m));
 	return dominant_quat(m);
-}
-
-quat
-quat_average(int n, const quat *q, const double *w)
-{
-	quat_avg a = QUAT_AVG_INIT;
-	int i;
-
-	for (i = 0; i < n; i++)
-		quat_avg_add(&a, q[i], w != NULL ? w[i] : 1);
-	return quat_avg_result(&a);
 }

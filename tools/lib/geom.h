@@ -49,7 +49,6 @@ double quat_angle(quat q);
 double quat_angle_between(quat a, quat b);
 void quat_to_matrix(quat q, double m[3][3]);
 quat quat_from_matrix(const double m[3][3]);
-quat quat_slerp(quat a, quat b, double t);
 
 /*
  * Eigen-decomposition of a symmetric N x N matrix (N <= 8) by cyclic
@@ -64,14 +63,12 @@ void sym_eigen(int n, double a[][8], double val[], double vec[][8]);
  * quaternion method (1987). */
 quat horn_rotation(int n, const vec3 *a, const vec3 *b, const double *w);
 
-/* Average of unit quaternions (weights W, NULL: all 1) by Markley et al.'s
- * method (2007): the dominant eigenvector of sum w q q^T, so the sign of
- * each quaternion does not matter. */
-quat quat_average(int n, const quat *q, const double *w);
-
-/* The same average accumulated one quaternion at a time, for streams too
- * long to hold: zero a quat_avg (or use QUAT_AVG_INIT), add, then read the
- * result (which leaves the sum unchanged). */
+/* Average of unit quaternions by Markley et al.'s method (2007): the
+ * dominant eigenvector of sum w q q^T, so the sign of each quaternion does
+ * not matter.  Accumulated one quaternion at a time, for streams too long
+ * to hold: zero a quat_avg (or use QUAT_AVG_INIT), add each with its
+ * weight W, then read the result (which leaves the sum unchanged); with
+ * nothing added the result is the identity. */
 typedef struct quat_avg {
 	double m[4][8];
 	long n;
