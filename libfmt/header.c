@@ -442,56 +442,72 @@ ksk_header_add_history(ksk_header *h, const char *line)
 /*
  * Header payload.  See ksk(5) for the layout.
  */
-static int
-put_str8(ksk__buf *b, const char *s)
-{
-	unsigned char n = (unsigned char)strlen(s);
-	int rc = ksk__buf_put(b, &n, 1);
 
-	return rc != KSK_OK ? rc : ksk__buf_put(b, s, n);
+/* The payload being built; the first failure sticks, so a run of puts is
+ * checked once at the end. */
+typedef struct sink {
+	ksk__buf *b;
+	int rc;
+} sink;
+
+static void
+put_bytes(sink *s, const void *p, size_t n)
+{
+	if (s->rc == KSK_OK)
+		s->rc = ksk__buf_put(s->b, p, n);
 }
 
-static int
-put_u32(ksk__buf *b, uint32_t v)
+static void
+put_str8(sink *s, const char *str)
+{
+	unsigned char n = (unsigned char)strlen(str);
+
+	put_bytes(s, &n, 1);
+	put_bytes(s, str, n);
+}
+
+static void
+put_u32(sink *s, uint32_t v)
 {
 	unsigned char p[4];
 
 	ksk__put_u32(p, v);
-	return ksk__buf_put(b, p, 4);
+	put_bytes(s, p, 4);
 }
 
 int
 ksk__header_encode(const ksk_header *h, ksk__buf *b)
 {
+	sink s = { b, KSK_OK };
 	unsigned char p[8];
-	int i, rc = KSK_OK;
+	int i;
 
-	rc |= put_u32(b, h->kind);
-	rc |= put_u32(b, h->space);
-	rc |= put_u32(b, h->fields);
-	rc |= put_u32(b, h->nviews);
+	put_u32(&s, h->kind);
+	put_u32(&s, h->space);
+	put_u32(&s, h->fields);
+	put_u32(&s, h->nviews);
 	ksk__put_f64(p, h->rate);
-	rc |= ksk__buf_put(b, p, 8);
-	rc |= put_str8(b, h->units);
-	rc |= put_u32(b, h->njoints);
+	put_bytes(&s, p, 8);
+	put_str8(&s, h->units);
+	put_u32(&s, h->njoints);
 	for (i = 0; i < h->njoints; i++) {
-		rc |= put_str8(b, h->joint[i]);
-		rc |= put_u32(b, (uint32_t)h->parent[i]);
+		put_str8(&s, h->joint[i]);
+		put_u32(&s, (uint32_t)h->parent[i]);
 	}
-	rc |= put_u32(b, h->nchannels);
+	put_u32(&s, h->nchannels);
 	for (i = 0; i < h->nchannels; i++) {
-		rc |= put_str8(b, h->channels[i].name);
-		rc |= put_str8(b, h->channels[i].unit);
+		put_str8(&s, h->channels[i].name);
+		put_str8(&s, h->channels[i].unit);
 	}
-	rc |= put_u32(b, h->nmeta);
+	put_u32(&s, h->nmeta);
 	for (i = 0; i < h->nmeta; i++) {
 		size_t n = strlen(h->meta[i].value);
 
-		rc |= put_str8(b, h->meta[i].key);
-		rc |= put_u32(b, (uint32_t)n);
-		rc |= ksk__buf_put(b, h->meta[i].value, n);
+		put_str8(&s, h->meta[i].key);
+		put_u32(&s, (uint32_t)n);
+		put_bytes(&s, h->meta[i].value, n);
 	}
-	if (rc != KSK_OK)
+	if (s.rc != KSK_OK)
 		return KSK_E_NOMEM;
 	if (b->len > KSK_MAX_HEADER)
 		return KSK_E_LIMIT;
@@ -566,139 +582,185 @@ get_name(cursor *c, char *s, size_t max, const char *what)
 	return KSK_OK;
 }
 
+/* The fixed fields at the start of a header payload. */
+typedef struct fixed {
+	uint32_t kind, space, fields, nviews;
+	double rate;
+} fixed;
+
+/* Kind, space, fields, views, rate and length unit, each checked. */
+static int
+get_fixed(cursor *c, fixed *x)
+{
+	char unit[KSK_MAX_UNIT + 1];
+	int rc;
+
+	if ((rc = get_u32(c, &x->kind, "kind")) != KSK_OK)
+		return rc;
+	if (x->kind < KSK_KIND_SKELETON || x->kind > KSK_KIND_MODEL)
+		return fail(c, KSK_E_CORRUPT, "unknown stream kind %u", x->kind);
+	if ((rc = get_u32(c, &x->space, "space")) != KSK_OK ||
+	    (rc = get_u32(c, &x->fields, "fields")) != KSK_OK ||
+	    (rc = get_u32(c, &x->nviews, "views")) != KSK_OK ||
+	    (rc = need(c, 8, "rate")) != KSK_OK)
+		return rc;
+	if (x->space > KSK_SPACE_ROOT)
+		return fail(c, KSK_E_CORRUPT, "unknown coordinate space %u", x->space);
+	if (x->fields & ~KSK_F_ALL)
+		return fail(c, KSK_E_UNSUPPORTED, "unknown frame fields 0x%x",
+		    x->fields & ~KSK_F_ALL);
+	if (x->nviews < 1 || x->nviews > KSK_MAX_VIEWS)
+		return fail(c, KSK_E_LIMIT, "%u views (1 to %d allowed)", x->nviews,
+		    KSK_MAX_VIEWS);
+	x->rate = ksk__get_f64(c->p + c->off);
+	c->off += 8;
+	if (!(x->rate >= 0 && x->rate <= 1e6))
+		return fail(c, KSK_E_CORRUPT, "frame rate %g is not in 0..1e6", x->rate);
+	if ((rc = get_name(c, unit, KSK_MAX_UNIT, "length unit")) != KSK_OK)
+		return rc;
+	if (strcmp(unit, "mm") != 0)
+		return fail(c, KSK_E_UNSUPPORTED, "length unit '%s' (only mm)", unit);
+	return KSK_OK;
+}
+
+/* The joint count, names and parents, read into NAMES and PARENTS for
+ * ksk_header_set_joints() to check as a set. */
+static int
+get_joints(cursor *c, uint32_t *nj, char names[][KSK_MAX_NAME + 1],
+    int *parents)
+{
+	uint32_t i, v;
+	int rc;
+
+	if ((rc = get_u32(c, nj, "joint count")) != KSK_OK)
+		return rc;
+	if (*nj > KSK_MAX_JOINTS)
+		return fail(c, KSK_E_LIMIT, "%u joints (at most %d)", *nj,
+		    KSK_MAX_JOINTS);
+	for (i = 0; i < *nj; i++) {
+		if ((rc = get_name(c, names[i], KSK_MAX_NAME, "joint name")) != KSK_OK ||
+		    (rc = get_u32(c, &v, "joint parent")) != KSK_OK)
+			return rc;
+		parents[i] = (int32_t)v;
+	}
+	return KSK_OK;
+}
+
+/* The channel count and each channel's name and unit, added to H. */
+static int
+get_channels(cursor *c, ksk_header *h)
+{
+	char name[KSK_MAX_NAME + 1], unit[KSK_MAX_UNIT + 1];
+	uint32_t nc, i;
+	int rc;
+
+	if ((rc = get_u32(c, &nc, "channel count")) != KSK_OK)
+		return rc;
+	if (nc > KSK_MAX_CHANNELS)
+		return fail(c, KSK_E_LIMIT, "%u channels (at most %d)", nc,
+		    KSK_MAX_CHANNELS);
+	for (i = 0; i < nc; i++) {
+		if ((rc = get_name(c, name, KSK_MAX_NAME, "channel name")) != KSK_OK ||
+		    (rc = get_name(c, unit, KSK_MAX_UNIT, "channel unit")) != KSK_OK)
+			return rc;
+		rc = ksk_header_add_channel(h, name, unit);
+		if (rc == KSK_E_NOMEM)
+			return fail(c, KSK_E_NOMEM, "out of memory");
+		if (rc < 0)
+			return fail(c, KSK_E_CORRUPT, "channel '%s' appears twice", name);
+	}
+	return KSK_OK;
+}
+
+/* One metadata entry, added to H. */
+static int
+get_meta_entry(cursor *c, ksk_header *h)
+{
+	char name[KSK_MAX_NAME + 1], *val;
+	uint32_t v;
+	int rc;
+
+	if ((rc = get_name(c, name, KSK_MAX_NAME, "metadata key")) != KSK_OK ||
+	    (rc = get_u32(c, &v, "metadata value length")) != KSK_OK)
+		return rc;
+	if (v > KSK_MAX_VALUE)
+		return fail(c, KSK_E_LIMIT, "metadata '%s' is %u bytes (at most %u)",
+		    name, v, KSK_MAX_VALUE);
+	if ((rc = need(c, v, "metadata value")) != KSK_OK)
+		return rc;
+	if (memchr(c->p + c->off, '\0', v) != NULL)
+		return fail(c, KSK_E_CORRUPT, "metadata '%s' contains a NUL byte", name);
+	if (ksk_header_get_meta(h, name) != NULL)
+		return fail(c, KSK_E_CORRUPT, "metadata key '%s' appears twice", name);
+	val = malloc(v + 1);
+	if (val == NULL)
+		return fail(c, KSK_E_NOMEM, "out of memory");
+	memcpy(val, c->p + c->off, v);
+	val[v] = '\0';
+	c->off += v;
+	rc = ksk_header_set_meta(h, name, val);
+	free(val);
+	if (rc != KSK_OK)
+		return fail(c, KSK_E_NOMEM, "out of memory");
+	return KSK_OK;
+}
+
+/* The metadata count and its entries, added to H. */
+static int
+get_metadata(cursor *c, ksk_header *h)
+{
+	uint32_t nm, i;
+	int rc;
+
+	if ((rc = get_u32(c, &nm, "metadata count")) != KSK_OK)
+		return rc;
+	if (nm > KSK_MAX_META)
+		return fail(c, KSK_E_LIMIT, "%u metadata entries (at most %d)", nm,
+		    KSK_MAX_META);
+	for (i = 0; i < nm; i++)
+		if ((rc = get_meta_entry(c, h)) != KSK_OK)
+			return rc;
+	return KSK_OK;
+}
+
 int
 ksk__header_decode(const unsigned char *p, size_t n, ksk_header **out,
     char *msg, size_t msglen)
 {
 	cursor c = { p, n, 0, msg, msglen };
-	uint32_t kind, space, fields, nviews, nj, nc, nm, v, i;
-	ksk_header *h = NULL;
-	char name[KSK_MAX_NAME + 1], unit[KSK_MAX_UNIT + 1];
+	fixed x;
+	uint32_t nj, i;
 	const char *names[KSK_MAX_JOINTS];
 	char jnames[KSK_MAX_JOINTS][KSK_MAX_NAME + 1];
 	int parents[KSK_MAX_JOINTS];
+	ksk_header *h;
 	int rc;
-	double rate;
 
 	*out = NULL;
-	if ((rc = get_u32(&c, &kind, "kind")) != KSK_OK)
+	if ((rc = get_fixed(&c, &x)) != KSK_OK ||
+	    (rc = get_joints(&c, &nj, jnames, parents)) != KSK_OK)
 		return rc;
-	if (kind < KSK_KIND_SKELETON || kind > KSK_KIND_MODEL)
-		return fail(&c, KSK_E_CORRUPT, "unknown stream kind %u", kind);
-	if ((rc = get_u32(&c, &space, "space")) != KSK_OK ||
-	    (rc = get_u32(&c, &fields, "fields")) != KSK_OK ||
-	    (rc = get_u32(&c, &nviews, "views")) != KSK_OK ||
-	    (rc = need(&c, 8, "rate")) != KSK_OK)
-		return rc;
-	if (space > KSK_SPACE_ROOT)
-		return fail(&c, KSK_E_CORRUPT, "unknown coordinate space %u", space);
-	if (fields & ~KSK_F_ALL)
-		return fail(&c, KSK_E_UNSUPPORTED, "unknown frame fields 0x%x",
-		    fields & ~KSK_F_ALL);
-	if (nviews < 1 || nviews > KSK_MAX_VIEWS)
-		return fail(&c, KSK_E_LIMIT, "%u views (1 to %d allowed)", nviews,
-		    KSK_MAX_VIEWS);
-	rate = ksk__get_f64(p + c.off);
-	c.off += 8;
-	if (!(rate >= 0 && rate <= 1e6))
-		return fail(&c, KSK_E_CORRUPT, "frame rate %g is not in 0..1e6", rate);
-	if ((rc = get_name(&c, unit, KSK_MAX_UNIT, "length unit")) != KSK_OK)
-		return rc;
-	if (strcmp(unit, "mm") != 0)
-		return fail(&c, KSK_E_UNSUPPORTED, "length unit '%s' (only mm)", unit);
-	if ((rc = get_u32(&c, &nj, "joint count")) != KSK_OK)
-		return rc;
-	if (nj > KSK_MAX_JOINTS)
-		return fail(&c, KSK_E_LIMIT, "%u joints (at most %d)", nj,
-		    KSK_MAX_JOINTS);
-	for (i = 0; i < nj; i++) {
-		if ((rc = get_name(&c, jnames[i], KSK_MAX_NAME, "joint name")) != KSK_OK ||
-		    (rc = get_u32(&c, &v, "joint parent")) != KSK_OK)
-			return rc;
-		names[i] = jnames[i];
-		parents[i] = (int32_t)v;
-	}
-	h = ksk_header_new((int)kind);
+	h = ksk_header_new((int)x.kind);
 	if (h == NULL)
 		return fail(&c, KSK_E_NOMEM, "out of memory");
-	h->space = (int)space;
-	h->fields = fields;
-	h->nviews = (int)nviews;
-	h->rate = rate;
-	if (ksk_header_set_joints(h, (int)nj, names, parents) != KSK_OK) {
+	h->space = (int)x.space;
+	h->fields = x.fields;
+	h->nviews = (int)x.nviews;
+	h->rate = x.rate;
+	for (i = 0; i < nj; i++)
+		names[i] = jnames[i];
+	if (ksk_header_set_joints(h, (int)nj, names, parents) != KSK_OK)
 		rc = fail(&c, KSK_E_CORRUPT,
 		    "joint set has a duplicate name, a bad parent or a cycle");
-		goto bad;
-	}
-	if ((rc = get_u32(&c, &nc, "channel count")) != KSK_OK)
-		goto bad;
-	if (nc > KSK_MAX_CHANNELS) {
-		rc = fail(&c, KSK_E_LIMIT, "%u channels (at most %d)", nc,
-		    KSK_MAX_CHANNELS);
-		goto bad;
-	}
-	for (i = 0; i < nc; i++) {
-		if ((rc = get_name(&c, name, KSK_MAX_NAME, "channel name")) != KSK_OK ||
-		    (rc = get_name(&c, unit, KSK_MAX_UNIT, "channel unit")) != KSK_OK)
-			goto bad;
-		rc = ksk_header_add_channel(h, name, unit);
-		if (rc == KSK_E_NOMEM)
-			goto nomem;
-		if (rc < 0) {
-			rc = fail(&c, KSK_E_CORRUPT, "channel '%s' appears twice", name);
-			goto bad;
-		}
-	}
-	if ((rc = get_u32(&c, &nm, "metadata count")) != KSK_OK)
-		goto bad;
-	if (nm > KSK_MAX_META) {
-		rc = fail(&c, KSK_E_LIMIT, "%u metadata entries (at most %d)", nm,
-		    KSK_MAX_META);
-		goto bad;
-	}
-	for (i = 0; i < nm; i++) {
-		char *val;
-
-		if ((rc = get_name(&c, name, KSK_MAX_NAME, "metadata key")) != KSK_OK ||
-		    (rc = get_u32(&c, &v, "metadata value length")) != KSK_OK)
-			goto bad;
-		if (v > KSK_MAX_VALUE) {
-			rc = fail(&c, KSK_E_LIMIT,
-			    "metadata '%s' is %u bytes (at most %u)", name, v,
-			    KSK_MAX_VALUE);
-			goto bad;
-		}
-		if ((rc = need(&c, v, "metadata value")) != KSK_OK)
-			goto bad;
-		if (memchr(p + c.off, '\0', v) != NULL) {
-			rc = fail(&c, KSK_E_CORRUPT, "metadata '%s' contains a NUL byte",
-			    name);
-			goto bad;
-		}
-		if (ksk_header_get_meta(h, name) != NULL) {
-			rc = fail(&c, KSK_E_CORRUPT, "metadata key '%s' appears twice",
-			    name);
-			goto bad;
-		}
-		val = malloc(v + 1);
-		if (val == NULL)
-			goto nomem;
-		memcpy(val, p + c.off, v);
-		val[v] = '\0';
-		c.off += v;
-		rc = ksk_header_set_meta(h, name, val);
-		free(val);
-		if (rc != KSK_OK)
-			goto nomem;
+	else if ((rc = get_channels(&c, h)) == KSK_OK)
+		rc = get_metadata(&c, h);
+	if (rc != KSK_OK) {
+		ksk_header_free(h);
+		return rc;
 	}
 	/* Bytes after the last known field belong to later minor versions. */
 	*out = h;
 	return KSK_OK;
-nomem:
-	rc = fail(&c, KSK_E_NOMEM, "out of memory");
-bad:
-	ksk_header_free(h);
-	return rc;
 }
 
 /*
@@ -757,27 +819,103 @@ ksk_tensor_size(const ksk_tensor *t)
 	return n;
 }
 
+/*
+ * Encoding and decoding share one walk over the layout so they cannot
+ * disagree: a walk with ENC nonzero writes the frame into P, one with ENC
+ * zero reads P into the frame.  Each value is checked once it is in the
+ * frame, so the writer refuses what the reader would (KSK_E_USAGE when
+ * encoding, KSK_E_CORRUPT when decoding), with the same message.
+ */
+typedef struct walk {
+	const ksk_header *h;
+	unsigned char *p;
+	int enc;
+	int code;               /* what a bad value returns */
+	char *msg;
+	size_t msglen;
+} walk;
+
+static void
+walk_i64(walk *w, int64_t *v)
+{
+	uint64_t u;
+
+	if (w->enc) {
+		ksk__put_u64(w->p, (uint64_t)*v);
+	} else {
+		u = ksk__get_u64(w->p);
+		memcpy(v, &u, 8);
+	}
+	w->p += 8;
+}
+
+static void
+walk_u32(walk *w, uint32_t *v)
+{
+	if (w->enc)
+		ksk__put_u32(w->p, *v);
+	else
+		*v = ksk__get_u32(w->p);
+	w->p += 4;
+}
+
+static void
+walk_i32(walk *w, int32_t *v)
+{
+	if (w->enc)
+		ksk__put_u32(w->p, (uint32_t)*v);
+	else
+		*v = (int32_t)ksk__get_u32(w->p);
+	w->p += 4;
+}
+
+static void
+walk_f32(walk *w, float *v)
+{
+	if (w->enc)
+		ksk__put_f32(w->p, *v);
+	else
+		*v = ksk__get_f32(w->p);
+	w->p += 4;
+}
+
+static void
+walk_i8(walk *w, int8_t *v)
+{
+	if (w->enc)
+		*w->p = (unsigned char)*v;
+	else
+		*v = (int8_t)*w->p;
+	w->p++;
+}
+
 /* Names of a joint's coordinates for messages. */
 static const char *const axis_name = "xyz";
 
+/* Says which value of the frame is bad (view and joint -1 when it belongs
+ * to neither, AXIS -1 when it is not a coordinate) and returns the walk's
+ * code. */
 static int
-bad_value(char *msg, size_t msglen, int code, const ksk_header *h, int view,
-    int joint, const char *what, int axis, double value)
+bad_value(walk *w, int view, int joint, const char *what, int axis,
+    double value)
 {
+	const ksk_header *h = w->h;
+
 	if (joint >= 0 && axis >= 0 && !isfinite(value))
-		snprintf(msg, msglen, "view %d joint '%s' %c is not finite", view,
-		    h->joint[joint], axis_name[axis]);
+		snprintf(w->msg, w->msglen, "view %d joint '%s' %c is not finite",
+		    view, h->joint[joint], axis_name[axis]);
 	else if (joint >= 0 && axis >= 0)
-		snprintf(msg, msglen, "view %d joint '%s' %c is %g, beyond +-%g mm", view,
-		    h->joint[joint], axis_name[axis], value, (double)KSK_MAX_COORD);
+		snprintf(w->msg, w->msglen, "view %d joint '%s' %c is %g, beyond +-%g mm",
+		    view, h->joint[joint], axis_name[axis], value,
+		    (double)KSK_MAX_COORD);
 	else if (joint >= 0)
-		snprintf(msg, msglen, "view %d joint '%s' %s is not in 0..1", view,
-		    h->joint[joint], what);
+		snprintf(w->msg, w->msglen, "view %d joint '%s' %s is not in 0..1",
+		    view, h->joint[joint], what);
 	else if (view >= 0)
-		snprintf(msg, msglen, "view %d %s is invalid", view, what);
+		snprintf(w->msg, w->msglen, "view %d %s is invalid", view, what);
 	else
-		snprintf(msg, msglen, "%s is invalid", what);
-	return code;
+		snprintf(w->msg, w->msglen, "%s is invalid", what);
+	return w->code;
 }
 
 /* Finite and within +-MAX (false for a NaN). */
@@ -800,138 +938,139 @@ valid_conf(float c)
 	return c >= 0 && c <= 1;
 }
 
-/*
- * Encoding and decoding share one walk over the layout so they cannot
- * disagree: ENC nonzero writes F into P, zero reads P into F.
- */
+/* A feature frame after its index and segment: time and values.  VALUES
+ * receives the decoded values. */
+static int
+walk_feature(walk *w, ksk_frame *f, float *values)
+{
+	const ksk_header *h = w->h;
+	int k;
+
+	walk_i64(w, &f->device_us);
+	if (!valid_time(f->device_us))
+		return bad_value(w, -1, -1, "time", -1, 0);
+	if (w->enc && f->nvalues != h->nchannels)
+		return bad_value(w, -1, -1, "number of values", -1, 0);
+	if (!w->enc) {
+		f->values = values;
+		f->nvalues = h->nchannels;
+	}
+	for (k = 0; k < h->nchannels; k++) {
+		walk_f32(w, &f->values[k]);
+		if (!isfinite(f->values[k])) {
+			snprintf(w->msg, w->msglen, "channel '%s' is not finite",
+			    h->channels[k].name);
+			return w->code;
+		}
+		if (!in_bound(f->values[k], KSK_MAX_FEATURE)) {
+			snprintf(w->msg, w->msglen, "channel '%s' is %g, beyond +-%g",
+			    h->channels[k].name, (double)f->values[k],
+			    (double)KSK_MAX_FEATURE);
+			return w->code;
+		}
+	}
+	return KSK_OK;
+}
+
+/* A skeleton frame's times (KSK_F_TIME). */
+static int
+walk_times(walk *w, ksk_frame *f)
+{
+	walk_i64(w, &f->device_us);
+	walk_i64(w, &f->host_us);
+	if (!valid_time(f->device_us))
+		return bad_value(w, -1, -1, "device time", -1, 0);
+	if (!valid_time(f->host_us))
+		return bad_value(w, -1, -1, "host time", -1, 0);
+	return KSK_OK;
+}
+
+/* A skeleton frame's contacts and phase (KSK_F_LABELS). */
+static int
+walk_labels(walk *w, ksk_frame *f)
+{
+	int k;
+
+	for (k = 0; k < 2; k++) {
+		walk_i8(w, &f->contact[k]);
+		if (f->contact[k] < KSK_CONTACT_UNKNOWN ||
+		    f->contact[k] > KSK_CONTACT_YES)
+			return bad_value(w, -1, -1,
+			    k ? "right contact label" : "left contact label", -1, 0);
+	}
+	walk_f32(w, &f->phase);
+	if (!isnan(f->phase) && !(f->phase >= 0 && f->phase < 6.2831855f))
+		return bad_value(w, -1, -1, "phase", -1, 0);
+	return KSK_OK;
+}
+
+/* View V of a skeleton frame: state, joints, confidences, floor, each as
+ * the header's fields say. */
+static int
+walk_view(walk *w, int v, ksk_view *vw)
+{
+	const ksk_header *h = w->h;
+	int j, k;
+
+	if (h->fields & KSK_F_STATE) {
+		walk_i32(w, &vw->state);
+		walk_u32(w, &vw->user);
+		if (vw->state < KSK_STATE_NONE || vw->state > KSK_STATE_LOST)
+			return bad_value(w, v, -1, "tracking state", -1, 0);
+	}
+	for (j = 0; j < h->njoints; j++)
+		for (k = 0; k < 3; k++) {
+			walk_f32(w, &vw->joint[j][k]);
+			if (!in_bound(vw->joint[j][k], KSK_MAX_COORD))
+				return bad_value(w, v, j, NULL, k, vw->joint[j][k]);
+		}
+	if (h->fields & KSK_F_CONF) {
+		for (j = 0; j < h->njoints; j++) {
+			walk_f32(w, &vw->conf[j]);
+			if (!valid_conf(vw->conf[j]))
+				return bad_value(w, v, j, "confidence", -1, 0);
+		}
+		walk_f32(w, &vw->avg_conf);
+		if (!valid_conf(vw->avg_conf))
+			return bad_value(w, v, -1, "average confidence", -1, 0);
+	}
+	if (h->fields & KSK_F_FLOOR) {
+		for (k = 0; k < 4; k++) {
+			walk_f32(w, &vw->floor[k]);
+			/* (a, b, c) is a unit normal; a little slack for rounding. */
+			if (!in_bound(vw->floor[k], k < 3 ? 1.001f : KSK_MAX_COORD))
+				return bad_value(w, v, -1, "floor plane", -1, 0);
+		}
+		walk_f32(w, &vw->floor_conf);
+		if (!valid_conf(vw->floor_conf))
+			return bad_value(w, v, -1, "floor confidence", -1, 0);
+	}
+	return KSK_OK;
+}
+
 static int
 frame_walk(const ksk_header *h, ksk_frame *f, unsigned char *p, float *values,
     int enc, char *msg, size_t msglen)
 {
-	int code = enc ? KSK_E_USAGE : KSK_E_CORRUPT;
-	int v, j, k;
-	uint64_t u;
+	walk w = { h, p, enc, enc ? KSK_E_USAGE : KSK_E_CORRUPT, msg, msglen };
+	int v, rc;
 
-#define I64(field) do { \
-		if (enc) ksk__put_u64(p, (uint64_t)(field)); \
-		else { u = ksk__get_u64(p); memcpy(&(field), &u, 8); } \
-		p += 8; \
-	} while (0)
-#define U32(field) do { \
-		if (enc) ksk__put_u32(p, (uint32_t)(field)); \
-		else (field) = ksk__get_u32(p); \
-		p += 4; \
-	} while (0)
-#define F32(field) do { \
-		if (enc) ksk__put_f32(p, (field)); \
-		else (field) = ksk__get_f32(p); \
-		p += 4; \
-	} while (0)
-
-	I64(f->index);
-	U32(f->segment);
-	if (h->kind == KSK_KIND_FEATURE) {
-		I64(f->device_us);
-		if (!valid_time(f->device_us))
-			return bad_value(msg, msglen, code, h, -1, -1, "time", -1, 0);
-		if (enc && f->nvalues != h->nchannels)
-			return bad_value(msg, msglen, code, h, -1, -1,
-			    "number of values", -1, 0);
-		if (!enc) {
-			f->values = values;
-			f->nvalues = h->nchannels;
-		}
-		for (k = 0; k < h->nchannels; k++) {
-			F32(f->values[k]);
-			if (!isfinite(f->values[k])) {
-				snprintf(msg, msglen, "channel '%s' is not finite",
-				    h->channels[k].name);
-				return code;
-			}
-			if (!in_bound(f->values[k], KSK_MAX_FEATURE)) {
-				snprintf(msg, msglen, "channel '%s' is %g, beyond +-%g",
-				    h->channels[k].name, (double)f->values[k],
-				    (double)KSK_MAX_FEATURE);
-				return code;
-			}
-		}
-		return KSK_OK;
-	}
-	if (h->fields & KSK_F_TIME) {
-		I64(f->device_us);
-		I64(f->host_us);
-		if (!valid_time(f->device_us))
-			return bad_value(msg, msglen, code, h, -1, -1, "device time", -1, 0);
-		if (!valid_time(f->host_us))
-			return bad_value(msg, msglen, code, h, -1, -1, "host time", -1, 0);
-	}
-	if (h->fields & KSK_F_LABELS) {
-		for (k = 0; k < 2; k++) {
-			if (enc)
-				*p = (unsigned char)f->contact[k];
-			else
-				f->contact[k] = (int8_t)*p;
-			p++;
-			if (f->contact[k] < KSK_CONTACT_UNKNOWN ||
-			    f->contact[k] > KSK_CONTACT_YES)
-				return bad_value(msg, msglen, code, h, -1, -1,
-				    k ? "right contact label" : "left contact label", -1, 0);
-		}
-		F32(f->phase);
-		if (!isnan(f->phase) && !(f->phase >= 0 && f->phase < 6.2831855f))
-			return bad_value(msg, msglen, code, h, -1, -1, "phase", -1, 0);
-	}
+	walk_i64(&w, &f->index);
+	walk_u32(&w, &f->segment);
+	if (h->kind == KSK_KIND_FEATURE)
+		return walk_feature(&w, f, values);
+	if ((h->fields & KSK_F_TIME) && (rc = walk_times(&w, f)) != KSK_OK)
+		return rc;
+	if ((h->fields & KSK_F_LABELS) && (rc = walk_labels(&w, f)) != KSK_OK)
+		return rc;
 	if (enc && f->nviews != h->nviews)
-		return bad_value(msg, msglen, code, h, -1, -1, "number of views", -1, 0);
+		return bad_value(&w, -1, -1, "number of views", -1, 0);
 	if (!enc)
 		f->nviews = h->nviews;
-	for (v = 0; v < h->nviews; v++) {
-		ksk_view *w = &f->view[v];
-
-		if (h->fields & KSK_F_STATE) {
-			U32(w->state);
-			U32(w->user);
-			if (w->state < KSK_STATE_NONE || w->state > KSK_STATE_LOST)
-				return bad_value(msg, msglen, code, h, v, -1,
-				    "tracking state", -1, 0);
-		}
-		for (j = 0; j < h->njoints; j++)
-			for (k = 0; k < 3; k++) {
-				F32(w->joint[j][k]);
-				if (!in_bound(w->joint[j][k], KSK_MAX_COORD))
-					return bad_value(msg, msglen, code, h, v, j,
-					    NULL, k, w->joint[j][k]);
-			}
-		if (h->fields & KSK_F_CONF) {
-			for (j = 0; j < h->njoints; j++) {
-				F32(w->conf[j]);
-				if (!valid_conf(w->conf[j]))
-					return bad_value(msg, msglen, code, h, v, j,
-					    "confidence", -1, 0);
-			}
-			F32(w->avg_conf);
-			if (!valid_conf(w->avg_conf))
-				return bad_value(msg, msglen, code, h, v, -1,
-				    "average confidence", -1, 0);
-		}
-		if (h->fields & KSK_F_FLOOR) {
-			for (k = 0; k < 4; k++) {
-				F32(w->floor[k]);
-				/* (a, b, c) is a unit normal; a little slack for rounding. */
-				if (!in_bound(w->floor[k], k < 3 ? 1.001f : KSK_MAX_COORD))
-					return bad_value(msg, msglen, code, h, v, -1,
-					    "floor plane", -1, 0);
-			}
-			F32(w->floor_conf);
-			if (!valid_conf(w->floor_conf))
-				return bad_value(msg, msglen, code, h, v, -1,
-				    "floor confidence", -1, 0);
-		}
-	}
+	for (v = 0; v < h->nviews; v++)
+		if ((rc = walk_view(&w, v, &f->view[v])) != KSK_OK)
+			return rc;
 	return KSK_OK;
-#undef I64
-#undef U32
-#undef F32
 }
 
 int
