@@ -415,37 +415,37 @@ long_match(const char *name, const char *prefix)
 	    strchr("._-@", name[n]) != NULL && name[n + 1] != '\0';
 }
 
-static int
-curves(FILE *fp, const struct cmdline *cl, const ktab *t)
-{
-	size_t col[KTAB_MAX_COLS], ncol = 0, ng = 1, i, r, k, g;
-	long xc = 0, bc = -1;
-	const char *gval[MAX_SERIES];
+/* The curves of an epochs or long-term plot: the x column, the y columns
+ * with their titles, and the groups of --by in order of first appearance
+ * (one group of all rows without it). */
+struct curveset {
+	long xc, bc;
+	size_t col[KTAB_MAX_COLS], ncol;
 	const char *label[KTAB_MAX_COLS];
-	char q[48];
-	ktab_err e;
+	const char *gval[MAX_SERIES];
+	size_t ng;
+};
 
-	if (cl->x != NULL && (xc = ktab_col(t, cl->x)) < 0) {
-		tool_line_error(tool_name(cl->table), t->header_line, "no column '%s'",
-		    ktab_quote(cl->x, q, sizeof q));
-		return -1;
-	}
-	if (cl->by != NULL && ((bc = ktab_col(t, cl->by)) < 0 || bc == xc)) {
-		tool_line_error(tool_name(cl->table), t->header_line, bc < 0 ?
-		    "no column '%s'" : "'%s' is the x column", ktab_quote(cl->by, q, sizeof q));
-		return -1;
-	}
+/* Finds the y columns: -y's names (long-term: the columns of each prefix
+ * and a duration), or else ktrain's losses, or else every column. */
+static int
+curve_columns(const struct cmdline *cl, const ktab *t, struct curveset *cs)
+{
+	size_t i, k;
+	char q[48];
+
 	if (cl->type == T_EPOCHS && cl->nys == 0) {
 		/* ktrain's log: loss and val_loss, not step, lr and seconds */
 		long cl_loss = ktab_col(t, "loss"), cl_val = ktab_col(t, "val_loss");
-		int losses = (cl_loss > 0 && cl_loss != xc) || (cl_val > 0 && cl_val != xc);
+		int losses = (cl_loss > 0 && cl_loss != cs->xc) ||
+		    (cl_val > 0 && cl_val != cs->xc);
 
 		for (i = 0; i < t->ncols; i++) {
-			if (i == 0 || (long)i == xc || (long)i == bc ||
+			if (i == 0 || (long)i == cs->xc || (long)i == cs->bc ||
 			    (losses && (long)i != cl_loss && (long)i != cl_val))
 				continue;
-			label[ncol] = t->name[i];
-			col[ncol++] = i;
+			cs->label[cs->ncol] = t->name[i];
+			cs->col[cs->ncol++] = i;
 		}
 	} else if (cl->type == T_EPOCHS) {
 		for (k = 0; k < cl->nys; k++) {
@@ -456,20 +456,20 @@ curves(FILE *fp, const struct cmdline *cl, const ktab *t)
 				    "no column '%s'", ktab_quote(cl->ys[k], q, sizeof q));
 				return -1;
 			}
-			label[ncol] = t->name[c];
-			col[ncol++] = (size_t)c;
+			cs->label[cs->ncol] = t->name[c];
+			cs->col[cs->ncol++] = (size_t)c;
 		}
 	} else {
 		for (k = 0; k < cl->nys; k++) {
-			size_t before = ncol;
+			size_t before = cs->ncol;
 
 			for (i = 0; i < t->ncols; i++)
-				if ((long)i != xc && long_match(t->name[i], cl->ys[k])) {
-					label[ncol] = cl->nys > 1 ? t->name[i] :
+				if ((long)i != cs->xc && long_match(t->name[i], cl->ys[k])) {
+					cs->label[cs->ncol] = cl->nys > 1 ? t->name[i] :
 					    t->name[i] + strlen(cl->ys[k]) + 1;
-					col[ncol++] = i;
+					cs->col[cs->ncol++] = i;
 				}
-			if (ncol == before) {
+			if (cs->ncol == before) {
 				tool_line_error(tool_name(cl->table), t->header_line,
 				    "no column is named '%s' and a duration (like %s.20s)",
 				    ktab_quote(cl->ys[k], q, sizeof q), q);
@@ -477,52 +477,69 @@ curves(FILE *fp, const struct cmdline *cl, const ktab *t)
 			}
 		}
 	}
-	if (ncol == 0) {
+	if (cs->ncol == 0) {
 		tool_line_error(tool_name(cl->table), t->header_line, "nothing to plot");
 		return -1;
 	}
-	if (ncol > MAX_SERIES) {
+	if (cs->ncol > MAX_SERIES) {
 		tool_error("%s: more than %d curves", tool_name(cl->table), MAX_SERIES);
 		return -1;
 	}
-	if (bc >= 0) {
-		/* the groups, in order of first appearance */
-		ng = 0;
-		for (r = 0; r < t->nrows; r++) {
-			const char *v = ktab_cell(t, r, (size_t)bc);
+	return 0;
+}
 
-			for (g = 0; g < ng && strcmp(gval[g], v) != 0; g++)
-				;
-			if (g < ng)
-				continue;
-			if (ng == MAX_SERIES || (ng + 1) * ncol > MAX_SERIES) {
-				tool_error("%s: more than %d curves", tool_name(cl->table), MAX_SERIES);
-				return -1;
-			}
-			gval[ng++] = v;
+/* The groups of --by's column, in order of first appearance. */
+static int
+curve_groups(const struct cmdline *cl, const ktab *t, struct curveset *cs)
+{
+	size_t r, g;
+
+	cs->ng = 0;
+	for (r = 0; r < t->nrows; r++) {
+		const char *v = ktab_cell(t, r, (size_t)cs->bc);
+
+		for (g = 0; g < cs->ng && strcmp(cs->gval[g], v) != 0; g++)
+			;
+		if (g < cs->ng)
+			continue;
+		if (cs->ng == MAX_SERIES || (cs->ng + 1) * cs->ncol > MAX_SERIES) {
+			tool_error("%s: more than %d curves", tool_name(cl->table), MAX_SERIES);
+			return -1;
 		}
+		cs->gval[cs->ng++] = v;
 	}
-	gp_preamble(fp, cl, cl->type == T_EPOCHS ? "metrics over epochs" :
-	    "long-term metrics over epochs");
-	for (g = 0; g < ng; g++) {
-		if (bc >= 0)
+	return 0;
+}
+
+/* One data block per group: x, then the y columns, rows without an x
+ * left out. */
+static int
+curve_data(FILE *fp, const struct cmdline *cl, const ktab *t,
+    const struct curveset *cs)
+{
+	size_t r, k, g;
+	ktab_err e;
+
+	for (g = 0; g < cs->ng; g++) {
+		if (cs->bc >= 0)
 			fprintf(fp, "$log%zu << EOD\n", g + 1);
 		else
 			fputs("$log << EOD\n", fp);
 		for (r = 0; r < t->nrows; r++) {
 			double v;
 
-			if (bc >= 0 && strcmp(ktab_cell(t, r, (size_t)bc), gval[g]) != 0)
+			if (cs->bc >= 0 &&
+			    strcmp(ktab_cell(t, r, (size_t)cs->bc), cs->gval[g]) != 0)
 				continue;
-			if (ktab_number(t, r, (size_t)xc, &v, &e) < 0) {
+			if (ktab_number(t, r, (size_t)cs->xc, &v, &e) < 0) {
 				tool_line_error(tool_name(cl->table), e.line, "%s", e.msg);
 				return -1;
 			}
 			if (isnan(v))
 				continue;
 			gp_number(fp, v);
-			for (k = 0; k < ncol; k++) {
-				if (ktab_number(t, r, col[k], &v, &e) < 0) {
+			for (k = 0; k < cs->ncol; k++) {
+				if (ktab_number(t, r, cs->col[k], &v, &e) < 0) {
 					tool_line_error(tool_name(cl->table), e.line, "%s", e.msg);
 					return -1;
 				}
@@ -533,6 +550,16 @@ curves(FILE *fp, const struct cmdline *cl, const ktab *t)
 		}
 		fputs("EOD\n", fp);
 	}
+	return 0;
+}
+
+/* The title, the axes and one line per column and group. */
+static void
+curve_plot(FILE *fp, const struct cmdline *cl, const ktab *t,
+    const struct curveset *cs)
+{
+	size_t k, g;
+
 	fputs("set title ", fp);
 	if (cl->title != NULL) {
 		gp_string(fp, cl->title);
@@ -545,30 +572,62 @@ curves(FILE *fp, const struct cmdline *cl, const ktab *t)
 		gp_string(fp, "metrics over epochs");
 	}
 	putc('\n', fp);
-	gp_axis(fp, "xlabel", t->name[xc], t->unit[xc]);
+	gp_axis(fp, "xlabel", t->name[cs->xc], t->unit[cs->xc]);
 	if (cl->type == T_LONG && cl->nys == 1)
-		gp_axis(fp, "ylabel", cl->ys[0], t->unit[col[0]]);
-	else if (ncol == 1)
-		gp_axis(fp, "ylabel", t->name[col[0]], t->unit[col[0]]);
+		gp_axis(fp, "ylabel", cl->ys[0], t->unit[cs->col[0]]);
+	else if (cs->ncol == 1)
+		gp_axis(fp, "ylabel", t->name[cs->col[0]], t->unit[cs->col[0]]);
 	fputs("set key top right box opaque\nplot ", fp);
-	for (g = 0; g < ng; g++)
-		for (k = 0; k < ncol; k++) {
+	for (g = 0; g < cs->ng; g++)
+		for (k = 0; k < cs->ncol; k++) {
 			char buf[512];
 
 			fputs(g + k ? ", \\\n     " : "", fp);
-			if (bc < 0) {
+			if (cs->bc < 0) {
 				fprintf(fp, "$log using 1:%zu with lines lw 2 title ", k + 2);
-				gp_string(fp, label[k]);
+				gp_string(fp, cs->label[k]);
 				continue;
 			}
 			fprintf(fp, "$log%zu using 1:%zu with lines lw 2 title ", g + 1, k + 2);
-			if (ncol > 1)
-				snprintf(buf, sizeof buf, "%s, %s %s", label[k], t->name[bc], gval[g]);
+			if (cs->ncol > 1)
+				snprintf(buf, sizeof buf, "%s, %s %s", cs->label[k],
+				    t->name[cs->bc], cs->gval[g]);
 			else
-				snprintf(buf, sizeof buf, "%s %s", t->name[bc], gval[g]);
+				snprintf(buf, sizeof buf, "%s %s", t->name[cs->bc],
+				    cs->gval[g]);
 			gp_string(fp, buf);
 		}
 	fputs("\n", fp);
+}
+
+static int
+curves(FILE *fp, const struct cmdline *cl, const ktab *t)
+{
+	struct curveset cs;
+	char q[48];
+
+	cs.xc = 0;
+	cs.bc = -1;
+	cs.ncol = 0;
+	cs.ng = 1;
+	if (cl->x != NULL && (cs.xc = ktab_col(t, cl->x)) < 0) {
+		tool_line_error(tool_name(cl->table), t->header_line, "no column '%s'",
+		    ktab_quote(cl->x, q, sizeof q));
+		return -1;
+	}
+	if (cl->by != NULL && ((cs.bc = ktab_col(t, cl->by)) < 0 || cs.bc == cs.xc)) {
+		tool_line_error(tool_name(cl->table), t->header_line, cs.bc < 0 ?
+		    "no column '%s'" : "'%s' is the x column", ktab_quote(cl->by, q, sizeof q));
+		return -1;
+	}
+	if (curve_columns(cl, t, &cs) < 0 ||
+	    (cs.bc >= 0 && curve_groups(cl, t, &cs) < 0))
+		return -1;
+	gp_preamble(fp, cl, cl->type == T_EPOCHS ? "metrics over epochs" :
+	    "long-term metrics over epochs");
+	if (curve_data(fp, cl, t, &cs) < 0)
+		return -1;
+	curve_plot(fp, cl, t, &cs);
 	return 0;
 }
 
