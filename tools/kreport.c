@@ -514,15 +514,16 @@ is_best(const struct corr *c, size_t m, size_t s, long col)
 	return strcmp(buf, bb) == 0;
 }
 
+static const char *const stat_name[] = { "Pearson", "Spearman", "Kendall" };
+
+/* The table of coefficients: one row per metric, a column per group
+ * (covariance, Pearson, Spearman) and score. */
 static void
-corr_section(FILE *out, const struct corr *c, const char *heading)
+corr_coefficients(FILE *out, const struct corr *c, const char *heading)
 {
-	static const char *stat_name[] = { "Pearson", "Spearman", "Kendall" };
 	size_t m, s, g, ngroups = 0;
 	long group[4];
 	const char *gname[4];
-	int any_exact = 0, any_random = 0;
-	double level = NAN;
 
 	if (c->c_cov >= 0) {
 		group[ngroups] = c->c_cov;
@@ -562,8 +563,16 @@ corr_section(FILE *out, const struct corr *c, const char *heading)
 	if (c->c_cov >= 0)
 		fputs("cov is the sample covariance (divisor n - 1). ", out);
 	fputs("Bold: the largest absolute coefficient for each score.\n\n", out);
+}
 
-	/* significance, intervals and the regression lines */
+/* The significance table's heading and alignment rows: the p-value and
+ * interval columns the table has. */
+static void
+significance_head(FILE *out, const struct corr *c)
+{
+	double level = NAN;
+	size_t g;
+
 	if (c->c_level >= 0 && c->t->nrows > 0)
 		ktab_parse_number(ktab_cell(c->t, 0, (size_t)c->c_level), &level);
 	fputs("### Significance\n\n| metric | score | n | Kendall tau-b", out);
@@ -585,56 +594,76 @@ corr_section(FILE *out, const struct corr *c, const char *heading)
 		if (c->c_lo[g] >= 0 && c->c_hi[g] >= 0)
 			fputs("|:---:", out);
 	fputs("|:---|\n", out);
+}
+
+/* One row of the significance table: metric M against score S. */
+static void
+significance_row(FILE *out, const struct corr *c, size_t m, size_t s)
+{
+	double a, b;
+	size_t g;
+
+	fputs("| ", out);
+	md_text(out, c->met[m]);
+	fputs(" | ", out);
+	md_text(out, c->sc[s]);
+	fputs(" | ", out);
+	md_text(out, cellof(c, m, s, c->c_n));
+	fputs(" | ", out);
+	md_number(out, cellof(c, m, s, c->c_tau), "%.2f", 3, 0);
+	for (g = 0; g < 3; g++)
+		if (c->c_p[g] >= 0) {
+			fputs(" | ", out);
+			md_number(out, cellof(c, m, s, c->c_p[g]), "%.3f", 3, 0);
+		}
+	for (g = 0; g < 3; g++)
+		if (c->c_lo[g] >= 0 && c->c_hi[g] >= 0) {
+			const char *lo = cellof(c, m, s, c->c_lo[g]);
+			const char *hi = cellof(c, m, s, c->c_hi[g]);
+
+			fputs(" | ", out);
+			if (ktab_is_missing(lo) || ktab_is_missing(hi)) {
+				md_number(out, lo, "%.2f", 3, 0);
+			} else {
+				putc('[', out);
+				md_number(out, lo, "%.2f", 3, 0);
+				fputs(", ", out);
+				md_number(out, hi, "%.2f", 3, 0);
+				putc(']', out);
+			}
+		}
+	fputs(" | ", out);
+	if (ktab_parse_number(cellof(c, m, s, c->c_icept), &a) == 0 &&
+	    ktab_parse_number(cellof(c, m, s, c->c_slope), &b) == 0) {
+		char sa[64], sb[64];
+
+		fmt_sig(sa, sizeof sa, a, 4);
+		fmt_sig(sb, sizeof sb, fabs(b), 4);
+		fprintf(out, "y = %s %c %s x", sa, b < 0 ? '-' : '+', sb);
+	} else {
+		fputs("undefined", out);
+	}
+	fputs(" |\n", out);
+}
+
+/* Significance, intervals and the regression lines, then a note on the
+ * methods the table's rows used. */
+static void
+corr_significance(FILE *out, const struct corr *c)
+{
+	int any_exact = 0, any_random = 0;
+	size_t m, s;
+
+	significance_head(out, c);
 	for (m = 0; m < c->nm; m++)
 		for (s = 0; s < c->ns; s++) {
 			const char *meth = cellof(c, m, s, c->c_method);
-			double a, b;
 
 			if (c->row[m * c->ns + s] < 0)
 				continue;
 			any_exact |= strcmp(meth, "exact") == 0;
 			any_random |= strcmp(meth, "random") == 0;
-			fputs("| ", out);
-			md_text(out, c->met[m]);
-			fputs(" | ", out);
-			md_text(out, c->sc[s]);
-			fputs(" | ", out);
-			md_text(out, cellof(c, m, s, c->c_n));
-			fputs(" | ", out);
-			md_number(out, cellof(c, m, s, c->c_tau), "%.2f", 3, 0);
-			for (g = 0; g < 3; g++)
-				if (c->c_p[g] >= 0) {
-					fputs(" | ", out);
-					md_number(out, cellof(c, m, s, c->c_p[g]), "%.3f", 3, 0);
-				}
-			for (g = 0; g < 3; g++)
-				if (c->c_lo[g] >= 0 && c->c_hi[g] >= 0) {
-					const char *lo = cellof(c, m, s, c->c_lo[g]);
-					const char *hi = cellof(c, m, s, c->c_hi[g]);
-
-					fputs(" | ", out);
-					if (ktab_is_missing(lo) || ktab_is_missing(hi)) {
-						md_number(out, lo, "%.2f", 3, 0);
-					} else {
-						putc('[', out);
-						md_number(out, lo, "%.2f", 3, 0);
-						fputs(", ", out);
-						md_number(out, hi, "%.2f", 3, 0);
-						putc(']', out);
-					}
-				}
-			fputs(" | ", out);
-			if (ktab_parse_number(cellof(c, m, s, c->c_icept), &a) == 0 &&
-			    ktab_parse_number(cellof(c, m, s, c->c_slope), &b) == 0) {
-				char sa[64], sb[64];
-
-				fmt_sig(sa, sizeof sa, a, 4);
-				fmt_sig(sb, sizeof sb, fabs(b), 4);
-				fprintf(out, "y = %s %c %s x", sa, b < 0 ? '-' : '+', sb);
-			} else {
-				fputs("undefined", out);
-			}
-			fputs(" |\n", out);
+			significance_row(out, c, m, s);
 		}
 	fputs("\n", out);
 	if (any_exact || any_random)
@@ -644,6 +673,13 @@ corr_section(FILE *out, const struct corr *c, const char *heading)
 	if (c->c_lo[0] >= 0)
 		fputs("Intervals: percentile bootstrap. ", out);
 	fputs("Regression lines: least squares of the score on the metric.\n\n", out);
+}
+
+static void
+corr_section(FILE *out, const struct corr *c, const char *heading)
+{
+	corr_coefficients(out, c, heading);
+	corr_significance(out, c);
 }
 
 static int
