@@ -676,178 +676,246 @@ ratings_read(struct ratings *R, const ktab *s, char **qs, size_t nqs,
 	return 0;
 }
 
-int
-kjoin_build(kjoin *j, const ktab *m, const ktab *s, char **mets,
-    size_t nmets, char **qs, size_t nqs, int inner, kjoin_err *e)
-{
+/* What kjoin_build() works with: the two tables, the columns chosen,
+ * long-form ratings, and for each metric row its score row (wide) or item
+ * (long), -1 when it has none. */
+struct joinwork {
+	const ktab *m, *s;
+	size_t *mcol, *scol;
+	long *item_of;
 	struct ratings R;
-	struct smap skeys;
-	size_t *mcol = NULL, *scol = NULL, r, c, i, nm;
-	long *item_of = NULL;	/* metric row -> score row or item */
-	char *used = NULL;
-	long n;
-	int islong = 0, rc = -1;
-	char q[48];
+	int islong, inner;
+};
 
-	memset(j, 0, sizeof *j);
-	memset(&R, 0, sizeof R);
-	memset(&skeys, 0, sizeof skeys);
-	e->which = KJOIN_METRICS;
+/* The metric columns and their names; every metric row its own item
+ * until scores are matched. */
+static int
+join_metrics(kjoin *j, struct joinwork *w, char **mets, size_t nmets,
+    kjoin_err *e)
+{
+	const ktab *m = w->m;
+	size_t r, c;
+	long n;
+
 	if (ktab_unique_keys(m, &e->e) < 0)
 		return -1;
-	if ((mcol = malloc((m->ncols + nmets) * sizeof *mcol)) == NULL)
+	if ((w->mcol = malloc((m->ncols + nmets) * sizeof *w->mcol)) == NULL)
 		return fail(&e->e, 0, "out of memory");
-	if ((n = select_cols(m, mets, nmets, mcol, &e->e)) < 0)
-		goto out;
-	if (n == 0) {
-		fail(&e->e, m->header_line, "no metric columns");
-		goto out;
-	}
+	if ((n = select_cols(m, mets, nmets, w->mcol, &e->e)) < 0)
+		return -1;
+	if (n == 0)
+		return fail(&e->e, m->header_line, "no metric columns");
 	j->nmet = (size_t)n;
-	nm = m->nrows;
-	item_of = malloc((nm ? nm : 1) * sizeof *item_of);
+	w->item_of = malloc((m->nrows ? m->nrows : 1) * sizeof *w->item_of);
 	j->met = malloc(j->nmet * sizeof *j->met);
 	j->met_unit = malloc(j->nmet * sizeof *j->met_unit);
-	if (item_of == NULL || j->met == NULL || j->met_unit == NULL) {
+	if (w->item_of == NULL || j->met == NULL || j->met_unit == NULL)
+		return fail(&e->e, 0, "out of memory");
+	for (c = 0; c < j->nmet; c++) {
+		j->met[c] = m->name[w->mcol[c]];
+		j->met_unit[c] = m->unit[w->mcol[c]];
+	}
+	for (r = 0; r < m->nrows; r++)
+		w->item_of[r] = (long)r;
+	return 0;
+}
+
+/* The score columns (wide) or questions (long); *NKEYS the scored items. */
+static int
+join_score_columns(kjoin *j, struct joinwork *w, char **qs, size_t nqs,
+    size_t *nkeys, kjoin_err *e)
+{
+	const ktab *s = w->s;
+	long n;
+
+	if (w->islong) {
+		if (ratings_read(&w->R, s, qs, nqs, &e->e) < 0)
+			return -1;
+		j->nsc = w->R.nq;
+		*nkeys = w->R.ni;
+		return 0;
+	}
+	if (ktab_unique_keys(s, &e->e) < 0)
+		return -1;
+	if ((w->scol = malloc((s->ncols + nqs) * sizeof *w->scol)) == NULL)
+		return fail(&e->e, 0, "out of memory");
+	if ((n = select_cols(s, qs, nqs, w->scol, &e->e)) < 0)
+		return -1;
+	if (n == 0)
+		return fail(&e->e, s->header_line, "no score columns");
+	j->nsc = (size_t)n;
+	*nkeys = s->nrows;
+	return 0;
+}
+
+/* Matches each metric row with its scored item, and refuses (unless
+ * inner) a metric row without scores or a scored item without metrics. */
+static int
+join_match_keys(kjoin *j, struct joinwork *w, size_t nkeys, kjoin_err *e)
+{
+	const ktab *m = w->m, *s = w->s;
+	struct smap skeys;
+	char *used = NULL, q[48];
+	size_t i, r, c;
+	int rc = -1;
+
+	memset(&skeys, 0, sizeof skeys);
+	if (smap_init(&skeys, nkeys) < 0 ||
+	    (used = calloc(nkeys ? nkeys : 1, 1)) == NULL ||
+	    (j->sc = malloc(j->nsc * sizeof *j->sc)) == NULL) {
 		fail(&e->e, 0, "out of memory");
 		goto out;
 	}
-	for (c = 0; c < j->nmet; c++) {
-		j->met[c] = m->name[mcol[c]];
-		j->met_unit[c] = m->unit[mcol[c]];
-	}
-	for (r = 0; r < nm; r++)
-		item_of[r] = (long)r;
+	for (i = 0; i < nkeys; i++)
+		smap_add(&skeys, w->islong ? w->R.item[i] : ktab_cell(s, i, 0));
+	for (c = 0; c < j->nsc; c++)
+		j->sc[c] = w->islong ? w->R.q[c] : s->name[w->scol[c]];
+	e->which = KJOIN_METRICS;
+	for (r = 0; r < m->nrows; r++) {
+		long k = smap_get(&skeys, ktab_cell(m, r, 0));
 
-	islong = s != NULL && col_ci(s, "item") >= 0 && col_ci(s, "question") >= 0 &&
-	    col_ci(s, "rater") >= 0 && col_ci(s, "score") >= 0;
-	if (s != NULL) {
-		size_t nkeys;
-
-		e->which = KJOIN_SCORES;
-		if (islong) {
-			if (ratings_read(&R, s, qs, nqs, &e->e) < 0)
-				goto out;
-			j->nsc = R.nq;
-			nkeys = R.ni;
-		} else {
-			if (ktab_unique_keys(s, &e->e) < 0)
-				goto out;
-			if ((scol = malloc((s->ncols + nqs) * sizeof *scol)) == NULL) {
-				fail(&e->e, 0, "out of memory");
-				goto out;
-			}
-			if ((n = select_cols(s, qs, nqs, scol, &e->e)) < 0)
-				goto out;
-			if (n == 0) {
-				fail(&e->e, s->header_line, "no score columns");
-				goto out;
-			}
-			j->nsc = (size_t)n;
-			nkeys = s->nrows;
-		}
-		if (smap_init(&skeys, nkeys) < 0 ||
-		    (used = calloc(nkeys ? nkeys : 1, 1)) == NULL ||
-		    (j->sc = malloc(j->nsc * sizeof *j->sc)) == NULL) {
-			fail(&e->e, 0, "out of memory");
+		if (k < 0 && !w->inner) {
+			fail(&e->e, m->line[r], "key '%s' has no scores",
+			    ktab_quote(ktab_cell(m, r, 0), q, sizeof q));
 			goto out;
 		}
-		for (i = 0; i < nkeys; i++)
-			smap_add(&skeys, islong ? R.item[i] : ktab_cell(s, i, 0));
-		for (c = 0; c < j->nsc; c++)
-			j->sc[c] = islong ? R.q[c] : s->name[scol[c]];
-		e->which = KJOIN_METRICS;
-		for (r = 0; r < nm; r++) {
-			long k = smap_get(&skeys, ktab_cell(m, r, 0));
-
-			if (k < 0 && !inner) {
-				fail(&e->e, m->line[r], "key '%s' has no scores",
-				    ktab_quote(ktab_cell(m, r, 0), q, sizeof q));
-				goto out;
-			}
-			item_of[r] = k;
-			if (k >= 0)
-				used[k] = 1;
-		}
-		e->which = KJOIN_SCORES;
-		for (i = 0; i < nkeys && !inner; i++)
-			if (!used[i]) {
-				fail(&e->e, islong ? R.item_line[i] : s->line[i],
-				    "unknown key '%s'", ktab_quote(islong ? R.item[i] :
-				    ktab_cell(s, i, 0), q, sizeof q));
-				goto out;
-			}
+		w->item_of[r] = k;
+		if (k >= 0)
+			used[k] = 1;
 	}
+	e->which = KJOIN_SCORES;
+	for (i = 0; i < nkeys && !w->inner; i++)
+		if (!used[i]) {
+			fail(&e->e, w->islong ? w->R.item_line[i] : s->line[i],
+			    "unknown key '%s'", ktab_quote(w->islong ? w->R.item[i] :
+			    ktab_cell(s, i, 0), q, sizeof q));
+			goto out;
+		}
+	rc = 0;
+out:
+	smap_free(&skeys);
+	free(used);
+	return rc;
+}
 
-	/* the joined items, in the metric table's order */
-	for (r = 0; r < nm; r++)
-		j->n += item_of[r] >= 0;
-	j->key = malloc((j->n ? j->n : 1) * sizeof *j->key);
-	j->mline = malloc((j->n ? j->n : 1) * sizeof *j->mline);
-	j->mv = malloc((j->n ? j->n : 1) * j->nmet * sizeof *j->mv);
+/* The arrays of the joined items. */
+static int
+join_alloc(kjoin *j, const struct joinwork *w, kjoin_err *e)
+{
+	size_t r, i, n;
+
+	for (r = 0; r < w->m->nrows; r++)
+		j->n += w->item_of[r] >= 0;
+	n = j->n ? j->n : 1;
+	j->key = malloc(n * sizeof *j->key);
+	j->mline = malloc(n * sizeof *j->mline);
+	j->mv = malloc(n * j->nmet * sizeof *j->mv);
 	if (j->nsc > 0)
-		j->sv = malloc((j->n ? j->n : 1) * j->nsc * sizeof *j->sv);
-	if (islong && R.nr > 0) {
-		j->nraters = R.nr;
-		j->rater = malloc(R.nr * sizeof *j->rater);
-		j->rv = malloc((j->n ? j->n : 1) * j->nsc * R.nr * sizeof *j->rv);
+		j->sv = malloc(n * j->nsc * sizeof *j->sv);
+	if (w->islong && w->R.nr > 0) {
+		j->nraters = w->R.nr;
+		j->rater = malloc(w->R.nr * sizeof *j->rater);
+		j->rv = malloc(n * j->nsc * w->R.nr * sizeof *j->rv);
 	}
 	if (j->key == NULL || j->mline == NULL || j->mv == NULL ||
 	    (j->nsc > 0 && j->sv == NULL) ||
-	    (j->nraters > 0 && (j->rater == NULL || j->rv == NULL))) {
-		fail(&e->e, 0, "out of memory");
-		goto out;
-	}
+	    (j->nraters > 0 && (j->rater == NULL || j->rv == NULL)))
+		return fail(&e->e, 0, "out of memory");
 	for (i = 0; i < j->nraters; i++)
-		j->rater[i] = R.rater[i];
-	j->ratings = R.rows;
+		j->rater[i] = w->R.rater[i];
+	j->ratings = w->R.rows;
+	return 0;
+}
+
+/* Item I's score C from long-form ratings of item K: each rater's value
+ * into rv, their mean (NaN when none rated it) into sv. */
+static void
+join_ratings(kjoin *j, const struct joinwork *w, size_t i, size_t k, size_t c)
+{
+	const struct ratings *R = &w->R;
+	double sum = 0;
+	size_t ri, cnt = 0;
+
+	for (ri = 0; ri < R->nr; ri++) {
+		double v = R->val[(c * R->ni + k) * R->nr + ri];
+
+		j->rv[(c * j->n + i) * R->nr + ri] = v;
+		if (!isnan(v)) {
+			sum += v;
+			cnt++;
+		}
+	}
+	j->sv[i * j->nsc + c] = cnt ? sum / (double)cnt : NAN;
+}
+
+/* The joined items' keys and values, in the metric table's order. */
+static int
+join_fill(kjoin *j, const struct joinwork *w, kjoin_err *e)
+{
+	const ktab *m = w->m;
+	size_t r, i, c;
+
 	e->which = KJOIN_METRICS;
-	for (r = 0, i = 0; r < nm; r++) {
-		long k = item_of[r];
+	for (r = 0, i = 0; r < m->nrows; r++) {
+		long k = w->item_of[r];
 
 		if (k < 0)
 			continue;
 		j->key[i] = ktab_cell(m, r, 0);
 		j->mline[i] = m->line[r];
 		for (c = 0; c < j->nmet; c++)
-			if (ktab_number(m, r, mcol[c], &j->mv[i * j->nmet + c], &e->e) < 0)
-				goto out;
+			if (ktab_number(m, r, w->mcol[c], &j->mv[i * j->nmet + c], &e->e) < 0)
+				return -1;
 		for (c = 0; c < j->nsc; c++) {
-			double *dst = &j->sv[i * j->nsc + c];
-
-			if (!islong) {
-				e->which = KJOIN_SCORES;
-				if (ktab_number(s, (size_t)k, scol[c], dst, &e->e) < 0)
-					goto out;
-				e->which = KJOIN_METRICS;
-			} else {
-				double sum = 0;
-				size_t ri, cnt = 0;
-
-				for (ri = 0; ri < R.nr; ri++) {
-					double v = R.val[(c * R.ni + (size_t)k) * R.nr + ri];
-
-					j->rv[(c * j->n + i) * R.nr + ri] = v;
-					if (!isnan(v)) {
-						sum += v;
-						cnt++;
-					}
-				}
-				*dst = cnt ? sum / (double)cnt : NAN;
+			if (w->islong) {
+				join_ratings(j, w, i, (size_t)k, c);
+				continue;
 			}
+			e->which = KJOIN_SCORES;
+			if (ktab_number(w->s, (size_t)k, w->scol[c], &j->sv[i * j->nsc + c],
+			    &e->e) < 0)
+				return -1;
+			e->which = KJOIN_METRICS;
 		}
 		i++;
 	}
+	return 0;
+}
+
+int
+kjoin_build(kjoin *j, const ktab *m, const ktab *s, char **mets,
+    size_t nmets, char **qs, size_t nqs, int inner, kjoin_err *e)
+{
+	struct joinwork w;
+	size_t nkeys = 0;
+	int rc = -1;
+
+	memset(j, 0, sizeof *j);
+	memset(&w, 0, sizeof w);
+	w.m = m;
+	w.s = s;
+	w.inner = inner;
+	e->which = KJOIN_METRICS;
+	if (join_metrics(j, &w, mets, nmets, e) < 0)
+		goto out;
+	w.islong = s != NULL && col_ci(s, "item") >= 0 && col_ci(s, "question") >= 0 &&
+	    col_ci(s, "rater") >= 0 && col_ci(s, "score") >= 0;
+	if (s != NULL) {
+		e->which = KJOIN_SCORES;
+		if (join_score_columns(j, &w, qs, nqs, &nkeys, e) < 0 ||
+		    join_match_keys(j, &w, nkeys, e) < 0)
+			goto out;
+	}
+	if (join_alloc(j, &w, e) < 0 || join_fill(j, &w, e) < 0)
+		goto out;
 	rc = 0;
 out:
 	if (rc < 0)
 		kjoin_free(j);
-	if (s != NULL && islong)
-		ratings_free(&R);
-	smap_free(&skeys);
-	free(mcol);
-	free(scol);
-	free(item_of);
-	free(used);
+	if (w.islong)
+		ratings_free(&w.R);
+	free(w.mcol);
+	free(w.scol);
+	free(w.item_of);
 	return rc;
 }
