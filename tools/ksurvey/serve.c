@@ -251,6 +251,97 @@ next_position(struct server *sv, const ks_participant *p, int *answered)
 	return next;
 }
 
+/* GET of the participant's page ("", resuming where they left off) or
+ * of "done" (the end page, once every position is answered). */
+static MHD_RESULT
+participant_progress(struct server *sv, struct MHD_Connection *c,
+    const ks_participant *p, const char *rest)
+{
+	ks_buf b = { 0 };
+	char loc[64];
+	int pos, answered;
+
+	pthread_mutex_lock(&sv->lock);
+	pos = next_position(sv, p, &answered);
+	pthread_mutex_unlock(&sv->lock);
+	if (pos == -2)
+		return reply_error(c, MHD_HTTP_INTERNAL_SERVER_ERROR, "database error");
+	if (*rest == '\0') {
+		/* Resuming: wherever the participant left off. */
+		if (pos >= 0)
+			snprintf(loc, sizeof loc, "%d", pos + 1);
+		else
+			snprintf(loc, sizeof loc, "done");
+		return redirect(c, loc);
+	}
+	if (pos >= 0) {
+		snprintf(loc, sizeof loc, "%d", pos + 1);
+		return redirect(c, loc);
+	}
+	ks_page_done(&b, sv->s, p, answered);
+	return reply_page(c, MHD_HTTP_OK, &b);
+}
+
+/* POST of the answer to position POS: stored, then on to the next
+ * unanswered position. */
+static MHD_RESULT
+item_post(struct server *sv, struct MHD_Connection *c, const ks_participant *p,
+    int pos, struct request *rq)
+{
+	const ks_study *s = sv->s;
+	ks_answer a;
+	char err[256], loc[64];
+	int rc, n = -2, answered;
+
+	if (rq->too_big)
+		return reply_error(c, 413, "the form is too large");
+	if (ks_form_parse(s, rq->body.p ? rq->body.p : "", rq->body.len, &a, err,
+	    sizeof err) != 0)
+		return reply_error(c, MHD_HTTP_BAD_REQUEST, err);
+	pthread_mutex_lock(&sv->lock);
+	rc = ks_db_put_answer(sv->db, s, p, pos, &a);
+	if (rc == 0 || rc == 1)
+		n = next_position(sv, p, &answered);
+	pthread_mutex_unlock(&sv->lock);
+	ks_answer_free(s, &a);
+	if (rc < 0) {
+		tool_error("%s: %s", sv->path, sqlite3_errmsg(sv->db));
+		return reply_error(c, MHD_HTTP_SERVICE_UNAVAILABLE,
+		    "the answer could not be stored; please submit it again");
+	}
+	if (rc == 2)
+		return reply_error(c, MHD_HTTP_CONFLICT,
+		    "this item was answered already, differently");
+	if (n >= 0)
+		snprintf(loc, sizeof loc, "%d", n + 1);
+	else
+		snprintf(loc, sizeof loc, n == -1 ? "done" : "./");
+	return redirect(c, loc);
+}
+
+/* GET of position POS: its page, with the answer given before if any. */
+static MHD_RESULT
+item_get(struct server *sv, struct MHD_Connection *c, const ks_participant *p,
+    int pos)
+{
+	const ks_study *s = sv->s;
+	ks_answer a;
+	ks_buf b = { 0 };
+	int rc;
+
+	pthread_mutex_lock(&sv->lock);
+	rc = ks_db_get_answer(sv->db, s, p, pos, &a);
+	pthread_mutex_unlock(&sv->lock);
+	if (rc < 0)
+		return reply_error(c, MHD_HTTP_INTERNAL_SERVER_ERROR, "database error");
+	ks_page_item(&b, s, p, pos, rc == 1 ? &a : NULL);
+	if (rc == 1)
+		ks_answer_free(s, &a);
+	return reply_page(c, MHD_HTTP_OK, &b);
+}
+
+/* What follows the participant's token (REST, "TOKEN/..."): the media of
+ * an item ("m/N"), the progress pages ("" and "done"), or position N. */
 static MHD_RESULT
 participant_route(struct server *sv, struct MHD_Connection *c, const char *method,
     const char *rest, struct request *rq)
@@ -261,7 +352,7 @@ participant_route(struct server *sv, struct MHD_Connection *c, const char *metho
 	char token[33], loc[64];
 	const char *slash = strchr(rest, '/');
 	MHD_RESULT ret;
-	int found, pos, n, answered;
+	int found, pos, n;
 
 	if (slash == NULL) {
 		if (!is_token(rest, strlen(rest)))
@@ -286,92 +377,16 @@ participant_route(struct server *sv, struct MHD_Connection *c, const char *metho
 		n = parse_index(rest + 2, s->nitem);
 		ret = n > 0 && s->item[n - 1].media != NULL ? send_media(c, s->item[n - 1].media)
 		    : reply_error(c, MHD_HTTP_NOT_FOUND, "no such file");
-		ks_participant_free(&p);
-		return ret;
-	}
-	if (*rest == '\0' || strcmp(rest, "done") == 0) {
-		ks_buf b = { 0 };
-
-		if (post) {
-			ks_participant_free(&p);
-			return reply_error(c, MHD_HTTP_METHOD_NOT_ALLOWED, "method not allowed");
-		}
-		pthread_mutex_lock(&sv->lock);
-		pos = next_position(sv, &p, &answered);
-		pthread_mutex_unlock(&sv->lock);
-		if (pos == -2)
-			ret = reply_error(c, MHD_HTTP_INTERNAL_SERVER_ERROR, "database error");
-		else if (*rest == '\0') {
-			/* Resuming: wherever the participant left off. */
-			if (pos >= 0)
-				snprintf(loc, sizeof loc, "%d", pos + 1);
-			else
-				snprintf(loc, sizeof loc, "done");
-			ret = redirect(c, loc);
-		} else if (pos >= 0) {
-			snprintf(loc, sizeof loc, "%d", pos + 1);
-			ret = redirect(c, loc);
-		} else {
-			ks_page_done(&b, s, &p, answered);
-			ret = reply_page(c, MHD_HTTP_OK, &b);
-		}
-		ks_participant_free(&p);
-		return ret;
-	}
-	if ((pos = parse_index(rest, p.npos)) < 0) {
-		ks_participant_free(&p);
-		return reply_error(c, MHD_HTTP_NOT_FOUND, "no such item");
-	}
-	pos--;
-	if (post) {
-		ks_answer a;
-		char err[256];
-		int rc;
-
-		if (rq->too_big)
-			ret = reply_error(c, 413, "the form is too large");
-		else if (ks_form_parse(s, rq->body.p ? rq->body.p : "", rq->body.len, &a, err,
-		    sizeof err) != 0)
-			ret = reply_error(c, MHD_HTTP_BAD_REQUEST, err);
-		else {
-			n = -2;
-			pthread_mutex_lock(&sv->lock);
-			rc = ks_db_put_answer(sv->db, s, &p, pos, &a);
-			if (rc == 0 || rc == 1)
-				n = next_position(sv, &p, &answered);
-			pthread_mutex_unlock(&sv->lock);
-			ks_answer_free(s, &a);
-			if (rc < 0) {
-				tool_error("%s: %s", sv->path, sqlite3_errmsg(sv->db));
-				ret = reply_error(c, MHD_HTTP_SERVICE_UNAVAILABLE,
-				    "the answer could not be stored; please submit it again");
-			} else if (rc == 2)
-				ret = reply_error(c, MHD_HTTP_CONFLICT,
-				    "this item was answered already, differently");
-			else {
-				if (n >= 0)
-					snprintf(loc, sizeof loc, "%d", n + 1);
-				else
-					snprintf(loc, sizeof loc, n == -1 ? "done" : "./");
-				ret = redirect(c, loc);
-			}
-		}
+	} else if ((*rest == '\0' || strcmp(rest, "done") == 0) && post) {
+		ret = reply_error(c, MHD_HTTP_METHOD_NOT_ALLOWED, "method not allowed");
+	} else if (*rest == '\0' || strcmp(rest, "done") == 0) {
+		ret = participant_progress(sv, c, &p, rest);
+	} else if ((pos = parse_index(rest, p.npos)) < 0) {
+		ret = reply_error(c, MHD_HTTP_NOT_FOUND, "no such item");
+	} else if (post) {
+		ret = item_post(sv, c, &p, pos - 1, rq);
 	} else {
-		ks_answer a;
-		ks_buf b = { 0 };
-		int rc;
-
-		pthread_mutex_lock(&sv->lock);
-		rc = ks_db_get_answer(sv->db, s, &p, pos, &a);
-		pthread_mutex_unlock(&sv->lock);
-		if (rc < 0)
-			ret = reply_error(c, MHD_HTTP_INTERNAL_SERVER_ERROR, "database error");
-		else {
-			ks_page_item(&b, s, &p, pos, rc == 1 ? &a : NULL);
-			if (rc == 1)
-				ks_answer_free(s, &a);
-			ret = reply_page(c, MHD_HTTP_OK, &b);
-		}
+		ret = item_get(sv, c, &p, pos - 1);
 	}
 	ks_participant_free(&p);
 	return ret;

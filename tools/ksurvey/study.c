@@ -146,11 +146,156 @@ dup_text(const char *name, long line, const char *t)
 	return d;
 }
 
+/* "scale NAME LO HI TEXT", "check NAME TEXT" or "text NAME TEXT" (KW). */
+static int
+parse_question(ks_study *s, const char *kw, char *p, const char *name, long line)
+{
+	ks_question *q;
+	char *w;
+
+	if ((w = word(&p)) == NULL || !valid_name(w))
+		return bad(name, line, "question names are 1-32 of a-z 0-9 _, not", w ? w : "");
+	if (ks_question_index(s, w) >= 0)
+		return bad(name, line, "repeated question", w);
+	if (s->nq == KS_MAX_QUESTIONS)
+		return bad(name, line, "more than 32 questions", NULL);
+	q = &s->q[s->nq];
+	memset(q, 0, sizeof *q);
+	strcpy(q->name, w);
+	q->kind = kw[0] == 's' ? KS_SCALE : kw[0] == 'c' ? KS_CHECK : KS_TEXT;
+	if (q->kind == KS_SCALE) {
+		if (small_int(word(&p), &q->lo) != 0 || small_int(word(&p), &q->hi) != 0 ||
+		    q->hi <= q->lo || q->hi - q->lo >= KS_MAX_SCALE)
+			return bad(name, line, "a scale needs LO < HI, integers at most 99 apart", NULL);
+	}
+	if ((q->text = dup_text(name, line, p)) == NULL)
+		return -1;
+	s->nq++;
+	return 0;
+}
+
+/* "anchor QUESTION VALUE TEXT": P is what follows QUESTION (W). */
+static int
+parse_anchor(ks_question *q, const char *w, char *p, const char *name, long line)
+{
+	int i, k;
+
+	if (q->kind != KS_SCALE)
+		return bad(name, line, "anchors belong to scale questions, not", w);
+	if (small_int(word(&p), &k) != 0 || k < q->lo || k > q->hi)
+		return bad(name, line, "anchor outside the scale of", w);
+	for (i = 0; i < q->nanchor; i++)
+		if (q->anchor[i].value == k)
+			return bad(name, line, "repeated anchor of", w);
+	q->anchor[q->nanchor].value = k;
+	if ((q->anchor[q->nanchor].text = dup_text(name, line, p)) == NULL)
+		return -1;
+	q->nanchor++;
+	return 0;
+}
+
+/* "option QUESTION NAME TEXT": P is what follows QUESTION (QW). */
+static int
+parse_option(ks_question *q, const char *qw, char *p, const char *name, long line)
+{
+	char *w;
+	int i;
+
+	if (q->kind != KS_CHECK)
+		return bad(name, line, "options belong to check questions, not", qw);
+	if ((w = word(&p)) == NULL || !valid_name(w))
+		return bad(name, line, "option names are 1-32 of a-z 0-9 _, not", w ? w : "");
+	for (i = 0; i < q->noption; i++)
+		if (strcmp(q->option[i].name, w) == 0)
+			return bad(name, line, "repeated option", w);
+	if (q->noption == KS_MAX_OPTIONS)
+		return bad(name, line, "more than 16 options", NULL);
+	strcpy(q->option[q->noption].name, w);
+	if ((q->option[q->noption].text = dup_text(name, line, p)) == NULL)
+		return -1;
+	q->noption++;
+	return 0;
+}
+
+/* The media file P of item KEY, relative to DIR (NULL: taken as given).
+ * Returns a path to free, or NULL after a message. */
+static char *
+item_media(const char *key, const char *p, const char *dir, const char *name,
+    long line)
+{
+	char *path, *real;
+
+	if (dir != NULL && *p != '/') {
+		size_t n = strlen(dir) + strlen(p) + 2;
+
+		if ((path = malloc(n)) == NULL) {
+			tool_syserror("out of memory");
+			return NULL;
+		}
+		snprintf(path, n, "%s/%s", dir, p);
+	} else if ((path = strdup(p)) == NULL) {
+		tool_syserror("out of memory");
+		return NULL;
+	}
+	if (dir == NULL)
+		return path;
+	/* Resolved now, once: the server then serves exactly these files and
+	 * nothing a URL could name. */
+	real = realpath(path, NULL);
+	free(path);
+	if (real == NULL) {
+		tool_line_error(name, line, "item '%s': %s: %s", key, p, strerror(errno));
+		return NULL;
+	}
+	if (access(real, R_OK) != 0) {
+		tool_line_error(name, line, "item '%s': %s: %s", key, p, strerror(errno));
+		free(real);
+		return NULL;
+	}
+	return real;
+}
+
+/* "item KEY [MEDIA]". */
+static int
+parse_item(ks_study *s, char *p, const char *name, long line, const char *dir,
+    int *items_cap)
+{
+	ks_item *it;
+	char *w;
+	int i;
+
+	if ((w = word(&p)) == NULL || !valid_key(w))
+		return bad(name, line, "item keys are 1-128 printable characters without blanks "
+		    "or <>&\"'#, not", w ? w : "");
+	for (i = 0; i < s->nitem; i++)
+		if (strcmp(s->item[i].key, w) == 0)
+			return bad(name, line, "repeated item", w);
+	if (s->nitem == KS_MAX_ITEMS)
+		return bad(name, line, "more than 10000 items", NULL);
+	if (s->nitem == *items_cap) {
+		int cap = *items_cap ? 2 * *items_cap : 64;
+		ks_item *n = realloc(s->item, (size_t)cap * sizeof *n);
+
+		if (n == NULL) {
+			tool_syserror("out of memory");
+			return -1;
+		}
+		s->item = n;
+		*items_cap = cap;
+	}
+	it = &s->item[s->nitem];
+	strcpy(it->key, w);
+	it->media = NULL;
+	if (*p != '\0' && (it->media = item_media(w, p, dir, name, line)) == NULL)
+		return -1;
+	s->nitem++;
+	return 0;
+}
+
 static int
 parse_line(ks_study *s, char *p, const char *name, long line, const char *dir, int *items_cap)
 {
 	char *kw = word(&p), *w;
-	ks_question *q;
 	int k;
 
 	if (kw == NULL || *kw == '#')
@@ -168,126 +313,16 @@ parse_line(ks_study *s, char *p, const char *name, long line, const char *dir, i
 		s->repeat = k;
 		return 0;
 	}
-	if (strcmp(kw, "scale") == 0 || strcmp(kw, "check") == 0 || strcmp(kw, "text") == 0) {
-		if ((w = word(&p)) == NULL || !valid_name(w))
-			return bad(name, line, "question names are 1-32 of a-z 0-9 _, not", w ? w : "");
-		if (ks_question_index(s, w) >= 0)
-			return bad(name, line, "repeated question", w);
-		if (s->nq == KS_MAX_QUESTIONS)
-			return bad(name, line, "more than 32 questions", NULL);
-		q = &s->q[s->nq];
-		memset(q, 0, sizeof *q);
-		strcpy(q->name, w);
-		q->kind = kw[0] == 's' ? KS_SCALE : kw[0] == 'c' ? KS_CHECK : KS_TEXT;
-		if (q->kind == KS_SCALE) {
-			if (small_int(word(&p), &q->lo) != 0 || small_int(word(&p), &q->hi) != 0 ||
-			    q->hi <= q->lo || q->hi - q->lo >= KS_MAX_SCALE)
-				return bad(name, line, "a scale needs LO < HI, integers at most 99 apart", NULL);
-		}
-		if ((q->text = dup_text(name, line, p)) == NULL)
-			return -1;
-		s->nq++;
-		return 0;
-	}
+	if (strcmp(kw, "scale") == 0 || strcmp(kw, "check") == 0 || strcmp(kw, "text") == 0)
+		return parse_question(s, kw, p, name, line);
 	if (strcmp(kw, "anchor") == 0 || strcmp(kw, "option") == 0) {
-		int i;
-
-		if ((w = word(&p)) == NULL || (i = ks_question_index(s, w)) < 0)
+		if ((w = word(&p)) == NULL || (k = ks_question_index(s, w)) < 0)
 			return bad(name, line, "no such question", w ? w : "");
-		q = &s->q[i];
-		if (kw[0] == 'a') {
-			if (q->kind != KS_SCALE)
-				return bad(name, line, "anchors belong to scale questions, not", w);
-			if (small_int(word(&p), &k) != 0 || k < q->lo || k > q->hi)
-				return bad(name, line, "anchor outside the scale of", w);
-			for (i = 0; i < q->nanchor; i++)
-				if (q->anchor[i].value == k)
-					return bad(name, line, "repeated anchor of", w);
-			q->anchor[q->nanchor].value = k;
-			if ((q->anchor[q->nanchor].text = dup_text(name, line, p)) == NULL)
-				return -1;
-			q->nanchor++;
-			return 0;
-		}
-		if (q->kind != KS_CHECK)
-			return bad(name, line, "options belong to check questions, not", w);
-		if ((w = word(&p)) == NULL || !valid_name(w))
-			return bad(name, line, "option names are 1-32 of a-z 0-9 _, not", w ? w : "");
-		for (i = 0; i < q->noption; i++)
-			if (strcmp(q->option[i].name, w) == 0)
-				return bad(name, line, "repeated option", w);
-		if (q->noption == KS_MAX_OPTIONS)
-			return bad(name, line, "more than 16 options", NULL);
-		strcpy(q->option[q->noption].name, w);
-		if ((q->option[q->noption].text = dup_text(name, line, p)) == NULL)
-			return -1;
-		q->noption++;
-		return 0;
+		return kw[0] == 'a' ? parse_anchor(&s->q[k], w, p, name, line) :
+		    parse_option(&s->q[k], w, p, name, line);
 	}
-	if (strcmp(kw, "item") == 0) {
-		ks_item *it;
-		int i;
-
-		if ((w = word(&p)) == NULL || !valid_key(w))
-			return bad(name, line, "item keys are 1-128 printable characters without blanks "
-			    "or <>&\"'#, not", w ? w : "");
-		for (i = 0; i < s->nitem; i++)
-			if (strcmp(s->item[i].key, w) == 0)
-				return bad(name, line, "repeated item", w);
-		if (s->nitem == KS_MAX_ITEMS)
-			return bad(name, line, "more than 10000 items", NULL);
-		if (s->nitem == *items_cap) {
-			int cap = *items_cap ? 2 * *items_cap : 64;
-			ks_item *n = realloc(s->item, (size_t)cap * sizeof *n);
-
-			if (n == NULL) {
-				tool_syserror("out of memory");
-				return -1;
-			}
-			s->item = n;
-			*items_cap = cap;
-		}
-		it = &s->item[s->nitem];
-		strcpy(it->key, w);
-		it->media = NULL;
-		if (*p != '\0') {
-			char *path;
-
-			if (dir != NULL && *p != '/') {
-				size_t n = strlen(dir) + strlen(p) + 2;
-
-				if ((path = malloc(n)) == NULL) {
-					tool_syserror("out of memory");
-					return -1;
-				}
-				snprintf(path, n, "%s/%s", dir, p);
-			} else if ((path = strdup(p)) == NULL) {
-				tool_syserror("out of memory");
-				return -1;
-			}
-			if (dir != NULL) {
-				/* Resolved now, once: the server then serves exactly
-				 * these files and nothing a URL could name. */
-				char *real = realpath(path, NULL);
-
-				if (real == NULL) {
-					tool_line_error(name, line, "item '%s': %s: %s", w, p, strerror(errno));
-					free(path);
-					return -1;
-				}
-				free(path);
-				path = real;
-				if (access(path, R_OK) != 0) {
-					tool_line_error(name, line, "item '%s': %s: %s", w, p, strerror(errno));
-					free(path);
-					return -1;
-				}
-			}
-			it->media = path;
-		}
-		s->nitem++;
-		return 0;
-	}
+	if (strcmp(kw, "item") == 0)
+		return parse_item(s, p, name, line, dir, items_cap);
 	return bad(name, line, "unknown keyword", kw);
 }
 
