@@ -223,6 +223,11 @@ ksk_writer_put_tensor(ksk_writer *w, const ksk_tensor *t)
 	if (n == 0 || n > KSK_MAX_NAME || t->ndim < 1 || t->ndim > KSK_MAX_DIMS)
 		return wfail(w, KSK_E_USAGE, "tensor '%.63s' has a bad name or rank",
 		    t->name);
+	/* The names a reader takes: printable ASCII without a space. */
+	for (i = 0; i < n; i++)
+		if ((unsigned char)t->name[i] <= ' ' || (unsigned char)t->name[i] >= 0x7f)
+			return wfail(w, KSK_E_USAGE, "tensor name contains byte 0x%02x",
+			    (unsigned char)t->name[i]);
 	n = 1;
 	for (k = 0; k < t->ndim; k++) {
 		if (t->dim[k] != 0 && n > (KSK_MAX_CHUNK / 4) / t->dim[k])

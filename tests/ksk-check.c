@@ -1,12 +1,14 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * ksk-check - unit tests of libksk's API, printing TAP: header contracts,
- * limits, sticky errors, tensors, deflate, truncation at every byte, and
- * the latency of a live pipe.
+ * out-of-range accessors, limits, the value bounds that the writer and the
+ * reader both keep, sticky errors, tensors, deflate, truncation at every
+ * byte, and the latency of a live pipe.
  */
 #include <config.h>
 
 #include <math.h>
+#include <stddef.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -99,6 +101,261 @@ test_header(void)
 	check(ksk_header_add_channel(d, "x", "mm") == 0 && ksk_header_add_channel(d, "x", "mm") == KSK_E_USAGE,
 	    "channels unique");
 	ksk_header_free(d);
+}
+
+/* What the accessors return for an index out of range, and what the
+ * setters refuse without changing the header. */
+static void
+test_accessors(void)
+{
+	ksk_header *h = nite_header();
+	const char *one[] = { "a" };
+	int par[] = { 5 };
+
+	check(ksk_header_new(0) == NULL && ksk_header_new(KSK_KIND_MODEL + 1) == NULL,
+	    "no header of an unknown kind");
+	check(ksk_header_joint_name(h, -1) == NULL && ksk_header_joint_name(h, 15) == NULL &&
+	    strcmp(ksk_header_joint_name(h, 14), "r_foot") == 0,
+	    "joint name out of range is NULL");
+	check(ksk_header_joint_parent(h, -1) == -1 && ksk_header_joint_parent(h, 15) == -1 &&
+	    ksk_header_joint_parent(h, KSK_J_HEAD) == KSK_J_NECK,
+	    "joint parent out of range is -1");
+	check(ksk_header_channel_name(h, 0) == NULL && ksk_header_channel_unit(h, -1) == NULL &&
+	    ksk_header_find_channel(h, "x") == -1 && ksk_header_find_joint(h, "tail") == -1,
+	    "channel out of range is NULL, unknown names -1");
+	ksk_header_set_meta(h, "k", "v");
+	check(ksk_header_meta_key(h, 1) == NULL && ksk_header_meta_value(h, -1) == NULL &&
+	    strcmp(ksk_header_meta_value(h, 0), "v") == 0 && ksk_header_get_meta(h, "j") == NULL,
+	    "metadata out of range is NULL");
+	check(ksk_header_set_space(h, KSK_SPACE_ROOT + 1) == KSK_E_USAGE &&
+	    ksk_header_set_fields(h, KSK_F_ALL + 1) == KSK_E_USAGE &&
+	    ksk_header_set_views(h, 0) == KSK_E_LIMIT && ksk_header_set_rate(h, 2e6) == KSK_E_USAGE &&
+	    ksk_header_space(h) == KSK_SPACE_CAMERA && ksk_header_fields(h) == KSK_F_ALL &&
+	    ksk_header_views(h) == 2 && ksk_header_rate(h) == 30,
+	    "refused settings leave the header as it was");
+	check(ksk_header_set_joints(h, 1, one, par) == KSK_E_USAGE &&
+	    ksk_header_set_joints(h, KSK_MAX_JOINTS + 1, NULL, NULL) == KSK_E_LIMIT &&
+	    ksk_header_joints(h) == 15, "a refused joint set leaves the old one");
+	check(ksk_header_set_meta(h, "k", NULL) == KSK_OK && ksk_header_set_meta(h, "k", NULL) == KSK_OK &&
+	    ksk_header_meta_count(h) == 0, "removing an absent key is no error");
+	ksk_header_free(h);
+}
+
+/* CRC-32 (IEEE, as zlib's crc32), bit by bit: the test's own. */
+static uint32_t
+crc32_of(const unsigned char *p, size_t n)
+{
+	uint32_t c = 0xffffffffu;
+	int k;
+
+	while (n--) {
+		c ^= *p++;
+		for (k = 0; k < 8; k++)
+			c = c & 1 ? (c >> 1) ^ 0xedb88320u : c >> 1;
+	}
+	return ~c;
+}
+
+static void
+put_le(unsigned char *p, uint64_t v, int bytes)
+{
+	int i;
+
+	for (i = 0; i < bytes; i++)
+		p[i] = (unsigned char)(v >> (8 * i));
+}
+
+/* The payload of the first chunk tagged TAG in BUF, or NULL. */
+static unsigned char *
+find_chunk(unsigned char *buf, size_t len, const char *tag)
+{
+	size_t i;
+
+	for (i = 20; i + 8 <= len; i++)
+		if (memcmp(buf + i, tag, 4) == 0)
+			return buf + i + 8;
+	return NULL;
+}
+
+/* Recomputes the CRC of the chunk whose payload is P (PLEN bytes). */
+static void
+fix_crc(unsigned char *p, size_t plen)
+{
+	put_le(p + plen, crc32_of(p - 8, plen + 8), 4);
+}
+
+/* One value out of its range: where it lies in ksk_frame and, by ksk(5)'s
+ * layout, in the frame's bytes, and what both writer and reader say. */
+struct bound_case {
+	const char *what;
+	size_t foff;            /* offsetof in ksk_frame */
+	size_t boff;            /* byte in the encoded frame */
+	char type;              /* 'f' f32, 'i' i32, 'b' i8, 'l' i64, 'v' the f32
+	                           of a feature frame's first value */
+	double fv;
+	int64_t iv;
+	const char *msg;
+};
+
+/* A skeleton header of one view, two joints 'a' and 'b', all fields: a
+ * frame is index 0, segment 8, device_us 12, host_us 20, contacts 28 and
+ * 29, phase 30, then the view: state 34, user 38, joints 42, conf 66,
+ * avg_conf 74, floor 78, floor_conf 94 (98 bytes). */
+static const struct bound_case skel_cases[] = {
+	{ "a NaN joint", offsetof(ksk_frame, view[0].joint[1][0]), 54, 'f', NAN, 0,
+	  "view 0 joint 'b' x is not finite" },
+	{ "a joint beyond KSK_MAX_COORD", offsetof(ksk_frame, view[0].joint[0][1]), 46, 'f', -100001, 0,
+	  "view 0 joint 'a' y is -100001, beyond +-100000 mm" },
+	{ "a confidence over 1", offsetof(ksk_frame, view[0].conf[1]), 70, 'f', 1.5, 0,
+	  "view 0 joint 'b' confidence is not in 0..1" },
+	{ "a NaN confidence", offsetof(ksk_frame, view[0].conf[0]), 66, 'f', NAN, 0,
+	  "view 0 joint 'a' confidence is not in 0..1" },
+	{ "a negative average confidence", offsetof(ksk_frame, view[0].avg_conf), 74, 'f', -0.25, 0,
+	  "view 0 average confidence is invalid" },
+	{ "a floor normal component over 1.001", offsetof(ksk_frame, view[0].floor[1]), 82, 'f', 1.01, 0,
+	  "view 0 floor plane is invalid" },
+	{ "a floor distance beyond KSK_MAX_COORD", offsetof(ksk_frame, view[0].floor[3]), 90, 'f', 2e5, 0,
+	  "view 0 floor plane is invalid" },
+	{ "a floor confidence over 1", offsetof(ksk_frame, view[0].floor_conf), 94, 'f', 2, 0,
+	  "view 0 floor confidence is invalid" },
+	{ "an unknown tracking state", offsetof(ksk_frame, view[0].state), 34, 'i', 0, 4,
+	  "view 0 tracking state is invalid" },
+	{ "a contact label of 2", offsetof(ksk_frame, contact[1]), 29, 'b', 0, 2,
+	  "right contact label is invalid" },
+	{ "a contact label of -2", offsetof(ksk_frame, contact[0]), 28, 'b', 0, -2,
+	  "left contact label is invalid" },
+	{ "a phase of 2 pi", offsetof(ksk_frame, phase), 30, 'f', 6.2831855, 0,
+	  "phase is invalid" },
+	{ "a device time beyond KSK_MAX_TIME_US", offsetof(ksk_frame, device_us), 12, 'l', 0,
+	  KSK_MAX_TIME_US + 1, "device time is invalid" },
+	{ "a host time of INT64_MIN", offsetof(ksk_frame, host_us), 20, 'l', 0, INT64_MIN,
+	  "host time is invalid" },
+};
+
+/* Writes C's value into frame F (the writer's side). */
+static void
+set_value(ksk_frame *f, const struct bound_case *c)
+{
+	char *p = (char *)f + c->foff;
+	float fv = (float)c->fv;
+	int32_t i32 = (int32_t)c->iv;
+	int8_t i8 = (int8_t)c->iv;
+
+	if (c->type == 'v')
+		f->values[0] = fv;
+	else if (c->type == 'f')
+		memcpy(p, &fv, sizeof fv);
+	else if (c->type == 'i')
+		memcpy(p, &i32, sizeof i32);
+	else if (c->type == 'b')
+		memcpy(p, &i8, sizeof i8);
+	else
+		memcpy(p, &c->iv, sizeof c->iv);
+}
+
+/* Writes C's value into the encoded frame at P (the reader's side). */
+static void
+patch_value(unsigned char *p, const struct bound_case *c)
+{
+	float fv = (float)c->fv;
+	uint32_t u;
+
+	if (c->type == 'f' || c->type == 'v') {
+		memcpy(&u, &fv, 4);
+		put_le(p + c->boff, u, 4);
+	} else if (c->type == 'i') {
+		put_le(p + c->boff, (uint32_t)c->iv, 4);
+	} else if (c->type == 'b') {
+		p[c->boff] = (unsigned char)(int8_t)c->iv;
+	} else {
+		put_le(p + c->boff, (uint64_t)c->iv, 8);
+	}
+}
+
+/* For case C of header H: the writer refuses a frame with the value as
+ * KSK_E_USAGE, a stream carrying it is refused as KSK_E_CORRUPT, and both
+ * say MSG.  FSIZE is the encoded frame's size. */
+static void
+check_bound(const ksk_header *h, const struct bound_case *c, size_t fsize)
+{
+	static unsigned char buf[1 << 14];
+	char name[160], wmsg[256] = "";
+	ksk_frame f;
+	ksk_writer *w;
+	ksk_reader *r;
+	unsigned char *pl;
+	size_t len;
+	FILE *fp;
+	int wrc, rrc;
+	float vals[1] = { 0.5f };
+
+	fp = fopen("/dev/null", "wb");
+	w = ksk_writer_open(fp, h, 0);
+	ksk_frame_init(&f, h);
+	if (ksk_header_kind(h) == KSK_KIND_FEATURE) {
+		f.values = vals;
+		f.nvalues = 1;
+	}
+	set_value(&f, c);
+	wrc = ksk_writer_put(w, &f);
+	snprintf(wmsg, sizeof wmsg, "%s", ksk_writer_errmsg(w));
+	ksk_writer_abort(w);
+	fclose(fp);
+
+	fp = fmemopen(buf, sizeof buf, "wb");
+	w = ksk_writer_open(fp, h, 0);
+	ksk_frame_init(&f, h);
+	vals[0] = 0.5f;         /* set_value may have changed it */
+	f.values = vals;
+	f.nvalues = ksk_header_kind(h) == KSK_KIND_FEATURE ? 1 : 0;
+	ksk_writer_put(w, &f);
+	ksk_writer_close(w);
+	len = (size_t)ftell(fp);
+	fclose(fp);
+	pl = find_chunk(buf, len, "kfrm");
+	if (pl != NULL) {
+		patch_value(pl + 4, c);
+		fix_crc(pl, 4 + fsize);
+	}
+	fp = fmemopen(buf, len, "rb");
+	r = ksk_reader_open(fp);
+	rrc = ksk_reader_next(r, &f);
+	snprintf(name, sizeof name, "%s: the writer refuses it, the reader too, both saying so", c->what);
+	check(wrc == KSK_E_USAGE && rrc == KSK_E_CORRUPT && strcmp(wmsg, c->msg) == 0 &&
+	    strcmp(ksk_reader_errmsg(r), c->msg) == 0, name);
+	if (strcmp(wmsg, c->msg) != 0 || strcmp(ksk_reader_errmsg(r), c->msg) != 0)
+		printf("# writer %d '%s', reader %d '%s'\n", wrc, wmsg, rrc, ksk_reader_errmsg(r));
+	ksk_reader_close(r);
+	fclose(fp);
+}
+
+/* A feature frame is index 0, segment 8, time 12, values 20. */
+static const struct bound_case feat_cases[] = {
+	{ "a NaN feature value", 0, 20, 'v', NAN, 0,
+	  "channel 'x' is not finite" },
+	{ "a feature value beyond KSK_MAX_FEATURE", 0, 20, 'v', -2e6, 0,
+	  "channel 'x' is -2e+06, beyond +-1e+06" },
+	{ "a feature time beyond KSK_MAX_TIME_US", offsetof(ksk_frame, device_us), 12, 'l', 0,
+	  INT64_MAX, "time is invalid" },
+};
+
+static void
+test_bounds(void)
+{
+	static const char *names[] = { "a", "b" };
+	static const int parents[] = { -1, 0 };
+	ksk_header *h = ksk_header_new(KSK_KIND_SKELETON);
+	size_t i;
+
+	ksk_header_set_joints(h, 2, names, parents);
+	for (i = 0; i < sizeof skel_cases / sizeof skel_cases[0]; i++)
+		check_bound(h, &skel_cases[i], 98);
+	ksk_header_free(h);
+	h = ksk_header_new(KSK_KIND_FEATURE);
+	ksk_header_add_channel(h, "x", "1");
+	for (i = 0; i < sizeof feat_cases / sizeof feat_cases[0]; i++)
+		check_bound(h, &feat_cases[i], 24);
+	ksk_header_free(h);
 }
 
 static void
@@ -212,10 +469,10 @@ test_writer_checks(void)
 	fp = fopen("/dev/full", "wb");
 	if (fp != NULL) {
 		w = ksk_writer_open(fp, h, 0);
-		check(ksk_writer_error(w) == KSK_E_IO || ksk_writer_close(w) == KSK_E_IO,
-		    "a full disk is an i/o error");
-		if (ksk_writer_error(w) == KSK_E_IO)
-			ksk_writer_abort(w);
+		check(ksk_writer_error(w) == KSK_E_IO &&
+		    strcmp(ksk_writer_errmsg(w), "write error: No space left on device") == 0,
+		    "a full disk is an i/o error, 'write error' with strerror's text");
+		ksk_writer_abort(w);
 		fclose(fp);
 	} else {
 		check(1, "# SKIP no /dev/full");
@@ -248,11 +505,73 @@ test_tensors(void)
 	fclose(fp);
 	fp = fmemopen(a, len, "rb");
 	r = ksk_reader_open(fp);
+	check(ksk_reader_next(r, &f) == KSK_E_USAGE && ksk_reader_error(r) == KSK_OK,
+	    "frames asked of a model: a usage error that does not stick");
 	check(ksk_reader_next_tensor(r, &u) == 1 && strcmp(u.name, "w") == 0 && u.ndim == 2 &&
 	    u.dim[1] == 3 && memcmp(u.data, data, sizeof(data)) == 0, "tensor read back exactly");
 	check(ksk_reader_next_tensor(r, &u) == 0, "then the end");
 	ksk_reader_close(r);
 	fclose(fp);
+	ksk_header_free(h);
+}
+
+/* A tensor with a non-finite element or a bad name: the writer refuses
+ * it, a stream carrying it is refused, and both say the same. */
+static void
+test_tensor_bounds(void)
+{
+	static unsigned char a[1 << 12];
+	ksk_header *h = ksk_header_new(KSK_KIND_MODEL);
+	float data[6] = { 1, 2, 3, 4, 5, 6 }, bad[6] = { 1, NAN, 3, 4, 5, 6 };
+	ksk_tensor t = { "w", 2, { 2, 3, 0, 0 }, bad }, n = { "a b", 1, { 6, 0, 0, 0 }, data }, u;
+	const char *want[2] = { "tensor 'w' element 1 is not finite", "tensor name contains byte 0x20" };
+	const char *what[2] = { "a NaN tensor element", "a tensor name with a space" };
+	char wmsg[256], name[160];
+	int k;
+
+	for (k = 0; k < 2; k++) {
+		FILE *fp = fopen("/dev/null", "wb");
+		ksk_writer *w = ksk_writer_open(fp, h, 0);
+		ksk_tensor good = { "w", 2, { 2, 3, 0, 0 }, data };
+		ksk_reader *r;
+		unsigned char *pl;
+		size_t len;
+		int wrc, rrc;
+		uint32_t nan_bits;
+		float nanf = NAN;
+
+		wrc = ksk_writer_put_tensor(w, k == 0 ? &t : &n);
+		snprintf(wmsg, sizeof wmsg, "%s", ksk_writer_errmsg(w));
+		ksk_writer_abort(w);
+		fclose(fp);
+		fp = fmemopen(a, sizeof a, "wb");
+		w = ksk_writer_open(fp, h, 0);
+		ksk_writer_put_tensor(w, &good);
+		ksk_writer_close(w);
+		len = (size_t)ftell(fp);
+		fclose(fp);
+		/* payload: name "w" as str8 (2), ndim (1), dims (8), data (24) */
+		pl = find_chunk(a, len, "ktns");
+		if (pl != NULL) {
+			memcpy(&nan_bits, &nanf, 4);
+			if (k == 0)
+				put_le(pl + 11 + 4, nan_bits, 4);
+			else
+				pl[1] = ' ';
+			fix_crc(pl, 35);
+		}
+		fp = fmemopen(a, len, "rb");
+		r = ksk_reader_open(fp);
+		rrc = ksk_reader_next_tensor(r, &u);
+		snprintf(name, sizeof name, "%s: the writer refuses it, the reader too, both saying so",
+		    what[k]);
+		check(wrc == KSK_E_USAGE && rrc == KSK_E_CORRUPT && strcmp(wmsg, want[k]) == 0 &&
+		    strcmp(ksk_reader_errmsg(r), want[k]) == 0, name);
+		if (strcmp(wmsg, want[k]) != 0 || strcmp(ksk_reader_errmsg(r), want[k]) != 0)
+			printf("# writer %d '%s', reader %d '%s'\n", wrc, wmsg, rrc, ksk_reader_errmsg(r));
+		ksk_reader_close(r);
+		fclose(fp);
+	}
 	ksk_header_free(h);
 }
 
@@ -316,13 +635,16 @@ test_live_pipe(void)
 int
 main(void)
 {
-	printf("1..27\n");
+	printf("1..55\n");
 	test_header();
+	test_accessors();
+	test_bounds();
 	test_roundtrip();
 	test_truncation();
 	test_sticky();
 	test_writer_checks();
 	test_tensors();
+	test_tensor_bounds();
 	test_live_pipe();
 	check(strcmp(ksk_version(), KSK_VERSION_STRING) == 0, "ksk_version");
 	return 0;
