@@ -90,6 +90,8 @@ parse_range(const char *opt, const char *arg, double r[2])
 		bad_value(opt, arg, "LO must be below HI");
 }
 
+/* One case per option, then the checks between options: long, but read
+ * straight down. */
 static void
 parse_command_line(int argc, char *argv[], struct cmdline *cl)
 {
