@@ -23,7 +23,8 @@ pkgconfig_DATA = libfmt/ksk.pc
 # numbers.
 noinst_LTLIBRARIES = tools/libcommon.la
 tools_libcommon_la_SOURCES = tools/lib/common.c tools/lib/common.h tools/lib/geom.c tools/lib/geom.h \
-	tools/lib/dumpfmt.c tools/lib/dumpfmt.h tools/lib/rng.c tools/lib/rng.h
+	tools/lib/dumpfmt.c tools/lib/dumpfmt.h tools/lib/rng.c tools/lib/rng.h \
+	tools/lib/joints.c tools/lib/joints.h tools/lib/posemeta.c tools/lib/posemeta.h
 LDADD = tools/libcommon.la libfmt/libksk.la $(LIBM)
 
 bin_PROGRAMS = bin/kinfo bin/kdump bin/kpack bin/kcat
@@ -37,7 +38,8 @@ dist_man3_MANS = man/libksk.3
 dist_man5_MANS = man/ksk.5
 dist_man7_MANS = man/kskel.7
 
-check_PROGRAMS = tests/mkbad tests/ksk-check tests/fuzz/replay-reader
+check_PROGRAMS = tests/mkbad tests/ksk-check tests/fuzz/replay-reader tests/shared-rules-check
+tests_shared_rules_check_SOURCES = tests/shared-rules-check.c
 tests_mkbad_SOURCES = tests/mkbad.c
 tests_mkbad_LDADD = $(LDADD) $(ZLIB_LIBS)
 tests_mkbad_CFLAGS = $(AM_CFLAGS) $(ZLIB_CFLAGS)
@@ -56,7 +58,7 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/bin:$(abs_top_builddir)/tests:'
 	SHARED_DATA='$(abs_top_srcdir)/../shared/data'; \
 	KSKEL_SANITIZED='$(enable_sanitizers)'; \
 	export SAMPLES TOP_SRCDIR TOP_BUILDDIR CC CXX SHARED_DATA KSKEL_SANITIZED;
-TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
+TESTS = tests/header.test tests/shared-rules.test tests/manlint.test tests/ksk.test tests/bad.test \
 	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
 	tests/common.test tests/fuzz.test tests/limits.test tests/faults.test \
 	tests/manexamples.test

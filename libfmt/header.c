@@ -263,6 +263,18 @@ ksk_header_set_nite_joints(ksk_header *h)
 	return ksk_header_set_joints(h, KSK_NITE_JOINTS, nite_names, nite_parents);
 }
 
+const char *
+ksk_nite_joint_name(int j)
+{
+	return j >= 0 && j < KSK_NITE_JOINTS ? nite_names[j] : NULL;
+}
+
+int
+ksk_nite_joint_parent(int j)
+{
+	return j >= 0 && j < KSK_NITE_JOINTS ? nite_parents[j] : -1;
+}
+
 int
 ksk_header_channels(const ksk_header *h)
 {

@@ -189,6 +189,14 @@ int ksk_header_set_joints(ksk_header *h, int njoints, const char *const *names,
 /* Installs the 15 NiTE joints (KSK_J_*), named "head", "neck",
  * "l_shoulder", ... "r_foot", with the torso as the root. */
 int ksk_header_set_nite_joints(ksk_header *h);
+/* The name ksk_header_set_nite_joints() gives NiTE joint J (KSK_J_*):
+ * "head" for KSK_J_HEAD ... "r_foot" for KSK_J_R_FOOT; NULL for J outside
+ * 0 .. KSK_NITE_JOINTS - 1.  The one table of these names: importers and
+ * exporters map other skeletons onto it. */
+const char *ksk_nite_joint_name(int j);
+/* The parent of NiTE joint J in that joint set (KSK_J_TORSO is the root:
+ * -1); -1 also for J out of range. */
+int ksk_nite_joint_parent(int j);
 
 /* Feature channels (feature streams; models use them for the feature
  * layout they read and predict). */

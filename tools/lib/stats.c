@@ -506,14 +506,6 @@ stats_permutation(const double *x, const double *y, size_t n,
 	return total;
 }
 
-static int
-cmp_double(const void *pa, const void *pb)
-{
-	double a = *(const double *)pa, b = *(const double *)pb;
-
-	return (a > b) - (a < b);
-}
-
 double
 stats_quantile(const double *s, size_t n, double p)
 {
@@ -559,7 +551,7 @@ stats_bootstrap(const double *x, const double *y, size_t n, size_t b,
 			code[k] = STATS_U_RESAMPLES;
 			continue;
 		}
-		qsort(s, cnt[k], sizeof *s, cmp_double);
+		qsort(s, cnt[k], sizeof *s, stats_cmp_double);
 		lo[k] = stats_quantile(s, cnt[k], a);
 		hi[k] = stats_quantile(s, cnt[k], 1 - a);
 	}

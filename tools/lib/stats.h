@@ -17,6 +17,16 @@
 
 #include "rng.h"
 
+/* qsort() order of doubles, ascending (NaNs are the callers' to keep out:
+ * they compare equal to everything). */
+static inline int
+stats_cmp_double(const void *pa, const void *pb)
+{
+	double a = *(const double *)pa, b = *(const double *)pb;
+
+	return (a > b) - (a < b);
+}
+
 enum {
 	STATS_OK = 0,
 	STATS_U_FEW = 1,	/* too few points (or pairable values) */
