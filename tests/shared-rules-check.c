@@ -62,6 +62,23 @@ roles(void)
 	    strcmp(joint_roles_missing(&r, JOINT_ROLES_BODY), "l_shoulder") == 0,
 	    "body roles: the first missing one (KSK_J_* order) is named");
 	ksk_header_free(h);
+	joint_roles_from_names(&r, 5, names);
+	check(!r.nite && r.j[KSK_J_TORSO] == 1 && r.j[KSK_J_L_HIP] == 4 &&
+	    r.j[KSK_J_R_HIP] == -1, "roles from names alone: as from a header of those names");
+	{
+		const char *nite[KSK_NITE_JOINTS];
+		int k;
+
+		for (k = 0; k < KSK_NITE_JOINTS; k++)
+			nite[k] = ksk_nite_joint_name(k);
+		joint_roles_from_names(&r, KSK_NITE_JOINTS, nite);
+		check(r.nite && r.j[KSK_J_HEAD] == 0 && r.j[KSK_J_R_FOOT] == 14,
+		    "NiTE's names in NiTE's order: nite, without parents");
+		nite[0] = "neck";
+		joint_roles_from_names(&r, KSK_NITE_JOINTS, nite);
+		check(!r.nite && r.j[KSK_J_NECK] == 0 && r.j[KSK_J_HEAD] == -1,
+		    "a repeated name: the first joint takes the role");
+	}
 }
 
 static void

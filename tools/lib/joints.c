@@ -19,6 +19,21 @@ joint_roles_find(joint_roles *r, const ksk_header *h)
 	}
 }
 
+void
+joint_roles_from_names(joint_roles *r, int n, const char *const *names)
+{
+	int k, i;
+
+	r->nite = n == KSK_NITE_JOINTS;
+	for (k = 0; k < KSK_NITE_JOINTS; k++) {
+		for (i = 0; i < n && strcmp(names[i], ksk_nite_joint_name(k)) != 0; i++)
+			;
+		r->j[k] = i < n ? i : -1;
+		if (r->j[k] != k)
+			r->nite = 0;
+	}
+}
+
 const char *
 joint_roles_missing(const joint_roles *r, unsigned need)
 {

@@ -43,6 +43,11 @@ enum { JOINT_LEFT, JOINT_RIGHT };
 /* Fills R from H's joint set.  A header whose joint set has two joints of
  * one name maps the role to the first. */
 void joint_roles_find(joint_roles *r, const ksk_header *h);
+/* Fills R from the N joint NAMES of a joint set known only by name (a
+ * feature layout's, read from its channel names), as joint_roles_find()
+ * would from a header with those names: R->nite then says only that the
+ * names are NiTE's, in NiTE's order. */
+void joint_roles_from_names(joint_roles *r, int n, const char *const *names);
 /* The NiTE name of the first role (in KSK_J_* order) set in NEED that R
  * lacks, or NULL when R has them all. */
 const char *joint_roles_missing(const joint_roles *r, unsigned need);
