@@ -8,6 +8,7 @@
 
 #include "ksk.h"
 #include "geom.h"
+#include "joints.h"
 #include "featmap.h"
 
 static const char *const part_name[] = { "x", "y", "z" };
@@ -44,16 +45,6 @@ yaw_rotate(double a, vec3 p)
 	return v3(c * p.x + s * p.z, p.y, -s * p.x + c * p.z);
 }
 
-static int
-find(const ksk_header *h, const char *name, const char **missing)
-{
-	int j = ksk_header_find_joint(h, name);
-
-	if (j < 0 && missing != NULL && *missing == NULL)
-		*missing = name;
-	return j;
-}
-
 static void
 set_offsets(feat_layout *L)
 {
@@ -68,20 +59,33 @@ set_offsets(feat_layout *L)
 	L->nchannels = L->phase + (L->phase_mode == FEAT_PHASE_ANGLE ? 1 : 2);
 }
 
-static int
-find_roles(feat_layout *L, const ksk_header *h, const char **missing)
+/* Sets L's roles from R.  Returns the NiTE name of the first one R lacks
+ * (the root first, then the shoulders and the hips, the order the
+ * messages have always named them in), or NULL. */
+static const char *
+set_roles(feat_layout *L, const joint_roles *r)
 {
-	if (missing != NULL)
-		*missing = NULL;
-	L->root = find(h, "torso", missing);
-	L->l_shoulder = find(h, "l_shoulder", missing);
-	L->r_shoulder = find(h, "r_shoulder", missing);
-	L->l_hip = find(h, "l_hip", missing);
-	L->r_hip = find(h, "r_hip", missing);
-	if (L->root < 0 || L->l_shoulder < 0 || L->r_shoulder < 0 ||
-	    L->l_hip < 0 || L->r_hip < 0)
-		return FEAT_E_LAYOUT;
-	return FEAT_OK;
+	const char *miss;
+
+	L->root = r->j[KSK_J_TORSO];
+	L->l_shoulder = r->j[KSK_J_L_SHOULDER];
+	L->r_shoulder = r->j[KSK_J_R_SHOULDER];
+	L->l_hip = r->j[KSK_J_L_HIP];
+	L->r_hip = r->j[KSK_J_R_HIP];
+	miss = joint_roles_missing(r, JOINT_ROLE(KSK_J_TORSO));
+	return miss != NULL ? miss : joint_roles_missing(r, JOINT_ROLES_BODY);
+}
+
+/* The roles of L's joints, known by name only. */
+static void
+layout_roles(const feat_layout *L, joint_roles *r)
+{
+	const char *names[KSK_MAX_JOINTS];
+	int j;
+
+	for (j = 0; j < L->njoints; j++)
+		names[j] = L->joint[j];
+	joint_roles_from_names(r, L->njoints, names);
 }
 
 int
@@ -89,6 +93,8 @@ feat_layout_init(feat_layout *L, const ksk_header *skel, int phase_mode,
     const char **missing)
 {
 	int j, n = ksk_header_joints(skel);
+	joint_roles r;
+	const char *miss;
 
 	memset(L, 0, sizeof *L);
 	if (missing != NULL)
@@ -107,7 +113,12 @@ feat_layout_init(feat_layout *L, const ksk_header *skel, int phase_mode,
 	L->phase_mode = phase_mode == FEAT_PHASE_ANGLE ? FEAT_PHASE_ANGLE :
 	    FEAT_PHASE_SINCOS;
 	set_offsets(L);
-	return find_roles(L, skel, missing);
+	joint_roles_find(&r, skel);
+	if ((miss = set_roles(L, &r)) == NULL)
+		return FEAT_OK;
+	if (missing != NULL)
+		*missing = miss;
+	return FEAT_E_LAYOUT;
 }
 
 /* Writes the name of channel I of L (without prefix) into BUF. */
@@ -170,21 +181,6 @@ feat_layout_add_channels(feat_layout *L, ksk_header *h, const char *prefix)
 	return FEAT_OK;
 }
 
-/* Nonzero when L's joint names are NiTE's 15, in order. */
-static int
-is_nite(const feat_layout *L, ksk_header *tmp)
-{
-	int j;
-
-	if (ksk_header_set_nite_joints(tmp) != KSK_OK ||
-	    ksk_header_joints(tmp) != L->njoints)
-		return 0;
-	for (j = 0; j < L->njoints; j++)
-		if (strcmp(ksk_header_joint_name(tmp, j), L->joint[j]) != 0)
-			return 0;
-	return 1;
-}
-
 int
 feat_layout_from_header(feat_layout *L, const ksk_header *h,
     const char *prefix, const char **why)
@@ -193,8 +189,8 @@ feat_layout_from_header(feat_layout *L, const ksk_header *h,
 	char want[2 * KSK_MAX_NAME + 40], name[sizeof want];
 	size_t plen = strlen(prefix);
 	int n = ksk_header_channels(h), first = -1, i, j;
-	const char *c, *dot;
-	ksk_header *tmp;
+	const char *c, *dot, *miss;
+	joint_roles r;
 
 	memset(L, 0, sizeof *L);
 	if (why != NULL)
@@ -263,11 +259,8 @@ feat_layout_from_header(feat_layout *L, const ksk_header *h,
 		}
 	}
 	L->base = first;
-	/* Roles and bones: from H's own joint set if it matches, else NiTE's. */
-	if ((tmp = ksk_header_new(KSK_KIND_SKELETON)) == NULL) {
-		snprintf(msg, sizeof L->err, "out of memory");
-		goto bad;
-	}
+	/* Bones: from H's own joint set if it matches, else NiTE's. */
+	layout_roles(L, &r);
 	if (ksk_header_joints(h) == L->njoints) {
 		for (j = 0; j < L->njoints; j++)
 			if (strcmp(ksk_header_joint_name(h, j), L->joint[j]) != 0)
@@ -279,27 +272,13 @@ feat_layout_from_header(feat_layout *L, const ksk_header *h,
 			j = -1;
 	} else
 		j = -1;
-	if (j < 0 && is_nite(L, tmp))
+	if (j < 0 && r.nite)
 		for (j = 0; j < L->njoints; j++)
-			L->parent[j] = ksk_header_joint_parent(tmp, j);
-	{
-		const char *const names[] = { "torso", "l_shoulder", "r_shoulder", "l_hip", "r_hip" };
-		int *role[] = { &L->root, &L->l_shoulder, &L->r_shoulder, &L->l_hip, &L->r_hip };
-		int k;
-
-		for (k = 0; k < 5; k++) {
-			*role[k] = -1;
-			for (j = 0; j < L->njoints; j++)
-				if (strcmp(L->joint[j], names[k]) == 0)
-					*role[k] = j;
-			if (*role[k] < 0) {
-				ksk_header_free(tmp);
-				snprintf(msg, sizeof L->err, "no channel '%spos.%s.x'", prefix, names[k]);
-				goto bad;
-			}
-		}
+			L->parent[j] = ksk_nite_joint_parent(j);
+	if ((miss = set_roles(L, &r)) != NULL) {
+		snprintf(msg, sizeof L->err, "no channel '%spos.%s.x'", prefix, miss);
+		goto bad;
 	}
-	ksk_header_free(tmp);
 	return FEAT_OK;
 bad:
 	if (why != NULL)
@@ -312,14 +291,16 @@ feat_skeleton_header(const feat_layout *L, double rate)
 {
 	const char *names[KSK_MAX_JOINTS];
 	ksk_header *h = ksk_header_new(KSK_KIND_SKELETON);
+	joint_roles roles;
 	int j, r;
 
 	if (h == NULL)
 		return NULL;
 	for (j = 0; j < L->njoints; j++)
 		names[j] = L->joint[j];
-	if (is_nite(L, h))
-		r = KSK_OK;
+	layout_roles(L, &roles);
+	if (roles.nite)
+		r = ksk_header_set_nite_joints(h);
 	else
 		r = ksk_header_set_joints(h, L->njoints, names, L->parent);
 	if (r == KSK_E_USAGE) {
