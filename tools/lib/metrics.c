@@ -6,44 +6,46 @@
 #include <string.h>
 
 #include "ksk.h"
+#include "joints.h"
 #include "metrics.h"
 
-static const int nite_parent[KSK_NITE_JOINTS] = {
-	KSK_J_NECK, KSK_J_TORSO,                /* head, neck */
-	KSK_J_NECK, KSK_J_NECK,                 /* shoulders */
-	KSK_J_L_SHOULDER, KSK_J_R_SHOULDER,     /* elbows */
-	KSK_J_L_ELBOW, KSK_J_R_ELBOW,           /* hands */
-	-1,                                     /* torso */
-	KSK_J_TORSO, KSK_J_TORSO,               /* hips */
-	KSK_J_L_HIP, KSK_J_R_HIP,               /* knees */
-	KSK_J_L_KNEE, KSK_J_R_KNEE              /* feet */
-};
+int
+met_skel_roles(met_skel *s, const joint_roles *r)
+{
+	s->root = r->j[KSK_J_TORSO];
+	s->foot[0] = joint_roles_side(r, KSK_J_L_FOOT, JOINT_LEFT);
+	s->foot[1] = joint_roles_side(r, KSK_J_L_FOOT, JOINT_RIGHT);
+	s->shoulder[0] = joint_roles_side(r, KSK_J_L_SHOULDER, JOINT_LEFT);
+	s->shoulder[1] = joint_roles_side(r, KSK_J_L_SHOULDER, JOINT_RIGHT);
+	s->hip[0] = joint_roles_side(r, KSK_J_L_HIP, JOINT_LEFT);
+	s->hip[1] = joint_roles_side(r, KSK_J_L_HIP, JOINT_RIGHT);
+	return joint_roles_missing(r, MET_SKEL_ROLES) != NULL ? -1 : 0;
+}
 
 void
 met_skel_nite(met_skel *s)
 {
+	joint_roles r;
 	int j;
 
 	memset(s, 0, sizeof(*s));
 	s->njoints = KSK_NITE_JOINTS;
-	for (j = 0; j < KSK_NITE_JOINTS; j++)
-		if (nite_parent[j] >= 0) {
+	for (j = 0; j < KSK_NITE_JOINTS; j++) {
+		r.j[j] = j;
+		if (ksk_nite_joint_parent(j) >= 0) {
 			s->bone[s->nbones][0] = j;
-			s->bone[s->nbones][1] = nite_parent[j];
+			s->bone[s->nbones][1] = ksk_nite_joint_parent(j);
 			s->nbones++;
 		}
-	s->root = KSK_J_TORSO;
-	s->foot[0] = KSK_J_L_FOOT;
-	s->foot[1] = KSK_J_R_FOOT;
-	s->shoulder[0] = KSK_J_L_SHOULDER;
-	s->shoulder[1] = KSK_J_R_SHOULDER;
-	s->hip[0] = KSK_J_L_HIP;
-	s->hip[1] = KSK_J_R_HIP;
+	}
+	r.nite = 1;
+	met_skel_roles(s, &r);
 }
 
 int
 met_skel_from_header(met_skel *s, const ksk_header *h)
 {
+	joint_roles r;
 	int j, n;
 
 	memset(s, 0, sizeof(*s));
@@ -61,18 +63,8 @@ met_skel_from_header(met_skel *s, const ksk_header *h)
 			s->nbones++;
 		}
 	}
-	s->root = ksk_header_find_joint(h, "torso");
-	s->foot[0] = ksk_header_find_joint(h, "l_foot");
-	s->foot[1] = ksk_header_find_joint(h, "r_foot");
-	s->shoulder[0] = ksk_header_find_joint(h, "l_shoulder");
-	s->shoulder[1] = ksk_header_find_joint(h, "r_shoulder");
-	s->hip[0] = ksk_header_find_joint(h, "l_hip");
-	s->hip[1] = ksk_header_find_joint(h, "r_hip");
-	if (s->root < 0 || s->foot[0] < 0 || s->foot[1] < 0 ||
-	    s->shoulder[0] < 0 || s->shoulder[1] < 0 || s->hip[0] < 0 ||
-	    s->hip[1] < 0)
-		return -1;
-	return 0;
+	joint_roles_find(&r, h);
+	return met_skel_roles(s, &r);
 }
 
 double

@@ -25,11 +25,13 @@
 #include <stdint.h>
 
 #include "ksk.h"
+#include "joints.h"
 
 /*
- * The roles of a joint set's joints, found by name.  Bones are the
- * (joint, parent) pairs of the joint set.  An index is -1 where the
- * joint set lacks the joint.
+ * The joint set as the metrics see it: its bones, the (joint, parent)
+ * pairs, and the roles they need, taken from joints.h's roles (found once
+ * per header by NiTE name).  An index is -1 where the joint set lacks the
+ * joint.
  */
 typedef struct met_skel {
 	int njoints;
@@ -41,12 +43,18 @@ typedef struct met_skel {
 	int hip[2];                     /* "l_hip", "r_hip" */
 } met_skel;
 
+/* The roles met_skel holds, as joints.h's role bits. */
+#define MET_SKEL_ROLES (JOINT_ROLES_BODY | JOINT_ROLES_FEET)
+
 /* The 15 NiTE joints (KSK_J_*), with NiTE's bones. */
 void met_skel_nite(met_skel *s);
 /* From a skeleton header's joint set.  Returns 0, or -1 when the joint set
  * lacks the root, a foot, a shoulder or a hip (S is then still filled in
  * with -1 for those). */
 int met_skel_from_header(met_skel *s, const ksk_header *h);
+/* Sets S's roles (not its bones) from R, for a joint set known otherwise
+ * (a feature layout).  Returns 0, or -1 as met_skel_from_header(). */
+int met_skel_roles(met_skel *s, const joint_roles *r);
 
 /*
  * Feature vectors: N values each.  W holds per-channel weights.
