@@ -11,26 +11,20 @@
 #include "ksk.h"
 #include "common.h"
 #include "geom.h"
+#include "joints.h"
 
 enum { T_BVH = 1, T_CSV, T_TSV, T_NPY };
 
-/* The BVH hierarchy: NiTE joints, parents first. */
+/* The BVH hierarchy: NiTE's joints and bones (ksk_nite_joint_parent()),
+ * parents first. */
 static const int bvh_order[KSK_NITE_JOINTS] = {
 	KSK_J_TORSO, KSK_J_NECK, KSK_J_HEAD, KSK_J_L_SHOULDER, KSK_J_L_ELBOW,
 	KSK_J_L_HAND, KSK_J_R_SHOULDER, KSK_J_R_ELBOW, KSK_J_R_HAND, KSK_J_L_HIP,
 	KSK_J_L_KNEE, KSK_J_L_FOOT, KSK_J_R_HIP, KSK_J_R_KNEE, KSK_J_R_FOOT
 };
-static const int bvh_parent[KSK_NITE_JOINTS] = {
-	[KSK_J_TORSO] = -1, [KSK_J_NECK] = KSK_J_TORSO, [KSK_J_HEAD] = KSK_J_NECK,
-	[KSK_J_L_SHOULDER] = KSK_J_NECK, [KSK_J_L_ELBOW] = KSK_J_L_SHOULDER,
-	[KSK_J_L_HAND] = KSK_J_L_ELBOW, [KSK_J_R_SHOULDER] = KSK_J_NECK,
-	[KSK_J_R_ELBOW] = KSK_J_R_SHOULDER, [KSK_J_R_HAND] = KSK_J_R_ELBOW,
-	[KSK_J_L_HIP] = KSK_J_TORSO, [KSK_J_L_KNEE] = KSK_J_L_HIP,
-	[KSK_J_L_FOOT] = KSK_J_L_KNEE, [KSK_J_R_HIP] = KSK_J_TORSO,
-	[KSK_J_R_KNEE] = KSK_J_R_HIP, [KSK_J_R_FOOT] = KSK_J_R_KNEE,
-};
 /* Joints whose rotation is fitted to several children (Horn), and those
- * children; the limbs' joints have one child each. */
+ * children; the limbs' joints have one child each.  Roles as KSK_J_*:
+ * has_nite() makes them the stream's joint indices too. */
 static const int hub_child[2][3] = {
 	{ KSK_J_NECK, KSK_J_L_HIP, KSK_J_R_HIP },
 	{ KSK_J_HEAD, KSK_J_L_SHOULDER, KSK_J_R_SHOULDER }
@@ -38,11 +32,6 @@ static const int hub_child[2][3] = {
 static const int hub_joint[2] = { KSK_J_TORSO, KSK_J_NECK };
 static const int hub_lr[2][2] = { { KSK_J_L_HIP, KSK_J_R_HIP },
 	{ KSK_J_L_SHOULDER, KSK_J_R_SHOULDER } };
-static const char *const nite_name[KSK_NITE_JOINTS] = {
-	"head", "neck", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow",
-	"l_hand", "r_hand", "torso", "l_hip", "r_hip", "l_knee", "r_knee",
-	"l_foot", "r_foot"
-};
 
 typedef struct pose {
 	float p[KSK_NITE_JOINTS][3];
@@ -134,11 +123,12 @@ rest_offsets(const pose *ps, size_t n, vec3 off[KSK_NITE_JOINTS])
 		return -1;
 	for (j = 0; j < KSK_NITE_JOINTS; j++) {
 		len[j] = 0;
-		if (bvh_parent[j] < 0)
+		if (ksk_nite_joint_parent(j) < 0)
 			continue;
 		for (i = m = 0; i < n; i++)
 			if (ps[i].ok)
-				buf[m++] = v3_dist(jp(&ps[i], j), jp(&ps[i], bvh_parent[j]));
+				buf[m++] = v3_dist(jp(&ps[i], j),
+				    jp(&ps[i], ksk_nite_joint_parent(j)));
 		len[j] = median(buf, m);
 	}
 	for (j = 0; j < KSK_NITE_JOINTS; j++)
@@ -251,24 +241,29 @@ solve(const pose *p, const vec3 off[KSK_NITE_JOINTS], quat world[KSK_NITE_JOINTS
 		for (k = 0; k < 2; k++) {
 			int jj = k == 0 ? j : ch;
 
-			for (ch = 0; ch < KSK_NITE_JOINTS && bvh_parent[ch] != jj; ch++)
+			for (ch = 0; ch < KSK_NITE_JOINTS && ksk_nite_joint_parent(ch) != jj; ch++)
 				;
-			world[jj] = swing(world[bvh_parent[jj]], off[ch],
+			world[jj] = swing(world[ksk_nite_joint_parent(jj)], off[ch],
 			    v3_sub(jp(p, ch), jp(p, jj)));
 			world[ch] = world[jj];  /* the leaf below: no rotation of its own */
 		}
 	}
 }
 
+/* Nonzero when H's joints are the 15 NiTE joints by name, in NiTE's order
+ * (whatever their parents: the BVH has NiTE's bones), so that each role
+ * KSK_J_* is the joint of that index. */
 static int
 has_nite(const ksk_header *h)
 {
-	int j;
+	joint_roles r;
+	int k;
 
 	if (ksk_header_joints(h) != KSK_NITE_JOINTS)
 		return 0;
-	for (j = 0; j < KSK_NITE_JOINTS; j++)
-		if (strcmp(ksk_header_joint_name(h, j), nite_name[j]) != 0)
+	joint_roles_find(&r, h);
+	for (k = 0; k < KSK_NITE_JOINTS; k++)
+		if (r.j[k] != k)
 			return 0;
 	return 1;
 }
@@ -280,7 +275,7 @@ put_joint(FILE *fp, int j, const vec3 off[], double unit, int depth)
 
 	for (d = 0; d < depth; d++)
 		fputc('\t', fp);
-	fprintf(fp, "%s %s\n", depth == 0 ? "ROOT" : "JOINT", nite_name[j]);
+	fprintf(fp, "%s %s\n", depth == 0 ? "ROOT" : "JOINT", ksk_nite_joint_name(j));
 	for (d = 0; d < depth; d++)
 		fputc('\t', fp);
 	fputs("{\n", fp);
@@ -295,7 +290,7 @@ put_joint(FILE *fp, int j, const vec3 off[], double unit, int depth)
 	else
 		fputs("CHANNELS 3 Zrotation Xrotation Yrotation\n", fp);
 	for (c = 0; c < KSK_NITE_JOINTS; c++)
-		if (bvh_parent[bvh_order[c]] == j) {
+		if (ksk_nite_joint_parent(bvh_order[c]) == j) {
 			put_joint(fp, bvh_order[c], off, unit, depth + 1);
 			kids++;
 		}
@@ -404,7 +399,7 @@ export_bvh(tool_in *in, FILE *fp, int view, double unit)
 		prev_neck = w[KSK_J_NECK];
 		fprintf(fp, "%.6f %.6f %.6f", root.x / unit + 0.0, root.y / unit + 0.0, root.z / unit + 0.0);
 		for (k = 0; k < KSK_NITE_JOINTS; k++) {
-			int jj = bvh_order[k], par = bvh_parent[jj];
+			int jj = bvh_order[k], par = ksk_nite_joint_parent(jj);
 			quat local = par < 0 ? w[jj] : quat_mul(quat_conj(w[par]), w[jj]);
 			double e[3];
 
