@@ -628,6 +628,8 @@ tool_writer_close(ksk_writer *w, const char *file)
 		return 0;
 	if (rc == KSK_E_IO && errno != 0)
 		tool_syserror("%s: write error", tool_name(file));
+	else if (rc == KSK_E_IO)        /* one wording, errno or not */
+		tool_error("%s: write error", tool_name(file));
 	else
 		tool_error("%s: %s", tool_name(file), ksk_strerror(rc));
 	return -1;
