@@ -272,61 +272,95 @@ patch_value(unsigned char *p, const struct bound_case *c)
 	}
 }
 
-/* For case C of header H: the writer refuses a frame with the value as
- * KSK_E_USAGE, a stream carrying it is refused as KSK_E_CORRUPT, and both
- * say MSG.  FSIZE is the encoded frame's size. */
+/* Puts frame F or else tensor T of header H to a writer on /dev/null:
+ * returns the writer's code, its message in MSG. */
+static int
+put_one(const ksk_header *h, const ksk_frame *f, const ksk_tensor *t, char *msg,
+    size_t n)
+{
+	FILE *fp = fopen("/dev/null", "wb");
+	ksk_writer *w = ksk_writer_open(fp, h, 0);
+	int rc = f != NULL ? ksk_writer_put(w, f) : ksk_writer_put_tensor(w, t);
+
+	snprintf(msg, n, "%s", ksk_writer_errmsg(w));
+	ksk_writer_abort(w);
+	fclose(fp);
+	return rc;
+}
+
+/* A stream of header H holding frame F or else tensor T, in BUF; returns
+ * its length. */
+static size_t
+stream_of(const ksk_header *h, const ksk_frame *f, const ksk_tensor *t,
+    unsigned char *buf, size_t cap)
+{
+	FILE *fp = fmemopen(buf, cap, "wb");
+	ksk_writer *w = ksk_writer_open(fp, h, 0);
+	size_t len;
+
+	if (f != NULL)
+		ksk_writer_put(w, f);
+	else
+		ksk_writer_put_tensor(w, t);
+	ksk_writer_close(w);
+	len = (size_t)ftell(fp);
+	fclose(fp);
+	return len;
+}
+
+/* Reads the first item of the stream in BUF and checks, as test WHAT,
+ * that the writer refused it (WRC, WMSG) as KSK_E_USAGE, the reader
+ * refuses it as KSK_E_CORRUPT, and both said WANT. */
+static void
+check_refused(const unsigned char *buf, size_t len, int wrc, const char *wmsg,
+    const char *want, const char *what)
+{
+	FILE *fp = fmemopen((void *)buf, len, "rb");
+	ksk_reader *r = ksk_reader_open(fp);
+	ksk_frame f;
+	ksk_tensor t;
+	char name[160];
+	int rrc;
+
+	if (ksk_header_kind(ksk_reader_header(r)) == KSK_KIND_MODEL)
+		rrc = ksk_reader_next_tensor(r, &t);
+	else
+		rrc = ksk_reader_next(r, &f);
+	snprintf(name, sizeof name, "%s: the writer refuses it, the reader too, both saying so",
+	    what);
+	check(wrc == KSK_E_USAGE && rrc == KSK_E_CORRUPT && strcmp(wmsg, want) == 0 &&
+	    strcmp(ksk_reader_errmsg(r), want) == 0, name);
+	if (strcmp(wmsg, want) != 0 || strcmp(ksk_reader_errmsg(r), want) != 0)
+		printf("# writer %d '%s', reader %d '%s'\n", wrc, wmsg, rrc, ksk_reader_errmsg(r));
+	ksk_reader_close(r);
+	fclose(fp);
+}
+
+/* Case C of header H, whose encoded frames are FSIZE bytes: the writer
+ * refuses a frame with the value, and a stream carrying it is refused. */
 static void
 check_bound(const ksk_header *h, const struct bound_case *c, size_t fsize)
 {
 	static unsigned char buf[1 << 14];
-	char name[160], wmsg[256] = "";
+	char wmsg[256];
 	ksk_frame f;
-	ksk_writer *w;
-	ksk_reader *r;
 	unsigned char *pl;
 	size_t len;
-	FILE *fp;
-	int wrc, rrc;
+	int wrc;
 	float vals[1] = { 0.5f };
 
-	fp = fopen("/dev/null", "wb");
-	w = ksk_writer_open(fp, h, 0);
 	ksk_frame_init(&f, h);
-	if (ksk_header_kind(h) == KSK_KIND_FEATURE) {
-		f.values = vals;
-		f.nvalues = 1;
-	}
-	set_value(&f, c);
-	wrc = ksk_writer_put(w, &f);
-	snprintf(wmsg, sizeof wmsg, "%s", ksk_writer_errmsg(w));
-	ksk_writer_abort(w);
-	fclose(fp);
-
-	fp = fmemopen(buf, sizeof buf, "wb");
-	w = ksk_writer_open(fp, h, 0);
-	ksk_frame_init(&f, h);
-	vals[0] = 0.5f;         /* set_value may have changed it */
 	f.values = vals;
 	f.nvalues = ksk_header_kind(h) == KSK_KIND_FEATURE ? 1 : 0;
-	ksk_writer_put(w, &f);
-	ksk_writer_close(w);
-	len = (size_t)ftell(fp);
-	fclose(fp);
+	len = stream_of(h, &f, NULL, buf, sizeof buf);
+	set_value(&f, c);
+	wrc = put_one(h, &f, NULL, wmsg, sizeof wmsg);
 	pl = find_chunk(buf, len, "kfrm");
 	if (pl != NULL) {
 		patch_value(pl + 4, c);
 		fix_crc(pl, 4 + fsize);
 	}
-	fp = fmemopen(buf, len, "rb");
-	r = ksk_reader_open(fp);
-	rrc = ksk_reader_next(r, &f);
-	snprintf(name, sizeof name, "%s: the writer refuses it, the reader too, both saying so", c->what);
-	check(wrc == KSK_E_USAGE && rrc == KSK_E_CORRUPT && strcmp(wmsg, c->msg) == 0 &&
-	    strcmp(ksk_reader_errmsg(r), c->msg) == 0, name);
-	if (strcmp(wmsg, c->msg) != 0 || strcmp(ksk_reader_errmsg(r), c->msg) != 0)
-		printf("# writer %d '%s', reader %d '%s'\n", wrc, wmsg, rrc, ksk_reader_errmsg(r));
-	ksk_reader_close(r);
-	fclose(fp);
+	check_refused(buf, len, wrc, wmsg, c->msg, c->what);
 }
 
 /* A feature frame is index 0, segment 8, time 12, values 20. */
@@ -523,54 +557,30 @@ test_tensor_bounds(void)
 	static unsigned char a[1 << 12];
 	ksk_header *h = ksk_header_new(KSK_KIND_MODEL);
 	float data[6] = { 1, 2, 3, 4, 5, 6 }, bad[6] = { 1, NAN, 3, 4, 5, 6 };
-	ksk_tensor t = { "w", 2, { 2, 3, 0, 0 }, bad }, n = { "a b", 1, { 6, 0, 0, 0 }, data }, u;
+	ksk_tensor good = { "w", 2, { 2, 3, 0, 0 }, data };
+	ksk_tensor t = { "w", 2, { 2, 3, 0, 0 }, bad }, n = { "a b", 1, { 6, 0, 0, 0 }, data };
 	const char *want[2] = { "tensor 'w' element 1 is not finite", "tensor name contains byte 0x20" };
 	const char *what[2] = { "a NaN tensor element", "a tensor name with a space" };
-	char wmsg[256], name[160];
-	int k;
+	char wmsg[256];
+	float nanf = NAN;
+	uint32_t nan_bits;
+	int k, wrc;
 
+	memcpy(&nan_bits, &nanf, 4);
 	for (k = 0; k < 2; k++) {
-		FILE *fp = fopen("/dev/null", "wb");
-		ksk_writer *w = ksk_writer_open(fp, h, 0);
-		ksk_tensor good = { "w", 2, { 2, 3, 0, 0 }, data };
-		ksk_reader *r;
-		unsigned char *pl;
-		size_t len;
-		int wrc, rrc;
-		uint32_t nan_bits;
-		float nanf = NAN;
-
-		wrc = ksk_writer_put_tensor(w, k == 0 ? &t : &n);
-		snprintf(wmsg, sizeof wmsg, "%s", ksk_writer_errmsg(w));
-		ksk_writer_abort(w);
-		fclose(fp);
-		fp = fmemopen(a, sizeof a, "wb");
-		w = ksk_writer_open(fp, h, 0);
-		ksk_writer_put_tensor(w, &good);
-		ksk_writer_close(w);
-		len = (size_t)ftell(fp);
-		fclose(fp);
+		size_t len = stream_of(h, NULL, &good, a, sizeof a);
 		/* payload: name "w" as str8 (2), ndim (1), dims (8), data (24) */
-		pl = find_chunk(a, len, "ktns");
+		unsigned char *pl = find_chunk(a, len, "ktns");
+
+		wrc = put_one(h, NULL, k == 0 ? &t : &n, wmsg, sizeof wmsg);
 		if (pl != NULL) {
-			memcpy(&nan_bits, &nanf, 4);
 			if (k == 0)
 				put_le(pl + 11 + 4, nan_bits, 4);
 			else
 				pl[1] = ' ';
 			fix_crc(pl, 35);
 		}
-		fp = fmemopen(a, len, "rb");
-		r = ksk_reader_open(fp);
-		rrc = ksk_reader_next_tensor(r, &u);
-		snprintf(name, sizeof name, "%s: the writer refuses it, the reader too, both saying so",
-		    what[k]);
-		check(wrc == KSK_E_USAGE && rrc == KSK_E_CORRUPT && strcmp(wmsg, want[k]) == 0 &&
-		    strcmp(ksk_reader_errmsg(r), want[k]) == 0, name);
-		if (strcmp(wmsg, want[k]) != 0 || strcmp(ksk_reader_errmsg(r), want[k]) != 0)
-			printf("# writer %d '%s', reader %d '%s'\n", wrc, wmsg, rrc, ksk_reader_errmsg(r));
-		ksk_reader_close(r);
-		fclose(fp);
+		check_refused(a, len, wrc, wmsg, want[k], what[k]);
 	}
 	ksk_header_free(h);
 }
