@@ -32,7 +32,9 @@
  *    ksk_view and ksk_frame), so code that reads a stream need not check
  *    again.  A reader refuses a value that breaks them as KSK_E_CORRUPT, a
  *    writer as KSK_E_USAGE, with the same message naming the value.
- *  - Pointer arguments are never NULL unless a function says so.
+ *  - Pointer arguments are never NULL, except that ksk_header_free(),
+ *    ksk_reader_close(), ksk_writer_abort() and ksk_writer_close() take a
+ *    NULL handle (the last returns KSK_E_USAGE for it).
  */
 #ifndef KSK_H
 #define KSK_H
