@@ -17,6 +17,7 @@
 #define RAD2DEG (180.0 / M_PI)
 
 enum { M_DESCENT, M_HORN };
+static const char *const method_name[] = { "descent", "horn" };
 
 struct opts {
 	const char *out;
@@ -79,68 +80,77 @@ usage(FILE *fp, int status)
 	exit(status);
 }
 
-static const float *
-spos(const struct fbuf_frame *fr, int v)
-{
-	return fr->pos[v];
-}
-
-static const float *
-sconf(const struct fbuf_frame *fr, int v)
-{
-	return fr->conf[v];
-}
-
-static int
-finite3(const float *p)
-{
-	return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
-}
+/*
+ * One pair as a pass sees it: the frame's ordinal, its record in the pair
+ * spool and, loaded by the passes that need them, the frame and what the
+ * fits take from it.  The joints are finite and the confidences in
+ * [0, 1]: the reader refuses a stream whose frame breaks either (ksk.h),
+ * and the spool gives back what was put in it, so no pass checks them.
+ */
+struct pairrec {
+	size_t i;			/* ordinal of the frame */
+	struct pair p;
+	struct fbuf_frame fr;
+	double w[KSK_MAX_JOINTS];	/* joint weights */
+	vec3 a[KSK_MAX_JOINTS];		/* root-relative joints of view 0 */
+	vec3 b[KSK_MAX_JOINTS];		/* and of view 1 */
+};
 
 /*
- * Joint weights of pair I: the product of the two views' confidences
- * (or 1), 0 for the root and for joints that are not finite.  Returns the
- * sum of the weights, or 0 when the pair cannot be used.
+ * The joint weights of X's frame into X->w: the product of the two views'
+ * confidences (or 1), 0 for the root.  Returns the sum of the weights, or
+ * 0 when the pair cannot be used (a view not tracked; X->w is then left
+ * as it was).
  */
 static double
-pair_weights(const struct fbuf *s, const struct fbuf_frame *fr, int root, int use_conf, double *w)
+pair_weights(int nj, struct pairrec *x, int root, int use_conf)
 {
-	const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
-	const float *c0 = sconf(fr, 0), *c1 = sconf(fr, 1);
+	const struct fbuf_frame *fr = &x->fr;
 	double sum = 0;
 	int j;
 
-	if (fr->view[0].state != KSK_STATE_TRACKED ||
-	    fr->view[1].state != KSK_STATE_TRACKED ||
-	    !finite3(p0 + 3 * root) || !finite3(p1 + 3 * root))
+	if (fr->view[0].state != KSK_STATE_TRACKED || fr->view[1].state != KSK_STATE_TRACKED)
 		return 0;
-	for (j = 0; j < s->nj; j++) {
+	for (j = 0; j < nj; j++) {
 		double wj = 1;
 
 		if (use_conf) {
-			wj = (double)c0[j] * c1[j];
-			if (!(wj > 0) || !isfinite(wj))
+			wj = (double)fr->conf[0][j] * fr->conf[1][j];
+			if (!(wj > 0))
 				wj = 0;
 		}
-		if (j == root || !finite3(p0 + 3 * j) || !finite3(p1 + 3 * j))
+		if (j == root)
 			wj = 0;
-		w[j] = wj;
+		x->w[j] = wj;
 		sum += wj;
 	}
 	return sum;
 }
 
-/* Root-relative positions of pair I: A from view 0, B from view 1. */
+/*
+ * The weights of the fits of absolute positions: those of pair_weights()
+ * and the root's own, since absolute positions do not lose the root.
+ */
 static void
-pair_relative(const struct fbuf *s, const struct fbuf_frame *fr, int root, vec3 *a, vec3 *b)
+accepted_weights(int nj, struct pairrec *x, int root, int use_conf)
 {
-	const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
+	pair_weights(nj, x, root, use_conf);
+	x->w[root] = use_conf ? (double)x->fr.conf[0][root] * x->fr.conf[1][root] : 1;
+	if (!(x->w[root] > 0))
+		x->w[root] = 0;
+}
+
+/* The root-relative joints of X's frame into X->a (view 0) and X->b (view 1). */
+static void
+pair_relative(int nj, struct pairrec *x, int root)
+{
+	const float *p0 = x->fr.pos[0], *p1 = x->fr.pos[1];
 	vec3 r0 = v3_from_f(p0 + 3 * root), r1 = v3_from_f(p1 + 3 * root);
 	int j;
 
-	for (j = 0; j < s->nj; j++) {
-		a[j] = finite3(p0 + 3 * j) ? v3_sub(v3_from_f(p0 + 3 * j), r0) : v3(0, 0, 0);
-		b[j] = finite3(p1 + 3 * j) ? v3_sub(v3_from_f(p1 + 3 * j), r1) : v3(0, 0, 0);
+	for (j = 0; j < nj; j++) {
+		x->a[j] = v3_sub(v3_from_f(p0 + 3 * j), r0);
+		x->b[j] = v3_sub(v3_from_f(p1 + 3 * j), r1);
 	}
 }
 
@@ -264,8 +274,9 @@ struct result {
 enum { V_GOOD, V_DOUBTFUL, V_BAD };
 static const char *const verdict_name[] = { "good", "doubtful", "bad" };
 
+/* Per joint, the disagreement of the aligned views over the accepted pairs. */
 struct jstat {
-	double abs_sq, rel_sq, max, w;
+	double abs_sq, rel_sq, max;
 	size_t n;
 };
 
@@ -285,53 +296,48 @@ set_meta_num(ksk_header *h, const char *key, const char *fmt, double x)
 	return ksk_header_set_meta(h, key, buf);
 }
 
-/* Writes the combined frame I into F. */
+/*
+ * The combined frame of X into F (one view): the clock and labels of the
+ * input, view 1 moved by (R, t), and each joint the confidence-weighted
+ * mean of the views, or, in a rejected pair, the view repairs() picked.
+ */
 static void
-combine(const struct fbuf *s, const struct fbuf_frame *fr, const struct result *r, int use_conf,
-    const signed char *pick, ksk_frame *f)
+combine(const struct fbuf *s, const struct pairrec *x, const struct result *r, int use_conf,
+    ksk_frame *f)
 {
-	const struct fbuf_meta *m = &fr->meta;
+	const struct fbuf_frame *fr = &x->fr;
 	const struct fbuf_view *v0 = &fr->view[0], *v1 = &fr->view[1];
-	const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
-	const float *c0 = sconf(fr, 0), *c1 = sconf(fr, 1);
+	const float *p0 = fr->pos[0], *p1 = fr->pos[1];
+	const float *c0 = fr->conf[0], *c1 = fr->conf[1];
+	const signed char *pick = x->p.rejected ? x->p.pick : NULL;
 	int t0 = v0->state == KSK_STATE_TRACKED;
 	int t1 = v1->state == KSK_STATE_TRACKED;
 	ksk_view *o = &f->view[0];
 	double csum = 0;
 	int j, src;
 
-	f->index = m->index;
-	f->device_us = m->device_us;
-	f->host_us = m->host_us;
-	f->segment = m->segment;
-	f->contact[0] = m->contact[0];
-	f->contact[1] = m->contact[1];
-	f->phase = m->phase;
+	/* Both views go into F; view 0 is then replaced. */
+	fbuf_get(s, fr, f);
 	src = !t0 && t1;
 	o->state = src ? v1->state : v0->state;
 	o->user = src ? v1->user : v0->user;
 	for (j = 0; j < s->nj; j++) {
 		vec3 a = v3_from_f(p0 + 3 * j);
 		vec3 b = v3_add(quat_rotate(r->q, v3_from_f(p1 + 3 * j)), r->t);
-		int ok0 = t0 && finite3(p0 + 3 * j), ok1 = t1 && finite3(p1 + 3 * j);
 		double w0 = use_conf ? c0[j] : 1, w1 = use_conf ? c1[j] : 1;
 		vec3 p;
 		double c;
 
-		if (!(w0 >= 0))
-			w0 = 0;
-		if (!(w1 >= 0))
-			w1 = 0;
-		if (ok0 && ok1 && pick && pick[j] >= 0) {
+		if (t0 && t1 && pick && pick[j] >= 0) {
 			p = pick[j] ? b : a;
 			c = pick[j] ? c1[j] : c0[j];
-		} else if (ok0 && ok1) {
+		} else if (t0 && t1) {
 			if (w0 + w1 > 0)
 				p = v3_scale(v3_add(v3_scale(a, w0), v3_scale(b, w1)), 1 / (w0 + w1));
 			else
 				p = v3_scale(v3_add(a, b), 0.5);
 			c = 0.5 * ((double)c0[j] + c1[j]);
-		} else if (ok1 || (!t0 && t1)) {
+		} else if (t1) {
 			p = b;
 			c = c1[j];
 		} else {
@@ -380,14 +386,16 @@ combine(const struct fbuf *s, const struct fbuf_frame *fr, const struct result *
 }
 
 /*
- * The temporary files of a run: the frames, one struct pair per frame,
- * and the residuals of the valid pairs; frame I and the nearest accepted
- * frame are the only frames in memory.
+ * The temporary files of a run -- the frames S, one struct pair per frame
+ * in PS and the residuals of the valid pairs in RS -- and the pairs in
+ * memory: X, the one a pass is at, and NEAR, the nearest accepted pair
+ * that repairs() compares a rejected one with.
  */
 struct work {
-	struct fbuf *s;
+	struct fbuf s;
 	struct spool ps, rs;
-	struct fbuf_frame fr, fk;
+	int root;		/* index of --root */
+	struct pairrec x, near;
 };
 
 static int
@@ -401,7 +409,7 @@ io_error(int writing)
 static int
 getf(struct work *wk, size_t i, struct fbuf_frame *fr)
 {
-	return fbuf_read(wk->s, i, fr) < 0 ? io_error(0) : 0;
+	return fbuf_read(&wk->s, i, fr) < 0 ? io_error(0) : 0;
 }
 
 static int
@@ -410,32 +418,31 @@ getp(struct work *wk, size_t i, struct pair *p)
 	return spool_get(&wk->ps, i, p) < 0 ? io_error(0) : 0;
 }
 
-/*
- * Loads pair I and its frame when the pair was accepted, with the joint
- * weights of the absolute-position fit: those of pair_weights() plus the
- * root itself.  Returns 1, 0 for a pair that was not accepted, -1 on error.
- */
-static int
-load_accepted(struct work *wk, size_t i, struct pair *p, struct fbuf_frame *fr,
-    int root, int use_conf, double *w)
-{
-	if (getp(wk, i, p) < 0)
-		return -1;
-	if (!p->valid || p->rejected)
-		return 0;
-	if (getf(wk, i, fr) < 0)
-		return -1;
-	pair_weights(wk->s, fr, root, use_conf, w);
-	w[root] = use_conf ? (double)sconf(fr, 0)[root] * sconf(fr, 1)[root] : 1;
-	if (!(w[root] > 0))
-		w[root] = 0;
-	return 1;
-}
-
 static int
 putp(struct work *wk, size_t i, const struct pair *p)
 {
 	return spool_put(&wk->ps, i, p) < 0 ? io_error(1) : 0;
+}
+
+/*
+ * Loads into X the first accepted pair from X->i on, with its frame and
+ * accepted_weights().  Returns 1, 0 when none is left, -1 after a message.
+ */
+static int
+next_accepted(struct work *wk, struct pairrec *x, int use_conf)
+{
+	for (; x->i < wk->s.n; x->i++) {
+		if (getp(wk, x->i, &x->p) < 0)
+			return -1;
+		if (x->p.valid && !x->p.rejected)
+			break;
+	}
+	if (x->i >= wk->s.n)
+		return 0;
+	if (getf(wk, x->i, &x->fr) < 0)
+		return -1;
+	accepted_weights(wk->s.nj, x, wk->root, use_conf);
+	return 1;
 }
 
 /* Doubles as unsigned keys in the same order. */
@@ -492,91 +499,324 @@ select_kth(struct spool *rs, size_t n, size_t k, double *out)
 	return 0;
 }
 
-/* Returns 0, -1 on a write error of FP, -2 after a message. */
-static int
-write_report(FILE *fp, struct work *wk, const ksk_header *h,
-    const struct result *r, const struct jstat *js, const struct opts *o)
+/*
+ * The alignment is a chain of passes over the spooled pairs, each of
+ * which needs a result of the one before over every pair: the pair
+ * rotations, their median residual, the average of the accepted ones,
+ * the translation, the rigid fit, its residuals and the repairs of the
+ * rejected pairs.  A pass reads each pair record once and writes it back
+ * at most once; only pair_rotations() writes every record, and only
+ * translation() and repairs() write some back.
+ */
+
+/*
+ * The rotation of pair X, whose weights and relative positions are
+ * loaded: Horn's closed form, and the descent unless --method horn, with
+ * the residual and the angle between the two.  A descent that does not
+ * converge or ends far from Horn's solution is named on standard error.
+ */
+static void
+fit_pair(int nj, struct pairrec *x, const char *name, const struct opts *o)
 {
-	const struct fbuf *s = wk->s;
-	vec3 ax = v3_unit(v3(r->q.x, r->q.y, r->q.z));
-	size_t i;
-	int j;
+	struct pair *p = &x->p;
 
-	fprintf(fp, "#summary\tkey\tvalue\n");
-	fprintf(fp, "summary\tmethod\t%s\n", o->method == M_HORN ? "horn" : "descent");
-	fprintf(fp, "summary\tframes\t%zu\n", s->n);
-	fprintf(fp, "summary\tpairs\t%zu\n", r->valid);
-	fprintf(fp, "summary\trejected\t%zu\n", r->rejected);
-	fprintf(fp, "summary\tmedian_residual_mm\t%.3f\n", r->median);
-	fprintf(fp, "summary\treject_above_mm\t%.3f\n", r->threshold);
-	fprintf(fp, "summary\trotation\t%.9f %.9f %.9f %.9f\n", r->q.w, r->q.x, r->q.y, r->q.z);
-	fprintf(fp, "summary\tangle_deg\t%.4f\n", quat_angle(r->q) * RAD2DEG);
-	fprintf(fp, "summary\taxis\t%.6f %.6f %.6f\n", ax.x, ax.y, ax.z);
-	fprintf(fp, "summary\ttranslation_mm\t%.3f %.3f %.3f\n", r->t.x, r->t.y, r->t.z);
-	fprintf(fp, "summary\tspread_deg\t%.4f\n", r->spread_deg);
-	fprintf(fp, "summary\tconverged\t%zu\n", r->converged);
-	fprintf(fp, "summary\tmean_iterations\t%.1f\n", r->mean_iters);
-	fprintf(fp, "summary\tmax_iterations\t%d\n", r->max_iters);
-	fprintf(fp, "summary\thorn_max_deg\t%.6f\n", r->max_horn_deg);
-	fprintf(fp, "summary\thorn_mean_deg\t%.6f\n",
-	    quat_angle_between(r->q, r->q_horn) * RAD2DEG);
-	fprintf(fp, "summary\trigid_deg\t%.4f\n",
-	    quat_angle_between(r->q, r->q_rigid) * RAD2DEG);
-	fprintf(fp, "summary\trigid_mm\t%.3f\n", v3_dist(r->t, r->t_rigid));
-	fprintf(fp, "summary\trigid_rms_mm\t%.3f\n", r->rigid_rms);
-	fprintf(fp, "summary\talign_rms_mm\t%.3f\n", r->align_rms);
-	fprintf(fp, "summary\tverdict\t%s\n", verdict_name[r->verdict]);
-	fprintf(fp, "summary\tverdict_reasons\t%s\n", r->verdict ? r->reasons : "-");
-
-	fprintf(fp, "#joint\tname\tabs_rms_mm\trel_rms_mm\tmax_mm\tpairs\n");
-	for (j = 0; j < s->nj; j++) {
-		const struct jstat *q = &js[j];
-		double n = q->n ? (double)q->n : 1;
-
-		fprintf(fp, "joint\t%s\t%.3f\t%.3f\t%.3f\t%zu\n", ksk_header_joint_name(h, j),
-		    sqrt(q->abs_sq / n), sqrt(q->rel_sq / n), q->max, q->n);
+	p->qh = canon(horn_rotation(nj, x->a, x->b, x->w));
+	if (o->method == M_HORN) {
+		p->q = p->qh;
+		p->converged = 1;
+	} else {
+		p->q = descend(nj, x->a, x->b, x->w, o->step, o->tol, o->iters,
+		    &p->iters, &p->converged);
+		if (!p->converged && !o->quiet)
+			tool_frame_error(name, (int64_t)x->i,
+			    "descent did not converge in %ld iterations", o->iters);
 	}
-
-	fprintf(fp, "#pair\tframe\tindex\tresidual_mm\titerations\tconverged\thorn_deg\tdev_deg\trejected\n");
-	for (i = 0; i < s->n; i++) {
-		struct pair pp, *p = &pp;
-
-		if (getp(wk, i, p) < 0)
-			return -2;
-		if (!p->valid)
-			fprintf(fp, "pair\t%zu\t%lld\tnan\t0\t0\tnan\tnan\tunpaired\n", i,
-			    (long long)p->index);
-		else
-			fprintf(fp, "pair\t%zu\t%lld\t%.3f\t%d\t%d\t%.6f\t%.4f\t%d\n", i,
-			    (long long)p->index, p->res, p->iters, p->converged,
-			    p->horn_deg, p->dev_deg, p->rejected);
-	}
-	return ferror(fp) ? -1 : 0;
+	p->res = residual(nj, x->a, x->b, x->w, p->q);
+	p->horn_deg = quat_angle_between(p->q, p->qh) * RAD2DEG;
+	if (o->method == M_DESCENT && p->horn_deg > 1 && !o->quiet)
+		tool_frame_error(name, (int64_t)x->i,
+		    "descent ended %.2f deg from horn's solution (residual %.1f mm against %.1f mm)",
+		    p->horn_deg, p->res, residual(nj, x->a, x->b, x->w, p->qh));
 }
 
 /*
- * A rejected pair usually has one view wrong in a few joints (a folded
- * leg, swapped legs), and averaging would carry the error into the
- * output.  Each joint on which the aligned root-relative views disagree by
- * more than K times that joint's RMS disagreement (at least K * 10 mm) is
- * taken from the view nearer to the joint in the nearest accepted frame
- * (the mean of its aligned views; the earlier one of two as near); the
- * other joints are averaged.
+ * Pass 1, over the frames: the rotation of every pair in which both views
+ * are tracked (fit_pair()) and the descent's statistics.  Writes the
+ * record of every frame, and the residual of every valid pair to RS,
+ * since the median residual that decides which pairs count is known only
+ * after the last pair.
+ */
+static int
+pair_rotations(struct work *wk, const char *name, const struct opts *o, struct result *r)
+{
+	const struct fbuf *s = &wk->s;
+	struct pairrec *x = &wk->x;
+	struct pair *p = &x->p;
+	double sumit = 0;
+
+	for (x->i = 0; x->i < s->n; x->i++) {
+		if (getf(wk, x->i, &x->fr) < 0)
+			return -1;
+		memset(p, 0, sizeof *p);
+		p->index = x->fr.meta.index;
+		if (pair_weights(s->nj, x, wk->root, o->use_conf) > 0) {
+			pair_relative(s->nj, x, wk->root);
+			fit_pair(s->nj, x, name, o);
+			if (isfinite(p->res)) {
+				p->valid = 1;
+				if (spool_put(&wk->rs, r->valid, &p->res) < 0)
+					return io_error(1);
+				r->valid++;
+				r->converged += p->converged;
+				sumit += p->iters;
+				if (p->iters > r->max_iters)
+					r->max_iters = p->iters;
+				if (p->horn_deg > r->max_horn_deg)
+					r->max_horn_deg = p->horn_deg;
+			}
+		}
+		if (putp(wk, x->i, p) < 0)
+			return -1;
+	}
+	if (r->valid == 0) {
+		tool_frame_error(name, -1, "no frame where both views are tracked");
+		return -1;
+	}
+	r->mean_iters = sumit / (double)r->valid;
+	return 0;
+}
+
+/*
+ * Passes over RS alone (select_kth(), eight each): the median residual of
+ * the valid pairs and the threshold of rejection it gives.
+ */
+static int
+median_residual(struct work *wk, const struct opts *o, struct result *r)
+{
+	size_t nv = r->valid;
+
+	if (nv % 2) {
+		if (select_kth(&wk->rs, nv, nv / 2, &r->median) < 0)
+			return -1;
+	} else {
+		double lo, hi;
+
+		if (select_kth(&wk->rs, nv, nv / 2 - 1, &lo) < 0 ||
+		    select_kth(&wk->rs, nv, nv / 2, &hi) < 0)
+			return -1;
+		r->median = 0.5 * (lo + hi);
+	}
+	r->threshold = o->reject > 0 ? o->reject * (r->median > 1 ? r->median : 1) : INFINITY;
+	return 0;
+}
+
+/*
+ * Pass 2, over the records: the average of the rotations of the pairs
+ * under the threshold (and of their Horn rotations, as a check), and the
+ * count of those above.  It writes nothing: the pairs are marked by the
+ * next pass, which needs the average to write their deviation from it.
+ */
+static int
+average_rotation(struct work *wk, const char *name, struct result *r)
+{
+	struct pair *p = &wk->x.p;
+	quat_avg aq = QUAT_AVG_INIT, ah = QUAT_AVG_INIT;
+	size_t i;
+
+	for (i = 0; i < wk->s.n; i++) {
+		if (getp(wk, i, p) < 0)
+			return -1;
+		if (!p->valid)
+			continue;
+		if (p->res > r->threshold) {
+			r->rejected++;
+			continue;
+		}
+		quat_avg_add(&aq, p->q, 1);
+		quat_avg_add(&ah, p->qh, 1);
+	}
+	if (r->rejected == r->valid) {
+		tool_frame_error(name, -1, "every pair was rejected (raise --reject)");
+		return -1;
+	}
+	r->q = canon(quat_avg_result(&aq));
+	r->q_horn = canon(quat_avg_result(&ah));
+	return 0;
+}
+
+/*
+ * Pass 3, given the average rotation R: every valid pair is marked
+ * rejected or not and given its angle to R, and the spread of the
+ * accepted ones around R follows.  The translation t is the weighted
+ * mean of p0 - R p1 over all joints of the accepted pairs (the pair
+ * rotations were of root-relative joints, so t needs R first); the
+ * centroids C of the same joints, for the rigid fit, come with it.
+ */
+static int
+translation(struct work *wk, const struct opts *o, struct result *r, vec3 c[2])
+{
+	const struct fbuf *s = &wk->s;
+	struct pairrec *x = &wk->x;
+	struct pair *p = &x->p;
+	const float *p0 = x->fr.pos[0], *p1 = x->fr.pos[1];
+	vec3 st = v3(0, 0, 0);
+	double sq = 0, sw = 0;
+	int j;
+
+	c[0] = c[1] = v3(0, 0, 0);
+	for (x->i = 0; x->i < s->n; x->i++) {
+		if (getp(wk, x->i, p) < 0)
+			return -1;
+		if (!p->valid)
+			continue;
+		p->rejected = p->res > r->threshold;
+		p->dev_deg = quat_angle_between(p->q, r->q) * RAD2DEG;
+		if (putp(wk, x->i, p) < 0)
+			return -1;
+		if (p->rejected)
+			continue;
+		sq += p->dev_deg * p->dev_deg;
+		if (getf(wk, x->i, &x->fr) < 0)
+			return -1;
+		accepted_weights(s->nj, x, wk->root, o->use_conf);
+		for (j = 0; j < s->nj; j++) {
+			vec3 x0, x1;
+
+			if (x->w[j] <= 0)
+				continue;
+			x0 = v3_from_f(p0 + 3 * j);
+			x1 = v3_from_f(p1 + 3 * j);
+			st = v3_add(st, v3_scale(v3_sub(x0, quat_rotate(r->q, x1)), x->w[j]));
+			c[0] = v3_add(c[0], v3_scale(x0, x->w[j]));
+			c[1] = v3_add(c[1], v3_scale(x1, x->w[j]));
+			sw += x->w[j];
+		}
+	}
+	r->spread_deg = sqrt(sq / (double)(r->valid - r->rejected));
+	if (sw > 0) {
+		r->t = v3_scale(st, 1 / sw);
+		c[0] = v3_scale(c[0], 1 / sw);
+		c[1] = v3_scale(c[1], 1 / sw);
+	}
+	return 0;
+}
+
+/*
+ * Pass 4, over the accepted pairs, given the centroids C and (R, t): the
+ * rigid fit of their absolute positions, from the cross-covariance
+ * sum w (p1 - c1) (p0 - c0)^T of the centred joints (horn_from_cov()),
+ * and the disagreement JS of the aligned views per joint, absolute and
+ * root-relative, which repairs() measures the rejected pairs by.
+ */
+static int
+rigid_fit(struct work *wk, const struct opts *o, const vec3 c[2], struct result *r,
+    struct jstat *js)
+{
+	const struct fbuf *s = &wk->s;
+	struct pairrec *x = &wk->x;
+	const float *p0 = x->fr.pos[0], *p1 = x->fr.pos[1];
+	double m[3][3] = { { 0 } };
+	int j, k, l, rc;
+
+	memset(js, 0, (size_t)s->nj * sizeof *js);
+	for (x->i = 0; (rc = next_accepted(wk, x, o->use_conf)) > 0; x->i++) {
+		for (j = 0; j < s->nj; j++) {
+			vec3 x0, x1;
+			double u[3], v[3];
+
+			if (x->w[j] <= 0)
+				continue;
+			x0 = v3_sub(v3_from_f(p0 + 3 * j), c[0]);
+			x1 = v3_sub(v3_from_f(p1 + 3 * j), c[1]);
+			u[0] = x1.x, u[1] = x1.y, u[2] = x1.z;
+			v[0] = x0.x, v[1] = x0.y, v[2] = x0.z;
+			for (k = 0; k < 3; k++)
+				for (l = 0; l < 3; l++)
+					m[k][l] += x->w[j] * u[k] * v[l];
+		}
+		pair_relative(s->nj, x, wk->root);
+		for (j = 0; j < s->nj; j++) {
+			vec3 x0 = v3_from_f(p0 + 3 * j);
+			vec3 x1 = v3_add(quat_rotate(r->q, v3_from_f(p1 + 3 * j)), r->t);
+			double da = v3_dist(x0, x1);
+			double dr = v3_dist(x->a[j], quat_rotate(r->q, x->b[j]));
+
+			js[j].abs_sq += da * da;
+			js[j].rel_sq += dr * dr;
+			if (da > js[j].max)
+				js[j].max = da;
+			js[j].n++;
+		}
+	}
+	if (rc < 0)
+		return -1;
+	r->q_rigid = canon(horn_from_cov(m));
+	r->t_rigid = v3_sub(c[0], quat_rotate(r->q_rigid, c[1]));
+	return 0;
+}
+
+/*
+ * Pass 5, over the accepted pairs, given the rigid fit: the weighted RMS
+ * residuals of the rigid fit and of (R, t) on the same joints.
+ */
+static int
+fit_residuals(struct work *wk, const struct opts *o, struct result *r)
+{
+	const struct fbuf *s = &wk->s;
+	struct pairrec *x = &wk->x;
+	const float *p0 = x->fr.pos[0], *p1 = x->fr.pos[1];
+	double e_rigid = 0, e_align = 0, ew = 0;
+	int j, rc;
+
+	for (x->i = 0; (rc = next_accepted(wk, x, o->use_conf)) > 0; x->i++) {
+		for (j = 0; j < s->nj; j++) {
+			vec3 x0, x1, dr, da;
+
+			if (x->w[j] <= 0)
+				continue;
+			x0 = v3_from_f(p0 + 3 * j);
+			x1 = v3_from_f(p1 + 3 * j);
+			dr = v3_sub(x0, v3_add(quat_rotate(r->q_rigid, x1), r->t_rigid));
+			da = v3_sub(x0, v3_add(quat_rotate(r->q, x1), r->t));
+			e_rigid += x->w[j] * v3_dot(dr, dr);
+			e_align += x->w[j] * v3_dot(da, da);
+			ew += x->w[j];
+		}
+	}
+	if (rc < 0)
+		return -1;
+	if (ew > 0) {
+		r->rigid_rms = sqrt(e_rigid / ew);
+		r->align_rms = sqrt(e_align / ew);
+	}
+	return 0;
+}
+
+/*
+ * Pass 6, over the rejected pairs, given the disagreement JS: a rejected
+ * pair usually has one view wrong in a few joints (a folded leg, swapped
+ * legs), and averaging would carry the error into the output.  Each
+ * joint on which the aligned root-relative views disagree by more than K
+ * times that joint's RMS disagreement (at least K * 10 mm) is taken from
+ * the view nearer to the joint in the nearest accepted frame (the mean of
+ * its aligned views; the earlier one of two as near); the other joints
+ * are averaged.  The picks are written into the pair records, and each
+ * rejected pair is named on standard error.
  */
 static int
 repairs(struct work *wk, const ksk_header *h, const char *name,
     const struct opts *o, const struct result *r, const struct jstat *js)
 {
-	const struct fbuf *s = wk->s;
-	vec3 a[KSK_MAX_JOINTS], b[KSK_MAX_JOINTS], ra[KSK_MAX_JOINTS], rb[KSK_MAX_JOINTS];
-	int root = ksk_header_find_joint(h, o->root);
-	size_t i, k, prev = SIZE_MAX, next = 0;
+	const struct fbuf *s = &wk->s;
+	struct pairrec *x = &wk->x, *near = &wk->near;
+	struct pair *p = &x->p;
+	size_t prev = SIZE_MAX, next = 0;
 	int have_next = 0, j;
 
 	if (r->rejected == 0)
 		return 0;
-	for (i = 0; i < s->n; i++) {
-		struct pair pp, q, *p = &pp;
+	for (x->i = 0; x->i < s->n; x->i++) {
+		size_t i = x->i;
 		char list[256];
 		size_t len = 0;
 
@@ -590,35 +830,35 @@ repairs(struct work *wk, const ksk_header *h, const char *name,
 		if (!have_next || (next != SIZE_MAX && next < i)) {
 			have_next = 1;
 			for (next = i + 1; next < s->n; next++) {
-				if (getp(wk, next, &q) < 0)
+				if (getp(wk, next, &near->p) < 0)
 					return -1;
-				if (q.valid && !q.rejected)
+				if (near->p.valid && !near->p.rejected)
 					break;
 			}
 			if (next >= s->n)
 				next = SIZE_MAX;
 		}
-		k = prev;
+		near->i = prev;
 		if (next != SIZE_MAX && (prev == SIZE_MAX || next - i < i - prev))
-			k = next;
+			near->i = next;
 		memset(p->pick, -1, sizeof p->pick);
 		list[0] = '\0';
-		if (getf(wk, i, &wk->fr) < 0)
+		if (getf(wk, i, &x->fr) < 0)
 			return -1;
-		pair_relative(s, &wk->fr, root, a, b);
-		if (k != SIZE_MAX) {
-			if (getf(wk, k, &wk->fk) < 0)
+		pair_relative(s->nj, x, wk->root);
+		if (near->i != SIZE_MAX) {
+			if (getf(wk, near->i, &near->fr) < 0)
 				return -1;
-			pair_relative(s, &wk->fk, root, ra, rb);
+			pair_relative(s->nj, near, wk->root);
 		}
-		for (j = 0; k != SIZE_MAX && j < s->nj; j++) {
+		for (j = 0; near->i != SIZE_MAX && j < s->nj; j++) {
 			double lim = js[j].n ? o->reject * sqrt(js[j].rel_sq / (double)js[j].n) : 0;
-			vec3 x0 = a[j], x1 = quat_rotate(r->q, b[j]);
-			vec3 ref = v3_scale(v3_add(ra[j], quat_rotate(r->q, rb[j])), 0.5);
+			vec3 x0 = x->a[j], x1 = quat_rotate(r->q, x->b[j]);
+			vec3 ref = v3_scale(v3_add(near->a[j], quat_rotate(r->q, near->b[j])), 0.5);
 
 			if (lim < o->reject * 10)
 				lim = o->reject * 10;
-			if (j == root || v3_dist(x0, x1) <= lim)
+			if (j == wk->root || v3_dist(x0, x1) <= lim)
 				continue;
 			p->pick[j] = v3_dist(x1, ref) < v3_dist(x0, ref);
 			if (len < sizeof list - KSK_MAX_NAME - 16)
@@ -636,249 +876,18 @@ repairs(struct work *wk, const ksk_header *h, const char *name,
 	return 0;
 }
 
-/*
- * The alignment, in passes over the spooled frames and pairs: the pair
- * rotations, their median residual, the average of the accepted ones,
- * the translation, the rigid fit, the residuals, the per-joint
- * disagreement and the repairs of rejected pairs.
- */
+/* The passes in their order; returns 0, or -1 after a message. */
 static int
 align(struct work *wk, const ksk_header *h, const char *name, const struct opts *o,
     struct result *r, struct jstat *js)
 {
-	struct fbuf *s = wk->s;
-	struct fbuf_frame *fr = &wk->fr;
-	vec3 a[KSK_MAX_JOINTS], b[KSK_MAX_JOINTS];
-	double w[KSK_MAX_JOINTS] = { 0 };
-	int root = ksk_header_find_joint(h, o->root);
-	double sumit = 0;
-	quat_avg aq = QUAT_AVG_INIT, ah = QUAT_AVG_INIT;
-	struct pair pp, *p = &pp;
-	size_t i, nv = 0, na;
-	int j;
+	vec3 c[2];
 
 	memset(r, 0, sizeof *r);
-
-	/* One rotation per pair. */
-	for (i = 0; i < s->n; i++) {
-		if (getf(wk, i, fr) < 0)
-			return -1;
-		memset(p, 0, sizeof *p);
-		p->index = fr->meta.index;
-		if (pair_weights(s, fr, root, o->use_conf, w) > 0) {
-			pair_relative(s, fr, root, a, b);
-			p->qh = canon(horn_rotation(s->nj, a, b, w));
-			if (o->method == M_HORN) {
-				p->q = p->qh;
-				p->converged = 1;
-			} else {
-				p->q = descend(s->nj, a, b, w, o->step, o->tol, o->iters,
-				    &p->iters, &p->converged);
-				if (!p->converged && !o->quiet)
-					tool_frame_error(name, (int64_t)i,
-					    "descent did not converge in %ld iterations", o->iters);
-			}
-			p->res = residual(s->nj, a, b, w, p->q);
-			p->horn_deg = quat_angle_between(p->q, p->qh) * RAD2DEG;
-			if (o->method == M_DESCENT && p->horn_deg > 1 && !o->quiet)
-				tool_frame_error(name, (int64_t)i,
-				    "descent ended %.2f deg from horn's solution (residual %.1f mm against %.1f mm)",
-				    p->horn_deg, p->res, residual(s->nj, a, b, w, p->qh));
-			if (isfinite(p->res)) {
-				p->valid = 1;
-				if (spool_put(&wk->rs, nv, &p->res) < 0)
-					return io_error(1);
-				nv++;
-				r->converged += p->converged;
-				sumit += p->iters;
-				if (p->iters > r->max_iters)
-					r->max_iters = p->iters;
-				if (p->horn_deg > r->max_horn_deg)
-					r->max_horn_deg = p->horn_deg;
-			}
-		}
-		if (putp(wk, i, p) < 0)
-			return -1;
-	}
-	r->valid = nv;
-	if (nv == 0) {
-		tool_frame_error(name, -1, "no frame where both views are tracked");
+	if (pair_rotations(wk, name, o, r) < 0 || median_residual(wk, o, r) < 0 ||
+	    average_rotation(wk, name, r) < 0 || translation(wk, o, r, c) < 0 ||
+	    rigid_fit(wk, o, c, r, js) < 0 || fit_residuals(wk, o, r) < 0)
 		return -1;
-	}
-	r->mean_iters = sumit / (double)nv;
-	if (nv % 2) {
-		if (select_kth(&wk->rs, nv, nv / 2, &r->median) < 0)
-			return -1;
-	} else {
-		double lo, hi;
-
-		if (select_kth(&wk->rs, nv, nv / 2 - 1, &lo) < 0 ||
-		    select_kth(&wk->rs, nv, nv / 2, &hi) < 0)
-			return -1;
-		r->median = 0.5 * (lo + hi);
-	}
-	r->threshold = o->reject > 0 ? o->reject * (r->median > 1 ? r->median : 1) : INFINITY;
-
-	/* Reject the outliers and average the rest. */
-	na = 0;
-	memset(&aq, 0, sizeof aq);
-	memset(&ah, 0, sizeof ah);
-	for (i = 0; i < s->n; i++) {
-		if (getp(wk, i, p) < 0)
-			return -1;
-		if (!p->valid)
-			continue;
-		if (p->res > r->threshold) {
-			p->rejected = 1;
-			r->rejected++;
-			if (putp(wk, i, p) < 0)
-				return -1;
-			continue;
-		}
-		quat_avg_add(&aq, p->q, 1);
-		quat_avg_add(&ah, p->qh, 1);
-		na++;
-	}
-	if (na == 0) {
-		tool_frame_error(name, -1, "every pair was rejected (raise --reject)");
-		return -1;
-	}
-	r->q = canon(quat_avg_result(&aq));
-	r->q_horn = canon(quat_avg_result(&ah));
-
-	/* Spread of the pair rotations around the average. */
-	{
-		double sq = 0;
-
-		for (i = 0; i < s->n; i++) {
-			if (getp(wk, i, p) < 0)
-				return -1;
-			if (!p->valid)
-				continue;
-			p->dev_deg = quat_angle_between(p->q, r->q) * RAD2DEG;
-			if (putp(wk, i, p) < 0)
-				return -1;
-			if (!p->rejected)
-				sq += p->dev_deg * p->dev_deg;
-		}
-		r->spread_deg = sqrt(sq / (double)na);
-	}
-
-	/*
-	 * The translation given the rotation: the weighted mean of
-	 * p0 - R p1 over all joints of the accepted pairs.  At the same time
-	 * the sums for the rigid fit of the absolute positions: centroids
-	 * and the cross-covariance sum w p1 p0^T.
-	 */
-	{
-		double sw = 0, m[3][3] = { { 0 } };
-		vec3 st = v3(0, 0, 0), c0 = v3(0, 0, 0), c1 = v3(0, 0, 0);
-		double e_rigid = 0, e_align = 0;
-		int pass, rc;
-
-		for (i = 0; i < s->n; i++) {
-			const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
-
-			if ((rc = load_accepted(wk, i, p, fr, root, o->use_conf, w)) < 0)
-				return -1;
-			if (rc == 0)
-				continue;
-			for (j = 0; j < s->nj; j++) {
-				vec3 x0, x1;
-
-				if (w[j] <= 0)
-					continue;
-				x0 = v3_from_f(p0 + 3 * j);
-				x1 = v3_from_f(p1 + 3 * j);
-				st = v3_add(st, v3_scale(v3_sub(x0, quat_rotate(r->q, x1)), w[j]));
-				c0 = v3_add(c0, v3_scale(x0, w[j]));
-				c1 = v3_add(c1, v3_scale(x1, w[j]));
-				sw += w[j];
-			}
-		}
-		if (sw > 0) {
-			r->t = v3_scale(st, 1 / sw);
-			c0 = v3_scale(c0, 1 / sw);
-			c1 = v3_scale(c1, 1 / sw);
-		}
-		/* Two more passes: the cross-covariance, then the residuals. */
-		for (pass = 0; pass < 2; pass++) {
-			double ew = 0;
-
-			for (i = 0; i < s->n; i++) {
-				const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
-
-				if ((rc = load_accepted(wk, i, p, fr, root, o->use_conf, w)) < 0)
-					return -1;
-				if (rc == 0)
-					continue;
-				for (j = 0; j < s->nj; j++) {
-					vec3 x0, x1;
-					int k, l;
-
-					if (w[j] <= 0)
-						continue;
-					x0 = v3_from_f(p0 + 3 * j);
-					x1 = v3_from_f(p1 + 3 * j);
-					if (pass == 0) {
-						double u[3], v[3];
-
-						x0 = v3_sub(x0, c0);
-						x1 = v3_sub(x1, c1);
-						u[0] = x1.x, u[1] = x1.y, u[2] = x1.z;
-						v[0] = x0.x, v[1] = x0.y, v[2] = x0.z;
-						for (k = 0; k < 3; k++)
-							for (l = 0; l < 3; l++)
-								m[k][l] += w[j] * u[k] * v[l];
-					} else {
-						vec3 dr = v3_sub(x0, v3_add(quat_rotate(r->q_rigid, x1), r->t_rigid));
-						vec3 da = v3_sub(x0, v3_add(quat_rotate(r->q, x1), r->t));
-
-						e_rigid += w[j] * v3_dot(dr, dr);
-						e_align += w[j] * v3_dot(da, da);
-						ew += w[j];
-					}
-				}
-			}
-			if (pass == 0) {
-				r->q_rigid = canon(horn_from_cov(m));
-				r->t_rigid = v3_sub(c0, quat_rotate(r->q_rigid, c1));
-			} else if (ew > 0) {
-				r->rigid_rms = sqrt(e_rigid / ew);
-				r->align_rms = sqrt(e_align / ew);
-			}
-		}
-	}
-
-	/* Per-joint disagreement of the aligned views. */
-	memset(js, 0, (size_t)s->nj * sizeof *js);
-	for (i = 0; i < s->n; i++) {
-		const float *p0 = spos(fr, 0), *p1 = spos(fr, 1);
-
-		if (getp(wk, i, p) < 0)
-			return -1;
-		if (!p->valid || p->rejected)
-			continue;
-		if (getf(wk, i, fr) < 0)
-			return -1;
-		pair_relative(s, fr, root, a, b);
-		for (j = 0; j < s->nj; j++) {
-			vec3 x0, x1;
-			double da, dr;
-
-			if (!finite3(p0 + 3 * j) || !finite3(p1 + 3 * j))
-				continue;
-			x0 = v3_from_f(p0 + 3 * j);
-			x1 = v3_add(quat_rotate(r->q, v3_from_f(p1 + 3 * j)), r->t);
-			da = v3_dist(x0, x1);
-			dr = v3_dist(a[j], quat_rotate(r->q, b[j]));
-			js[j].abs_sq += da * da;
-			js[j].rel_sq += dr * dr;
-			if (da > js[j].max)
-				js[j].max = da;
-			js[j].n++;
-		}
-	}
 	return repairs(wk, h, name, o, r, js);
 }
 
@@ -962,8 +971,70 @@ summarise(const char *name, const struct fbuf *s, const ksk_header *h,
 	    r->verdict ? ": " : "", r->reasons);
 }
 
-int
-main(int argc, char *argv[])
+/* Returns 0, -1 on a write error of FP, -2 after a message. */
+static int
+write_report(FILE *fp, struct work *wk, const ksk_header *h,
+    const struct result *r, const struct jstat *js, const struct opts *o)
+{
+	const struct fbuf *s = &wk->s;
+	struct pair *p = &wk->x.p;
+	vec3 ax = v3_unit(v3(r->q.x, r->q.y, r->q.z));
+	size_t i;
+	int j;
+
+	fprintf(fp, "#summary\tkey\tvalue\n");
+	fprintf(fp, "summary\tmethod\t%s\n", method_name[o->method]);
+	fprintf(fp, "summary\tframes\t%zu\n", s->n);
+	fprintf(fp, "summary\tpairs\t%zu\n", r->valid);
+	fprintf(fp, "summary\trejected\t%zu\n", r->rejected);
+	fprintf(fp, "summary\tmedian_residual_mm\t%.3f\n", r->median);
+	fprintf(fp, "summary\treject_above_mm\t%.3f\n", r->threshold);
+	fprintf(fp, "summary\trotation\t%.9f %.9f %.9f %.9f\n", r->q.w, r->q.x, r->q.y, r->q.z);
+	fprintf(fp, "summary\tangle_deg\t%.4f\n", quat_angle(r->q) * RAD2DEG);
+	fprintf(fp, "summary\taxis\t%.6f %.6f %.6f\n", ax.x, ax.y, ax.z);
+	fprintf(fp, "summary\ttranslation_mm\t%.3f %.3f %.3f\n", r->t.x, r->t.y, r->t.z);
+	fprintf(fp, "summary\tspread_deg\t%.4f\n", r->spread_deg);
+	fprintf(fp, "summary\tconverged\t%zu\n", r->converged);
+	fprintf(fp, "summary\tmean_iterations\t%.1f\n", r->mean_iters);
+	fprintf(fp, "summary\tmax_iterations\t%d\n", r->max_iters);
+	fprintf(fp, "summary\thorn_max_deg\t%.6f\n", r->max_horn_deg);
+	fprintf(fp, "summary\thorn_mean_deg\t%.6f\n",
+	    quat_angle_between(r->q, r->q_horn) * RAD2DEG);
+	fprintf(fp, "summary\trigid_deg\t%.4f\n",
+	    quat_angle_between(r->q, r->q_rigid) * RAD2DEG);
+	fprintf(fp, "summary\trigid_mm\t%.3f\n", v3_dist(r->t, r->t_rigid));
+	fprintf(fp, "summary\trigid_rms_mm\t%.3f\n", r->rigid_rms);
+	fprintf(fp, "summary\talign_rms_mm\t%.3f\n", r->align_rms);
+	fprintf(fp, "summary\tverdict\t%s\n", verdict_name[r->verdict]);
+	fprintf(fp, "summary\tverdict_reasons\t%s\n", r->verdict ? r->reasons : "-");
+
+	fprintf(fp, "#joint\tname\tabs_rms_mm\trel_rms_mm\tmax_mm\tpairs\n");
+	for (j = 0; j < s->nj; j++) {
+		const struct jstat *q = &js[j];
+		double n = q->n ? (double)q->n : 1;
+
+		fprintf(fp, "joint\t%s\t%.3f\t%.3f\t%.3f\t%zu\n", ksk_header_joint_name(h, j),
+		    sqrt(q->abs_sq / n), sqrt(q->rel_sq / n), q->max, q->n);
+	}
+
+	fprintf(fp, "#pair\tframe\tindex\tresidual_mm\titerations\tconverged\thorn_deg\tdev_deg\trejected\n");
+	for (i = 0; i < s->n; i++) {
+		if (getp(wk, i, p) < 0)
+			return -2;
+		if (!p->valid)
+			fprintf(fp, "pair\t%zu\t%lld\tnan\t0\t0\tnan\tnan\tunpaired\n", i,
+			    (long long)p->index);
+		else
+			fprintf(fp, "pair\t%zu\t%lld\t%.3f\t%d\t%d\t%.6f\t%.4f\t%d\n", i,
+			    (long long)p->index, p->res, p->iters, p->converged,
+			    p->horn_deg, p->dev_deg, p->rejected);
+	}
+	return ferror(fp) ? -1 : 0;
+}
+
+/* Reads the command line into O; returns the input's path. */
+static const char *
+parse_args(int argc, char *argv[], struct opts *o)
 {
 	enum { O_REPORT = 256, O_ROOT, O_STEP, O_ITERS, O_TOL, O_REJECT, O_NOCONF,
 		O_DROP, O_MAXF, O_STRICT };
@@ -986,55 +1057,35 @@ main(int argc, char *argv[])
 		{ "version",       no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
-	struct opts o = {
-		.root = "torso", .method = M_DESCENT, .use_conf = 1, .step = 1,
-		.tol = 1e-9, .reject = 3, .iters = 1000, .max_frames = 10000000
-	};
-	struct fbuf s;
-	static struct work wk;
-	struct pair pp;
-	struct jstat js[KSK_MAX_JOINTS];
-	struct result r;
-	const char *inpath;
-	tool_in in;
-	tool_out *out, *rep = NULL;
-	ksk_header *oh = NULL;
-	ksk_writer *w = NULL;
-	ksk_frame f;
-	char buf[256];
-	int c, rc;
-	size_t i;
+	int c;
 
-	tool_init(argc, argv);
-	memset(&s, 0, sizeof s);
-	wk.s = &s;
 	while ((c = getopt_long(argc, argv, "m:o:qfhV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'm':
-			if (strcmp(optarg, "descent") == 0)
-				o.method = M_DESCENT;
-			else if (strcmp(optarg, "horn") == 0)
-				o.method = M_HORN;
+			if (strcmp(optarg, method_name[M_DESCENT]) == 0)
+				o->method = M_DESCENT;
+			else if (strcmp(optarg, method_name[M_HORN]) == 0)
+				o->method = M_HORN;
 			else {
 				tool_error("invalid value '%s' for --method: expected descent or horn", optarg);
 				usage(stderr, EXIT_USAGE);
 			}
 			break;
-		case 'o': o.out = optarg; break;
-		case O_REPORT: o.report = optarg; break;
-		case O_ROOT: o.root = optarg; break;
-		case O_STEP: o.step = opt_double("step", optarg, 1e-6, 2); break;
-		case O_ITERS: o.iters = opt_long("iterations", optarg, 1, 1000000); break;
-		case O_TOL: o.tol = opt_double("tolerance", optarg, 0, 1); break;
-		case O_REJECT: o.reject = opt_double("reject", optarg, 0, 1e6); break;
-		case O_NOCONF: o.use_conf = 0; break;
-		case O_DROP: o.drop = 1; break;
-		case O_MAXF: o.max_frames = opt_long("max-frames", optarg, 1, 1000000000); break;
-		case 'q': o.quiet = 1; break;
-		case O_STRICT: o.strict = 1; break;
-		case 'f': o.force = 1; break;
+		case 'o': o->out = optarg; break;
+		case O_REPORT: o->report = optarg; break;
+		case O_ROOT: o->root = optarg; break;
+		case O_STEP: o->step = opt_double("step", optarg, 1e-6, 2); break;
+		case O_ITERS: o->iters = opt_long("iterations", optarg, 1, 1000000); break;
+		case O_TOL: o->tol = opt_double("tolerance", optarg, 0, 1); break;
+		case O_REJECT: o->reject = opt_double("reject", optarg, 0, 1e6); break;
+		case O_NOCONF: o->use_conf = 0; break;
+		case O_DROP: o->drop = 1; break;
+		case O_MAXF: o->max_frames = opt_long("max-frames", optarg, 1, 1000000000); break;
+		case 'q': o->quiet = 1; break;
+		case O_STRICT: o->strict = 1; break;
+		case 'f': o->force = 1; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
+		case 'V': print_version(); exit(EXIT_SUCCESS);
 		default: usage(stderr, EXIT_USAGE); break;
 		}
 	}
@@ -1042,149 +1093,242 @@ main(int argc, char *argv[])
 		tool_error("too many operands");
 		usage(stderr, EXIT_USAGE);
 	}
-	inpath = optind < argc ? argv[optind] : "-";
-	if (o.report && strcmp(o.report, "-") == 0 && (!o.out || strcmp(o.out, "-") == 0)) {
+	if (o->report && strcmp(o->report, "-") == 0 && (!o->out || strcmp(o->out, "-") == 0)) {
 		tool_error("the report and the stream cannot both go to standard output");
 		usage(stderr, EXIT_USAGE);
 	}
+	return optind < argc ? argv[optind] : "-";
+}
 
+/*
+ * Whether the input H can be aligned: two views in camera space, the
+ * root and three more joints.  Without confidences every joint weighs 1.
+ * Returns 0, or -1 after a message.
+ */
+static int
+check_input(const char *name, const ksk_header *h, struct opts *o)
+{
+	if (ksk_header_views(h) != 2) {
+		tool_header_error(name, "expected two views, got %d (pair two streams with ksync first)",
+		    ksk_header_views(h));
+		return -1;
+	}
+	if (ksk_header_space(h) == KSK_SPACE_ROOT) {
+		tool_header_error(name, "stream is root-relative; kalign needs each view's camera space");
+		return -1;
+	}
+	if (ksk_header_find_joint(h, o->root) < 0) {
+		tool_header_error(name, "no joint '%s' in the joint set", o->root);
+		return -1;
+	}
+	if (ksk_header_joints(h) < 4) {
+		tool_header_error(name, "%d joints: kalign needs the root and at least 3 more",
+		    ksk_header_joints(h));
+		return -1;
+	}
+	if (!(ksk_header_fields(h) & KSK_F_CONF))
+		o->use_conf = 0;
+	return 0;
+}
+
+/*
+ * Opens the temporary files of WK and spools every frame of IN into
+ * WK->s, since the rotation needs every pair before the first frame can
+ * be written.  Returns 0, or -1 after a message.
+ */
+static int
+spool_input(tool_in *in, struct work *wk, const struct opts *o)
+{
+	ksk_frame f;
+	int rc;
+
+	if (fbuf_open(&wk->s, 2, ksk_header_joints(in->h), (size_t)o->max_frames) < 0 ||
+	    spool_open(&wk->ps, sizeof(struct pair)) < 0 || spool_open(&wk->rs, sizeof(double)) < 0) {
+		tool_syserror("cannot create a temporary file in %s", spool_dir());
+		return -1;
+	}
+	wk->root = ksk_header_find_joint(in->h, o->root);
+	ksk_frame_init(&f, in->h);
+	while ((rc = tool_in_next(in, &f)) > 0) {
+		int e = fbuf_add(&wk->s, &f);
+
+		if (e == -1) {
+			tool_frame_error(in->path, (int64_t)wk->s.n,
+			    "more than %ld frames; raise --max-frames", o->max_frames);
+			return -1;
+		}
+		if (e < 0)
+			return io_error(1);
+	}
+	return rc < 0 ? -1 : 0;
+}
+
+static void
+work_close(struct work *wk)
+{
+	spool_close(&wk->ps);
+	spool_close(&wk->rs);
+	fbuf_free(&wk->s);
+}
+
+/*
+ * Writes the report to O->report and flushes it before the stream is
+ * written, so that a failing report leaves no stream behind.  Returns
+ * the report, which the caller commits after the stream, or NULL after a
+ * message.
+ */
+static tool_out *
+report_out(struct work *wk, const ksk_header *h, const struct result *r,
+    const struct jstat *js, const struct opts *o)
+{
+	tool_out *rep;
+	int rc;
+
+	if (!(rep = tool_out_open(o->report, 0, 1)))
+		return NULL;
+	if ((rc = write_report(tool_out_fp(rep), wk, h, r, js, o)) == -2) {
+		tool_out_discard(rep);
+		return NULL;
+	}
+	if (rc < 0 || fflush(tool_out_fp(rep)) != 0) {
+		tool_syserror("%s: write error", tool_out_name(rep));
+		tool_out_discard(rep);
+		return NULL;
+	}
+	return rep;
+}
+
+/*
+ * The header of the combined stream: IN's with one view and the result
+ * as align.* metadata.  NULL after a message.
+ */
+static ksk_header *
+output_header(const ksk_header *in, const struct result *r, const struct opts *o)
+{
+	ksk_header *h;
+	char pose[256], rigid[256];
+	int rc;
+
+	if (!(h = ksk_header_dup(in)) || ksk_header_set_views(h, 1) != KSK_OK) {
+		tool_error("out of memory");
+		ksk_header_free(h);
+		return NULL;
+	}
+	fmt_pose(pose, sizeof pose, r->q, r->t);
+	fmt_pose(rigid, sizeof rigid, r->q_rigid, r->t_rigid);
+	/* The first failure is the one reported. */
+	if ((rc = ksk_header_set_meta(h, "align.pose", pose)) != KSK_OK ||
+	    (rc = ksk_header_set_meta(h, "align.rigid_pose", rigid)) != KSK_OK ||
+	    (rc = ksk_header_set_meta(h, "align.method", method_name[o->method])) != KSK_OK ||
+	    (rc = set_meta_num(h, "align.pairs", "%.0f", (double)r->valid)) != KSK_OK ||
+	    (rc = set_meta_num(h, "align.rejected", "%.0f", (double)r->rejected)) != KSK_OK ||
+	    (rc = set_meta_num(h, "align.residual_mm", "%.3f", r->median)) != KSK_OK ||
+	    (rc = set_meta_num(h, "align.spread_deg", "%.4f", r->spread_deg)) != KSK_OK ||
+	    (rc = ksk_header_set_meta(h, "align.verdict", verdict_name[r->verdict])) != KSK_OK ||
+	    (r->verdict &&
+	    (rc = ksk_header_set_meta(h, "align.verdict_reasons", r->reasons)) != KSK_OK)) {
+		tool_error("cannot set the metadata: %s", ksk_strerror(rc));
+		ksk_header_free(h);
+		return NULL;
+	}
+	return h;
+}
+
+/*
+ * The last pass, over the records and frames: the combined stream, with
+ * header H, into OUT, which is committed, or discarded on failure.
+ * Returns 0, or -1 after a message.
+ */
+static int
+write_combined(struct work *wk, tool_out *out, const ksk_header *h,
+    const struct result *r, const struct opts *o)
+{
+	struct pairrec *x = &wk->x;
+	ksk_writer *w;
+	ksk_frame f;
+
+	if (!(w = tool_writer_open(out, h, 0))) {
+		tool_out_discard(out);
+		return -1;
+	}
+	ksk_frame_init(&f, h);
+	for (x->i = 0; x->i < wk->s.n; x->i++) {
+		if (getp(wk, x->i, &x->p) < 0)
+			goto fail;
+		if (o->drop && x->p.rejected)
+			continue;
+		if (getf(wk, x->i, &x->fr) < 0)
+			goto fail;
+		combine(&wk->s, x, r, o->use_conf, &f);
+		if (tool_writer_put(w, out, &f) < 0)
+			goto fail;
+	}
+	return tool_writer_finish(w, out);
+
+fail:
+	tool_writer_discard(w, out);
+	return -1;
+}
+
+int
+main(int argc, char *argv[])
+{
+	struct opts o = {
+		.root = "torso", .method = M_DESCENT, .use_conf = 1, .step = 1,
+		.tol = 1e-9, .reject = 3, .iters = 1000, .max_frames = 10000000
+	};
+	static struct work wk;
+	struct jstat js[KSK_MAX_JOINTS];
+	struct result r;
+	const char *inpath;
+	tool_in in;
+	tool_out *out, *rep = NULL;
+	ksk_header *oh = NULL;
+	int rc;
+
+	tool_init(argc, argv);
+	inpath = parse_args(argc, argv, &o);
 	if (!(out = tool_out_open(o.out, 1, o.force)))
 		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 	if (tool_in_open(&in, inpath, KSK_KIND_SKELETON) < 0) {
 		tool_out_discard(out);
 		return EXIT_DATA;
 	}
-	if (ksk_header_views(in.h) != 2) {
-		tool_header_error(inpath, "expected two views, got %d (pair two streams with ksync first)",
-		    ksk_header_views(in.h));
-		goto fail_in;
-	}
-	if (ksk_header_space(in.h) == KSK_SPACE_ROOT) {
-		tool_header_error(inpath, "stream is root-relative; kalign needs each view's camera space");
-		goto fail_in;
-	}
-	if (ksk_header_find_joint(in.h, o.root) < 0) {
-		tool_header_error(inpath, "no joint '%s' in the joint set", o.root);
-		goto fail_in;
-	}
-	if (ksk_header_joints(in.h) < 4) {
-		tool_header_error(inpath, "%d joints: kalign needs the root and at least 3 more",
-		    ksk_header_joints(in.h));
-		goto fail_in;
-	}
-	if (!(ksk_header_fields(in.h) & KSK_F_CONF))
-		o.use_conf = 0;
-	if (fbuf_open(&s, 2, ksk_header_joints(in.h), (size_t)o.max_frames) < 0 ||
-	    spool_open(&wk.ps, sizeof(struct pair)) < 0 || spool_open(&wk.rs, sizeof(double)) < 0) {
-		tool_syserror("cannot create a temporary file in %s", spool_dir());
-		goto fail_in;
-	}
-
-	/* Pass 1: buffer the frames. */
-	ksk_frame_init(&f, in.h);
-	while ((rc = tool_in_next(&in, &f)) > 0) {
-		int e = fbuf_add(&s, &f);
-
-		if (e == -1) {
-			tool_frame_error(inpath, (int64_t)s.n,
-			    "more than %ld frames; raise --max-frames", o.max_frames);
-			goto fail_in;
-		}
-		if (e < 0) {
-			io_error(1);
-			goto fail_in;
-		}
-	}
-	if (rc < 0)
-		goto fail_in;
-
-	if (align(&wk, in.h, inpath, &o, &r, js) < 0)
-		goto fail_in;
+	if (check_input(inpath, in.h, &o) < 0 || spool_input(&in, &wk, &o) < 0 ||
+	    align(&wk, in.h, inpath, &o, &r, js) < 0)
+		goto fail;
 	judge(&r);
 	if (!o.quiet)
-		summarise(inpath, &s, in.h, &r, js, &o);
+		summarise(inpath, &wk.s, in.h, &r, js, &o);
 	if (o.strict && r.verdict != V_GOOD) {
 		tool_frame_error(inpath, -1, "the alignment is %s (--strict): %s", verdict_name[r.verdict],
 		    r.reasons);
-		goto fail_in;
-	}
-
-	if (o.report) {
-		if (!(rep = tool_out_open(o.report, 0, 1)))
-			goto fail_in;
-		/* Flushed now, so that a failing report leaves no stream behind. */
-		if ((rc = write_report(tool_out_fp(rep), &wk, in.h, &r, js, &o)) == -2)
-			goto fail_in;
-		if (rc < 0 || fflush(tool_out_fp(rep)) != 0) {
-			tool_syserror("%s: write error", tool_out_name(rep));
-			goto fail_in;
-		}
-	}
-
-	/* Pass 2: the combined stream. */
-	if (!(oh = ksk_header_dup(in.h)) || ksk_header_set_views(oh, 1) != KSK_OK) {
-		tool_error("out of memory");
-		goto fail_in;
-	}
-	rc = KSK_OK;
-	fmt_pose(buf, sizeof buf, r.q, r.t);
-	rc |= ksk_header_set_meta(oh, "align.pose", buf);
-	fmt_pose(buf, sizeof buf, r.q_rigid, r.t_rigid);
-	rc |= ksk_header_set_meta(oh, "align.rigid_pose", buf);
-	rc |= ksk_header_set_meta(oh, "align.method", o.method == M_HORN ? "horn" : "descent");
-	rc |= set_meta_num(oh, "align.pairs", "%.0f", (double)r.valid);
-	rc |= set_meta_num(oh, "align.rejected", "%.0f", (double)r.rejected);
-	rc |= set_meta_num(oh, "align.residual_mm", "%.3f", r.median);
-	rc |= set_meta_num(oh, "align.spread_deg", "%.4f", r.spread_deg);
-	rc |= ksk_header_set_meta(oh, "align.verdict", verdict_name[r.verdict]);
-	if (r.verdict)
-		rc |= ksk_header_set_meta(oh, "align.verdict_reasons", r.reasons);
-	if (rc != KSK_OK) {
-		tool_error("cannot set the metadata: %s", ksk_strerror(rc));
-		goto fail_in;
-	}
-	if (!(w = tool_writer_open(out, oh, 0)))
-		goto fail_in;
-	ksk_frame_init(&f, oh);
-	for (i = 0; i < s.n; i++) {
-		if (getp(&wk, i, &pp) < 0)
-			goto fail_in;
-		if (o.drop && pp.rejected)
-			continue;
-		if (getf(&wk, i, &wk.fr) < 0)
-			goto fail_in;
-		combine(&s, &wk.fr, &r, o.use_conf, pp.rejected ? pp.pick : NULL, &f);
-		if (tool_writer_put(w, out, &f) < 0)
-			goto fail_in;
-	}
-	if (tool_writer_finish(w, out) < 0) {
-		out = NULL;
-		goto fail_rep;
-	}
-	if (rep && tool_out_commit(rep) < 0) {
-		rep = NULL;
 		goto fail;
 	}
+	if (o.report && !(rep = report_out(&wk, in.h, &r, js, &o)))
+		goto fail;
+	if (!(oh = output_header(in.h, &r, &o)))
+		goto fail;
+	rc = write_combined(&wk, out, oh, &r, &o);
+	out = NULL;
+	if (rc < 0)
+		goto fail;
+	rc = rep ? tool_out_commit(rep) : 0;
+	rep = NULL;
+	if (rc < 0)
+		goto fail;
 	tool_in_close(&in);
 	ksk_header_free(oh);
-	spool_close(&wk.ps);
-	spool_close(&wk.rs);
-	fbuf_free(&s);
+	work_close(&wk);
 	return EXIT_SUCCESS;
 
-fail_in:
-	if (w)
-		tool_writer_discard(w, out);
-	else if (out)
+fail:
+	if (out)
 		tool_out_discard(out);
-fail_rep:
 	if (rep)
 		tool_out_discard(rep);
-fail:
 	tool_in_close(&in);
 	ksk_header_free(oh);
-	spool_close(&wk.ps);
-	spool_close(&wk.rs);
-	fbuf_free(&s);
+	work_close(&wk);
 	return EXIT_DATA;
 }
