@@ -12,9 +12,9 @@
 #include "ksk.h"
 #include "common.h"
 #include "geom.h"
+#include "posemeta.h"
 #include "spool.h"
-
-#define RAD2DEG (180.0 / M_PI)
+#include "spool-error.h"
 
 enum { M_DESCENT, M_HORN };
 static const char *const method_name[] = { "descent", "horn" };
@@ -45,7 +45,7 @@ struct pair {
 	int iters;
 	int converged;
 	int64_t index;		/* the frame's index */
-	int valid;		/* both views tracked, finite, weight > 0 */
+	int valid;		/* both views tracked, weight > 0, residual finite */
 	int rejected;
 	/* Rejected pairs: per joint -1 (mean of the views), or the view
 	 * used alone because the other strays from the nearest good frame. */
@@ -280,22 +280,6 @@ struct jstat {
 	size_t n;
 };
 
-static void
-fmt_pose(char *buf, size_t len, quat q, vec3 t)
-{
-	snprintf(buf, len, "%.9g %.9g %.9g %.9g %.6f %.6f %.6f",
-	    q.w, q.x, q.y, q.z, t.x, t.y, t.z);
-}
-
-static int
-set_meta_num(ksk_header *h, const char *key, const char *fmt, double x)
-{
-	char buf[64];
-
-	snprintf(buf, sizeof buf, fmt, x);
-	return ksk_header_set_meta(h, key, buf);
-}
-
 /*
  * The combined frame of X into F (one view): the clock and labels of the
  * input, view 1 moved by (R, t), and each joint the confidence-weighted
@@ -399,29 +383,21 @@ struct work {
 };
 
 static int
-io_error(int writing)
-{
-	tool_syserror("cannot %s a temporary file in %s",
-	    writing || *spool_write_failed() ? "write" : "read", spool_dir());
-	return -1;
-}
-
-static int
 getf(struct work *wk, size_t i, struct fbuf_frame *fr)
 {
-	return fbuf_read(&wk->s, i, fr) < 0 ? io_error(0) : 0;
+	return fbuf_read(&wk->s, i, fr) < 0 ? spool_error(SPOOL_READ) : 0;
 }
 
 static int
 getp(struct work *wk, size_t i, struct pair *p)
 {
-	return spool_get(&wk->ps, i, p) < 0 ? io_error(0) : 0;
+	return spool_get(&wk->ps, i, p) < 0 ? spool_error(SPOOL_READ) : 0;
 }
 
 static int
 putp(struct work *wk, size_t i, const struct pair *p)
 {
-	return spool_put(&wk->ps, i, p) < 0 ? io_error(1) : 0;
+	return spool_put(&wk->ps, i, p) < 0 ? spool_error(SPOOL_WRITE) : 0;
 }
 
 /*
@@ -485,7 +461,7 @@ select_kth(struct spool *rs, size_t n, size_t k, double *out)
 			uint64_t key;
 
 			if (spool_get(rs, i, &x) < 0)
-				return io_error(0);
+				return spool_error(SPOOL_READ);
 			key = dkey(x);
 			if ((key & mask) == prefix)
 				cnt[(key >> shift) & 255]++;
@@ -565,7 +541,7 @@ pair_rotations(struct work *wk, const char *name, const struct opts *o, struct r
 			if (isfinite(p->res)) {
 				p->valid = 1;
 				if (spool_put(&wk->rs, r->valid, &p->res) < 0)
-					return io_error(1);
+					return spool_error(SPOOL_WRITE);
 				r->valid++;
 				r->converged += p->converged;
 				sumit += p->iters;
@@ -1144,8 +1120,7 @@ spool_input(tool_in *in, struct work *wk, const struct opts *o)
 
 	if (fbuf_open(&wk->s, 2, ksk_header_joints(in->h), (size_t)o->max_frames) < 0 ||
 	    spool_open(&wk->ps, sizeof(struct pair)) < 0 || spool_open(&wk->rs, sizeof(double)) < 0) {
-		tool_syserror("cannot create a temporary file in %s", spool_dir());
-		return -1;
+		return spool_error(SPOOL_CREATE);
 	}
 	wk->root = ksk_header_find_joint(in->h, o->root);
 	ksk_frame_init(&f, in->h);
@@ -1158,7 +1133,7 @@ spool_input(tool_in *in, struct work *wk, const struct opts *o)
 			return -1;
 		}
 		if (e < 0)
-			return io_error(1);
+			return spool_error(SPOOL_WRITE);
 	}
 	return rc < 0 ? -1 : 0;
 }
@@ -1206,7 +1181,6 @@ static ksk_header *
 output_header(const ksk_header *in, const struct result *r, const struct opts *o)
 {
 	ksk_header *h;
-	char pose[256], rigid[256];
 	int rc;
 
 	if (!(h = ksk_header_dup(in)) || ksk_header_set_views(h, 1) != KSK_OK) {
@@ -1214,16 +1188,14 @@ output_header(const ksk_header *in, const struct result *r, const struct opts *o
 		ksk_header_free(h);
 		return NULL;
 	}
-	fmt_pose(pose, sizeof pose, r->q, r->t);
-	fmt_pose(rigid, sizeof rigid, r->q_rigid, r->t_rigid);
 	/* The first failure is the one reported. */
-	if ((rc = ksk_header_set_meta(h, "align.pose", pose)) != KSK_OK ||
-	    (rc = ksk_header_set_meta(h, "align.rigid_pose", rigid)) != KSK_OK ||
+	if ((rc = pose_meta_set(h, "align.pose", r->q, r->t)) != KSK_OK ||
+	    (rc = pose_meta_set(h, "align.rigid_pose", r->q_rigid, r->t_rigid)) != KSK_OK ||
 	    (rc = ksk_header_set_meta(h, "align.method", method_name[o->method])) != KSK_OK ||
-	    (rc = set_meta_num(h, "align.pairs", "%.0f", (double)r->valid)) != KSK_OK ||
-	    (rc = set_meta_num(h, "align.rejected", "%.0f", (double)r->rejected)) != KSK_OK ||
-	    (rc = set_meta_num(h, "align.residual_mm", "%.3f", r->median)) != KSK_OK ||
-	    (rc = set_meta_num(h, "align.spread_deg", "%.4f", r->spread_deg)) != KSK_OK ||
+	    (rc = meta_set_num(h, "align.pairs", "%.0f", (double)r->valid)) != KSK_OK ||
+	    (rc = meta_set_num(h, "align.rejected", "%.0f", (double)r->rejected)) != KSK_OK ||
+	    (rc = meta_set_num(h, "align.residual_mm", "%.3f", r->median)) != KSK_OK ||
+	    (rc = meta_set_num(h, "align.spread_deg", "%.4f", r->spread_deg)) != KSK_OK ||
 	    (rc = ksk_header_set_meta(h, "align.verdict", verdict_name[r->verdict])) != KSK_OK ||
 	    (r->verdict &&
 	    (rc = ksk_header_set_meta(h, "align.verdict_reasons", r->reasons)) != KSK_OK)) {
