@@ -281,9 +281,51 @@ struct jstat {
 };
 
 /*
+ * The floor plane of the combined view O: view 0's, view 1's moved into
+ * view 0 by (R, t), or their mean weighted by the floor confidences.
+ */
+static void
+combine_floor(const struct fbuf_view *v0, const struct fbuf_view *v1, const struct result *r,
+    ksk_view *o)
+{
+	vec3 n0 = v3(v0->floor[0], v0->floor[1], v0->floor[2]);
+	vec3 n1 = quat_rotate(r->q, v3(v1->floor[0], v1->floor[1], v1->floor[2]));
+	double d0 = v0->floor[3];
+	double d1 = v1->floor[3] - v3_dot(n1, r->t);
+	double w0 = v0->floor_conf > 0 ? v0->floor_conf : 0;
+	double w1 = v1->floor_conf > 0 ? v1->floor_conf : 0;
+	vec3 n;
+	double d, nn;
+
+	if (w0 + w1 > 0) {
+		n = v3_add(v3_scale(n0, w0), v3_scale(n1, w1));
+		d = (w0 * d0 + w1 * d1);
+		nn = v3_norm(n);
+		if (nn > 0) {
+			n = v3_scale(n, 1 / nn);
+			d /= nn;
+		} else {
+			n = n0;
+			d = d0;
+		}
+		o->floor_conf = (float)(w0 > w1 ? w0 : w1);
+	} else {
+		n = n0;
+		d = d0;
+		o->floor_conf = 0;
+	}
+	o->floor[0] = (float)n.x;
+	o->floor[1] = (float)n.y;
+	o->floor[2] = (float)n.z;
+	o->floor[3] = (float)d;
+}
+
+/*
  * The combined frame of X into F (one view): the clock and labels of the
- * input, view 1 moved by (R, t), and each joint the confidence-weighted
- * mean of the views, or, in a rejected pair, the view repairs() picked.
+ * input, view 1 moved by (R, t), each joint the confidence-weighted mean
+ * of the views or, in a rejected pair, the view repairs() picked, and
+ * the floor of combine_floor().  A frame with one view tracked takes
+ * that view, one with neither view 0.
  */
 static void
 combine(const struct fbuf *s, const struct pairrec *x, const struct result *r, int use_conf,
@@ -334,39 +376,7 @@ combine(const struct fbuf *s, const struct pairrec *x, const struct result *r, i
 	}
 	o->avg_conf = s->nj > 0 ? (float)(csum / s->nj) : 0;
 
-	/* The floor: view 0's, view 1's moved into view 0, or their mean. */
-	{
-		vec3 n0 = v3(v0->floor[0], v0->floor[1], v0->floor[2]);
-		vec3 n1 = quat_rotate(r->q, v3(v1->floor[0], v1->floor[1], v1->floor[2]));
-		double d0 = v0->floor[3];
-		double d1 = v1->floor[3] - v3_dot(n1, r->t);
-		double w0 = v0->floor_conf > 0 ? v0->floor_conf : 0;
-		double w1 = v1->floor_conf > 0 ? v1->floor_conf : 0;
-		vec3 n;
-		double d, nn;
-
-		if (w0 + w1 > 0) {
-			n = v3_add(v3_scale(n0, w0), v3_scale(n1, w1));
-			d = (w0 * d0 + w1 * d1);
-			nn = v3_norm(n);
-			if (nn > 0) {
-				n = v3_scale(n, 1 / nn);
-				d /= nn;
-			} else {
-				n = n0;
-				d = d0;
-			}
-			o->floor_conf = (float)(w0 > w1 ? w0 : w1);
-		} else {
-			n = n0;
-			d = d0;
-			o->floor_conf = 0;
-		}
-		o->floor[0] = (float)n.x;
-		o->floor[1] = (float)n.y;
-		o->floor[2] = (float)n.z;
-		o->floor[3] = (float)d;
-	}
+	combine_floor(v0, v1, r, o);
 }
 
 /*
