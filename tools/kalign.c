@@ -36,6 +36,8 @@ struct opts {
 	int strict;
 };
 
+/* What the passes find of a frame's pair of views: its record in the
+ * pair spool, one per frame. */
 struct pair {
 	quat q;			/* the pair's rotation (the chosen method) */
 	quat qh;		/* Horn's closed form */
@@ -487,12 +489,13 @@ select_kth(struct spool *rs, size_t n, size_t k, double *out)
 
 /*
  * The alignment is a chain of passes over the spooled pairs, each of
- * which needs a result of the one before over every pair: the pair
- * rotations, their median residual, the average of the accepted ones,
- * the translation, the rigid fit, its residuals and the repairs of the
- * rejected pairs.  A pass reads each pair record once and writes it back
- * at most once; only pair_rotations() writes every record, and only
- * translation() and repairs() write some back.
+ * which needs a result that an earlier pass has only after its last
+ * pair: the pair rotations, their median residual, the average of the
+ * accepted ones, the translation, the rigid fit, its residuals and the
+ * repairs of the rejected pairs.  A pass reads each pair record once
+ * (repairs() also looks ahead for the next accepted pair) and writes it
+ * back at most once: pair_rotations() writes every record, translation()
+ * the valid ones and repairs() the rejected ones; the others only read.
  */
 
 /*
