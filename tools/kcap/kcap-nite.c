@@ -572,6 +572,7 @@ open_device(sensor *sv, sensor *s, const char *want, int idx, double speed)
 	char *end = NULL;
 	long k = idx;
 	int n = 0, i, ng = 0, rc = 0;
+	char usb[128];
 
 	if (oniGetDeviceList(&list, &n) != ONI_STATUS_OK) {
 		tool_error("OpenNI2: %s", oni_error());
@@ -592,7 +593,11 @@ open_device(sensor *sv, sensor *s, const char *want, int idx, double speed)
 				uri[i] = list[i].uri;
 			ng = kcap_uri_group(uri, n, group, first);
 			if (k < 0 || k >= ng) {
-				if (ng == 0)
+				if (ng == 0 && usb_describe(usb, sizeof usb) > 0)
+					tool_error("sensor %d: no OpenNI2 device %ld: OpenNI2 found "
+					    "no device, though libusb sees a %s; %s", s->id, k, usb,
+					    oni_device_hint());
+				else if (ng == 0)
 					tool_error("sensor %d: no OpenNI2 device %ld: OpenNI2 found "
 					    "no device; %s", s->id, k, oni_device_hint());
 				else
@@ -794,7 +799,7 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 		}
 		/* From libusb, before any sensor is opened: the driver may not
 		 * fill in the USB ids. */
-		usb_check_memory(n);
+		usb_check(n);
 		for (i = 0; i < n; i++)
 			if (open_device(sv, &sv[i], o->device[i], i, o->speed) < 0) {
 				status = EXIT_DATA;

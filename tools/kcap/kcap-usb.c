@@ -95,17 +95,162 @@ port_path(libusb_device *dev, char *buf, size_t size)
 	}
 }
 
+/* One Kinect device on the bus. */
+typedef struct kdev {
+	libusb_device *dev;
+	struct libusb_device_descriptor d;
+	const struct kinect_id *id;
+	char port[48];
+	int sensor;             /* its sensor's number (its camera's), or -1 */
+} kdev;
+
+/* The Kinect devices of one look at the bus; the list holds them. */
+typedef struct kbus {
+	libusb_context *ctx;
+	libusb_device **list;
+	kdev *k;
+	int n;
+	int cameras;
+} kbus;
+
+/* Whether companion device C (a v1's motor or audio, a v2's hub) belongs
+ * to camera K: a v1's devices hang from the hub inside the sensor, so
+ * they are siblings under a hub that is not the root; a v2's camera hangs
+ * from its own hub. */
+static int
+same_sensor(const kdev *c, const kdev *k)
+{
+	const char *cdot = strrchr(c->port, '.'), *kdot = strrchr(k->port, '.');
+	size_t len = strlen(c->port);
+
+	if (libusb_get_bus_number(c->dev) != libusb_get_bus_number(k->dev))
+		return 0;
+	if (strncmp(k->port, c->port, len) == 0 && k->port[len] == '.' &&
+	    strchr(k->port + len + 1, '.') == NULL)
+		return 1;
+	return cdot != NULL && kdot != NULL && cdot - c->port == kdot - k->port &&
+	    strncmp(c->port, k->port, (size_t)(cdot - c->port)) == 0;
+}
+
+/*
+ * Finds the Kinect devices on the bus into B: the cameras numbered in the
+ * order libusb lists them (the numbers of --reset), each other device
+ * given its camera's number where the USB topology shows it.  Returns 0,
+ * or -1 after a message unless QUIET.
+ */
+static int
+kbus_open(kbus *b, int quiet)
+{
+	ssize_t n, i;
+	int rc, j, c;
+
+	memset(b, 0, sizeof *b);
+	if ((rc = libusb_init(&b->ctx)) != 0) {
+		if (!quiet)
+			tool_error("cannot use USB: %s", libusb_strerror(rc));
+		return -1;
+	}
+	if ((n = libusb_get_device_list(b->ctx, &b->list)) < 0) {
+		if (!quiet)
+			tool_error("cannot list USB devices: %s", libusb_strerror((int)n));
+		libusb_exit(b->ctx);
+		return -1;
+	}
+	if (n > 0 && (b->k = calloc((size_t)n, sizeof *b->k)) == NULL) {
+		if (!quiet)
+			tool_error("out of memory");
+		libusb_free_device_list(b->list, 1);
+		libusb_exit(b->ctx);
+		return -1;
+	}
+	for (i = 0; i < n; i++) {
+		kdev *k = &b->k[b->n];
+
+		if (libusb_get_device_descriptor(b->list[i], &k->d) != 0)
+			continue;
+		if ((k->id = kinect_lookup(k->d.idVendor, k->d.idProduct)) == NULL)
+			continue;
+		k->dev = b->list[i];
+		port_path(k->dev, k->port, sizeof k->port);
+		k->sensor = k->id->camera ? b->cameras++ : -1;
+		b->n++;
+	}
+	for (j = 0; j < b->n; j++)
+		for (c = 0; c < b->n && b->k[j].sensor < 0 && !b->k[j].id->camera; c++)
+			if (b->k[c].id->camera && same_sensor(&b->k[j], &b->k[c]))
+				b->k[j].sensor = b->k[c].sensor;
+	return 0;
+}
+
 static void
-serial_of(libusb_device *dev, const struct libusb_device_descriptor *d,
-    char *buf, size_t size)
+kbus_close(kbus *b)
+{
+	free(b->k);
+	libusb_free_device_list(b->list, 1);
+	libusb_exit(b->ctx);
+}
+
+/* Camera number S of B, or NULL. */
+static const kdev *
+kbus_camera(const kbus *b, int s)
+{
+	int i;
+
+	for (i = 0; i < b->n; i++)
+		if (b->k[i].id->camera && b->k[i].sensor == s)
+			return &b->k[i];
+	return NULL;
+}
+
+/*
+ * Says that camera K's usbfs node cannot be opened by this user, and what
+ * fixes it: the udev rule that comes with its driver.  OpenNI2's Kinect
+ * drivers open the node through libusb as kcap does.
+ */
+static void
+warn_access(const kdev *k)
+{
+	int v2 = is_v2(k->d.idVendor, k->d.idProduct);
+
+	tool_warn("sensor %d (%s at %s): /dev/bus/usb/%03u/%03u is not writable by "
+	    "this user; install %s udev rule (%s) in /etc/udev/rules.d, then "
+	    "'sudo udevadm control --reload-rules && sudo udevadm trigger' or replug "
+	    "the sensor", k->sensor, k->id->model, k->port,
+	    (unsigned)libusb_get_bus_number(k->dev),
+	    (unsigned)libusb_get_device_address(k->dev),
+	    v2 ? "libfreenect2's" : "libfreenect's",
+	    v2 ? "platform/linux/udev/90-kinect2.rules" : "platform/linux/udev/51-kinect.rules");
+}
+
+/* Opens K; 0, or libusb's error after warn_access() for a camera whose
+ * node is not writable. */
+static int
+kdev_open(const kdev *k, libusb_device_handle **h)
+{
+	int rc = libusb_open(k->dev, h);
+
+	if (rc == LIBUSB_ERROR_ACCESS && k->id->camera)
+		warn_access(k);
+	return rc;
+}
+
+/* K's serial number into BUF ("-" when it has none or cannot be opened). */
+static void
+serial_of(const kdev *k, char *buf, size_t size)
 {
 	libusb_device_handle *h;
 	int n, i;
 
 	snprintf(buf, size, "-");
-	if (d->iSerialNumber == 0 || libusb_open(dev, &h) != 0)
+	if (k->d.iSerialNumber == 0) {
+		/* Still tried, for the warning: the driver must open it. */
+		if (k->id->camera && kdev_open(k, &h) == 0)
+			libusb_close(h);
 		return;
-	n = libusb_get_string_descriptor_ascii(h, d->iSerialNumber,
+	}
+	if (kdev_open(k, &h) != 0)
+		return;
+	n = libusb_get_string_descriptor_ascii(h, k->d.iSerialNumber,
 	    (unsigned char *)buf, (int)size - 1);
 	if (n > 0) {
 		buf[n] = '\0';
@@ -117,100 +262,68 @@ serial_of(libusb_device *dev, const struct libusb_device_descriptor *d,
 	libusb_close(h);
 }
 
-/*
- * Calls FN for each Kinect device on the bus (SENSOR: its number among the
- * cameras, or -1); returns the number of Kinect devices, or -1 after a
- * message.
- */
-typedef int (*kinect_fn)(libusb_device *dev, const struct libusb_device_descriptor *d,
-    const struct kinect_id *id, int sensor, void *arg);
-
-static int
-for_each_kinect(libusb_context **ctx, kinect_fn fn, void *arg, int quiet)
+static void
+list_one(const kdev *k)
 {
-	libusb_device **list;
-	ssize_t n, i;
-	int found = 0, sensor = 0, rc;
+	char serial[128], num[16];
 
-	if ((rc = libusb_init(ctx)) != 0) {
-		if (!quiet)
-			tool_error("cannot use USB: %s", libusb_strerror(rc));
-		return -1;
-	}
-	if ((n = libusb_get_device_list(*ctx, &list)) < 0) {
-		if (!quiet)
-			tool_error("cannot list USB devices: %s", libusb_strerror((int)n));
-		libusb_exit(*ctx);
-		return -1;
-	}
-	for (i = 0; i < n; i++) {
-		struct libusb_device_descriptor d;
-		const struct kinect_id *id;
-
-		if (libusb_get_device_descriptor(list[i], &d) != 0)
-			continue;
-		if ((id = kinect_lookup(d.idVendor, d.idProduct)) == NULL)
-			continue;
-		found++;
-		if (fn(list[i], &d, id, id->camera ? sensor : -1, arg) < 0) {
-			found = -1;
-			break;
-		}
-		if (id->camera)
-			sensor++;
-	}
-	libusb_free_device_list(list, 1);
-	libusb_exit(*ctx);
-	return found;
-}
-
-static int
-list_one(libusb_device *dev, const struct libusb_device_descriptor *d,
-    const struct kinect_id *id, int sensor, void *arg)
-{
-	char port[48], serial[128], num[16];
-	int *v2 = arg;
-
-	port_path(dev, port, sizeof port);
-	serial_of(dev, d, serial, sizeof serial);
-	if (sensor >= 0)
-		snprintf(num, sizeof num, "%d", sensor);
+	serial_of(k, serial, sizeof serial);
+	if (k->sensor >= 0)
+		snprintf(num, sizeof num, "%d", k->sensor);
 	else
 		snprintf(num, sizeof num, "-");
 	printf("%s\t%03u\t%s\t%04x:%04x\t%s\t%s\n", num,
-	    (unsigned)libusb_get_bus_number(dev), port, (unsigned)d->idVendor,
-	    (unsigned)d->idProduct, serial, id->model);
-	if (is_v2(d->idVendor, d->idProduct))
-		(*v2)++;
-	return 0;
+	    (unsigned)libusb_get_bus_number(k->dev), k->port, (unsigned)k->d.idVendor,
+	    (unsigned)k->d.idProduct, serial, k->id->model);
 }
-#endif
 
-#ifdef HAVE_LIBUSB
+/* Lists B's devices grouped by sensor, each camera first, then those
+ * that kcap cannot place; returns the number of Kinect v2 cameras. */
 static int
-count_v2(libusb_device *dev, const struct libusb_device_descriptor *d,
-    const struct kinect_id *id, int sensor, void *arg)
+list_usb(const kbus *b)
 {
-	(void)dev;
-	(void)id;
-	(void)sensor;
-	if (is_v2(d->idVendor, d->idProduct))
-		(*(int *)arg)++;
-	return 0;
+	int s, i, v2 = 0;
+
+	for (s = 0; s < b->cameras; s++) {
+		const kdev *k = kbus_camera(b, s);
+
+		list_one(k);
+		if (is_v2(k->d.idVendor, k->d.idProduct))
+			v2++;
+		for (i = 0; i < b->n; i++)
+			if (b->k[i].sensor == s && &b->k[i] != k)
+				list_one(&b->k[i]);
+	}
+	for (i = 0; i < b->n; i++)
+		if (b->k[i].sensor < 0)
+			list_one(&b->k[i]);
+	return v2;
 }
 #endif
 
-/* Kinect v2 cameras on USB, found by their ids through libusb whatever
- * the OpenNI2 driver reports; 0 without libusb. */
+/* Before a capture: warns for each Kinect camera on USB this user cannot
+ * open, and returns the number of Kinect v2 cameras, found by their ids
+ * through libusb whatever the OpenNI2 driver reports; 0 without libusb. */
 static int
-usb_v2_count(void)
+usb_check_cameras(void)
 {
 	int v2 = 0;
 #ifdef HAVE_LIBUSB
-	libusb_context *ctx = NULL;
+	kbus b;
+	int s;
 
-	if (for_each_kinect(&ctx, count_v2, &v2, 1) < 0)
+	if (kbus_open(&b, 1) < 0)
 		return 0;
+	for (s = 0; s < b.cameras; s++) {
+		const kdev *k = kbus_camera(&b, s);
+		libusb_device_handle *h;
+
+		if (kdev_open(k, &h) == 0)
+			libusb_close(h);
+		if (is_v2(k->d.idVendor, k->d.idProduct))
+			v2++;
+	}
+	kbus_close(&b);
 #endif
 	return v2;
 }
@@ -231,14 +344,35 @@ warn_usbfs(int v2)
 }
 
 void
-usb_check_memory(int n)
+usb_check(int n)
 {
-	int v2;
+	int v2 = usb_check_cameras();
 
-	if (n < 2)
-		return;
-	v2 = usb_v2_count();
-	warn_usbfs(v2 < n ? v2 : n);
+	if (n >= 2)
+		warn_usbfs(v2 < n ? v2 : n);
+}
+
+int
+usb_describe(char *buf, size_t size)
+{
+	int cameras = 0;
+#ifdef HAVE_LIBUSB
+	kbus b;
+
+	if (kbus_open(&b, 1) < 0)
+		return 0;
+	if ((cameras = b.cameras) > 0) {
+		const kdev *k = kbus_camera(&b, 0);
+
+		snprintf(buf, size, "%s (%04x:%04x) at %s", k->id->model,
+		    (unsigned)k->d.idVendor, (unsigned)k->d.idProduct, k->port);
+	}
+	kbus_close(&b);
+#else
+	(void)buf;
+	(void)size;
+#endif
+	return cameras;
 }
 
 #ifdef HAVE_OPENNI2
@@ -342,11 +476,13 @@ usb_list(void)
 {
 	int found = 0, v2 = 0, onis = 0;
 #ifdef HAVE_LIBUSB
-	libusb_context *ctx = NULL;
+	kbus b;
 
-	found = for_each_kinect(&ctx, list_one, &v2, 0);
-	if (found < 0)
+	if (kbus_open(&b, 0) < 0)
 		return EXIT_DATA;
+	found = b.n;
+	v2 = list_usb(&b);
+	kbus_close(&b);
 #else
 	tool_warn("built without libusb: USB sensors are not listed");
 #endif
@@ -373,60 +509,38 @@ usb_list(void)
 	return EXIT_SUCCESS;
 }
 
-#ifdef HAVE_LIBUSB
-struct reset_arg {
-	long want;
-	int done;
-};
-
-static int
-reset_one(libusb_device *dev, const struct libusb_device_descriptor *d,
-    const struct kinect_id *id, int sensor, void *arg)
-{
-	struct reset_arg *ra = arg;
-	libusb_device_handle *h;
-	char port[48];
-	int rc;
-
-	if (sensor != ra->want)
-		return 0;
-	port_path(dev, port, sizeof port);
-	if ((rc = libusb_open(dev, &h)) != 0) {
-		tool_error("sensor %ld (%s at %s): cannot open: %s", ra->want,
-		    id->model, port, libusb_strerror(rc));
-		return -1;
-	}
-	rc = libusb_reset_device(h);
-	/* A device that re-enumerates after the reset reports NOT_FOUND. */
-	if (rc != 0 && rc != LIBUSB_ERROR_NOT_FOUND) {
-		tool_error("sensor %ld (%s at %s): reset failed: %s", ra->want,
-		    id->model, port, libusb_strerror(rc));
-		libusb_close(h);
-		return -1;
-	}
-	libusb_close(h);
-	printf("reset sensor %ld: %s at %s\n", ra->want, id->model, port);
-	ra->done = 1;
-	(void)d;
-	return 0;
-}
-#endif
-
 int
 usb_reset(long n)
 {
 #ifdef HAVE_LIBUSB
-	libusb_context *ctx = NULL;
-	struct reset_arg ra = { n, 0 };
-	int found = for_each_kinect(&ctx, reset_one, &ra, 0);
+	kbus b;
+	const kdev *k;
+	libusb_device_handle *h;
+	int rc, status = EXIT_DATA;
 
-	if (found < 0)
+	if (kbus_open(&b, 0) < 0)
 		return EXIT_DATA;
-	if (!ra.done) {
+	if ((k = kbus_camera(&b, (int)n)) == NULL)
 		tool_error("no Kinect sensor %ld on USB (see kcap --list)", n);
-		return EXIT_DATA;
+	else if ((rc = kdev_open(k, &h)) != 0)
+		tool_error("sensor %ld (%s at %s): cannot open: %s", n, k->id->model,
+		    k->port, libusb_strerror(rc));
+	else {
+		rc = libusb_reset_device(h);
+		libusb_close(h);
+		/* A device that re-enumerates after the reset reports NOT_FOUND. */
+		if (rc != 0 && rc != LIBUSB_ERROR_NOT_FOUND)
+			tool_error("sensor %ld (%s at %s): reset failed: %s", n,
+			    k->id->model, k->port, libusb_strerror(rc));
+		else {
+			printf("reset sensor %ld: %s at %s\n", n, k->id->model, k->port);
+			status = EXIT_SUCCESS;
+		}
 	}
-	return close_stdout() < 0 ? EXIT_DATA : EXIT_SUCCESS;
+	kbus_close(&b);
+	if (status == EXIT_SUCCESS && close_stdout() < 0)
+		status = EXIT_DATA;
+	return status;
 #else
 	tool_error("built without libusb: cannot reset sensor %ld", n);
 	return EXIT_DATA;

@@ -113,9 +113,14 @@ int kcap_stop_requested(void);
  */
 int usb_list(void);
 int usb_reset(long n);
-/* Before capturing from N sensors: warns when N >= 2, libusb finds two or
- * more Kinect v2 and usbfs_memory_mb is below what they need. */
-void usb_check_memory(int n);
+/* Before capturing from N sensors: warns for each Kinect camera on USB
+ * whose usbfs node this user cannot open (naming the udev rule), and when
+ * N >= 2, libusb finds two or more Kinect v2 and usbfs_memory_mb is below
+ * what they need. */
+void usb_check(int n);
+/* The number of Kinect cameras libusb finds (0 without libusb), with the
+ * first one's model, USB id and port path in BUF when there is one. */
+int usb_describe(char *buf, size_t size);
 /* With OpenNI2: the folder its drivers are loaded from, and the next step
  * when it finds no device (one line, no final period). */
 const char *oni_drivers_dir(void);
