@@ -744,21 +744,14 @@ flush_idle(sensor *sv, int n, double now)
 	return rc;
 }
 
-int
-cap_run(const cap_opts *o, const char *const outname[], int force)
+/* Allocates each sensor's queue and opens its output, OUTNAME[i].
+ * Returns an exit status, after a message when it is not 0. */
+static int
+cap_outputs(sensor *sv, const cap_opts *o, const char *const outname[], int force)
 {
-	static sensor sv[KCAP_MAX_SENSORS];
-	static ksk_frame wf;
-	sigset_t block, old;
-	int n = o->nsensors, i, saved, status = EXIT_SUCCESS, nite_up = 0, oni_up = 0;
-	int all_done, left_behind = 0, shown = 0;
-	double t0, last_status = 0.0;
+	int i;
 
-	memset(sv, 0, sizeof sv);
-	/* Our own handlers first: tool_out_open() then leaves them alone. */
-	kcap_stop_install();
-
-	for (i = 0; i < n; i++) {
+	for (i = 0; i < o->nsensors; i++) {
 		sensor *s = &sv[i];
 
 		s->id = i;
@@ -768,65 +761,61 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 		s->ring = calloc((size_t)s->cap, sizeof *s->ring);
 		if (s->ring == NULL) {
 			tool_error("out of memory");
-			status = EXIT_DATA;
-			goto out;
+			return EXIT_DATA;
 		}
-		if ((s->out = tool_out_open(outname[i], 1, force)) == NULL) {
-			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-			goto out;
-		}
+		if ((s->out = tool_out_open(outname[i], 1, force)) == NULL)
+			return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 	}
-	if (nite_load(o->nite) < 0) {
-		status = EXIT_DATA;
-		goto out;
-	}
-	if (!o->nite_only) {
-#ifdef HAVE_OPENNI2
-		if (oniInitialize(ONI_API_VERSION) != ONI_STATUS_OK) {
-			tool_error("OpenNI2: %s", oni_error());
-			status = EXIT_DATA;
-			goto out;
-		}
-		oni_up = 1;
-		cb_sv = sv;
-		cb_n = n;
-		{
-			static OniDeviceCallbacks cbs;
-			OniCallbackHandle cbh;
+	return EXIT_SUCCESS;
+}
 
-			cbs.deviceStateChanged = on_device_state;
-			oniRegisterDeviceCallbacks(&cbs, NULL, &cbh);
-		}
-		/* From libusb, before any sensor is opened: the driver may not
-		 * fill in the USB ids. */
-		usb_check(n);
-		for (i = 0; i < n; i++)
-			if (open_device(sv, &sv[i], o->device[i], i, o->speed) < 0) {
-				status = EXIT_DATA;
-				goto out;
-			}
-#else
-		tool_error("built without OpenNI2: only --nite-only can capture");
-		status = EXIT_DATA;
-		goto out;
+#ifdef HAVE_OPENNI2
+/* Starts OpenNI2 (setting *ONI_UP) and opens each sensor's device.
+ * Returns 0, or -1 after a message. */
+static int
+cap_devices(sensor *sv, const cap_opts *o, int *oni_up)
+{
+	static OniDeviceCallbacks cbs;
+	OniCallbackHandle cbh;
+	int i;
+
+	if (oniInitialize(ONI_API_VERSION) != ONI_STATUS_OK) {
+		tool_error("OpenNI2: %s", oni_error());
+		return -1;
+	}
+	*oni_up = 1;
+	cb_sv = sv;
+	cb_n = o->nsensors;
+	cbs.deviceStateChanged = on_device_state;
+	oniRegisterDeviceCallbacks(&cbs, NULL, &cbh);
+	/* From libusb, before any sensor is opened: the driver may not
+	 * fill in the USB ids. */
+	usb_check(o->nsensors);
+	for (i = 0; i < o->nsensors; i++)
+		if (open_device(sv, &sv[i], o->device[i], i, o->speed) < 0)
+			return -1;
+	return 0;
+}
 #endif
-	} else
-		snprintf(sv[0].device, sizeof sv[0].device, "nite:default");
+
+/* Starts NiTE2 (setting *NITE_UP) and one user tracker per sensor.
+ * Returns 0, or -1 after a message. */
+static int
+cap_trackers(sensor *sv, const cap_opts *o, int *nite_up)
+{
+	int i, saved;
 
 	/* NiTE reads NiTE.ini and its data folder relative to the working
 	 * directory. */
-	if (enter_nite_dir(&saved) < 0) {
-		status = EXIT_DATA;
-		goto out;
-	}
+	if (enter_nite_dir(&saved) < 0)
+		return -1;
 	if (api.initialize() != NITE_STATUS_OK) {
 		tool_error("%s: niteInitialize failed", api.lib);
 		leave_nite_dir(saved);
-		status = EXIT_DATA;
-		goto out;
+		return -1;
 	}
-	nite_up = 1;
-	for (i = 0; i < n; i++) {
+	*nite_up = 1;
+	for (i = 0; i < o->nsensors; i++) {
 		sensor *s = &sv[i];
 		NiteStatus st = o->nite_only ? api.init_tracker(&s->ut)
 		    : api.init_tracker_by_device(s->cppdev, &s->ut);
@@ -834,44 +823,56 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 		if (st != NITE_STATUS_OK) {
 			tracker_failed(s, (int)st, o->nite_only);
 			leave_nite_dir(saved);
-			status = EXIT_DATA;
-			goto out;
+			return -1;
 		}
 		s->have_ut = 1;
 		if (o->smoothing >= 0.0f)
 			api.set_smoothing(s->ut, o->smoothing);
 	}
-	if (leave_nite_dir(saved) < 0) {
-		status = EXIT_DATA;
-		goto out;
-	}
+	return leave_nite_dir(saved);
+}
+
+/* Opens each sensor's stream writer, and WF, the frame the queues are
+ * written through.  Returns 0, or -1 after a message. */
+static int
+cap_writers(sensor *sv, int n, ksk_frame *wf)
+{
+	int i;
+
 	for (i = 0; i < n; i++) {
 		ksk_header *h = capture_header(&sv[i]);
 
 		if (h == NULL) {
 			tool_error("out of memory");
-			status = EXIT_DATA;
-			goto out;
+			return -1;
 		}
 		ksk_frame_init(&sv[i].scratch, h);
 		sv[i].w = tool_writer_open(sv[i].out, h, 0);
 		ksk_header_free(h);
-		if (sv[i].w == NULL) {
-			status = EXIT_DATA;
-			goto out;
-		}
+		if (sv[i].w == NULL)
+			return -1;
 	}
-	ksk_frame_init(&wf, ksk_writer_header(sv[0].w));
+	ksk_frame_init(wf, ksk_writer_header(sv[0].w));
+	return 0;
+}
+
+/* Starts the reader threads at *T0 (tool_now()).  Returns an exit status,
+ * after a message when it is not 0. */
+static int
+cap_readers(sensor *sv, int n, double *t0)
+{
+	sigset_t block, old;
+	int i, status = EXIT_SUCCESS;
 
 	/* Readers do not take the signals; the main thread does. */
 	sigemptyset(&block);
 	sigaddset(&block, SIGINT);
 	sigaddset(&block, SIGTERM);
 	pthread_sigmask(SIG_BLOCK, &block, &old);
-	t0 = tool_now();
+	*t0 = tool_now();
 	for (i = 0; i < n; i++) {
-		sv[i].fps_t = t0;
-		sv[i].last_at = t0;
+		sv[i].fps_t = *t0;
+		sv[i].last_at = *t0;
 		if (pthread_create(&sv[i].thread, NULL, reader, &sv[i]) != 0) {
 			tool_error("sensor %d: cannot start a reader thread", i);
 			status = EXIT_DATA;
@@ -880,16 +881,44 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 		sv[i].started = 1;
 	}
 	pthread_sigmask(SIG_SETMASK, &old, NULL);
+	return status;
+}
+
+/* Waits on the readers' signal for at most MS milliseconds; under the lock. */
+static void
+wait_readers(long ms)
+{
+	struct timespec until;
+
+	clock_gettime(CLOCK_REALTIME, &until);
+	until.tv_nsec += ms * 1000000L;
+	if (until.tv_nsec >= 1000000000L) {
+		until.tv_sec++;
+		until.tv_nsec -= 1000000000L;
+	}
+	pthread_cond_timedwait(&wake, &lock, &until);
+}
+
+/*
+ * The main thread's loop: writes the queues out (through WF) until every
+ * sensor has ended, a signal or o->seconds (from T0) stops the capture or
+ * a write fails; STATUS is how the readers started.  Returns the exit
+ * status.
+ */
+static int
+cap_write(sensor *sv, const cap_opts *o, ksk_frame *wf, double t0, int status)
+{
+	int n = o->nsensors, i, all_done, shown = 0;
+	double last_status = 0.0;
 
 	pthread_mutex_lock(&lock);
 	if (status != EXIT_SUCCESS)
 		stopping = 1;
 	for (;;) {
-		struct timespec until;
 		double now = tool_now();
 
 		for (i = 0; i < n; i++)
-			if (drain(&sv[i], &wf) < 0) {
+			if (drain(&sv[i], wf) < 0) {
 				status = EXIT_DATA;
 				stopping = 1;
 			}
@@ -922,20 +951,22 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 			last_status = now;
 			shown = 1;
 		}
-		clock_gettime(CLOCK_REALTIME, &until);
-		until.tv_nsec += 100 * 1000000L;
-		if (until.tv_nsec >= 1000000000L) {
-			until.tv_sec++;
-			until.tv_nsec -= 1000000000L;
-		}
-		pthread_cond_timedwait(&wake, &lock, &until);
+		wait_readers(100);
 	}
 	stopping = 1;
 	pthread_mutex_unlock(&lock);
 	if (shown)
 		fputs("\n", stderr);
+	return status;
+}
 
-	/* Wait for the readers; one stuck in NiTE is left behind. */
+/* Waits for the readers; one stuck in NiTE is left behind.  Returns 1
+ * when one was. */
+static int
+cap_join(sensor *sv, int n)
+{
+	int i, left_behind = 0;
+
 	for (i = 0; i < n; i++) {
 		struct timespec until;
 
@@ -949,14 +980,18 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 		}
 		sv[i].started = 0;
 	}
-	pthread_mutex_lock(&lock);
-	for (i = 0; i < n && status == EXIT_SUCCESS; i++)
-		if (drain(&sv[i], &wf) < 0)
-			status = EXIT_DATA;
-	pthread_mutex_unlock(&lock);
+	return left_behind;
+}
+
+/* Says how each sensor's capture ended and what it lost.  Returns STATUS,
+ * or EXIT_DATA when a tracker gave no frame at all. */
+static int
+cap_report(const sensor *sv, int n, int status)
+{
+	int i;
 
 	for (i = 0; i < n; i++) {
-		sensor *s = &sv[i];
+		const sensor *s = &sv[i];
 
 		if (kcap_stop_requested())
 			/* What was taken, for whoever pressed Control-C. */
@@ -979,7 +1014,16 @@ cap_run(const cap_opts *o, const char *const outname[], int force)
 			tool_warn("sensor %d: %ld frames lost before the tracker (gaps in "
 			    "the device's frame index)", i, s->lost);
 	}
-out:
+	return status;
+}
+
+/* Completes each stream when STATUS is success, else discards them all
+ * (a failed run leaves no output).  Returns the exit status. */
+static int
+cap_close_outputs(sensor *sv, int n, int status)
+{
+	int i;
+
 	for (i = 0; i < n; i++) {
 		sensor *s = &sv[i];
 
@@ -991,6 +1035,49 @@ out:
 		s->w = NULL;
 		s->out = NULL;
 	}
+	return status;
+}
+
+int
+cap_run(const cap_opts *o, const char *const outname[], int force)
+{
+	static sensor sv[KCAP_MAX_SENSORS];
+	static ksk_frame wf;
+	int n = o->nsensors, i, status, nite_up = 0, oni_up = 0, left_behind = 0;
+	double t0;
+
+	memset(sv, 0, sizeof sv);
+	/* Our own handlers first: tool_out_open() then leaves them alone. */
+	kcap_stop_install();
+	if ((status = cap_outputs(sv, o, outname, force)) != EXIT_SUCCESS)
+		goto out;
+	status = EXIT_DATA;
+	if (nite_load(o->nite) < 0)
+		goto out;
+	if (o->nite_only)
+		snprintf(sv[0].device, sizeof sv[0].device, "nite:default");
+	else {
+#ifdef HAVE_OPENNI2
+		if (cap_devices(sv, o, &oni_up) < 0)
+			goto out;
+#else
+		tool_error("built without OpenNI2: only --nite-only can capture");
+		goto out;
+#endif
+	}
+	if (cap_trackers(sv, o, &nite_up) < 0 || cap_writers(sv, n, &wf) < 0)
+		goto out;
+	status = cap_readers(sv, n, &t0);
+	status = cap_write(sv, o, &wf, t0, status);
+	left_behind = cap_join(sv, n);
+	pthread_mutex_lock(&lock);
+	for (i = 0; i < n && status == EXIT_SUCCESS; i++)
+		if (drain(&sv[i], &wf) < 0)
+			status = EXIT_DATA;
+	pthread_mutex_unlock(&lock);
+	status = cap_report(sv, n, status);
+out:
+	status = cap_close_outputs(sv, n, status);
 	if (!left_behind) {
 		close_all(sv, n, nite_up, oni_up);
 		for (i = 0; i < n; i++)

@@ -22,6 +22,7 @@
 #include "ksk.h"
 #include "geom.h"
 #include "kcap.h"
+#include "posemeta.h"
 #include "rng.h"
 
 #define NJ KSK_NITE_JOINTS
@@ -331,40 +332,59 @@ swing_weight(const move_def *m, int f, double u)
 	return 0.0;
 }
 
-/*
- * The actor at time T (seconds): world joints J, contacts, phase, and the
- * yaw of the body (average of the hip and shoulder lines, radians, 0 =
- * facing the sensors).
- */
+/* What drives the body at one instant of the movement. */
+typedef struct drive {
+	double u;               /* phase / 2 pi, in [0, 1) */
+	double turn;            /* the extra slow body turn (radians) */
+	double ext[2];          /* each hand's jab, 0 guard to 1 full */
+	double hook;            /* the right hook, 0 to 1 */
+	double twist;           /* chest yaw against the pelvis (radians) */
+	double yaw_p;           /* pelvis yaw (radians) */
+	double lean;            /* chest pitch (radians) */
+} drive;
+
+/* The drive of the movement at time T (seconds). */
 static void
-actor(const sim *s, double t, vec3 j[NJ], int contact[2], double *phase,
-    double *body_yaw)
+drive_at(const sim *s, double t, drive *d)
 {
 	const move_def *m = s->m;
-	double h = s->h, u = t / s->period, turn, yaw_p, twist, lean, drop, hy;
-	double ext[2] = { 0, 0 }, hook = 0, fx[2], fz[2], lift[2], w[2];
-	vec3 foot[2], hip[2], pel, torso, neck, sh[2], knee[2], lfoot[2];
-	int i, f;
+	double u = t / s->period;
+	int i;
 
 	u -= floor(u);
-	*phase = 2.0 * M_PI * u;
-	if (*phase >= 2.0 * M_PI)
-		*phase = 0.0;
-	turn = s->o.turn * DEG * sin(2.0 * M_PI * t / TURN_PERIOD);
-
+	d->u = u;
+	d->turn = s->o.turn * DEG * sin(2.0 * M_PI * t / TURN_PERIOD);
+	d->ext[0] = d->ext[1] = 0.0;
+	d->hook = 0.0;
 	for (i = 0; i < m->npunch; i++) {
 		double e = pulse(u, m->pu[i].uc, m->pu[i].hw);
 
 		if (m->pu[i].kind == P_HOOK)
-			hook = e > hook ? e : hook;
-		else if (e > ext[m->pu[i].hand])
-			ext[m->pu[i].hand] = e;
+			d->hook = e > d->hook ? e : d->hook;
+		else if (e > d->ext[m->pu[i].hand])
+			d->ext[m->pu[i].hand] = e;
 	}
 	/* A left punch turns the chest to the right (negative yaw). */
-	twist = (22.0 * (ext[RIGHT] - ext[LEFT]) + 30.0 * hook) * DEG;
-	yaw_p = 0.35 * twist + turn;
-	lean = (-4.0 - 2.0 * (ext[0] + ext[1] + hook)) * DEG
+	d->twist = (22.0 * (d->ext[RIGHT] - d->ext[LEFT]) + 30.0 * d->hook) * DEG;
+	d->yaw_p = 0.35 * d->twist + d->turn;
+	d->lean = (-4.0 - 2.0 * (d->ext[0] + d->ext[1] + d->hook)) * DEG
 	    + 1.0 * DEG * sin(2.0 * M_PI * t / 2.9 + s->sway_ph[0]);
+}
+
+/*
+ * The legs at time T under drive D (body coordinates): the feet where the
+ * movement puts them (CONTACT: planted), the pelvis PEL over the
+ * supporting foot and low enough for both feet to be in reach, then the
+ * hips, knees and the feet as the legs reach them (LFOOT).
+ */
+static void
+legs(const sim *s, const drive *d, double t, int contact[2], vec3 *pel,
+    vec3 hip[2], vec3 knee[2], vec3 lfoot[2])
+{
+	const move_def *m = s->m;
+	double h = s->h, u = d->u, fx[2], fz[2], lift[2], w[2], drop;
+	vec3 foot[2];
+	int f;
 
 	for (f = 0; f < 2; f++) {
 		int c;
@@ -375,18 +395,18 @@ actor(const sim *s, double t, vec3 j[NJ], int contact[2], double *phase,
 		w[f] = 1.0 - 0.85 * swing_weight(m, f, u);
 	}
 	/* The pelvis rides over the supporting foot. */
-	pel.x = (w[0] * foot[0].x + w[1] * foot[1].x) / (w[0] + w[1]);
-	pel.z = (w[0] * foot[0].z + w[1] * foot[1].z) / (w[0] + w[1]);
-	pel.x += 6.0 * sin(2.0 * M_PI * t / 3.7 + s->sway_ph[1]);
-	pel.z += 5.0 * sin(2.0 * M_PI * t / 4.3 + s->sway_ph[2]) - 0.02 * h * hook;
-	pel.y = (B_ANKLE + B_SHANK + B_THIGH - 0.012) * h
+	pel->x = (w[0] * foot[0].x + w[1] * foot[1].x) / (w[0] + w[1]);
+	pel->z = (w[0] * foot[0].z + w[1] * foot[1].z) / (w[0] + w[1]);
+	pel->x += 6.0 * sin(2.0 * M_PI * t / 3.7 + s->sway_ph[1]);
+	pel->z += 5.0 * sin(2.0 * M_PI * t / 4.3 + s->sway_ph[2]) - 0.02 * h * d->hook;
+	pel->y = (B_ANKLE + B_SHANK + B_THIGH - 0.012) * h
 	    + 4.0 * sin(2.0 * M_PI * t / 3.1 + s->sway_ph[3]);
 	/* Lower the pelvis until both feet are in reach. */
 	drop = 0.0;
 	for (f = 0; f < 2; f++) {
 		double lmax = 0.97 * (B_SHANK + B_THIGH) * h, dx, dz, need, hh;
 
-		hip[f] = v3_add(pel, yaw_rot(yaw_p, v3((f == LEFT ? -1 : 1) * B_HIP * h, 0, 0)));
+		hip[f] = v3_add(*pel, yaw_rot(d->yaw_p, v3((f == LEFT ? -1 : 1) * B_HIP * h, 0, 0)));
 		dx = hip[f].x - foot[f].x;
 		dz = hip[f].z - foot[f].z;
 		hh = dx * dx + dz * dz;
@@ -396,70 +416,96 @@ actor(const sim *s, double t, vec3 j[NJ], int contact[2], double *phase,
 		if (need > drop)
 			drop = need;
 	}
-	pel.y -= drop;
+	pel->y -= drop;
 	for (f = 0; f < 2; f++) {
-		vec3 pole = yaw_rot(yaw_p, v3((f == LEFT ? -0.15 : 0.15), 0.0, -1.0));
+		vec3 pole = yaw_rot(d->yaw_p, v3((f == LEFT ? -0.15 : 0.15), 0.0, -1.0));
 
 		hip[f].y -= drop;
 		two_bone(hip[f], foot[f], B_THIGH * h, B_SHANK * h, pole, &knee[f], &lfoot[f]);
 	}
-	torso = v3_add(pel, yaw_rot(yaw_p, v3(0, B_TORSO * h, 0)));
-	neck = v3_add(torso, yaw_rot(yaw_p + twist, pitch_rot(lean, v3(0, B_NECK * h, 0))));
-	j[KSK_J_HEAD] = v3_add(neck, yaw_rot(yaw_p + 1.2 * twist,
-	    pitch_rot(lean + 6.0 * DEG, v3(0, B_HEAD * h, 0))));
-	for (f = 0; f < 2; f++) {
-		double side = f == LEFT ? -1.0 : 1.0, e;
-		vec3 tgt, pole, elbow, hand, guard, full;
-		double reach = (B_UPPER + B_FORE) * h;
+}
 
-		sh[f] = v3_add(neck, yaw_rot(yaw_p + twist,
-		    pitch_rot(lean, v3(side * B_SHOULDER * h, -0.01 * h, 0))));
-		if (m->arms_down) {
-			/* Arms hang, swinging out for balance during a step. */
-			double bal = swing_weight(m, 0, u) + swing_weight(m, 1, u);
+/*
+ * Arm F under drive D (body coordinates), from the neck and pelvis:
+ * its shoulder SH, elbow and hand.  Stepping, the arms hang and swing out
+ * for balance; boxing, the hand keeps guard in front of the chin, a jab
+ * goes straight ahead of the shoulder and a hook ends in front of the
+ * body's centre line.
+ */
+static void
+arm(const sim *s, const drive *d, int f, vec3 neck, vec3 pel, vec3 *sh,
+    vec3 *elbow, vec3 *hand)
+{
+	const move_def *m = s->m;
+	double h = s->h, side = f == LEFT ? -1.0 : 1.0, e;
+	double reach = (B_UPPER + B_FORE) * h, yaw_c = d->yaw_p + d->twist;
+	vec3 tgt, pole, guard, full;
 
-			tgt = v3(side * (0.04 + 0.06 * bal) * h, -0.94 * reach, -0.03 * h);
-			pole = v3(side * 0.3, 0.0, 1.0);
-		} else {
-			/*
-			 * Guard in front of the chin (chest frame); a jab goes
-			 * straight ahead of the shoulder and a hook ends in front
-			 * of the body's centre line (frame of the feet).
-			 */
-			guard = yaw_rot(yaw_p + twist, v3(-side * 0.05 * h, 0.03 * h, -0.15 * h));
-			full = yaw_rot(turn, v3(-side * 0.03 * h, 0.01 * h, -0.95 * reach));
-			e = ext[f];
-			tgt = v3_add(v3_scale(guard, 1.0 - e), v3_scale(full, e));
-			pole = v3(side * 0.5, -1.0, 0.3);
-			if (f == RIGHT && hook > 0.0) {
-				vec3 impact = v3_sub(v3_add(pel, yaw_rot(turn,
-				    v3(-0.03 * h, 0.0, -0.25 * h))), sh[f]);
+	*sh = v3_add(neck, yaw_rot(d->yaw_p + d->twist,
+	    pitch_rot(d->lean, v3(side * B_SHOULDER * h, -0.01 * h, 0))));
+	if (m->arms_down) {
+		double bal = swing_weight(m, 0, d->u) + swing_weight(m, 1, d->u);
 
-				impact.y = 0.02 * h;
-				tgt = v3_add(v3_scale(guard, 1.0 - hook), v3_scale(impact, hook));
-				tgt = v3_add(tgt, yaw_rot(yaw_p + twist,
-				    v3(side * 0.12 * h * 4.0 * hook * (1.0 - hook), 0, 0)));
-				pole = v3_add(v3_scale(pole, 1.0 - hook), v3_scale(v3(1.0, 0.3, 0.2), hook));
-			}
-			tgt = v3_add(sh[f], tgt);
-			pole = yaw_rot(yaw_p + twist, pole);
-			two_bone(sh[f], tgt, B_UPPER * h, B_FORE * h, pole, &elbow, &hand);
-			goto placed;
+		tgt = v3(side * (0.04 + 0.06 * bal) * h, -0.94 * reach, -0.03 * h);
+		pole = v3(side * 0.3, 0.0, 1.0);
+		tgt = v3_add(*sh, yaw_rot(yaw_c, tgt));
+	} else {
+		/* The guard in the chest's frame, the jab in the feet's. */
+		guard = yaw_rot(yaw_c, v3(-side * 0.05 * h, 0.03 * h, -0.15 * h));
+		full = yaw_rot(d->turn, v3(-side * 0.03 * h, 0.01 * h, -0.95 * reach));
+		e = d->ext[f];
+		tgt = v3_add(v3_scale(guard, 1.0 - e), v3_scale(full, e));
+		pole = v3(side * 0.5, -1.0, 0.3);
+		if (f == RIGHT && d->hook > 0.0) {
+			double hook = d->hook;
+			vec3 impact = v3_sub(v3_add(pel, yaw_rot(d->turn,
+			    v3(-0.03 * h, 0.0, -0.25 * h))), *sh);
+
+			impact.y = 0.02 * h;
+			tgt = v3_add(v3_scale(guard, 1.0 - hook), v3_scale(impact, hook));
+			tgt = v3_add(tgt, yaw_rot(yaw_c,
+			    v3(side * 0.12 * h * 4.0 * hook * (1.0 - hook), 0, 0)));
+			pole = v3_add(v3_scale(pole, 1.0 - hook), v3_scale(v3(1.0, 0.3, 0.2), hook));
 		}
-		tgt = v3_add(sh[f], yaw_rot(yaw_p + twist, tgt));
-		pole = yaw_rot(yaw_p + twist, pole);
-		two_bone(sh[f], tgt, B_UPPER * h, B_FORE * h, pole, &elbow, &hand);
-placed:
-		j[KSK_J_L_ELBOW + f] = elbow;
-		j[KSK_J_L_HAND + f] = hand;
-		j[KSK_J_L_SHOULDER + f] = sh[f];
+		tgt = v3_add(*sh, tgt);
+	}
+	pole = yaw_rot(yaw_c, pole);
+	two_bone(*sh, tgt, B_UPPER * h, B_FORE * h, pole, elbow, hand);
+}
+
+/*
+ * The actor at time T (seconds): world joints J, contacts, phase, and the
+ * yaw of the body (average of the hip and shoulder lines, radians, 0 =
+ * facing the sensors).
+ */
+static void
+actor(const sim *s, double t, vec3 j[NJ], int contact[2], double *phase,
+    double *body_yaw)
+{
+	double h = s->h, hy;
+	vec3 hip[2], pel, torso, neck, knee[2], lfoot[2];
+	drive d;
+	int i, f;
+
+	drive_at(s, t, &d);
+	*phase = 2.0 * M_PI * d.u;
+	if (*phase >= 2.0 * M_PI)
+		*phase = 0.0;
+	legs(s, &d, t, contact, &pel, hip, knee, lfoot);
+	torso = v3_add(pel, yaw_rot(d.yaw_p, v3(0, B_TORSO * h, 0)));
+	neck = v3_add(torso, yaw_rot(d.yaw_p + d.twist, pitch_rot(d.lean, v3(0, B_NECK * h, 0))));
+	j[KSK_J_HEAD] = v3_add(neck, yaw_rot(d.yaw_p + 1.2 * d.twist,
+	    pitch_rot(d.lean + 6.0 * DEG, v3(0, B_HEAD * h, 0))));
+	for (f = 0; f < 2; f++) {
+		arm(s, &d, f, neck, pel, &j[KSK_J_L_SHOULDER + f], &j[KSK_J_L_ELBOW + f],
+		    &j[KSK_J_L_HAND + f]);
 		j[KSK_J_L_HIP + f] = hip[f];
 		j[KSK_J_L_KNEE + f] = knee[f];
 		j[KSK_J_L_FOOT + f] = lfoot[f];
 	}
 	j[KSK_J_NECK] = neck;
 	j[KSK_J_TORSO] = torso;
-	*body_yaw = s->base_yaw + yaw_p + 0.5 * twist;
+	*body_yaw = s->base_yaw + d.yaw_p + 0.5 * d.twist;
 	hy = s->base_yaw;
 	for (i = 0; i < NJ; i++)
 		j[i] = v3_add(s->centre, yaw_rot(hy, j[i]));
@@ -565,16 +611,14 @@ sim_free(sim *s)
 	free(s);
 }
 
+/* Sensor I's pose in the rig's frame, as "sensor.I.pose". */
 static int
 set_pose_meta(ksk_header *h, const sim *s, int i)
 {
-	char key[32], val[160];
-	const view_state *v = &s->v[i];
+	char key[32];
 
-	snprintf(key, sizeof key, "sensor.%d.pose", i);
-	snprintf(val, sizeof val, "%.9g %.9g %.9g %.9g %.6f %.6f %.6f",
-	    v->q.w, v->q.x, v->q.y, v->q.z, v->t.x, v->t.y, v->t.z);
-	return ksk_header_set_meta(h, key, val);
+	pose_meta_sensor_key(key, sizeof key, i);
+	return pose_meta_set(h, key, s->v[i].q, s->v[i].t);
 }
 
 ksk_header *
@@ -586,6 +630,9 @@ sim_header(const sim *s, int view)
 
 	if (h == NULL)
 		return NULL;
+	/* The codes are OR-ed only to know whether any setter failed: with
+	 * these keys and values, each can fail only for want of memory, which
+	 * is what the caller reports. */
 	err |= ksk_header_set_nite_joints(h);
 	err |= ksk_header_set_rate(h, KCAP_RATE);
 	err |= ksk_header_set_views(h, 1);
@@ -638,34 +685,14 @@ turn_from(const view_state *v, vec3 torso, double yaw)
 	return acos(c) / DEG;
 }
 
-/*
- * One sensor's frame.  Every call draws the same number of random numbers
- * whatever happens, so that a fault switched on does not reshuffle the
- * noise of later frames.
- */
-static void
-sense(sim *s, int vi, const vec3 j[NJ], double body_yaw, ksk_frame *f, int *present)
+/* Sensor V's tracking state after this instant, the body turned ANG
+ * degrees from it, U_LOSS its draw for a loss: lost past TURN_LOST or
+ * spontaneously, then calibrating.  Returns whether the user is tracked. */
+static int
+track(view_state *v, const sim_opts *o, double ang, double u_loss)
 {
-	view_state *v = &s->v[vi];
-	ksk_view *out = &f->view[0];
-	const sim_opts *o = &s->o;
-	double ang, poor, u_loss, u_fold, u_limb, u_flen, u_swap, u_slen;
-	double u_drop, u_ts, sum = 0.0;
-	vec3 cam[NJ], n;
-	int i, tracked, was;
+	int was = v->state;
 
-	ang = turn_from(v, j[KSK_J_TORSO], body_yaw);
-	u_loss = rng_uniform(&v->r);
-	u_fold = rng_uniform(&v->r);
-	u_limb = rng_uniform(&v->r);
-	u_flen = rng_uniform(&v->r);
-	u_swap = rng_uniform(&v->r);
-	u_slen = rng_uniform(&v->r);
-	u_drop = rng_uniform(&v->r);
-	u_ts = rng_uniform(&v->r);
-
-	/* Tracking: lost past 45 degrees or spontaneously, then calibrating. */
-	was = v->state;
 	if (ang > TURN_LOST)
 		v->turn_lost = 1;
 	else if (v->turn_lost && ang < TURN_LOST - 5.0) {
@@ -689,22 +716,32 @@ sense(sim *s, int vi, const vec3 j[NJ], double body_yaw, ksk_frame *f, int *pres
 		v->state = KSK_STATE_TRACKED;
 	if (was == KSK_STATE_LOST && v->state != KSK_STATE_LOST)
 		v->user++;      /* NiTE sees a new user */
-	tracked = v->state == KSK_STATE_TRACKED;
+	return v->state == KSK_STATE_TRACKED;
+}
 
-	/* Faults while tracked. */
+/*
+ * The tracker's faults in sensor V's camera joints CAM: a folded knee or
+ * elbow (the foot or hand folded back along the bone above) and swapped
+ * legs, each an episode that starts and ends by the draws U (fold start,
+ * limb, fold end, swap start, swap end).
+ */
+static void
+faults(const sim *s, view_state *v, const double u[5], vec3 cam[NJ])
+{
+	const sim_opts *o = &s->o;
+	int i;
+
 	if (v->fold) {
-		if (u_flen < 1.0 / FOLD_FRAMES)
+		if (u[2] < 1.0 / FOLD_FRAMES)
 			v->fold = 0;
-	} else if (u_fold < episode_start(o->fold_rate, FOLD_FRAMES))
-		v->fold = 1 + (int)(u_limb * 4.0);
+	} else if (u[0] < episode_start(o->fold_rate, FOLD_FRAMES))
+		v->fold = 1 + (int)(u[1] * 4.0);
 	if (v->swap) {
-		if (u_slen < 1.0 / SWAP_FRAMES)
+		if (u[4] < 1.0 / SWAP_FRAMES)
 			v->swap = 0;
-	} else if (u_swap < episode_start(o->swap_rate, SWAP_FRAMES))
+	} else if (u[3] < episode_start(o->swap_rate, SWAP_FRAMES))
 		v->swap = 1;
 
-	for (i = 0; i < NJ; i++)
-		cam[i] = to_camera(v, j[i]);
 	if (v->fold == 1 || v->fold == 2) {
 		int side = v->fold - 1, hp = KSK_J_L_HIP + side, kn = KSK_J_L_KNEE + side;
 
@@ -725,8 +762,16 @@ sense(sim *s, int vi, const vec3 j[NJ], double body_yaw, ksk_frame *f, int *pres
 			cam[a + 1] = tmp;
 		}
 	}
-	/* Noise grows as the body turns from 30 to 45 degrees. */
-	poor = ang > TURN_POOR ? 1.0 + 3.0 * (ang - TURN_POOR) / (TURN_LOST - TURN_POOR) : 1.0;
+}
+
+/* Per-frame noise on CAM, growing as the body turns (ANG degrees) from
+ * 30 to 45 degrees, and the wandering confidences of sensor V. */
+static void
+noise(view_state *v, const sim_opts *o, double ang, vec3 cam[NJ])
+{
+	double poor = ang > TURN_POOR ? 1.0 + 3.0 * (ang - TURN_POOR) / (TURN_LOST - TURN_POOR) : 1.0;
+	int i;
+
 	for (i = 0; i < NJ; i++) {
 		double ext = (i == KSK_J_L_HAND || i == KSK_J_R_HAND ||
 		    i == KSK_J_L_FOOT || i == KSK_J_R_FOOT) ? 1.5 : 1.0;
@@ -739,6 +784,17 @@ sense(sim *s, int vi, const vec3 j[NJ], double body_yaw, ksk_frame *f, int *pres
 		/* Confidences wander in [0.6, 1], blind to the error. */
 		v->conf[i] = clamp(v->conf[i] + 0.02 * gc + 0.05 * (0.85 - v->conf[i]), 0.6, 1.0);
 	}
+}
+
+/* Sensor V's view OUT: the joints CAM and their confidences when
+ * TRACKED (zeros otherwise), and NiTE's floor with its noise. */
+static void
+fill_view(view_state *v, const vec3 cam[NJ], int tracked, ksk_view *out)
+{
+	double sum = 0.0;
+	vec3 n;
+	int i;
+
 	out->state = v->state;
 	out->user = v->user;
 	for (i = 0; i < NJ; i++) {
@@ -759,6 +815,36 @@ sense(sim *s, int vi, const vec3 j[NJ], double body_yaw, ksk_frame *f, int *pres
 	out->floor[2] = (float)n.z;
 	out->floor[3] = (float)(v->floor_d + 2.0 * rng_normal(&v->r));
 	out->floor_conf = (float)v->floor_conf;
+}
+
+/*
+ * One sensor's frame: what sensor VI reports of the actor (world joints
+ * J, body yaw) in F, and *PRESENT = 0 when the stream drops it.  Every
+ * call draws the same number of random numbers whatever happens, so that
+ * a fault switched on does not reshuffle the noise of later frames.
+ */
+static void
+sense(sim *s, int vi, const vec3 j[NJ], double body_yaw, ksk_frame *f, int *present)
+{
+	view_state *v = &s->v[vi];
+	const sim_opts *o = &s->o;
+	double ang, u_loss, u_fault[5], u_drop, u_ts;
+	vec3 cam[NJ];
+	int i, tracked;
+
+	ang = turn_from(v, j[KSK_J_TORSO], body_yaw);
+	u_loss = rng_uniform(&v->r);
+	for (i = 0; i < 5; i++)
+		u_fault[i] = rng_uniform(&v->r);
+	u_drop = rng_uniform(&v->r);
+	u_ts = rng_uniform(&v->r);
+
+	tracked = track(v, o, ang, u_loss);
+	for (i = 0; i < NJ; i++)
+		cam[i] = to_camera(v, j[i]);
+	faults(s, v, u_fault, cam);
+	noise(v, o, ang, cam);
+	fill_view(v, cam, tracked, &f->view[0]);
 
 	f->index = s->k;
 	f->device_us = v->dev_base + (int64_t)floor(s->k * v->dev_period + 0.5);

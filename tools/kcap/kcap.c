@@ -174,6 +174,126 @@ fail:
 	return status;
 }
 
+/* The command line, as read. */
+typedef struct args {
+	const char *outname[KCAP_MAX_SENSORS];
+	const char *truth;
+	int force, nout, views, list, sim_mode, realtime;
+	int sim_opt;            /* a simulator option was given */
+	int hw_opt;             /* a sensor option was given */
+	int ndev;
+	long reset, frames;
+	double seconds;
+	sim_opts so;
+	cap_opts co;
+} args;
+
+/* Reads simulator option C (not --sim's MOVEMENT, which main() takes).
+ * Returns 0, or -1 when C is not one. */
+static int
+sim_option(args *a, int c, const char *arg)
+{
+	sim_opts *so = &a->so;
+
+	switch (c) {
+	case O_SEED: so->seed = (uint64_t)opt_long("seed", arg, 0, 0x7fffffffL); break;
+	case O_TRUTH: a->truth = arg; break;
+	case O_SCALE: so->actor_scale = opt_double("actor-scale", arg, 0.5, 1.5); break;
+	case O_JITTER: so->jitter = opt_double("jitter", arg, 0, 200); break;
+	case O_DEPTH: so->depth_error = opt_double("depth-error", arg, 0, 200); break;
+	case O_FOLD: so->fold_rate = opt_double("fold-rate", arg, 0, 0.9); break;
+	case O_SWAP: so->swap_rate = opt_double("swap-rate", arg, 0, 0.9); break;
+	case O_LOSS: so->loss_rate = opt_double("loss-rate", arg, 0, 0.9); break;
+	case O_DROP: so->drop_rate = opt_double("drop-rate", arg, 0, 0.9); break;
+	case O_TURN: so->turn = opt_double("turn", arg, 0, 90); break;
+	case O_FTILT: so->floor_tilt = opt_double("floor-tilt", arg, 0, 30); break;
+	case O_FOFF: so->floor_offset = opt_double("floor-offset", arg, 0, 500); break;
+	case O_TSJIT: so->ts_jitter = opt_double("ts-jitter", arg, 0, 30); break;
+	case O_CLOCK: so->clock_offset = opt_double("clock-offset", arg, -1000, 1000); break;
+	case O_REALTIME: a->realtime = 1; break;
+	default: return -1;
+	}
+	a->sim_opt = 1;
+	return 0;
+}
+
+/* Reads sensor option C.  Returns 0, EXIT_USAGE after a message, or -1
+ * when C is not one. */
+static int
+sensor_option(args *a, int c, const char *arg)
+{
+	cap_opts *co = &a->co;
+
+	switch (c) {
+	case 'd':
+		if (a->ndev == KCAP_MAX_SENSORS) {
+			tool_error("at most %d sensors", KCAP_MAX_SENSORS);
+			return EXIT_USAGE;
+		}
+		co->device[a->ndev++] = arg;
+		break;
+	case O_NITE: co->nite = arg; break;
+	case O_NITE_ONLY: co->nite_only = 1; break;
+	case O_USER:
+		if (strcmp(arg, "first") == 0)
+			co->user = CAP_USER_FIRST;
+		else if (strcmp(arg, "largest") == 0)
+			co->user = CAP_USER_LARGEST;
+		else
+			co->user = (int)opt_long("user", arg, 1, 32767);
+		break;
+	case O_QUEUE: co->queue = (int)opt_long("queue", arg, 1, 4096); break;
+	case O_SMOOTH: co->smoothing = (float)opt_double("smoothing", arg, 0, 1); break;
+	case O_SPEED: co->speed = opt_double("speed", arg, 0.1, 100); break;
+	default: return -1;
+	}
+	a->hw_opt = 1;
+	return 0;
+}
+
+/* Checks the options of a capture or simulation together and settles the
+ * number of sensors.  Returns 0, or EXIT_USAGE after a message. */
+static int
+check_args(args *a)
+{
+	if (a->seconds > 0 && a->frames > 0) {
+		tool_error("--seconds and --frames exclude each other");
+		return EXIT_USAGE;
+	}
+	if (a->sim_mode && a->hw_opt) {
+		tool_error("--sim takes no sensor options");
+		return EXIT_USAGE;
+	}
+	if (!a->sim_mode && a->sim_opt) {
+		tool_error("simulator options need --sim");
+		return EXIT_USAGE;
+	}
+	if (a->views == 0)
+		a->views = a->nout > a->ndev ? a->nout : (a->ndev > 0 ? a->ndev : 1);
+	else if (a->hw_opt && a->ndev > 0 && a->ndev != a->views) {
+		tool_error("%d devices for %d sensor%s", a->ndev, a->views, a->views == 1 ? "" : "s");
+		return EXIT_USAGE;
+	}
+	if (a->nout > a->views) {
+		tool_error("%d outputs for %d sensor%s", a->nout, a->views, a->views == 1 ? "" : "s");
+		return EXIT_USAGE;
+	}
+	if (a->nout < a->views && !(a->views == 1 && a->nout == 0)) {
+		tool_error("%d sensors need %d outputs (-o)", a->views, a->views);
+		return EXIT_USAGE;
+	}
+	if (a->nout == 2 && (a->outname[0] == NULL || strcmp(a->outname[0], "-") == 0) &&
+	    (a->outname[1] == NULL || strcmp(a->outname[1], "-") == 0)) {
+		tool_error("only one output can be standard output");
+		return EXIT_USAGE;
+	}
+	if (!a->sim_mode && a->co.nite_only && (a->views > 1 || a->ndev > 0)) {
+		tool_error("--nite-only captures one sensor, from NiTE2's default device");
+		return EXIT_USAGE;
+	}
+	return 0;
+}
+
 int
 main(int argc, char *argv[])
 {
@@ -212,83 +332,44 @@ main(int argc, char *argv[])
 		{ "version",      no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
-	const char *outname[KCAP_MAX_SENSORS] = { NULL, NULL }, *truth = NULL;
-	int c, force = 0, nout = 0, views = 0, list = 0, sim_mode = 0, hw_opt = 0;
-	int sim_opt = 0, ndev = 0, realtime = 0;
-	long reset = -1, frames = 0;
-	double seconds = 0.0;
-	sim_opts so;
-	cap_opts co;
+	args a;
+	int c, rc;
 
 	tool_init(argc, argv);
-	sim_defaults(&so);
-	memset(&co, 0, sizeof co);
-	co.user = CAP_USER_FIRST;
-	co.queue = 64;
-	co.smoothing = -1.0f;
+	memset(&a, 0, sizeof a);
+	a.reset = -1;
+	sim_defaults(&a.so);
+	a.co.user = CAP_USER_FIRST;
+	a.co.queue = 64;
+	a.co.smoothing = -1.0f;
 	while ((c = getopt_long(argc, argv, "d:o:fhV", longopts, NULL)) != -1) {
+		if ((rc = sim_option(&a, c, optarg)) >= 0 || (rc = sensor_option(&a, c, optarg)) >= 0) {
+			if (rc != 0)
+				return rc;
+			continue;
+		}
 		switch (c) {
 		case O_SIM:
-			if ((so.movement = sim_movement(optarg)) < 0) {
+			if ((a.so.movement = sim_movement(optarg)) < 0) {
 				tool_error("unknown movement '%s'; use lr-punch, lr-step, "
 				    "llrr-step, llr-punch1 or llr-punch2", optarg);
 				return EXIT_USAGE;
 			}
-			sim_mode = 1;
+			a.sim_mode = 1;
 			break;
-		case O_VIEWS: views = (int)opt_long("views", optarg, 1, 2); break;
-		case O_SEED:
-			so.seed = (uint64_t)opt_long("seed", optarg, 0, 0x7fffffffL);
-			sim_opt = 1;
-			break;
-		case O_TRUTH: truth = optarg; sim_opt = 1; break;
-		case O_SCALE: so.actor_scale = opt_double("actor-scale", optarg, 0.5, 1.5); sim_opt = 1; break;
-		case O_JITTER: so.jitter = opt_double("jitter", optarg, 0, 200); sim_opt = 1; break;
-		case O_DEPTH: so.depth_error = opt_double("depth-error", optarg, 0, 200); sim_opt = 1; break;
-		case O_FOLD: so.fold_rate = opt_double("fold-rate", optarg, 0, 0.9); sim_opt = 1; break;
-		case O_SWAP: so.swap_rate = opt_double("swap-rate", optarg, 0, 0.9); sim_opt = 1; break;
-		case O_LOSS: so.loss_rate = opt_double("loss-rate", optarg, 0, 0.9); sim_opt = 1; break;
-		case O_DROP: so.drop_rate = opt_double("drop-rate", optarg, 0, 0.9); sim_opt = 1; break;
-		case O_TURN: so.turn = opt_double("turn", optarg, 0, 90); sim_opt = 1; break;
-		case O_FTILT: so.floor_tilt = opt_double("floor-tilt", optarg, 0, 30); sim_opt = 1; break;
-		case O_FOFF: so.floor_offset = opt_double("floor-offset", optarg, 0, 500); sim_opt = 1; break;
-		case O_TSJIT: so.ts_jitter = opt_double("ts-jitter", optarg, 0, 30); sim_opt = 1; break;
-		case O_CLOCK: so.clock_offset = opt_double("clock-offset", optarg, -1000, 1000); sim_opt = 1; break;
-		case O_REALTIME: realtime = 1; sim_opt = 1; break;
-		case 'd':
-			if (ndev == KCAP_MAX_SENSORS) {
-				tool_error("at most %d sensors", KCAP_MAX_SENSORS);
-				return EXIT_USAGE;
-			}
-			co.device[ndev++] = optarg;
-			hw_opt = 1;
-			break;
-		case O_NITE: co.nite = optarg; hw_opt = 1; break;
-		case O_NITE_ONLY: co.nite_only = 1; hw_opt = 1; break;
-		case O_USER:
-			if (strcmp(optarg, "first") == 0)
-				co.user = CAP_USER_FIRST;
-			else if (strcmp(optarg, "largest") == 0)
-				co.user = CAP_USER_LARGEST;
-			else
-				co.user = (int)opt_long("user", optarg, 1, 32767);
-			hw_opt = 1;
-			break;
-		case O_QUEUE: co.queue = (int)opt_long("queue", optarg, 1, 4096); hw_opt = 1; break;
-		case O_SMOOTH: co.smoothing = (float)opt_double("smoothing", optarg, 0, 1); hw_opt = 1; break;
-		case O_SPEED: co.speed = opt_double("speed", optarg, 0.1, 100); hw_opt = 1; break;
-		case O_LIST: list = 1; break;
-		case O_RESET: reset = opt_long("reset", optarg, 0, 255); break;
-		case O_SECONDS: seconds = opt_double("seconds", optarg, 0.001, 1e7); break;
-		case O_FRAMES: frames = opt_long("frames", optarg, 1, 1000000000L); break;
+		case O_VIEWS: a.views = (int)opt_long("views", optarg, 1, 2); break;
+		case O_LIST: a.list = 1; break;
+		case O_RESET: a.reset = opt_long("reset", optarg, 0, 255); break;
+		case O_SECONDS: a.seconds = opt_double("seconds", optarg, 0.001, 1e7); break;
+		case O_FRAMES: a.frames = opt_long("frames", optarg, 1, 1000000000L); break;
 		case 'o':
-			if (nout == KCAP_MAX_SENSORS) {
+			if (a.nout == KCAP_MAX_SENSORS) {
 				tool_error("at most %d outputs, one per sensor", KCAP_MAX_SENSORS);
 				return EXIT_USAGE;
 			}
-			outname[nout++] = optarg;
+			a.outname[a.nout++] = optarg;
 			break;
-		case 'f': force = 1; break;
+		case 'f': a.force = 1; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
 		default: usage(stderr, EXIT_USAGE); break;
@@ -298,62 +379,30 @@ main(int argc, char *argv[])
 		tool_error("unexpected operand '%s'", argv[optind]);
 		usage(stderr, EXIT_USAGE);
 	}
-	if (list || reset >= 0) {
-		if (list && reset >= 0) {
+	if (a.list || a.reset >= 0) {
+		if (a.list && a.reset >= 0) {
 			tool_error("--list and --reset exclude each other");
 			return EXIT_USAGE;
 		}
-		if (sim_mode || sim_opt || hw_opt || nout > 0 || seconds > 0 || frames > 0) {
-			tool_error("--%s takes no other options", list ? "list" : "reset");
+		if (a.sim_mode || a.sim_opt || a.hw_opt || a.nout > 0 || a.seconds > 0 || a.frames > 0) {
+			tool_error("--%s takes no other options", a.list ? "list" : "reset");
 			return EXIT_USAGE;
 		}
-		return list ? usb_list() : usb_reset(reset);
+		return a.list ? usb_list() : usb_reset(a.reset);
 	}
-	if (seconds > 0 && frames > 0) {
-		tool_error("--seconds and --frames exclude each other");
-		return EXIT_USAGE;
-	}
-	if (sim_mode && hw_opt) {
-		tool_error("--sim takes no sensor options");
-		return EXIT_USAGE;
-	}
-	if (!sim_mode && sim_opt) {
-		tool_error("simulator options need --sim");
-		return EXIT_USAGE;
-	}
-	if (views == 0)
-		views = nout > ndev ? nout : (ndev > 0 ? ndev : 1);
-	else if (hw_opt && ndev > 0 && ndev != views) {
-		tool_error("%d devices for %d sensor%s", ndev, views, views == 1 ? "" : "s");
-		return EXIT_USAGE;
-	}
-	if (nout > views) {
-		tool_error("%d outputs for %d sensor%s", nout, views, views == 1 ? "" : "s");
-		return EXIT_USAGE;
-	}
-	if (nout < views && !(views == 1 && nout == 0)) {
-		tool_error("%d sensors need %d outputs (-o)", views, views);
-		return EXIT_USAGE;
-	}
-	if (nout == 2 && (outname[0] == NULL || strcmp(outname[0], "-") == 0) &&
-	    (outname[1] == NULL || strcmp(outname[1], "-") == 0)) {
-		tool_error("only one output can be standard output");
-		return EXIT_USAGE;
-	}
-	if (sim_mode) {
-		long n = frames > 0 ? frames : (long)floor((seconds > 0 ? seconds : 10.0) * KCAP_RATE + 0.5);
+	if ((rc = check_args(&a)) != 0)
+		return rc;
+	if (a.sim_mode) {
+		long n = a.frames > 0 ? a.frames
+		    : (long)floor((a.seconds > 0 ? a.seconds : 10.0) * KCAP_RATE + 0.5);
 
-		so.views = views;
+		a.so.views = a.views;
 		if (n < 1)
 			n = 1;
-		return run_sim(&so, n, realtime, outname, truth, force);
+		return run_sim(&a.so, n, a.realtime, a.outname, a.truth, a.force);
 	}
-	if (co.nite_only && (views > 1 || ndev > 0)) {
-		tool_error("--nite-only captures one sensor, from NiTE2's default device");
-		return EXIT_USAGE;
-	}
-	co.nsensors = views;
-	co.seconds = seconds;
-	co.frames = frames;
-	return cap_run(&co, outname, force);
+	a.co.nsensors = a.views;
+	a.co.seconds = a.seconds;
+	a.co.frames = a.frames;
+	return cap_run(&a.co, a.outname, a.force);
 }
