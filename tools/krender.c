@@ -16,6 +16,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "joints.h"
 #include "krender/avatar.h"
 
 enum { O_PNG = 1, O_SVG, O_PDF, O_Y4M };
@@ -84,105 +85,151 @@ usage(FILE *fp, int status)
 	exit(status);
 }
 
+/* S's joint set from header H: parents, sides, --body's roles, and the
+ * joints the fit and the floor use. */
+static void
+load_joints(stream *s, const ksk_header *h)
+{
+	joint_roles jr;
+	int j;
+
+	s->nj = ksk_header_joints(h);
+	for (j = 0; j < s->nj; j++) {
+		const char *nm = ksk_header_joint_name(h, j);
+
+		s->parent[j] = ksk_header_joint_parent(h, j);
+		s->side[j] = strncmp(nm, "l_", 2) == 0 ? -1 : strncmp(nm, "r_", 2) == 0 ? 1 : 0;
+		s->role[j] = avatar_role(nm);
+	}
+	joint_roles_find(&jr, h);
+	s->lfoot = jr.j[KSK_J_L_FOOT];
+	s->rfoot = jr.j[KSK_J_R_FOOT];
+	s->head = jr.j[KSK_J_HEAD];
+	s->neck = jr.j[KSK_J_NECK];
+	s->torso = jr.j[KSK_J_TORSO];
+	s->lsh = jr.j[KSK_J_L_SHOULDER];
+	s->rsh = jr.j[KSK_J_R_SHOULDER];
+}
+
+/* Room for one more frame in S, whose frames come from PATH, within
+ * --max-frames.  Returns 0, or -1 after a message. */
+static int
+make_room(stream *s, const char *path)
+{
+	int64_t ncap = s->cap ? s->cap * 2 : 1024;
+	void *a, *b;
+
+	if (s->n < s->cap)
+		return 0;
+	if (s->n >= max_frames) {
+		tool_frame_error(tool_name(path), s->n, "more than %ld "
+		    "frames; raise --max-frames", max_frames);
+		return -1;
+	}
+	if (ncap > max_frames)
+		ncap = max_frames;
+	a = realloc(s->f, (size_t)ncap * sizeof *s->f);
+	if (a != NULL)
+		s->f = a;
+	b = realloc(s->p, (size_t)ncap * sizeof *s->p);
+	if (b != NULL)
+		s->p = b;
+	if (a == NULL || b == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	s->cap = ncap;
+	return 0;
+}
+
+/* The clock and floor of a stream as its frames are read. */
+typedef struct reading {
+	int use_time;           /* device times so far increase */
+	int64_t t0, prev;       /* the first and the last device time */
+	double minfoot;         /* the lowest foot of a tracked frame */
+} reading;
+
+/* Appends F (of header H) to S: its time, labels and pose, a tracked
+ * frame with a non-finite joint taken as untracked; the first confident
+ * floor plane gives the floor under the torso. */
+static void
+add_frame(stream *s, const ksk_header *h, const ksk_frame *f, reading *rd)
+{
+	sframe *sf = &s->f[s->n];
+	int j;
+
+	if (s->n == 0)
+		rd->t0 = f->device_us;
+	if (rd->use_time && s->n > 0 && f->device_us <= rd->prev)
+		rd->use_time = 0;   /* not increasing: fall back to the rate */
+	rd->prev = f->device_us;
+	sf->t = rd->use_time ? (f->device_us - rd->t0) / 1e6 : 0;
+	sf->index = f->index;
+	sf->segment = f->segment;
+	sf->contact[0] = f->contact[0];
+	sf->contact[1] = f->contact[1];
+	sf->phase = f->phase;
+	sf->state = f->view[0].state;
+	memcpy(s->p[s->n], f->view[0].joint, sizeof s->p[0]);
+	for (j = 0; j < s->nj; j++)
+		if (!isfinite(s->p[s->n][j][0]) || !isfinite(s->p[s->n][j][1]) ||
+		    !isfinite(s->p[s->n][j][2]))
+			sf->state = KSK_STATE_NONE;
+	if (!s->have_floor && (ksk_header_fields(h) & KSK_F_FLOOR) &&
+	    f->view[0].floor_conf > 0 && fabs(f->view[0].floor[1]) > 0.5) {
+		const float *pl = f->view[0].floor;
+		int r = s->nj > KSK_J_TORSO ? KSK_J_TORSO : 0;
+
+		s->floor_y = -(pl[0] * s->p[s->n][r][0] + pl[2] * s->p[s->n][r][2] + pl[3]) / pl[1];
+		s->have_floor = isfinite(s->floor_y);
+	}
+	if (sf->state != KSK_STATE_NONE) {
+		if (s->lfoot >= 0)
+			rd->minfoot = fmin(rd->minfoot, s->p[s->n][s->lfoot][1]);
+		if (s->rfoot >= 0)
+			rd->minfoot = fmin(rd->minfoot, s->p[s->n][s->rfoot][1]);
+	}
+	s->n++;
+}
+
+/* Times from the frame indices at the stream's rate (30 Hz without one),
+ * kept increasing: for streams whose device times do not increase. */
+static void
+times_from_rate(stream *s)
+{
+	double r = s->rate > 0 ? s->rate : 30;
+	int64_t i;
+
+	for (i = 0; i < s->n; i++)
+		s->f[i].t = (double)(s->f[i].index - s->f[0].index) / r;
+	for (i = 1; i < s->n; i++)
+		if (s->f[i].t <= s->f[i - 1].t)
+			s->f[i].t = s->f[i - 1].t + 1 / r;
+}
+
+/* Reads the whole stream PATH into S.  Returns 0, or -1 after a message. */
 static int
 load(stream *s, const char *path)
 {
 	tool_in in;
 	ksk_frame f;
-	int rc, j, use_time;
-	int64_t t0 = 0, prev = 0;
-	double minfoot = HUGE_VAL;
+	int rc;
+	reading rd = { 0, 0, 0, HUGE_VAL };
 
 	memset(s, 0, sizeof *s);
 	s->path = path;
 	s->lfoot = s->rfoot = s->head = s->neck = s->torso = s->lsh = s->rsh = -1;
 	if (tool_in_open(&in, path, KSK_KIND_SKELETON) < 0)
 		return -1;
-	s->nj = ksk_header_joints(in.h);
 	s->space = ksk_header_space(in.h);
 	s->rate = ksk_header_rate(in.h);
-	use_time = (ksk_header_fields(in.h) & KSK_F_TIME) != 0;
-	for (j = 0; j < s->nj; j++) {
-		const char *nm = ksk_header_joint_name(in.h, j);
-
-		s->parent[j] = ksk_header_joint_parent(in.h, j);
-		s->side[j] = strncmp(nm, "l_", 2) == 0 ? -1 : strncmp(nm, "r_", 2) == 0 ? 1 : 0;
-		s->role[j] = avatar_role(nm);
-		if (strcmp(nm, "l_foot") == 0)
-			s->lfoot = j;
-		if (strcmp(nm, "r_foot") == 0)
-			s->rfoot = j;
-		if (strcmp(nm, "head") == 0)
-			s->head = j;
-		if (strcmp(nm, "neck") == 0)
-			s->neck = j;
-		if (strcmp(nm, "torso") == 0)
-			s->torso = j;
-		if (strcmp(nm, "l_shoulder") == 0)
-			s->lsh = j;
-		if (strcmp(nm, "r_shoulder") == 0)
-			s->rsh = j;
-	}
+	rd.use_time = (ksk_header_fields(in.h) & KSK_F_TIME) != 0;
+	load_joints(s, in.h);
 	ksk_frame_init(&f, in.h);
 	while ((rc = tool_in_next(&in, &f)) == 1) {
-		sframe *sf;
-
-		if (s->n == s->cap) {
-			int64_t ncap = s->cap ? s->cap * 2 : 1024;
-			void *a, *b;
-
-			if (s->n >= max_frames) {
-				tool_frame_error(tool_name(path), s->n, "more than %ld "
-				    "frames; raise --max-frames", max_frames);
-				goto fail;
-			}
-			if (ncap > max_frames)
-				ncap = max_frames;
-			a = realloc(s->f, (size_t)ncap * sizeof *s->f);
-			if (a != NULL)
-				s->f = a;
-			b = realloc(s->p, (size_t)ncap * sizeof *s->p);
-			if (b != NULL)
-				s->p = b;
-			if (a == NULL || b == NULL) {
-				tool_error("out of memory");
-				goto fail;
-			}
-			s->cap = ncap;
-		}
-		sf = &s->f[s->n];
-		if (s->n == 0)
-			t0 = f.device_us;
-		if (use_time && s->n > 0 && f.device_us <= prev)
-			use_time = 0;   /* not increasing: fall back to the rate */
-		prev = f.device_us;
-		sf->t = use_time ? (f.device_us - t0) / 1e6 : 0;
-		sf->index = f.index;
-		sf->segment = f.segment;
-		sf->contact[0] = f.contact[0];
-		sf->contact[1] = f.contact[1];
-		sf->phase = f.phase;
-		sf->state = f.view[0].state;
-		memcpy(s->p[s->n], f.view[0].joint, sizeof s->p[0]);
-		for (j = 0; j < s->nj; j++)
-			if (!isfinite(s->p[s->n][j][0]) || !isfinite(s->p[s->n][j][1]) ||
-			    !isfinite(s->p[s->n][j][2]))
-				sf->state = KSK_STATE_NONE;
-		if (!s->have_floor && (ksk_header_fields(in.h) & KSK_F_FLOOR) &&
-		    f.view[0].floor_conf > 0 && fabs(f.view[0].floor[1]) > 0.5) {
-			const float *pl = f.view[0].floor;
-			int r = s->nj > KSK_J_TORSO ? KSK_J_TORSO : 0;
-
-			s->floor_y = -(pl[0] * s->p[s->n][r][0] + pl[2] * s->p[s->n][r][2] + pl[3]) / pl[1];
-			s->have_floor = isfinite(s->floor_y);
-		}
-		if (sf->state != KSK_STATE_NONE) {
-			if (s->lfoot >= 0)
-				minfoot = fmin(minfoot, s->p[s->n][s->lfoot][1]);
-			if (s->rfoot >= 0)
-				minfoot = fmin(minfoot, s->p[s->n][s->rfoot][1]);
-		}
-		s->n++;
+		if (make_room(s, path) < 0)
+			goto fail;
+		add_frame(s, in.h, &f, &rd);
 	}
 	if (rc < 0)
 		goto fail;
@@ -191,19 +238,11 @@ load(stream *s, const char *path)
 		tool_frame_error(tool_name(path), -1, "no frames");
 		return -1;
 	}
-	if (!use_time) {
-		double r = s->rate > 0 ? s->rate : 30;
-		int64_t i;
-
-		for (i = 0; i < s->n; i++)
-			s->f[i].t = (double)(s->f[i].index - s->f[0].index) / r;
-		for (i = 1; i < s->n; i++)
-			if (s->f[i].t <= s->f[i - 1].t)
-				s->f[i].t = s->f[i - 1].t + 1 / r;
-	}
+	if (!rd.use_time)
+		times_from_rate(s);
 	if (!s->have_floor) {
-		s->floor_y = s->space == KSK_SPACE_WORLD ? 0 : isfinite(minfoot) ? minfoot : 0;
-		s->have_floor = s->space == KSK_SPACE_WORLD || isfinite(minfoot);
+		s->floor_y = s->space == KSK_SPACE_WORLD ? 0 : isfinite(rd.minfoot) ? rd.minfoot : 0;
+		s->have_floor = s->space == KSK_SPACE_WORLD || isfinite(rd.minfoot);
 	}
 	return 0;
 fail:
@@ -732,6 +771,286 @@ parse_views(const char *arg, scene *sc)
 	return sc->nviews > 0 ? 0 : -1;
 }
 
+/* The command line, as read. */
+typedef struct opts {
+	const char *out;        /* -o, or NULL */
+	int type;               /* O_*, 0 until settled */
+	int force;
+	int w, h;               /* 0 until settled */
+	double fps;             /* 0: one picture per frame of the first stream */
+	long long only;         /* --frame, or -1 */
+} opts;
+
+/* Settles the output's type (from -o's extension, else y4m) and size,
+ * and checks them against each other and -o.  Returns 0, or EXIT_USAGE
+ * after a message. */
+static int
+check_output(opts *op, int nviews)
+{
+	if (op->type == 0) {
+		const char *ext = op->out != NULL ? strrchr(op->out, '.') : NULL;
+
+		op->type = ext == NULL ? O_Y4M : strcmp(ext, ".png") == 0 ? O_PNG :
+		    strcmp(ext, ".svg") == 0 ? O_SVG : strcmp(ext, ".pdf") == 0 ? O_PDF : O_Y4M;
+	}
+	if (op->w == 0) {
+		op->w = 320 * nviews;
+		op->h = 320;
+	}
+	if (op->w < 16 * nviews) {
+		tool_error("invalid value '%dx%d' for --size: under 16 pixels per view", op->w, op->h);
+		return EXIT_USAGE;
+	}
+	if (op->type == O_Y4M && (op->w % 2 || op->h % 2)) {
+		tool_error("invalid value '%dx%d' for --size: video needs an even width and height",
+		    op->w, op->h);
+		return EXIT_USAGE;
+	}
+	if (op->type == O_PNG && (op->out == NULL || strcmp(op->out, "-") == 0 ||
+	    count_conv(op->out) > 1)) {
+		tool_error("PNG output needs -o FILE, with one %%d unless --frame is given");
+		return EXIT_USAGE;
+	}
+	if (op->type == O_PNG && count_conv(op->out) == 1) {
+		char tmp[4096];
+
+		if (png_name(op->out, 0, tmp, sizeof tmp) < 0) {
+			tool_error("invalid value '%s' for --output: only %%d may be used", op->out);
+			return EXIT_USAGE;
+		}
+	}
+	if (op->type == O_PNG && count_conv(op->out) == 0 && op->only < 0)
+		op->only = 0;
+	if (op->type == O_SVG && op->only < 0)
+		op->only = 0;
+	return 0;
+}
+
+/* Loads the NPATH streams PATH[] (standard input when none) into ST and
+ * SC, with their bodies for --body, and picks the floor.  Returns 0, or
+ * -1 after a message. */
+static int
+load_streams(scene *sc, stream st[2], int npath, char *path[])
+{
+	int i;
+
+	for (i = 0; i < (npath ? npath : 1); i++) {
+		if (load(&st[i], npath ? path[i] : "-") < 0)
+			return -1;
+		sc->s[i] = &st[i];
+		sc->nstreams++;
+		if (sc->body)
+			avatar_fit(&sc->bodies[i], st[i].nj, st[i].parent, st[i].role, st[i].n,
+			    (const float (*)[KSK_MAX_JOINTS][3])st[i].p);
+	}
+	sc->floor_y = st[0].floor_y;
+	sc->have_floor = st[0].have_floor;
+	/* Without a floor plane or world space, the lowest foot of either stream. */
+	if (sc->nstreams == 2 && st[0].space != KSK_SPACE_WORLD && st[1].have_floor &&
+	    (!sc->have_floor || st[1].floor_y < sc->floor_y)) {
+		sc->floor_y = st[1].floor_y;
+		sc->have_floor = 1;
+	}
+	return 0;
+}
+
+/* The output frames FIRST..LAST to draw, and the rate (op->fps): without
+ * --fps, one picture per frame of the first stream (*NATIVE) at its rate.
+ * Returns 0, or -1 after a message. */
+static int
+frame_range(const scene *sc, opts *op, int *native, int64_t *first, int64_t *last)
+{
+	const stream *st = sc->s[0];
+	double dur = 0;
+	int64_t nout;
+	int i;
+
+	*native = op->fps == 0;
+	if (*native) {
+		op->fps = st->rate > 0 ? st->rate : 30;
+		if (fabs(op->fps - floor(op->fps + 0.5)) < 1e-3)
+			op->fps = floor(op->fps + 0.5);
+		nout = st->n;
+	} else {
+		for (i = 0; i < sc->nstreams; i++)
+			dur = fmax(dur, sc->s[i]->f[sc->s[i]->n - 1].t);
+		if (dur * op->fps > MAX_OUT_FRAMES) {
+			tool_error("%.0f s at %g Hz would be more than %d frames", dur, op->fps,
+			    MAX_OUT_FRAMES);
+			return -1;
+		}
+		nout = (int64_t)floor(dur * op->fps + 1e-6) + 1;
+	}
+	if (op->only >= nout) {
+		tool_error("no output frame %lld: there are %lld", op->only, (long long)nout);
+		return -1;
+	}
+	*first = op->only >= 0 ? op->only : 0;
+	*last = op->only >= 0 ? op->only : nout - 1;
+	return 0;
+}
+
+/* Where the pictures go: one stream (SVG, PDF, y4m) or a PNG file each. */
+typedef struct output {
+	const opts *op;
+	tool_out *o;            /* SVG, PDF and y4m */
+	cairo_surface_t *surf;
+	cairo_t *cr;
+	unsigned char *yb, *ub, *vb;    /* y4m's planes */
+} output;
+
+/* Opens the output of OP and its drawing surface, and writes y4m's
+ * header.  Returns an exit status, after a message when it is not 0. */
+static int
+output_open(output *ou, const opts *op)
+{
+	int w = op->w, h = op->h;
+
+	memset(ou, 0, sizeof *ou);
+	ou->op = op;
+	if (op->type == O_SVG || op->type == O_PDF || op->type == O_Y4M) {
+		ou->o = tool_out_open(op->out, op->type == O_Y4M || op->type == O_PDF, op->force);
+		if (ou->o == NULL)
+			return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	}
+	if (op->type == O_SVG)
+		ou->surf = cairo_svg_surface_create_for_stream(write_fp, tool_out_fp(ou->o), w, h);
+	else if (op->type == O_PDF)
+		ou->surf = cairo_pdf_surface_create_for_stream(write_fp, tool_out_fp(ou->o), w, h);
+	else
+		ou->surf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
+	if (cairo_surface_status(ou->surf) != CAIRO_STATUS_SUCCESS) {
+		tool_error("cannot make a %dx%d picture: %s", w, h,
+		    cairo_status_to_string(cairo_surface_status(ou->surf)));
+		return EXIT_DATA;
+	}
+	ou->cr = cairo_create(ou->surf);
+	if (op->type == O_Y4M) {
+		ou->yb = malloc((size_t)w * h);
+		ou->ub = malloc((size_t)(w / 2) * (h / 2));
+		ou->vb = malloc((size_t)(w / 2) * (h / 2));
+		if (ou->yb == NULL || ou->ub == NULL || ou->vb == NULL) {
+			tool_error("out of memory");
+			return EXIT_DATA;
+		}
+		if (op->fps == floor(op->fps))
+			fprintf(tool_out_fp(ou->o), "YUV4MPEG2 W%d H%d F%.0f:1 Ip A1:1 C420jpeg\n",
+			    w, h, op->fps);
+		else
+			fprintf(tool_out_fp(ou->o), "YUV4MPEG2 W%d H%d F%.0f:1000 Ip A1:1 C420jpeg\n",
+			    w, h, op->fps * 1000);
+	}
+	return EXIT_SUCCESS;
+}
+
+/* Writes the picture drawn as output frame K to its PNG file.  Returns an
+ * exit status, after a message when it is not 0. */
+static int
+put_png(output *ou, int64_t k)
+{
+	const char *out = ou->op->out;
+	char name[4096];
+	tool_out *po;
+	cairo_status_t cs;
+
+	if (count_conv(out) == 0)
+		snprintf(name, sizeof name, "%s", out);
+	else if (png_name(out, k, name, sizeof name) < 0) {
+		tool_error("invalid value '%s' for --output: only %%d may be used", out);
+		return EXIT_USAGE;
+	}
+	if ((po = tool_out_open(name, 1, 1)) == NULL)
+		return EXIT_DATA;
+	cs = cairo_surface_write_to_png_stream(ou->surf, write_fp, tool_out_fp(po));
+	if (cs != CAIRO_STATUS_SUCCESS) {
+		tool_error("%s: %s", name, cairo_status_to_string(cs));
+		tool_out_discard(po);
+		return EXIT_DATA;
+	}
+	return tool_out_commit(po) < 0 ? EXIT_DATA : EXIT_SUCCESS;
+}
+
+/* Puts the picture drawn as output frame K out: a PDF page, a y4m frame
+ * or a PNG file (an SVG is its one picture).  Returns an exit status,
+ * after a message when it is not 0. */
+static int
+output_put(output *ou, int64_t k)
+{
+	const opts *op = ou->op;
+
+	if (cairo_status(ou->cr) != CAIRO_STATUS_SUCCESS) {
+		tool_error("drawing failed: %s", cairo_status_to_string(cairo_status(ou->cr)));
+		return EXIT_DATA;
+	}
+	if (op->type == O_PDF)
+		cairo_show_page(ou->cr);
+	else if (op->type == O_Y4M) {
+		if (put_y4m(tool_out_fp(ou->o), ou->surf, op->w, op->h, ou->yb, ou->ub, ou->vb) < 0) {
+			tool_syserror("%s: write error", tool_out_name(ou->o));
+			return EXIT_DATA;
+		}
+	} else if (op->type == O_PNG)
+		return put_png(ou, k);
+	return EXIT_SUCCESS;
+}
+
+/* Completes the surface and commits the output.  Returns an exit status,
+ * after a message when it is not 0. */
+static int
+output_finish(output *ou)
+{
+	const char *out = ou->op->out;
+
+	cairo_destroy(ou->cr);
+	ou->cr = NULL;
+	cairo_surface_finish(ou->surf);
+	if (cairo_surface_status(ou->surf) != CAIRO_STATUS_SUCCESS) {
+		tool_error("%s: %s", out != NULL ? out : "<stdout>",
+		    cairo_status_to_string(cairo_surface_status(ou->surf)));
+		return EXIT_DATA;
+	}
+	if (ou->o != NULL) {
+		tool_out *oo = ou->o;
+
+		ou->o = NULL;
+		if (tool_out_commit(oo) < 0)
+			return EXIT_DATA;
+	}
+	return EXIT_SUCCESS;
+}
+
+/* Lets go of OU, discarding an output not committed. */
+static void
+output_free(output *ou)
+{
+	if (ou->cr != NULL)
+		cairo_destroy(ou->cr);
+	if (ou->surf != NULL)
+		cairo_surface_destroy(ou->surf);
+	if (ou->o != NULL)
+		tool_out_discard(ou->o);
+	free(ou->yb);
+	free(ou->ub);
+	free(ou->vb);
+}
+
+/*
+ * Lets go of cairo's font caches and fontconfig's (loaded by cairo,
+ * so looked up rather than linked), so leak checkers see only ours.
+ */
+static void
+free_font_caches(void)
+{
+	void *sym = dlsym(RTLD_DEFAULT, "FcFini");
+	void (*fini)(void);
+
+	cairo_debug_reset_static_data();
+	if (sym != NULL) {
+		memcpy(&fini, &sym, sizeof fini);
+		fini();
+	}
+}
+
 int
 main(int argc, char *argv[])
 {
@@ -750,21 +1069,17 @@ main(int argc, char *argv[])
 		{ "version", no_argument, NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
-	const char *out = NULL;
-	int c, type = 0, force = 0, status = EXIT_DATA, w = 0, h = 0, i, native;
-	double fps = 0, dur = 0;
-	long long only = -1;
-	int64_t nout, k, first, last;
+	opts op = { NULL, 0, 0, 0, 0, 0, -1 };
+	int c, status = EXIT_DATA, i, native;
+	int64_t k, first, last;
 	scene sc;
 	stream st[2];
-	cairo_surface_t *surf = NULL;
-	cairo_t *cr = NULL;
-	tool_out *o = NULL;
-	unsigned char *yb = NULL, *ub = NULL, *vb = NULL;
+	output ou;
 
 	tool_init(argc, argv);
 	memset(&sc, 0, sizeof sc);
 	memset(st, 0, sizeof st);
+	memset(&ou, 0, sizeof ou);
 	sc.nviews = 3;
 	sc.view[0] = V_FRONT;
 	sc.view[1] = V_SIDE;
@@ -780,27 +1095,27 @@ main(int argc, char *argv[])
 		case 's': {
 			char extra;
 
-			if (sscanf(optarg, "%dx%d%c", &w, &h, &extra) != 2 || w < 16 || h < 16 ||
-			    w > MAX_DIM || h > MAX_DIM) {
+			if (sscanf(optarg, "%dx%d%c", &op.w, &op.h, &extra) != 2 || op.w < 16 ||
+			    op.h < 16 || op.w > MAX_DIM || op.h > MAX_DIM) {
 				tool_error("invalid value '%s' for --size: not WxH, 16 to %d each", optarg, MAX_DIM);
 				return EXIT_USAGE;
 			}
 			break;
 		}
 		case 'T':
-			type = strcmp(optarg, "png") == 0 ? O_PNG : strcmp(optarg, "svg") == 0 ? O_SVG :
+			op.type = strcmp(optarg, "png") == 0 ? O_PNG : strcmp(optarg, "svg") == 0 ? O_SVG :
 			    strcmp(optarg, "pdf") == 0 ? O_PDF : strcmp(optarg, "y4m") == 0 ? O_Y4M : -1;
-			if (type < 0) {
+			if (op.type < 0) {
 				tool_error("invalid value '%s' for --type: not png, svg, pdf or y4m", optarg);
 				return EXIT_USAGE;
 			}
 			break;
-		case 'F': fps = opt_double("fps", optarg, 0.1, 1000); break;
-		case 'n': only = opt_long("frame", optarg, 0, 1L << 30); break;
+		case 'F': op.fps = opt_double("fps", optarg, 0.1, 1000); break;
+		case 'n': op.only = opt_long("frame", optarg, 0, 1L << 30); break;
 		case 'c': sc.caption = 1; break;
 		case 'b': sc.body = 1; break;
-		case 'o': out = optarg; break;
-		case 'f': force = 1; break;
+		case 'o': op.out = optarg; break;
+		case 'f': op.force = 1; break;
 		case 'M': max_frames = opt_long("max-frames", optarg, 1, 100000000L); break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
@@ -811,200 +1126,32 @@ main(int argc, char *argv[])
 	argv += optind;
 	if (argc > 2)
 		usage(stderr, EXIT_USAGE);
-	if (type == 0) {
-		const char *ext = out != NULL ? strrchr(out, '.') : NULL;
-
-		type = ext == NULL ? O_Y4M : strcmp(ext, ".png") == 0 ? O_PNG :
-		    strcmp(ext, ".svg") == 0 ? O_SVG : strcmp(ext, ".pdf") == 0 ? O_PDF : O_Y4M;
-	}
-	if (w == 0) {
-		w = 320 * sc.nviews;
-		h = 320;
-	}
-	if (w < 16 * sc.nviews) {
-		tool_error("invalid value '%dx%d' for --size: under 16 pixels per view", w, h);
-		return EXIT_USAGE;
-	}
-	if (type == O_Y4M && (w % 2 || h % 2)) {
-		tool_error("invalid value '%dx%d' for --size: video needs an even width and height", w, h);
-		return EXIT_USAGE;
-	}
-	if (type == O_PNG && (out == NULL || strcmp(out, "-") == 0 || count_conv(out) > 1)) {
-		tool_error("PNG output needs -o FILE, with one %%d unless --frame is given");
-		return EXIT_USAGE;
-	}
-	if (type == O_PNG && count_conv(out) == 1) {
-		char tmp[4096];
-
-		if (png_name(out, 0, tmp, sizeof tmp) < 0) {
-			tool_error("invalid value '%s' for --output: only %%d may be used", out);
-			return EXIT_USAGE;
-		}
-	}
-	if (type == O_PNG && count_conv(out) == 0 && only < 0)
-		only = 0;
-	if (type == O_SVG && only < 0)
-		only = 0;
-	sc.w = w;
-	sc.h = h;
-	for (i = 0; i < (argc ? argc : 1); i++) {
-		if (load(&st[i], argc ? argv[i] : "-") < 0)
-			goto done;
-		sc.s[i] = &st[i];
-		sc.nstreams++;
-		if (sc.body)
-			avatar_fit(&sc.bodies[i], st[i].nj, st[i].parent, st[i].role, st[i].n,
-			    (const float (*)[KSK_MAX_JOINTS][3])st[i].p);
-	}
-	sc.floor_y = st[0].floor_y;
-	sc.have_floor = st[0].have_floor;
-	/* Without a floor plane or world space, the lowest foot of either stream. */
-	if (sc.nstreams == 2 && st[0].space != KSK_SPACE_WORLD && st[1].have_floor &&
-	    (!sc.have_floor || st[1].floor_y < sc.floor_y)) {
-		sc.floor_y = st[1].floor_y;
-		sc.have_floor = 1;
-	}
-	/* Without --fps, one picture per frame of the first stream. */
-	native = fps == 0;
-	if (native) {
-		fps = st[0].rate > 0 ? st[0].rate : 30;
-		if (fabs(fps - floor(fps + 0.5)) < 1e-3)
-			fps = floor(fps + 0.5);
-		nout = st[0].n;
-	} else {
-		for (i = 0; i < sc.nstreams; i++)
-			dur = fmax(dur, st[i].f[st[i].n - 1].t);
-		if (dur * fps > MAX_OUT_FRAMES) {
-			tool_error("%.0f s at %g Hz would be more than %d frames", dur, fps, MAX_OUT_FRAMES);
-			goto done;
-		}
-		nout = (int64_t)floor(dur * fps + 1e-6) + 1;
-	}
-	if (only >= nout) {
-		tool_error("no output frame %lld: there are %lld", only, (long long)nout);
+	if ((status = check_output(&op, sc.nviews)) != 0)
+		return status;
+	status = EXIT_DATA;
+	sc.w = op.w;
+	sc.h = op.h;
+	if (load_streams(&sc, st, argc, argv) < 0 || frame_range(&sc, &op, &native, &first, &last) < 0)
 		goto done;
-	}
-	first = only >= 0 ? only : 0;
-	last = only >= 0 ? only : nout - 1;
 	fit(&sc);
-
-	if (type == O_SVG || type == O_PDF || type == O_Y4M) {
-		o = tool_out_open(out, type == O_Y4M || type == O_PDF, force);
-		if (o == NULL) {
-			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-			goto done;
-		}
-	}
-	if (type == O_SVG)
-		surf = cairo_svg_surface_create_for_stream(write_fp, tool_out_fp(o), w, h);
-	else if (type == O_PDF)
-		surf = cairo_pdf_surface_create_for_stream(write_fp, tool_out_fp(o), w, h);
-	else
-		surf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
-	if (cairo_surface_status(surf) != CAIRO_STATUS_SUCCESS) {
-		tool_error("cannot make a %dx%d picture: %s", w, h,
-		    cairo_status_to_string(cairo_surface_status(surf)));
+	if ((status = output_open(&ou, &op)) != EXIT_SUCCESS)
 		goto done;
-	}
-	cr = cairo_create(surf);
-	if (type == O_Y4M) {
-		yb = malloc((size_t)w * h);
-		ub = malloc((size_t)(w / 2) * (h / 2));
-		vb = malloc((size_t)(w / 2) * (h / 2));
-		if (yb == NULL || ub == NULL || vb == NULL) {
-			tool_error("out of memory");
-			goto done;
-		}
-		if (fps == floor(fps))
-			fprintf(tool_out_fp(o), "YUV4MPEG2 W%d H%d F%.0f:1 Ip A1:1 C420jpeg\n", w, h, fps);
-		else
-			fprintf(tool_out_fp(o), "YUV4MPEG2 W%d H%d F%.0f:1000 Ip A1:1 C420jpeg\n", w, h,
-			    fps * 1000);
-	}
-	for (k = first; k <= last; k++) {
-		double t = native ? st[0].f[k].t : k / fps;
+	for (k = first; k <= last && status == EXIT_SUCCESS; k++) {
+		double t = native ? st[0].f[k].t : k / op.fps;
 
 		for (i = 0; i < sc.nstreams; i++)
 			sample(&st[i], t);
-		draw(cr, &sc, k, t);
-		if (cairo_status(cr) != CAIRO_STATUS_SUCCESS) {
-			tool_error("drawing failed: %s", cairo_status_to_string(cairo_status(cr)));
-			goto done;
-		}
-		if (type == O_PDF) {
-			cairo_show_page(cr);
-		} else if (type == O_Y4M) {
-			if (put_y4m(tool_out_fp(o), surf, w, h, yb, ub, vb) < 0) {
-				tool_syserror("%s: write error", tool_out_name(o));
-				goto done;
-			}
-		} else if (type == O_PNG) {
-			char name[4096];
-			tool_out *po;
-			cairo_status_t cs;
-
-			if (count_conv(out) == 0)
-				snprintf(name, sizeof name, "%s", out);
-			else if (png_name(out, k, name, sizeof name) < 0) {
-				tool_error("invalid value '%s' for --output: only %%d may be used", out);
-				status = EXIT_USAGE;
-				goto done;
-			}
-			if ((po = tool_out_open(name, 1, 1)) == NULL)
-				goto done;
-			cs = cairo_surface_write_to_png_stream(surf, write_fp, tool_out_fp(po));
-			if (cs != CAIRO_STATUS_SUCCESS) {
-				tool_error("%s: %s", name, cairo_status_to_string(cs));
-				tool_out_discard(po);
-				goto done;
-			}
-			if (tool_out_commit(po) < 0)
-				goto done;
-		}
+		draw(ou.cr, &sc, k, t);
+		status = output_put(&ou, k);
 	}
-	cairo_destroy(cr);
-	cr = NULL;
-	cairo_surface_finish(surf);
-	if (cairo_surface_status(surf) != CAIRO_STATUS_SUCCESS) {
-		tool_error("%s: %s", out != NULL ? out : "<stdout>",
-		    cairo_status_to_string(cairo_surface_status(surf)));
-		goto done;
-	}
-	if (o != NULL) {
-		tool_out *oo = o;
-
-		o = NULL;
-		if (tool_out_commit(oo) < 0)
-			goto done;
-	}
-	status = EXIT_SUCCESS;
+	if (status == EXIT_SUCCESS)
+		status = output_finish(&ou);
 done:
-	if (cr != NULL)
-		cairo_destroy(cr);
-	if (surf != NULL)
-		cairo_surface_destroy(surf);
-	if (o != NULL)
-		tool_out_discard(o);
-	free(yb);
-	free(ub);
-	free(vb);
+	output_free(&ou);
 	for (i = 0; i < 2; i++) {
 		free(st[i].f);
 		free(st[i].p);
 	}
-	/*
-	 * Let go of cairo's font caches and fontconfig's (loaded by cairo,
-	 * so looked up rather than linked), so leak checkers see only ours.
-	 */
-	cairo_debug_reset_static_data();
-	{
-		void *sym = dlsym(RTLD_DEFAULT, "FcFini");
-		void (*fini)(void);
-
-		if (sym != NULL) {
-			memcpy(&fini, &sym, sizeof fini);
-			fini();
-		}
-	}
+	free_font_caches();
 	return status;
 }
