@@ -1,8 +1,10 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * kcap-usb.c - Kinect sensors on USB: --list, --reset and the usbfs
- * buffer check.  Works without any OpenNI2 driver; with OpenNI2 built in,
- * --list also shows the devices OpenNI2 can open.
+ * kcap-usb.c - Kinect sensors on USB: --list, --reset and the checks
+ * before a capture (usbfs nodes this user cannot open, usbfs buffers).
+ * Works without any OpenNI2 driver; with OpenNI2 built in, --list also
+ * shows the devices OpenNI2 can open.  tests/fake-libusb.c is the libusb
+ * these run over in the tests.
  */
 #include <config.h>
 
