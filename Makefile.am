@@ -105,6 +105,7 @@ include mk/align.am
 include mk/feat.am
 include mk/train.am
 include mk/metric.am
+include mk/contact.am
 include mk/corr.am
 include mk/experiment.am
 include mk/survey.am

@@ -256,6 +256,10 @@ direct_skeleton(km_opts *o, km_table *tb, const km_take *truth,
 
 	if (km_take_read(&p, in) < 0)
 		return -1;
+	if (km_contact_apply(o, &p) < 0) {
+		km_take_free(&p);
+		return -1;
+	}
 	if (!km_same_joints(&p, truth)) {
 		tool_header_error(in->path, "joint set differs from that of '%s'",
 		    tool_name(truth->path));
@@ -658,6 +662,9 @@ km_direct(km_opts *o, int argc, char **argv)
 			tool_warn("weights apply to feature streams only");
 	} else if (o->bones != NULL) {
 		tool_error("--bones needs skeleton streams");
+		goto fail;
+	} else if (o->contact_model != NULL) {
+		tool_error("--contact-model needs skeleton streams (kfeat -i rebuilds them)");
 		goto fail;
 	}
 

@@ -655,6 +655,10 @@ km_long(km_opts *o, int argc, char **argv)
 			km_take_free(&t);
 			goto fail;
 		}
+		if (km_contact_apply(o, &t) < 0) {
+			km_take_free(&t);
+			goto fail;
+		}
 		if (!isnan(o->contact_height)) {
 			long k;
 			int f;

@@ -23,7 +23,8 @@ usage(FILE *fp, int status)
 	    "               [--start-frames N] [--deadlock X] [--chaos X] [--cover-mse MM2]\n"
 	    "               [--contact-height MM] [--curve FILE] [--scan]\n"
 	    "               [--recovery FILE --push-at S [--pre S] [--hold S] [--band X]\n"
-	    "               [--band-mm2 MM2]] [ROLLOUT...]\n",
+	    "               [--band-mm2 MM2]] [ROLLOUT...]\n"
+	    "       (either form) [--contact-model FILE]\n",
 	    progname, progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Measure predictions against the truth (direct metrics), or generated\n"
@@ -47,6 +48,9 @@ usage(FILE *fp, int status)
 		    "      --cover-mse MM2    count a window match for coverage only up to MM2\n"
 		    "      --contact-height MM\n"
 		    "                         a foot below MM is in contact (not the labels)\n"
+		    "      --contact-model FILE\n"
+		    "                         contacts of the predictions and rollouts from the\n"
+		    "                         foot-contact classifier FILE (kcontact train)\n"
 		    "      --curve FILE       write the energy and body matching curve to FILE\n"
 		    "      --scan             match poses by scanning the reference (slow; a check)\n"
 		    "      --recovery FILE    write the recovery from a push to FILE\n"
@@ -95,7 +99,7 @@ main(int argc, char *argv[])
 	enum { O_RATE = 256, O_BONES, O_MODEL, O_WEIGHTS, O_WEIGHT, O_FOOT_RATE,
 	    O_MATCH_WINDOW, O_START_FRAMES, O_DEADLOCK, O_CHAOS, O_COVER_MSE,
 	    O_CURVE, O_SCAN, O_CONTACT_HEIGHT, O_RECOVERY, O_PUSH_AT, O_PRE, O_HOLD,
-	    O_BAND, O_BAND_MM2 };
+	    O_BAND, O_BAND_MM2, O_CONTACT_MODEL };
 	static const struct option longopts[] = {
 		{ "truth",        required_argument, NULL, 't' },
 		{ "long",         no_argument,       NULL, 'l' },
@@ -123,6 +127,7 @@ main(int argc, char *argv[])
 		{ "hold",         required_argument, NULL, O_HOLD },
 		{ "band",         required_argument, NULL, O_BAND },
 		{ "band-mm2",     required_argument, NULL, O_BAND_MM2 },
+		{ "contact-model", required_argument, NULL, O_CONTACT_MODEL },
 		{ "help",         no_argument,       NULL, 'h' },
 		{ "version",      no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
@@ -199,6 +204,7 @@ main(int argc, char *argv[])
 		case O_HOLD: o.hold = opt_double("hold", optarg, 0, 1e4); break;
 		case O_BAND: o.band = opt_double("band", optarg, 0, 1e6); break;
 		case O_BAND_MM2: o.band_mm2 = opt_double("band-mm2", optarg, 0, 1e12); break;
+		case O_CONTACT_MODEL: o.contact_model = optarg; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
 		default: usage(stderr, EXIT_USAGE); break;
@@ -226,6 +232,10 @@ main(int argc, char *argv[])
 			tool_error("--ref, --curve, --scan and --contact-height belong to --long");
 			usage(stderr, EXIT_USAGE);
 		}
+	}
+	if (o.contact_model != NULL && !isnan(o.contact_height)) {
+		tool_error("--contact-model and --contact-height are two ways to the contacts: use one");
+		usage(stderr, EXIT_USAGE);
 	}
 	if ((o.recovery != NULL) != !isnan(o.push_at) || (o.recovery != NULL && !o.lng)) {
 		tool_error("--recovery and --push-at go together, with --long");

@@ -61,6 +61,7 @@ typedef struct km_opts {
 	double deadlock, chaos, cover_mse;
 	int scan;               /* --scan: no tree, a scan of every pose */
 	double contact_height;  /* mm, NaN: contacts from the labels */
+	const char *contact_model;      /* --contact-model (kmetric-contact.c) */
 	km_weights weights;
 	/* --recovery (kmetric-recovery.c) */
 	const char *recovery;
@@ -153,6 +154,10 @@ int km_row_end(km_table *tb, const char *input);
 int km_recovery_rows(FILE *fp, int *header, const km_opts *o, const char *key,
     const char *path, const double *bmew, const double *smooth, long n, int W,
     double rate);
+
+/* With O->contact_model, replaces T's foot contacts with the classifier's
+ * (kmetric-contact.c).  0, or -1 after a message. */
+int km_contact_apply(const km_opts *o, km_take *t);
 
 int km_direct(km_opts *o, int argc, char **argv);
 int km_long(km_opts *o, int argc, char **argv);

@@ -1,0 +1,288 @@
+/* SPDX-License-Identifier: MIT */
+/* contact.c - the foot-contact classifier's features, model and inference (see contact.h) */
+#include <config.h>
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "common.h"
+#include "contact.h"
+
+int
+cn_joints_from_skel(cn_joints *j, const met_skel *s, const char **why)
+{
+	int f, b;
+
+	j->torso = s->root;
+	for (f = 0; f < 2; f++) {
+		j->foot[f] = s->foot[f];
+		j->knee[f] = -1;
+		for (b = 0; b < s->nbones; b++)
+			if (s->bone[b][0] == s->foot[f])
+				j->knee[f] = s->bone[b][1];
+	}
+	*why = NULL;
+	if (j->torso < 0)
+		*why = "torso";
+	else if (j->foot[0] < 0 || j->foot[1] < 0)
+		*why = j->foot[0] < 0 ? "l_foot" : "r_foot";
+	else if (j->knee[0] < 0 || j->knee[1] < 0)
+		*why = j->knee[0] < 0 ? "the left foot's parent (knee)" :
+		    "the right foot's parent (knee)";
+	return *why == NULL ? 0 : -1;
+}
+
+int
+cn_stride(double rate, double period_ms)
+{
+	double s = rate * period_ms / 1000;
+
+	/* a rate below the period's own still gives neighbouring frames */
+	return s < 1.5 ? 1 : s > 1000 ? 1000 : (int)lround(s);
+}
+
+void
+cn_data_free(cn_data *d)
+{
+	free(d->x);
+	free(d->lo);
+	free(d->hi);
+	free(d->ground);
+	memset(d, 0, sizeof *d);
+}
+
+static const float *
+joint(const cn_motion *m, long k, int j)
+{
+	return m->pose + ((size_t)k * m->nj + (size_t)j) * 3;
+}
+
+/* The velocity of joint J at frame K: central over STRIDE frames, clamped
+ * to [LO, HI]; mm/ms.  V[0] horizontal speed, V[1] vertical velocity. */
+static void
+velocity(const cn_motion *m, long k, int j, long lo, long hi, int stride,
+    double v[2])
+{
+	long a = k - stride < lo ? lo : k - stride;
+	long b = k + stride > hi ? hi : k + stride;
+	const float *pa = joint(m, a, j), *pb = joint(m, b, j);
+	double dt;
+
+	v[0] = v[1] = 0;
+	if (a == b)
+		return;
+	dt = (double)(m->index[b] - m->index[a]) / m->rate * 1000;
+	if (!(dt > 0))
+		dt = (double)(b - a) / m->rate * 1000;
+	v[0] = hypot((double)pb[0] - pa[0], (double)pb[2] - pa[2]) / dt;
+	v[1] = ((double)pb[1] - pa[1]) / dt;
+}
+
+static int
+cmp_float(const void *a, const void *b)
+{
+	float x = *(const float *)a, y = *(const float *)b;
+
+	return (x > y) - (x < y);
+}
+
+/* The ground level of each segment run: the median of the lower foot's
+ * height.  The lower foot stands on the floor in most frames of any
+ * movement that is not mostly in the air, and the median, unlike the
+ * minimum, ignores sensor noise and a few frames through the floor. */
+static int
+ground_levels(cn_data *d, const cn_motion *m, const cn_joints *j)
+{
+	float *h = malloc((size_t)(m->n > 0 ? m->n : 1) * sizeof *h);
+	long k, q;
+
+	if (h == NULL)
+		return -1;
+	for (k = 0; k < m->n; k = d->hi[k] + 1) {
+		long len = d->hi[k] - k + 1;
+		float g;
+
+		for (q = 0; q < len; q++) {
+			float l = joint(m, k + q, j->foot[0])[1];
+			float r = joint(m, k + q, j->foot[1])[1];
+			h[q] = l < r ? l : r;
+			if (h[q] != h[q])	/* NaN: cn_data_make reports it */
+				h[q] = 0;
+		}
+		qsort(h, (size_t)len, sizeof *h, cmp_float);
+		g = len % 2 ? h[len / 2] : (h[len / 2 - 1] + h[len / 2]) / 2;
+		for (q = k; q <= d->hi[k]; q++)
+			d->ground[q] = g;
+	}
+	free(h);
+	return 0;
+}
+
+int
+cn_data_make(cn_data *d, const cn_motion *m, const cn_joints *j, int stride,
+    long *bad)
+{
+	long k, i;
+	size_t n = (size_t)(m->n > 0 ? m->n : 1);
+
+	memset(d, 0, sizeof *d);
+	d->n = m->n;
+	d->stride = stride;
+	d->x = malloc(n * CN_NFEAT * sizeof *d->x);
+	d->lo = malloc(n * sizeof *d->lo);
+	d->hi = malloc(n * sizeof *d->hi);
+	d->ground = malloc(n * sizeof *d->ground);
+	if (d->x == NULL || d->lo == NULL || d->hi == NULL || d->ground == NULL) {
+		cn_data_free(d);
+		return -1;
+	}
+	/* runs of one segment */
+	for (k = 0; k < m->n; k = i) {
+		for (i = k + 1; i < m->n && m->segment[i] == m->segment[k]; i++)
+			;
+		for (long q = k; q < i; q++) {
+			d->lo[q] = k;
+			d->hi[q] = i - 1;
+		}
+	}
+	if (ground_levels(d, m, j) < 0) {
+		cn_data_free(d);
+		return -1;
+	}
+	for (k = 0; k < m->n; k++) {
+		float *x = d->x + (size_t)k * CN_NFEAT;
+		float g = d->ground[k];
+		double v[2];
+		int f, c;
+
+		for (f = 0; f < 2; f++) {
+			const float *foot = joint(m, k, j->foot[f]);
+			const float *other = joint(m, k, j->foot[1 - f]);
+			const float *knee = joint(m, k, j->knee[f]);
+
+			velocity(m, k, j->foot[f], d->lo[k], d->hi[k], stride, v);
+			x[5 * f] = foot[1] - g;
+			x[5 * f + 1] = (float)v[0];
+			x[5 * f + 2] = (float)v[1];
+			x[5 * f + 3] = knee[1] - foot[1];
+			x[5 * f + 4] = foot[1] - other[1];
+		}
+		x[10] = joint(m, k, j->torso)[1] - g;
+		for (c = 0; c < CN_NFEAT; c++)
+			if (!isfinite(x[c])) {
+				*bad = k;
+				cn_data_free(d);
+				return -2;
+			}
+	}
+	return 0;
+}
+
+long
+cn_window_frame(const cn_data *d, long k, int s, int half)
+{
+	long q = k + (long)(s - half) * d->stride;
+
+	return q < d->lo[k] ? d->lo[k] : q > d->hi[k] ? d->hi[k] : q;
+}
+
+void
+cn_model_free(cn_model *c)
+{
+	nn_model_free(&c->m);
+	memset(c, 0, sizeof *c);
+}
+
+static const char *const out_name[2] = { "contact.l_foot.c", "contact.r_foot.c" };
+
+int
+cn_model_load(cn_model *c, const char *path, int bmax)
+{
+	char why[256];
+	const char *task, *v;
+	tool_in in;
+	long half;
+	double period;
+	int i;
+
+	memset(c, 0, sizeof *c);
+	if (tool_in_open(&in, path, KSK_KIND_MODEL) < 0)
+		return -1;
+	task = ksk_header_get_meta(in.h, "model.task");
+	if (task == NULL || strcmp(task, CN_TASK) != 0) {
+		tool_header_error(path, "not a foot-contact model (kcontact train makes one)");
+		tool_in_close(&in);
+		return -1;
+	}
+	if (nn_model_read(&c->m, in.r, bmax, why, sizeof why) < 0) {
+		if (why[0] != '\0')
+			tool_frame_error(path, ksk_reader_frame(in.r), "%s", why);
+		else
+			tool_reader_error(path, in.r);
+		tool_in_close(&in);
+		return -1;
+	}
+	tool_in_close(&in);
+	if ((v = ksk_header_get_meta(c->m.h, "contact.half")) == NULL ||
+	    parse_long(v, &half) < 0 || half < 0 || half > CN_MAX_HALF) {
+		tool_header_error(path, "bad or missing 'contact.half' (0 to %d)", CN_MAX_HALF);
+		goto bad;
+	}
+	if ((v = ksk_header_get_meta(c->m.h, "contact.period_ms")) == NULL ||
+	    parse_double(v, &period) < 0 || !(period >= 1 && period <= 1e4)) {
+		tool_header_error(path, "bad or missing 'contact.period_ms' (1 to 10000)");
+		goto bad;
+	}
+	if (c->m.net.c.nin != CN_NFEAT || c->m.net.c.nout != 2 ||
+	    c->m.net.c.steps != 2 * half + 1) {
+		tool_header_error(path, "the net reads %d features in %d steps and gives %d "
+		    "outputs, not %d in %ld and 2", c->m.net.c.nin, c->m.net.c.steps,
+		    c->m.net.c.nout, CN_NFEAT, 2 * half + 1);
+		goto bad;
+	}
+	for (i = 0; i < 2; i++)
+		if (strcmp(ksk_header_channel_name(c->m.h, i), out_name[i]) != 0) {
+			tool_header_error(path, "output %d is '%s', not '%s'", i,
+			    ksk_header_channel_name(c->m.h, i), out_name[i]);
+			goto bad;
+		}
+	c->half = (int)half;
+	c->period_ms = period;
+	return 0;
+bad:
+	cn_model_free(c);
+	return -1;
+}
+
+void
+cn_predict(cn_model *c, const cn_data *d, int8_t (*contact)[2], float *prob)
+{
+	nn_net *net = &c->m.net;
+	int T = net->c.steps, bmax = net->bmax;
+	long k0;
+
+	nn_no_masks(net);
+	for (k0 = 0; k0 < d->n; k0 += bmax) {
+		int b = d->n - k0 < bmax ? (int)(d->n - k0) : bmax, w, t, i;
+		const nn_real *y;
+
+		for (t = 0; t < T; t++)
+			for (w = 0; w < b; w++) {
+				nn_real *row = nn_input_row(net, b, t, w);
+				const float *x = d->x + (size_t)cn_window_frame(d, k0 + w, t,
+				    c->half) * CN_NFEAT;
+				for (i = 0; i < CN_NFEAT; i++)
+					row[i] = (x[i] - c->m.in_mean[i]) / c->m.in_std[i];
+			}
+		y = nn_forward(net, b);
+		for (w = 0; w < b; w++)
+			for (i = 0; i < 2; i++) {
+				double z = y[(size_t)w * 2 + i];
+				double p = 1 / (1 + exp(-z));
+				contact[k0 + w][i] = p > 0.5 ? KSK_CONTACT_YES : KSK_CONTACT_NO;
+				if (prob != NULL)
+					prob[(size_t)(k0 + w) * 2 + i] = (float)p;
+			}
+	}
+}
