@@ -60,17 +60,20 @@ _kskel()
 	ktrain:--cell)                  _kskel_words "rnn lstm gru"; return ;;
 	ktrain:--activation)            _kskel_words "tanh relu"; return ;;
 	ktrain:--grid)                  _kskel_words "stage1 stage2 stage3"; return ;;
+	kcontact:kcontact)              _kskel_words "train apply"; return ;;
+	kcontact:--cell)                _kskel_words "gru lstm rnn"; return ;;
 	ksurvey:ksurvey)                _kskel_words "init invite serve export template"; return ;;
 	ksurvey:-t)                     _kskel_words "scores comments raters"; return ;;
 	krollout:-S | krollout:--start | krollout:--seed | *:--ref | *:--truth | klabel:-c | klabel:--compare)
 		_kskel_files '@(ksk)'; return ;;
-	*:--model)                      _kskel_files '@(ksm)'; return ;;
+	*:--model | *:--contact-model | kcontact:-m)
+		_kskel_files '@(ksm)'; return ;;
 	*:--scores | *:--metrics | *:--correlations | *:--agreement | *:--results)
 		_kskel_files '@(tsv)'; return ;;
 	kcap:-d | kcap:--device)           _kskel_files '@(oni)'; return ;;
 	*:--job-dir | *:--nite)         _kskel_files; return ;;
 	*:-o | *:--output | *:-l | *:--labels | *:-m | *:--map | *:--curve | *:--bones | \
-	*:--weights | *:--log | *:--checkpoint | *:--script | *:--report | *:--features)
+	*:--weights | *:--log | *:--checkpoint | *:--script | *:--report | *:--features | *:--prob)
 		_kskel_files; return ;;
 	esac
 	if [[ $cur == -* ]]; then
@@ -93,5 +96,5 @@ _kskel()
 	_kskel_files "$ext"
 }
 
-complete -F _kskel kalign kaugment kcap kcat kcorr kdump kexport kfeat kfloor kimport \
+complete -F _kskel kalign kaugment kcap kcat kcontact kcorr kdump kexport kfeat kfloor kimport \
     kinfo klabel kmetric kpack kplot krender kreport krollout ksmooth ksurvey ksync ktrain
