@@ -19,7 +19,9 @@
 #    (ankle and toe heights and speeds, tests/kcontact-ref.py).
 #
 # Prints one TSV table, set, take, frames, f1_l, f1_r (per foot, 2 TP /
-# (2 TP + FP + FN)); "pooled" rows sum over the takes above them.
+# (2 TP + FP + FN)); "pooled" rows sum over the takes above them.  The
+# bvh-bandai-simonly rows score a classifier of the simulated takes alone
+# on the same optical takes.
 # Variables: SECONDS_SIM (60), SEED (1), TRAIN_OPTS (kcontact train options).
 set -e
 OUT=${1:-contact}
@@ -81,6 +83,8 @@ train=
 for m in $MOVES; do
 	train="$train $m-take.ksk $m-truth.ksk"
 done
+# shellcheck disable=SC2086
+kcontact train $TRAIN_OPTS -s "$SEED" -o contact-sim.ksm $train
 if [ -d "$SHARED_DATA/bandai_namco_motiondataset1" ] && [ -x /usr/bin/python3 ]; then
 	for f in "$SHARED_DATA"/cmu_mocap_bvh11/131_01.bvh "$SHARED_DATA"/cmu_mocap_bvh11/131_02.bvh \
 	    "$SHARED_DATA"/pfnn_locomotion/LocomotionFlat04_000.bvh \
@@ -106,4 +110,16 @@ if [ -d "$SHARED_DATA/bandai_namco_motiondataset1" ] && [ -x /usr/bin/python3 ];
 	done
 	awk '{ for (i = 1; i <= 7; i++) s[i] += $i } END { print s[1], s[2], s[3], s[4], s[5], s[6], s[7] }' \
 	    bvh.counts | row bvh-bandai pooled
+	# the classifier of the simulated movements alone, for comparison
+	: >bvh-sim.counts
+	for f in "$SHARED_DATA"/bandai_namco_motiondataset1/*.bvh; do
+		b=$(basename "$f" .bvh)
+		kcontact apply -m contact-sim.ksm bvh-$b.ksk -o bvh-$b-sim.ksk
+		/usr/bin/python3 "$HERE/../tests/kcontact-ref.py" "$f" 10 |
+		    awk '{ print $2, $3 }' >ref.01
+		contacts bvh-$b-sim.ksk | paste -d' ' ref.01 - | counts | tee -a bvh-sim.counts |
+		    row bvh-bandai-simonly "${b#dataset-1_}"
+	done
+	awk '{ for (i = 1; i <= 7; i++) s[i] += $i } END { print s[1], s[2], s[3], s[4], s[5], s[6], s[7] }' \
+	    bvh-sim.counts | row bvh-bandai-simonly pooled
 fi

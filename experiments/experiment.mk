@@ -304,6 +304,22 @@ $(OUT)/recovery.png: $(OUT)/recovery.tsv
 	kplot -t epochs -x push_size -y recovery_s -b movement \
 	    -l 'Recovery time (s) against push size, pushed at $(PUSH_AT) s' $< -o $@
 
+# ---- the foot-contact classifier (thesis 12, kcontact) ----------------------
+# A classifier trained on every movement's labelled take (at its rate),
+# and each rollout's foot slide over REPORT_WINDOW s again, its contacts
+# from the classifier rather than from the net's own contact channels:
+# rows 'kcontact: MOVEMENT' of the report's metric table.
+CONTACT_OPTS ?=
+$(OUT)/contact.ksm: $(MOVES:%=%/take.ksk)
+	kcontact train $(CONTACT_OPTS) -s $(SEED) -o $@ $^
+$(OUT)/%/contact-long.tsv: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk $(OUT)/contact.ksm
+	kmetric --long --ref $(M)/take.ksk --contact-model $(OUT)/contact.ksm \
+	    -w $(REPORT_WINDOW) --name 'kcontact: $*' $< -o $@
+$(OUT)/contact.tsv: $(MOVES:%=%/contact-long.tsv)
+	awk -v w=$(REPORT_WINDOW) 'BEGIN { FS = OFS = "\t"; print "name", "fse_" w "s_mm2" } \
+	    FNR == 1 { for (i = 1; i <= NF; i++) if ($$i ~ /^fse_[0-9p]+hz_mm2$$/) c = i; next } \
+	    { print $$1, $$c }' $^ > $@.tmp && mv $@.tmp $@
+
 # Figures 11.1-11.3: the metric that predicts each human score best.
 $(OUT)/fig11-1.png: $(SCORED_METRICS) $(SCORES)
 	@mkdir -p $(OUT)
@@ -336,9 +352,10 @@ $(OUT)/correlations.tsv: $(SCORED_METRICS) $(SCORES)
 SCORES_SOURCE = $(if $(filter $(SAMPLES)/thesis-scores.tsv,$(SCORES)),the questionnaire of the thesis (its Tables 11.1-11.3),$(notdir $(SCORES)))
 METRICS_SOURCE = $(if $(filter $(SAMPLES)/thesis-metrics.tsv,$(SCORED_METRICS)),the data points published in the thesis (its Tables 11.1-11.3) and not this run,$(notdir $(SCORED_METRICS)))
 $(OUT)/report.md: $(OUT)/table91.tsv $(OUT)/metrics.tsv $(OUT)/correlations.tsv $(MOVES:%=%/epochs.png) \
-	    $(MOVES:%=%/curve.png) $(FIG9) $(FIG10) $(FIGURES) $(VIDEOS) $(BODIES) $(OUT)/recovery.png
+	    $(MOVES:%=%/curve.png) $(FIG9) $(FIG10) $(FIGURES) $(VIDEOS) $(BODIES) $(OUT)/recovery.png \
+	    $(OUT)/contact.tsv
 	kreport -l 'kskel experiment' -k $(OUT)/correlations.tsv \
-	    -M 'Table 9.1, computed by this run: validation loss, one-step predictions on the validation windows (val_mse, val_mae, ca, fse, lle, tbe) and the $(REPORT_WINDOW) s rollout' \
+	    -M 'Table 9.1, computed by this run: validation loss, one-step predictions on the validation windows (val_mse, val_mae, ca, fse, lle, tbe) and the $(REPORT_WINDOW) s rollout; rows kcontact: the rollout'"'"'s foot slide with contacts from the foot-contact classifier (kcontact), not from the net' \
 	    -K 'Table 11.4 from $(METRICS_SOURCE) against $(SCORES_SOURCE)' \
 	    $(foreach m,$(MOVEMENTS),-F $(m)/epochs.png='$(m): loss per epoch' \
 	        -F $(m)/curve.png='$(m): body matching, limb length and energy over the rollout') \
@@ -353,7 +370,7 @@ $(OUT)/report.md: $(OUT)/table91.tsv $(OUT)/metrics.tsv $(OUT)/correlations.tsv 
 	    $(if $(RENDER),$(foreach m,$(MOVEMENTS),-F $(m)/rollout.mp4='$(m): rollout over its reference')) \
 	    $(if $(BODY),$(foreach m,$(MOVEMENTS),-F $(m)/body.png='$(m): the rollout half way, as bodies over its reference')) \
 	    $(if $(and $(BODY),$(RENDER)),$(foreach m,$(MOVEMENTS),-F $(m)/rollout-body.mp4='$(m): rollout as bodies over its reference')) \
-	    $(OUT)/table91.tsv -o $@
+	    $(OUT)/table91.tsv $(OUT)/contact.tsv -o $@
 
 clean:
 	rm -rf $(OUT)

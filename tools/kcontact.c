@@ -213,7 +213,7 @@ typedef struct topts {
 typedef struct win {
 	int take;
 	long k;
-	int mirror;	/* the feet swapped */
+	int foot;	/* 0 left, 1 right: the frame seen mirrored */
 } win;
 
 static int
@@ -240,7 +240,7 @@ train(const topts *o, int argc, char **argv)
 	nn_config c;
 	nn_adam adam = { o->lr, 0.9, 0.999, 1e-7, 1, 1 };
 	rng_state rng;
-	nn_real *tgt = NULL, *msk = NULL, *dy = NULL;
+	nn_real *tgt = NULL, *dy = NULL;
 	double sum[CN_NFEAT] = { 0 }, sq[CN_NFEAT] = { 0 }, loss = 0;
 	long nw = 0, nfr = 0, cap = 0, i, pos[2] = { 0 }, known[2] = { 0 };
 	int64_t step = 0;
@@ -263,15 +263,8 @@ train(const topts *o, int argc, char **argv)
 		if (rate0 == 0)
 			rate0 = ksk_header_rate(tk[t].h);
 		for (i = 0; i < tk[t].n; i++) {
-			int f, any = 0;
-			for (f = 0; f < 2; f++)
-				if (tk[t].label[i][f] != KSK_CONTACT_UNKNOWN) {
-					any = 1;
-					known[f]++;
-					pos[f] += tk[t].label[i][f] == KSK_CONTACT_YES;
-				}
-			if (!any)
-				continue;
+			int f;
+
 			if (nw + 2 > cap) {
 				win *p = realloc(wn, (size_t)(cap = cap ? 2 * cap : 4096) * sizeof *wn);
 				if (p == NULL) {
@@ -280,14 +273,17 @@ train(const topts *o, int argc, char **argv)
 				}
 				wn = p;
 			}
-			/* Each window twice, once with the feet swapped: the
-			 * classifier then treats both feet alike, whatever the
-			 * training movements did with each. */
-			for (q = 0; q < 2; q++) {
-				wn[nw].take = t;
-				wn[nw].k = i;
-				wn[nw++].mirror = q;
-			}
+			/* A window per labelled foot, the right one's mirrored:
+			 * one net for both feet, which treats them alike whatever
+			 * the training movements did with each. */
+			for (f = 0; f < 2; f++)
+				if (tk[t].label[i][f] != KSK_CONTACT_UNKNOWN) {
+					known[f]++;
+					pos[f] += tk[t].label[i][f] == KSK_CONTACT_YES;
+					wn[nw].take = t;
+					wn[nw].k = i;
+					wn[nw++].foot = f;
+				}
 			for (q = 0; q < CN_NFEAT; q++) {
 				double x = tk[t].d.x[(size_t)i * CN_NFEAT + q];
 				sum[q] += x;
@@ -309,26 +305,24 @@ train(const topts *o, int argc, char **argv)
 	c.dense_units = o->dense_units;
 	c.steps = 2 * o->half + 1;
 	c.nin = CN_NFEAT;
-	c.nout = 2;
+	c.nout = 1;
 	if (nn_net_init(&m.net, &c, o->batch) < 0 || nn_net_adam_init(&m.net) < 0 ||
 	    (m.h = ksk_header_new(KSK_KIND_MODEL)) == NULL ||
-	    ksk_header_add_channel(m.h, "contact.l_foot.c", "1") < 0 ||
-	    ksk_header_add_channel(m.h, "contact.r_foot.c", "1") < 0 ||
+	    ksk_header_add_channel(m.h, CN_OUTPUT, "1") < 0 ||
 	    ksk_header_set_rate(m.h, rate0) < 0 ||
 	    nn_config_to_header(&c, m.h) < 0)
 		goto nomem;
 	m.in_src = calloc(CN_NFEAT, sizeof *m.in_src);
 	m.in_mean = malloc(CN_NFEAT * sizeof *m.in_mean);
 	m.in_std = malloc(CN_NFEAT * sizeof *m.in_std);
-	m.out_mean = calloc(2, sizeof *m.out_mean);
-	m.out_std = malloc(2 * sizeof *m.out_std);
-	m.loss_w = malloc(2 * sizeof *m.loss_w);
-	tgt = malloc((size_t)o->batch * 2 * sizeof *tgt);
-	msk = malloc((size_t)o->batch * 2 * sizeof *msk);
-	dy = malloc((size_t)o->batch * 2 * sizeof *dy);
+	m.out_mean = calloc(1, sizeof *m.out_mean);
+	m.out_std = malloc(sizeof *m.out_std);
+	m.loss_w = malloc(sizeof *m.loss_w);
+	tgt = malloc((size_t)o->batch * sizeof *tgt);
+	dy = malloc((size_t)o->batch * sizeof *dy);
 	if (m.in_src == NULL || m.in_mean == NULL || m.in_std == NULL ||
 	    m.out_mean == NULL || m.out_std == NULL || m.loss_w == NULL ||
-	    tgt == NULL || msk == NULL || dy == NULL)
+	    tgt == NULL || dy == NULL)
 		goto nomem;
 	/* over the mirrored windows too: the same for both feet */
 	for (q = 0; q < CN_NFEAT; q++) {
@@ -338,13 +332,13 @@ train(const topts *o, int argc, char **argv)
 		m.in_mean[q] = (float)mu;
 		m.in_std[q] = sd > 1e-6 ? (float)sd : 1;
 	}
-	m.out_std[0] = m.out_std[1] = 1;
-	m.loss_w[0] = m.loss_w[1] = 1;
+	m.out_std[0] = 1;
+	m.loss_w[0] = 1;
 	rng_seed(&rng, o->seed);
 	nn_net_init_weights(&m.net, &rng);
 	nn_no_masks(&m.net);
-	/* Binary cross-entropy on the logits, a foot with an unknown label
-	 * left out: the engine's backward pass takes any d loss / d y. */
+	/* Binary cross-entropy on the logit: the engine's backward pass
+	 * takes any d loss / d y. */
 	for (e = 0; e < o->epochs; e++) {
 		double lsum = 0, lcnt = 0;
 		for (i = nw - 1; i > 0; i--) {
@@ -354,9 +348,8 @@ train(const topts *o, int argc, char **argv)
 			wn[j] = tmp;
 		}
 		for (i = 0; i < nw; i += o->batch) {
-			int b = nw - i < o->batch ? (int)(nw - i) : o->batch, s, k, f;
+			int b = nw - i < o->batch ? (int)(nw - i) : o->batch, s, k;
 			const nn_real *y;
-			double cnt = 0;
 
 			for (s = 0; s < c.steps; s++)
 				for (k = 0; k < b; k++) {
@@ -365,27 +358,22 @@ train(const topts *o, int argc, char **argv)
 					const float *x = tt->d.x + (size_t)cn_window_frame(&tt->d,
 					    wn[i + k].k, s, o->half) * CN_NFEAT;
 					for (q = 0; q < CN_NFEAT; q++) {
-						int src = wn[i + k].mirror ? cn_mirror(q) : q;
+						int src = wn[i + k].foot ? cn_mirror(q) : q;
 						row[q] = (x[src] - m.in_mean[q]) / m.in_std[q];
 					}
 				}
 			for (k = 0; k < b; k++)
-				for (f = 0; f < 2; f++) {
-					int8_t l = tk[wn[i + k].take].label[wn[i + k].k]
-					    [wn[i + k].mirror ? 1 - f : f];
-					tgt[2 * k + f] = l == KSK_CONTACT_YES;
-					msk[2 * k + f] = l != KSK_CONTACT_UNKNOWN;
-					cnt += msk[2 * k + f];
-				}
+				tgt[k] = tk[wn[i + k].take].label[wn[i + k].k][wn[i + k].foot] ==
+				    KSK_CONTACT_YES;
 			y = nn_forward(&m.net, b);
-			for (k = 0; k < 2 * b; k++) {
+			for (k = 0; k < b; k++) {
 				double z = y[k], p = 1 / (1 + exp(-z));
 				/* log(1 + e^-|z|) form: finite for any z */
 				double l = (z > 0 ? z : 0) - z * tgt[k] + log1p(exp(-fabs(z)));
-				dy[k] = (nn_real)(msk[k] * (p - tgt[k]) / cnt);
-				lsum += msk[k] * l;
+				dy[k] = (nn_real)((p - tgt[k]) / b);
+				lsum += l;
 			}
-			lcnt += cnt;
+			lcnt += b;
 			nn_backward_adam(&m.net, b, dy, &adam, step++);
 		}
 		loss = lsum / lcnt;
@@ -408,8 +396,7 @@ train(const topts *o, int argc, char **argv)
 	    known[1] ? (double)pos[1] / known[1] : 0) < 0 ||
 	    set_meta_fmt(m.h, "train.loss", "%.9g", loss) < 0 ||
 	    ksk_header_set_meta(m.h, "train.history", hist) < 0 ||
-	    ksk_header_set_meta(m.h, "loss.weights",
-	    "contact.l_foot.c=1\ncontact.r_foot.c=1\n") < 0)
+	    ksk_header_set_meta(m.h, "loss.weights", CN_OUTPUT "=1\n") < 0)
 		goto nomem;
 	if ((out = tool_out_open(o->output, 1, o->force)) == NULL) {
 		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
@@ -435,7 +422,6 @@ done:
 	free(tk);
 	free(wn);
 	free(tgt);
-	free(msk);
 	free(dy);
 	nn_model_free(&m);
 	return status;

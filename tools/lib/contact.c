@@ -194,8 +194,6 @@ cn_model_free(cn_model *c)
 	memset(c, 0, sizeof *c);
 }
 
-static const char *const out_name[2] = { "contact.l_foot.c", "contact.r_foot.c" };
-
 int
 cn_model_load(cn_model *c, const char *path, int bmax)
 {
@@ -204,7 +202,6 @@ cn_model_load(cn_model *c, const char *path, int bmax)
 	tool_in in;
 	long half;
 	double period;
-	int i;
 
 	memset(c, 0, sizeof *c);
 	if (tool_in_open(&in, path, KSK_KIND_MODEL) < 0)
@@ -234,19 +231,18 @@ cn_model_load(cn_model *c, const char *path, int bmax)
 		tool_header_error(path, "bad or missing 'contact.period_ms' (1 to 10000)");
 		goto bad;
 	}
-	if (c->m.net.c.nin != CN_NFEAT || c->m.net.c.nout != 2 ||
+	if (c->m.net.c.nin != CN_NFEAT || c->m.net.c.nout != 1 ||
 	    c->m.net.c.steps != 2 * half + 1) {
 		tool_header_error(path, "the net reads %d features in %d steps and gives %d "
-		    "outputs, not %d in %ld and 2", c->m.net.c.nin, c->m.net.c.steps,
+		    "outputs, not %d in %ld and 1", c->m.net.c.nin, c->m.net.c.steps,
 		    c->m.net.c.nout, CN_NFEAT, 2 * half + 1);
 		goto bad;
 	}
-	for (i = 0; i < 2; i++)
-		if (strcmp(ksk_header_channel_name(c->m.h, i), out_name[i]) != 0) {
-			tool_header_error(path, "output %d is '%s', not '%s'", i,
-			    ksk_header_channel_name(c->m.h, i), out_name[i]);
-			goto bad;
-		}
+	if (strcmp(ksk_header_channel_name(c->m.h, 0), CN_OUTPUT) != 0) {
+		tool_header_error(path, "the output is '%s', not '%s'",
+		    ksk_header_channel_name(c->m.h, 0), CN_OUTPUT);
+		goto bad;
+	}
 	c->half = (int)half;
 	c->period_ms = period;
 	return 0;
@@ -260,29 +256,34 @@ cn_predict(cn_model *c, const cn_data *d, int8_t (*contact)[2], float *prob)
 {
 	nn_net *net = &c->m.net;
 	int T = net->c.steps, bmax = net->bmax;
-	long k0;
+	long w0, nw = 2 * d->n;
 
+	/* window w: frame w / 2, seen from foot w % 2 (the right mirrored) */
 	nn_no_masks(net);
-	for (k0 = 0; k0 < d->n; k0 += bmax) {
-		int b = d->n - k0 < bmax ? (int)(d->n - k0) : bmax, w, t, i;
+	for (w0 = 0; w0 < nw; w0 += bmax) {
+		int b = nw - w0 < bmax ? (int)(nw - w0) : bmax, w, t, i;
 		const nn_real *y;
 
 		for (t = 0; t < T; t++)
 			for (w = 0; w < b; w++) {
+				long k = (w0 + w) / 2;
+				int foot = (int)((w0 + w) % 2);
 				nn_real *row = nn_input_row(net, b, t, w);
-				const float *x = d->x + (size_t)cn_window_frame(d, k0 + w, t,
+				const float *x = d->x + (size_t)cn_window_frame(d, k, t,
 				    c->half) * CN_NFEAT;
-				for (i = 0; i < CN_NFEAT; i++)
-					row[i] = (x[i] - c->m.in_mean[i]) / c->m.in_std[i];
+				for (i = 0; i < CN_NFEAT; i++) {
+					int src = foot ? cn_mirror(i) : i;
+					row[i] = (x[src] - c->m.in_mean[i]) / c->m.in_std[i];
+				}
 			}
 		y = nn_forward(net, b);
-		for (w = 0; w < b; w++)
-			for (i = 0; i < 2; i++) {
-				double z = y[(size_t)w * 2 + i];
-				double p = 1 / (1 + exp(-z));
-				contact[k0 + w][i] = p > 0.5 ? KSK_CONTACT_YES : KSK_CONTACT_NO;
-				if (prob != NULL)
-					prob[(size_t)(k0 + w) * 2 + i] = (float)p;
-			}
+		for (w = 0; w < b; w++) {
+			long k = (w0 + w) / 2;
+			int foot = (int)((w0 + w) % 2);
+			double p = 1 / (1 + exp(-(double)y[w]));
+			contact[k][foot] = p > 0.5 ? KSK_CONTACT_YES : KSK_CONTACT_NO;
+			if (prob != NULL)
+				prob[2 * k + foot] = (float)p;
+		}
 	}
 }

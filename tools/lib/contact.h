@@ -41,10 +41,14 @@
  * by default: one frame at 30 Hz, four at 120 Hz), rounded, at least 1,
  * so a model trained at 30 Hz sees the same time span at any rate.
  *
- * The model is a model stream (ksk(5), nn.h) whose channels are
- * contact.l_foot.c and contact.r_foot.c (unit 1), whose two outputs are
- * logits (the probability of contact is their sigmoid; contact when it
- * is above 0.5), with metadata model.task "foot-contact", contact.half,
+ * One net serves both feet: it reads the window as seen from one foot
+ * (features 0-4 that foot's, 5-9 the other's), the right foot's window
+ * mirrored (cn_mirror), so that both feet are judged alike by
+ * construction, whatever the training movements did with each.
+ *
+ * The model is a model stream (ksk(5), nn.h) whose one channel is
+ * CN_OUTPUT (unit 1), the logit of that foot's contact (the probability
+ * is its sigmoid; contact when it is above 0.5), with metadata model.task "foot-contact", contact.half,
  * contact.period_ms and contact.features (the CN_NFEAT names above).  Its
  * layout.inputs tensor is all 0: the inputs copy no output channel,
  * unlike a motion model's.  krollout refuses it (its channels are not
@@ -62,6 +66,7 @@
 #define CN_NFEAT 11
 #define CN_MAX_HALF 16
 #define CN_TASK "foot-contact"
+#define CN_OUTPUT "contact.foot.c"
 #define CN_FEATURES "l_foot.y l_foot.hspeed l_foot.vy l_knee_over_foot " \
 	"l_over_r r_foot.y r_foot.hspeed r_foot.vy r_knee_over_foot r_over_l " \
 	"torso.y"
