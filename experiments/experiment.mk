@@ -315,10 +315,15 @@ $(OUT)/contact.ksm: $(MOVES:%=%/take.ksk)
 $(OUT)/%/contact-long.tsv: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk $(OUT)/contact.ksm
 	kmetric --long --ref $(M)/take.ksk --contact-model $(OUT)/contact.ksm \
 	    -w $(REPORT_WINDOW) --name 'kcontact: $*' $< -o $@
-$(OUT)/contact.tsv: $(MOVES:%=%/contact-long.tsv)
-	awk -v w=$(REPORT_WINDOW) 'BEGIN { FS = OFS = "\t"; print "name", "fse_" w "s_mm2" } \
-	    FNR == 1 { for (i = 1; i <= NF; i++) if ($$i ~ /^fse_[0-9p]+hz_mm2$$/) c = i; next } \
-	    { print $$1, $$c }' $^ > $@.tmp && mv $@.tmp $@
+# ... and how often the net's own contacts agree with the classifier's,
+# over the whole rollout (kmetric's ca with the net's as the truth).
+$(OUT)/%/contact-agree.tsv: $(OUT)/%/rollout.ksk $(OUT)/contact.ksm
+	kmetric --truth $< --contact-model $(OUT)/contact.ksm --name 'kcontact: $*' $< -o $@
+$(OUT)/contact.tsv: $(MOVES:%=%/contact-long.tsv) $(MOVES:%=%/contact-agree.tsv)
+	awk -v w=$(REPORT_WINDOW) 'BEGIN { FS = OFS = "\t"; print "name", "fse_" w "s_mm2", "ca_net" } \
+	    FNR == 1 { for (i = 1; i <= NF; i++) { if ($$i ~ /^fse_[0-9p]+hz_mm2$$/) c = i; if ($$i == "ca") a = i }; next } \
+	    FILENAME ~ /contact-long/ { fse[$$1] = $$c; key[++n] = $$1; next } { ca[$$1] = $$a } \
+	    END { for (i = 1; i <= n; i++) print key[i], fse[key[i]], ca[key[i]] }' $^ > $@.tmp && mv $@.tmp $@
 
 # Figures 11.1-11.3: the metric that predicts each human score best.
 $(OUT)/fig11-1.png: $(SCORED_METRICS) $(SCORES)
@@ -355,7 +360,7 @@ $(OUT)/report.md: $(OUT)/table91.tsv $(OUT)/metrics.tsv $(OUT)/correlations.tsv 
 	    $(MOVES:%=%/curve.png) $(FIG9) $(FIG10) $(FIGURES) $(VIDEOS) $(BODIES) $(OUT)/recovery.png \
 	    $(OUT)/contact.tsv
 	kreport -l 'kskel experiment' -k $(OUT)/correlations.tsv \
-	    -M 'Table 9.1, computed by this run: validation loss, one-step predictions on the validation windows (val_mse, val_mae, ca, fse, lle, tbe) and the $(REPORT_WINDOW) s rollout; rows kcontact: the rollout'"'"'s foot slide with contacts from the foot-contact classifier (kcontact), not from the net' \
+	    -M 'Table 9.1, computed by this run: validation loss, one-step predictions on the validation windows (val_mse, val_mae, ca, fse, lle, tbe) and the $(REPORT_WINDOW) s rollout; rows kcontact: the rollout'"'"'s foot slide with contacts from the foot-contact classifier (kcontact), not from the net, and ca_net, how often the net'"'"'s own contacts agree with the classifier'"'"'s' \
 	    -K 'Table 11.4 from $(METRICS_SOURCE) against $(SCORES_SOURCE)' \
 	    $(foreach m,$(MOVEMENTS),-F $(m)/epochs.png='$(m): loss per epoch' \
 	        -F $(m)/curve.png='$(m): body matching, limb length and energy over the rollout') \

@@ -196,7 +196,7 @@ take_features(take *t, double period_ms)
 	if (rc == -1)
 		tool_error("out of memory");
 	else if (rc == -2)
-		tool_frame_error(t->path, bad, "a joint is beyond float range");
+		tool_frame_error(t->path, bad, "a joint is not finite, or too large for its speed");
 	return rc < 0 ? -1 : 0;
 }
 

@@ -49,7 +49,7 @@ km_contact_apply(const km_opts *o, km_take *t)
 	} else if (rc == -1)
 		tool_error("out of memory");
 	else
-		tool_frame_error(t->path, bad, "a joint is beyond float range");
+		tool_frame_error(t->path, bad, "a joint is not finite, or too large for its speed");
 	cn_model_free(&cm);
 	return rc < 0 ? -1 : 0;
 }

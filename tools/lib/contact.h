@@ -104,7 +104,8 @@ typedef struct cn_data {
  * PERIOD_MS. */
 int cn_stride(double rate, double period_ms);
 /* Computes the features of M.  0, or -1 out of memory (D is then empty).
- * A feature that is not finite (a pose beyond float range) makes it -2,
+ * A feature that is not finite (a joint that is not, or too large for its
+ * speed to be a float) makes it -2,
  * with *BAD the frame. */
 int cn_data_make(cn_data *d, const cn_motion *m, const cn_joints *j,
     int stride, long *bad);
