@@ -19,12 +19,26 @@ include_HEADERS = libfmt/ksk.h
 pkgconfigdir = $(libdir)/pkgconfig
 pkgconfig_DATA = libfmt/ksk.pc
 
-# Code shared by the tools: messages, files, options, geometry, random
-# numbers.
+# Code shared by the tools (tools/lib, see HACKING.md), compiled once
+# into a convenience library that every program links: a program gets
+# only the objects it uses.  Those of the recurrent-net engine (nn.c,
+# blas.c) need the CBLAS and oneDNN: a program that uses them adds
+# $(NN_LIBS).  The fuzzing harnesses build the same list (FUZZ_LIB).
 noinst_LTLIBRARIES = tools/libcommon.la
-tools_libcommon_la_SOURCES = tools/lib/common.c tools/lib/common.h tools/lib/geom.c tools/lib/geom.h \
-	tools/lib/dumpfmt.c tools/lib/dumpfmt.h tools/lib/rng.c tools/lib/rng.h
+TOOLS_LIB_SOURCES = tools/lib/common.c tools/lib/common.h tools/lib/geom.c tools/lib/geom.h \
+	tools/lib/dumpfmt.c tools/lib/dumpfmt.h tools/lib/rng.c tools/lib/rng.h \
+	tools/lib/featmap.c tools/lib/featmap.h tools/lib/metrics.c tools/lib/metrics.h \
+	tools/lib/bme.c tools/lib/bme.h tools/lib/stats.c tools/lib/stats.h \
+	tools/lib/kcorr-table.c tools/lib/kcorr-table.h tools/lib/ktab-file.c \
+	tools/lib/bvh.c tools/lib/bvh.h tools/lib/bodyup.c tools/lib/bodyup.h tools/lib/spool.h \
+	tools/lib/nn.c tools/lib/nn.h tools/lib/nn-real.h tools/lib/nn-cell.c tools/lib/nn-cell.h \
+	tools/lib/nn-model.c tools/lib/nn-model.h \
+	tools/lib/blas.c tools/lib/blas.h tools/lib/blas-bf16.c
+tools_libcommon_la_SOURCES = $(TOOLS_LIB_SOURCES)
+# blas.c includes the CBLAS's cblas.h.
+tools_libcommon_la_CFLAGS = $(AM_CFLAGS) $(BLAS_CFLAGS) $(PTHREAD_CFLAGS)
 LDADD = tools/libcommon.la libfmt/libksk.la $(LIBM)
+NN_LIBS = $(BLAS_LIBS) $(DNNL_LIBS) $(PTHREAD_LIBS)
 
 bin_PROGRAMS = bin/kinfo bin/kdump bin/kpack bin/kcat
 bin_kinfo_SOURCES = tools/kinfo.c
@@ -74,7 +88,22 @@ FUZZ_SECONDS = 60
 # reach the decoders behind them (libpng's and zlib's fuzzers do the same).
 FUZZ_CFLAGS = -g -O1 -fsanitize=fuzzer,address,undefined -DKSK_FUZZ_NO_CRC
 FUZZERS = tests/fuzz/fuzz-reader
-FUZZ_SRC_LIB = $(libfmt_libksk_la_SOURCES:%.h=)
+# libksk and tools/lib compiled once for the harnesses, into an archive
+# from which each takes what it uses.
+FUZZ_LIB = tests/fuzz/libfuzz.a
+FUZZ_LIB_SRC = $(libfmt_libksk_la_SOURCES) $(TOOLS_LIB_SOURCES)
+FUZZ_CPPFLAGS = -I$(top_builddir) $(AM_CPPFLAGS)
+FUZZ_LIBS = $(FUZZ_LIB) $(ZLIB_LIBS) -lm
+$(FUZZ_LIB): $(FUZZ_LIB_SRC:%=$(top_srcdir)/%)
+	@mkdir -p tests/fuzz/lib
+	rm -f $@ tests/fuzz/lib/*.o
+	for f in $(FUZZ_LIB_SRC); do \
+	  case $$f in *.c) ;; *) continue ;; esac; \
+	  o=tests/fuzz/lib/$$(echo $$f | tr / _ | sed 's/\.c$$/.o/'); \
+	  $(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_CPPFLAGS) $(BLAS_CFLAGS) -c -o $$o $(top_srcdir)/$$f || exit 1; \
+	done
+	$(AR) cr $@ tests/fuzz/lib/*.o
+	$(RANLIB) $@
 fuzz: $(FUZZERS)
 	@for f in $(FUZZERS); do \
 	  n=$$(basename $$f); mkdir -p fuzz-corpus/$$n; \
@@ -83,12 +112,10 @@ fuzz: $(FUZZERS)
 	    fuzz-corpus/$$n $(abs_top_srcdir)/samples $(abs_top_srcdir)/samples/bad \
 	    $(abs_top_srcdir)/tests/fuzz/corpus || exit 1; \
 	done
-tests/fuzz/fuzz-reader: $(top_srcdir)/tests/fuzz/fuzz-reader.c $(libfmt_libksk_la_SOURCES)
-	@mkdir -p tests/fuzz
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -I$(top_builddir) -I$(top_srcdir)/libfmt \
-	  -o $@ $(top_srcdir)/tests/fuzz/fuzz-reader.c \
-	  $(addprefix $(top_srcdir)/,$(filter %.c,$(libfmt_libksk_la_SOURCES))) $(ZLIB_LIBS)
-CLEANFILES = $(FUZZERS)
+tests/fuzz/fuzz-reader: $(top_srcdir)/tests/fuzz/fuzz-reader.c $(FUZZ_LIB)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_CPPFLAGS) -o $@ $(top_srcdir)/tests/fuzz/fuzz-reader.c \
+	  $(FUZZ_LIBS)
+CLEANFILES = $(FUZZERS) $(FUZZ_LIB) tests/fuzz/lib/*.o
 .PHONY: fuzz regen-golden demo
 
 # The README's main job: the reduced study of experiments/experiment.mk on

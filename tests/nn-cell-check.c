@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "nn.h"
 #include "nn-cell.h"
 #include "tap.h"
 

@@ -15,6 +15,7 @@
 #include "featmap.h"
 #include "krollout/push.h"
 #include "nn.h"
+#include "nn-model.h"
 
 static void
 usage(FILE *fp, int status)
@@ -442,17 +443,14 @@ nomem:
 static int
 load_model(run *u)
 {
-	char why[256];
+	nn_model_err err;
 	const char *lwhy;
 	tool_in min;
 
 	if (tool_in_open(&min, u->model_path, KSK_KIND_MODEL) < 0)
 		return -1;
-	if (nn_model_read(&u->m, min.r, u->n, why, sizeof why) < 0) {
-		if (why[0] != '\0')
-			tool_frame_error(u->model_path, ksk_reader_frame(min.r), "%s", why);
-		else
-			tool_reader_error(u->model_path, min.r);
+	if (nn_model_read(&u->m, min.r, u->n, &err) < 0) {
+		nn_model_error(u->model_path, min.r, &err);
 		tool_in_close(&min);
 		return -1;
 	}

@@ -14,13 +14,14 @@
 
 #include "ksk.h"
 #include "nn.h"
+#include "nn-model.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int
 LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-	char why[256];
+	nn_model_err err;
 	ksk_reader *r;
 	nn_model m;
 	FILE *fp;
@@ -32,7 +33,7 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		return 0;
 	r = ksk_reader_open(fp);
 	if (r != NULL && ksk_reader_error(r) == KSK_OK &&
-	    nn_model_read(&m, r, 2, why, sizeof why) == 0) {
+	    nn_model_read(&m, r, 2, &err) == 0) {
 		int t, i, j;
 		for (t = 0; t < m.net.c.steps; t++)
 			for (i = 0; i < 2; i++)

@@ -10,6 +10,7 @@
 #include "common.h"
 #include "ktrain.h"
 #include "nn.h"
+#include "nn-model.h"
 
 int
 kt_predict(nn_model *m, const kt_data *d, const int32_t *win, int nwin,

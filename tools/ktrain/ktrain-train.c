@@ -15,6 +15,7 @@
 #include "ktrain.h"
 #include "metrics.h"
 #include "nn.h"
+#include "nn-model.h"
 
 /* Values a dataset may hold in memory (1 GiB of floats). */
 #define KT_MAX_VALUES (1u << 28)
@@ -921,7 +922,7 @@ int
 kt_checkpoint_load(nn_model *m, kt_state *st, const char *path, int bmax)
 {
 	tool_in in;
-	char why[256];
+	nn_model_err err;
 	const char *v;
 	const ksk_header *h;
 	long x;
@@ -970,11 +971,8 @@ kt_checkpoint_load(nn_model *m, kt_state *st, const char *path, int bmax)
 		tool_error("out of memory");
 		goto bad;
 	}
-	if (nn_model_read(m, in.r, bmax, why, sizeof why) < 0) {
-		if (why[0] != '\0')
-			tool_frame_error(path, ksk_reader_frame(in.r), "%s", why);
-		else
-			tool_reader_error(path, in.r);
+	if (nn_model_read(m, in.r, bmax, &err) < 0) {
+		nn_model_error(path, in.r, &err);
 		goto bad;
 	}
 	if (!m->have_adam) {

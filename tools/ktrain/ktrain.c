@@ -15,6 +15,7 @@
 #include "common.h"
 #include "ktrain.h"
 #include "nn.h"
+#include "nn-model.h"
 
 #define MAX_KEYS 8
 #define MAX_VALS 16

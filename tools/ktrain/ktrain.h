@@ -7,6 +7,7 @@
 
 #include "ksk.h"
 #include "nn.h"
+#include "nn-model.h"
 
 /* A feature stream in memory, with its inputs, targets and windows. */
 typedef struct kt_data {

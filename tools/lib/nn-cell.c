@@ -5,6 +5,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "nn.h"
 #include "nn-cell.h"
 
 /*

@@ -11,7 +11,7 @@
 #ifndef KSKEL_NN_CELL_H
 #define KSKEL_NN_CELL_H
 
-#include "nn.h"
+#include "nn-real.h"
 
 /*
  * Forward.  A (b x GH): the input projections plus bias, and for LSTM and

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * nn.h - the recurrent-net engine of ktrain and krollout, and the model
- * file (.ksm) that ktrain writes and krollout and kmetric load.
+ * nn.h - the recurrent-net engine of ktrain and krollout (the model file
+ * that holds a net is nn-model.h).
  *
  * The net (Keras semantics, see ktrain(1)): 1-2 recurrent layers of one
  * type (SimpleRNN, LSTM, GRU with reset_after), activation tanh or relu,
@@ -26,11 +26,7 @@
 #include "ksk.h"
 #include "rng.h"
 
-#ifdef NN_DOUBLE
-typedef double nn_real;
-#else
-typedef float nn_real;
-#endif
+#include "nn-real.h"
 
 enum { NN_RNN, NN_LSTM, NN_GRU };
 enum { NN_TANH, NN_RELU };
@@ -41,7 +37,7 @@ enum { NN_TANH, NN_RELU };
 #define NN_MAX_STEPS 64
 #define NN_MAX_BATCH 4096
 /*
- * What a model reader accepts (nn_model_read): |weight| <= NN_MAX_WEIGHT;
+ * What a model reader accepts (nn_model_read, nn-model.h): |weight| <= NN_MAX_WEIGHT;
  * standard deviations in [NN_MIN_STD, NN_MAX_STD]; |mean| <= NN_MAX_STD;
  * loss weights in [0, NN_MAX_LOSS_W]; Adam's second moments >= 0.  A net
  * trained on kfeat's features stays orders of magnitude inside them.
@@ -196,41 +192,9 @@ void nn_adam_step(nn_net *net, const nn_adam *a, int64_t step);
 void nn_backward_adam(nn_net *net, int b, const nn_real *dy,
     const nn_adam *a, int64_t step);
 
-/*
- * Model files.  A model stream (KSK_KIND_MODEL) has as channels the
- * output features (names and units, the target layout), metadata
- * model.* with the configuration and train.* with the training settings
- * and per-epoch history, and tensors: the net's (rec0.kernel, ...,
- * out.bias), layout.inputs (for each input, the index of the output
- * channel it is a noisy copy of), norm.in.mean, norm.in.std,
- * norm.out.mean, norm.out.std (standardisation: the net sees
- * (x - mean) / std) and loss.weights.  A checkpoint adds adam.m, adam.v
- * and metadata ckpt.*.
- */
-typedef struct nn_model {
-	nn_net net;
-	ksk_header *h;		/* channels = outputs; all metadata */
-	int *in_src;		/* nin: output channel of each input */
-	float *in_mean, *in_std, *out_mean, *out_std, *loss_w;
-	int have_adam;
-} nn_model;
-
-/* Reads a model from R (header already read).  Returns 0, or -1 with a
- * lower-case reason in WHY; a reader error is left in R (WHY says "").
- * BMAX sizes the net's buffers. */
-int nn_model_read(nn_model *m, ksk_reader *r, int bmax, char *why,
-    size_t whylen);
-/* Writes M's tensors (and the Adam moments when ADAM) to W. */
-int nn_model_write_tensors(const nn_model *m, ksk_writer *w, int adam);
-/* Fills H's model.* metadata from C. */
-int nn_config_to_header(const nn_config *c, ksk_header *h);
-void nn_model_free(nn_model *m);
-
 /* Parameters of a net of configuration C; models over NN_MAX_PARAMS are
  * refused (the thesis' largest net has 14 million). */
 #define NN_MAX_PARAMS (1 << 26)
 double nn_config_params(const nn_config *c);
-/* FLOPs of one forward pass of one window (2 per multiply-add). */
-double nn_forward_flops(const nn_config *c);
 
 #endif
