@@ -13,6 +13,44 @@
 #include "common.h"
 #include "kmetric.h"
 #include "metrics.h"
+#include "nn-model.h"
+
+/* Adds the rule of pattern GLOB (GLEN bytes; matched as is when EXACT)
+ * and weight W; FILE and LINE as for km_weights_rule(). */
+static int
+rule_add(km_weights *ws, const char *glob, size_t glen, double w, int exact,
+    const char *file, long line)
+{
+	if (ws->n == ws->cap) {
+		int cap = ws->cap ? ws->cap * 2 : 16;
+		km_rule *r;
+
+		if (cap > KSK_MAX_CHANNELS * 4) {
+			if (file != NULL)
+				tool_line_error(file, line, "more than %d weight rules",
+				    KSK_MAX_CHANNELS * 4);
+			return -1;
+		}
+		r = realloc(ws->rule, (size_t)cap * sizeof(*r));
+		if (r == NULL) {
+			tool_error("out of memory");
+			return -1;
+		}
+		ws->rule = r;
+		ws->cap = cap;
+	}
+	ws->rule[ws->n].glob = malloc(glen + 1);
+	if (ws->rule[ws->n].glob == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	memcpy(ws->rule[ws->n].glob, glob, glen);
+	ws->rule[ws->n].glob[glen] = '\0';
+	ws->rule[ws->n].w = w;
+	ws->rule[ws->n].exact = exact;
+	ws->n++;
+	return 0;
+}
 
 int
 km_weights_rule(km_weights *ws, const char *text, const char *file, long line)
@@ -49,34 +87,7 @@ km_weights_rule(km_weights *ws, const char *text, const char *file, long line)
 	glen = (size_t)(eq - b);
 	while (glen > 0 && isspace((unsigned char)b[glen - 1]))
 		glen--;
-	if (ws->n == ws->cap) {
-		int cap = ws->cap ? ws->cap * 2 : 16;
-		km_rule *r;
-
-		if (cap > KSK_MAX_CHANNELS * 4) {
-			if (file != NULL)
-				tool_line_error(file, line, "more than %d weight rules",
-				    KSK_MAX_CHANNELS * 4);
-			return -1;
-		}
-		r = realloc(ws->rule, (size_t)cap * sizeof(*r));
-		if (r == NULL) {
-			tool_error("out of memory");
-			return -1;
-		}
-		ws->rule = r;
-		ws->cap = cap;
-	}
-	ws->rule[ws->n].glob = malloc(glen + 1);
-	if (ws->rule[ws->n].glob == NULL) {
-		tool_error("out of memory");
-		return -1;
-	}
-	memcpy(ws->rule[ws->n].glob, b, glen);
-	ws->rule[ws->n].glob[glen] = '\0';
-	ws->rule[ws->n].w = w;
-	ws->n++;
-	return 0;
+	return rule_add(ws, b, glen, w, 0, file, line);
 }
 
 /* Rules from TEXT, one per line; FILE names them in messages. */
@@ -165,32 +176,26 @@ km_weights_from_file(km_weights *ws, const char *path)
 int
 km_weights_from_model(km_weights *ws, const char *path)
 {
+	nn_model_err err;
 	tool_in in;
-	const char *v;
-	int rc;
+	float *w;
+	int i, rc = 0;
 
 	if (tool_in_open(&in, path, KSK_KIND_MODEL) < 0)
 		return -1;
-	v = ksk_header_get_meta(in.h, "loss.weights");
-	if (v == NULL) {
-		tool_header_error(path, "no 'loss.weights' metadata");
+	/* The tensor ktrain trained with, one weight per output channel,
+	 * read to the end marker: a model cut short is damaged, and its
+	 * weights are not to be trusted either. */
+	if (nn_model_read_loss_weights(in.r, &w, &err) < 0) {
+		nn_model_error(path, in.r, &err);
 		tool_in_close(&in);
 		return -1;
 	}
-	rc = rules_from_text(ws, v, path);
-	/* Read the tensors to the end marker: a model cut short is damaged,
-	 * and its weights are not to be trusted either. */
-	if (rc == 0) {
-		ksk_tensor t;
-		int r;
-
-		while ((r = ksk_reader_next_tensor(in.r, &t)) == 1)
-			;
-		if (r < 0) {
-			tool_reader_error(path, in.r);
-			rc = -1;
-		}
+	for (i = 0; rc == 0 && i < ksk_header_channels(in.h); i++) {
+		const char *name = ksk_header_channel_name(in.h, i);
+		rc = rule_add(ws, name, strlen(name), w[i], 1, path, 0);
 	}
+	free(w);
 	tool_in_close(&in);
 	return rc;
 }
@@ -202,7 +207,8 @@ km_weight_of(const km_weights *ws, const char *channel)
 	int i;
 
 	for (i = 0; i < ws->n; i++)
-		if (fnmatch(ws->rule[i].glob, channel, 0) == 0)
+		if (ws->rule[i].exact ? strcmp(ws->rule[i].glob, channel) == 0 :
+		    fnmatch(ws->rule[i].glob, channel, 0) == 0)
 			w = ws->rule[i].w;
 	return w;
 }

@@ -23,10 +23,11 @@
 #define KM_ZERO 1e-8
 
 /* Channel weights: GLOB=W rules, the last matching one wins, 1 when none
- * does. */
+ * does.  A model's weights are rules of one channel name each (EXACT). */
 typedef struct km_rule {
 	char *glob;
 	double w;
+	int exact;
 } km_rule;
 
 typedef struct km_weights {
@@ -40,8 +41,8 @@ typedef struct km_weights {
 int km_weights_rule(km_weights *ws, const char *text, const char *file, long line);
 /* Rules from a file, one per line; blank lines and '#' comments skipped. */
 int km_weights_from_file(km_weights *ws, const char *path);
-/* Rules from a model's 'loss.weights' metadata (a missing key is an
- * error: the model was not trained with weights). */
+/* Rules from a model's 'loss.weights' tensor, one per channel of the
+ * model (a model without it is an error). */
 int km_weights_from_model(km_weights *ws, const char *path);
 double km_weight_of(const km_weights *ws, const char *channel);
 void km_weights_free(km_weights *ws);

@@ -801,44 +801,40 @@ set_meta_fmt(ksk_header *h, const char *key, const char *fmt, ...)
 	return ksk_header_set_meta(h, key, buf);
 }
 
-int
-kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
-    const char *path, int force, int ckpt)
+/* The settings and the history of the run (train.*), and with CKPT the
+ * state a resumed run needs (ckpt.*), in H; the first failure is
+ * returned and the settings after it are skipped. */
+static int
+save_meta(ksk_header *h, const kt_state *st, const kt_opts *o, int ckpt)
 {
-	ksk_header *h = ksk_header_dup(m->h);
-	tool_out *out;
-	ksk_writer *w;
-	int rc = 0, i;
 	char wbuf[4096];
 	size_t wl = 0;
+	int rc = KSK_OK, i;
 
-	if (h == NULL) {
-		tool_error("out of memory");
-		return -1;
-	}
+#define SET(call) (rc = rc != KSK_OK ? rc : (call))
 	/* A resumed run's header still has the checkpoint's state. */
 	for (i = ksk_header_meta_count(h) - 1; i >= 0; i--) {
 		char key[KSK_MAX_NAME + 1];
 		snprintf(key, sizeof key, "%s", ksk_header_meta_key(h, i));
 		if (strncmp(key, "ckpt.", 5) == 0)
-			rc |= ksk_header_set_meta(h, key, NULL);
+			SET(ksk_header_set_meta(h, key, NULL));
 	}
-	rc |= set_meta_fmt(h, "train.batch", "%d", o->batch);
-	rc |= set_meta_fmt(h, "train.epochs", "%d", o->epochs);
-	rc |= set_meta_fmt(h, "train.patience", "%d", o->patience);
-	rc |= set_meta_fmt(h, "train.min_delta", "%.17g", o->min_delta);
-	rc |= set_meta_fmt(h, "train.lr", "%.17g", o->adam.lr);
-	rc |= set_meta_fmt(h, "train.decay_rate", "%.17g", o->adam.decay_rate);
-	rc |= set_meta_fmt(h, "train.decay_steps", "%.17g", o->adam.decay_steps);
-	rc |= set_meta_fmt(h, "train.beta1", "%.17g", o->adam.beta1);
-	rc |= set_meta_fmt(h, "train.beta2", "%.17g", o->adam.beta2);
-	rc |= set_meta_fmt(h, "train.epsilon", "%.17g", o->adam.eps);
-	rc |= set_meta_fmt(h, "train.seed", "%" PRIu64, o->seed);
-	rc |= set_meta_fmt(h, "train.epochs_run", "%d", st->epoch);
-	rc |= set_meta_fmt(h, "train.steps_run", "%" PRId64, st->step);
-	rc |= set_meta_fmt(h, "train.loss", "%.9g", st->loss);
-	rc |= set_meta_fmt(h, "train.val_loss", "%.9g", st->val_loss);
-	rc |= set_meta_fmt(h, "train.early_stopped", "%d", st->stopped);
+	SET(set_meta_fmt(h, "train.batch", "%d", o->batch));
+	SET(set_meta_fmt(h, "train.epochs", "%d", o->epochs));
+	SET(set_meta_fmt(h, "train.patience", "%d", o->patience));
+	SET(set_meta_fmt(h, "train.min_delta", "%.17g", o->min_delta));
+	SET(set_meta_fmt(h, "train.lr", "%.17g", o->adam.lr));
+	SET(set_meta_fmt(h, "train.decay_rate", "%.17g", o->adam.decay_rate));
+	SET(set_meta_fmt(h, "train.decay_steps", "%.17g", o->adam.decay_steps));
+	SET(set_meta_fmt(h, "train.beta1", "%.17g", o->adam.beta1));
+	SET(set_meta_fmt(h, "train.beta2", "%.17g", o->adam.beta2));
+	SET(set_meta_fmt(h, "train.epsilon", "%.17g", o->adam.eps));
+	SET(set_meta_fmt(h, "train.seed", "%" PRIu64, o->seed));
+	SET(set_meta_fmt(h, "train.epochs_run", "%d", st->epoch));
+	SET(set_meta_fmt(h, "train.steps_run", "%" PRId64, st->step));
+	SET(set_meta_fmt(h, "train.loss", "%.9g", st->loss));
+	SET(set_meta_fmt(h, "train.val_loss", "%.9g", st->val_loss));
+	SET(set_meta_fmt(h, "train.early_stopped", "%d", st->stopped));
 	for (i = 0; i < o->nweights; i++) {
 		int n = snprintf(wbuf + wl, sizeof wbuf - wl, "%s%s",
 		    i ? " " : "", o->weights[i]);
@@ -847,44 +843,40 @@ kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
 		wl += (size_t)n;
 	}
 	wbuf[wl] = '\0';
-	rc |= ksk_header_set_meta(h, "train.weights", wbuf);
-	{
-		/* The weights as GLOB=W lines, one per channel (kmetric --model). */
-		size_t cap = 64, len = 0;
-		char *lw = malloc(cap);
-		for (i = 0; lw != NULL && i < m->net.c.nout; i++) {
-			const char *name = ksk_header_channel_name(m->h, i);
-			size_t need = strlen(name) + 40;
-			if (len + need > cap) {
-				char *p = realloc(lw, cap = 2 * (len + need));
-				if (p == NULL) {
-					free(lw);
-					lw = NULL;
-					break;
-				}
-				lw = p;
-			}
-			len += (size_t)snprintf(lw + len, cap - len, "%s=%.9g\n", name,
-			    m->loss_w[i]);
-		}
-		rc |= lw == NULL ? -1 : ksk_header_set_meta(h, "loss.weights", lw);
-		free(lw);
-	}
-	rc |= ksk_header_set_meta(h, "train.history", st->history ? st->history : "");
+	/* The --weight options as given; the weights themselves are the
+	 * loss.weights tensor. */
+	SET(ksk_header_set_meta(h, "train.weights", wbuf));
+	SET(ksk_header_set_meta(h, "train.history", st->history ? st->history : ""));
 	if (ckpt) {
-		rc |= ksk_header_set_meta(h, "ckpt.log", st->log ? st->log : "");
-		rc |= set_meta_fmt(h, "ckpt.epoch", "%d", st->epoch);
-		rc |= set_meta_fmt(h, "ckpt.step", "%" PRId64, st->step);
-		rc |= set_meta_fmt(h, "ckpt.rng", "%016" PRIx64 " %016" PRIx64
+		SET(ksk_header_set_meta(h, "ckpt.log", st->log ? st->log : ""));
+		SET(set_meta_fmt(h, "ckpt.epoch", "%d", st->epoch));
+		SET(set_meta_fmt(h, "ckpt.step", "%" PRId64, st->step));
+		SET(set_meta_fmt(h, "ckpt.rng", "%016" PRIx64 " %016" PRIx64
 		    " %016" PRIx64 " %016" PRIx64, st->rng.s[0], st->rng.s[1],
-		    st->rng.s[2], st->rng.s[3]);
-		rc |= set_meta_fmt(h, "ckpt.best", "%a", st->best);
-		rc |= set_meta_fmt(h, "ckpt.wait", "%d", st->wait);
-		rc |= set_meta_fmt(h, "ckpt.stopped", "%d", st->stopped);
-		rc |= set_meta_fmt(h, "ckpt.loss", "%a", st->loss);
-		rc |= set_meta_fmt(h, "ckpt.val_loss", "%a", st->val_loss);
+		    st->rng.s[2], st->rng.s[3]));
+		SET(set_meta_fmt(h, "ckpt.best", "%a", st->best));
+		SET(set_meta_fmt(h, "ckpt.wait", "%d", st->wait));
+		SET(set_meta_fmt(h, "ckpt.stopped", "%d", st->stopped));
+		SET(set_meta_fmt(h, "ckpt.loss", "%a", st->loss));
+		SET(set_meta_fmt(h, "ckpt.val_loss", "%a", st->val_loss));
 	}
-	if (rc < 0) {
+#undef SET
+	return rc;
+}
+
+int
+kt_model_save(const nn_model *m, const kt_state *st, const kt_opts *o,
+    const char *path, int force, int ckpt)
+{
+	ksk_header *h = ksk_header_dup(m->h);
+	tool_out *out;
+	ksk_writer *w;
+
+	if (h == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	if (save_meta(h, st, o, ckpt) != KSK_OK) {
 		ksk_header_free(h);
 		tool_error("cannot set the model's metadata");
 		return -1;
