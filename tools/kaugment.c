@@ -14,6 +14,7 @@
 #include "ksk.h"
 #include "common.h"
 #include "featmap.h"
+#include "pairing.h"
 #include "rng.h"
 
 /* The whole input is held in memory, since every variant re-reads it. */
@@ -152,7 +153,7 @@ out_header(const ksk_header *h, const struct opts *op, uint32_t runs,
 		goto nomem;
 	for (g = 0; g < 2; g++)
 		for (i = 0; i < n; i++) {
-			snprintf(buf, sizeof buf, "%s%s", g == 0 ? "in." : "",
+			snprintf(buf, sizeof buf, "%s%s", g == 0 ? PAIR_IN_PREFIX : "",
 			    ksk_header_channel_name(h, i));
 			if (ksk_header_add_channel(o, buf, ksk_header_channel_unit(h, i)) < 0) {
 				tool_header_error(name, "cannot add channel '%s'", buf);
@@ -204,6 +205,150 @@ nomem:
 	return NULL;
 }
 
+/* The input held in memory: each frame's record and its NCH values. */
+struct take {
+	struct rec *rec;
+	float *val;
+	size_t nframes, cap, nch;
+	uint32_t runs;		/* runs of frames of one segment */
+};
+
+/* Refuses a stream that has input channels already (pairing.h) or too
+ * many channels to double. */
+static int
+check_channels(const ksk_header *h, const char *name)
+{
+	pair_layout p;
+	size_t nch = (size_t)ksk_header_channels(h);
+
+	if (pair_split(h, &p) == PAIR_NOMEM) {
+		tool_error("out of memory");
+		return -1;
+	}
+	if (p.has_inputs) {
+		tool_header_error(name, "already augmented (channel '%s')",
+		    ksk_header_channel_name(h, p.in_ch[0]));
+		pair_free(&p);
+		return -1;
+	}
+	pair_free(&p);
+	if (nch == 0 || 2 * nch > KSK_MAX_CHANNELS) {
+		tool_header_error(name, "%zu channels; kaugment needs 1 to %d", nch,
+		    KSK_MAX_CHANNELS / 2);
+		return -1;
+	}
+	return 0;
+}
+
+/* Room for one more frame in T, within --max-memory. */
+static int
+take_grow(struct take *t, const char *name)
+{
+	size_t per = t->nch * sizeof(float) + sizeof(struct rec);
+	size_t ncap = t->cap == 0 ? 256 : 2 * t->cap;
+	struct rec *nr;
+	float *nv;
+
+	if (ncap > max_bytes / per) {
+		ncap = max_bytes / per;
+		if (ncap <= t->cap) {
+			tool_frame_error(name, (int64_t)t->nframes,
+			    "more than %zu frames of %zu bytes; raise "
+			    "--max-memory (%zu MiB)", ncap, per, max_bytes >> 20);
+			return -1;
+		}
+	}
+	if ((nr = realloc(t->rec, ncap * sizeof *t->rec)) == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	t->rec = nr;
+	if ((nv = realloc(t->val, ncap * t->nch * sizeof *t->val)) == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	t->val = nv;
+	t->cap = ncap;
+	return 0;
+}
+
+/* Reads all of IN into T, numbering the runs of one segment. */
+static int
+take_read(tool_in *in, const char *name, struct take *t)
+{
+	ksk_frame f;
+	int r;
+
+	while ((r = tool_in_next(in, &f)) == 1) {
+		struct rec *rc;
+
+		if (t->nframes == t->cap && take_grow(t, name) < 0)
+			return -1;
+		rc = &t->rec[t->nframes];
+		rc->index = f.index;
+		rc->device_us = f.device_us;
+		rc->host_us = f.host_us;
+		rc->segment = f.segment;
+		rc->contact[0] = f.contact[0];
+		rc->contact[1] = f.contact[1];
+		rc->phase = f.phase;
+		if (t->nframes == 0 || f.segment != rc[-1].segment)
+			t->runs++;
+		rc->run = t->runs - 1;
+		memcpy(t->val + t->nframes * t->nch, f.values, t->nch * sizeof *t->val);
+		t->nframes++;
+	}
+	return r < 0 ? -1 : 0;
+}
+
+/* Writes every variant of T: for each scale and noise draw, each frame
+ * with its channels scaled (SCALED) and the in. copies noisy (NOISY). */
+static int
+write_variants(ksk_writer *w, tool_out *o, const ksk_header *oh,
+    const struct take *t, const unsigned char *noisy,
+    const unsigned char *scaled, float *out, const struct opts *op)
+{
+	size_t nch = t->nch;
+	uint64_t rng = (uint64_t)op->seed;
+	ksk_frame g;
+	long k, d;
+
+	ksk_frame_init(&g, oh);
+	g.values = out;
+	g.nvalues = (int)(2 * nch);
+	for (k = 0; k < op->scales; k++) {
+		double s = scale_of(op, k);
+
+		for (d = 0; d < op->draws; d++) {
+			uint64_t variant = (uint64_t)k * (uint64_t)op->draws + (uint64_t)d;
+			size_t i, c;
+
+			for (i = 0; i < t->nframes; i++) {
+				const float *x = t->val + i * nch;
+				const struct rec *rc = &t->rec[i];
+
+				for (c = 0; c < nch; c++) {
+					double y = scaled[c] ? (double)x[c] * s : x[c];
+
+					out[nch + c] = (float)y;
+					out[c] = noisy[c] ? (float)(y + op->noise * next_sym(&rng)) :
+					    (float)y;
+				}
+				g.index = rc->index;
+				g.device_us = rc->device_us;
+				g.host_us = rc->host_us;
+				g.segment = (uint32_t)(variant * t->runs + rc->run);
+				g.contact[0] = rc->contact[0];
+				g.contact[1] = rc->contact[1];
+				g.phase = rc->phase;
+				if (tool_writer_put(w, o, &g) < 0)
+					return -1;
+			}
+		}
+	}
+	return 0;
+}
+
 static int
 augment(const char *path, const char *outpath, int force, const struct opts *op)
 {
@@ -211,93 +356,37 @@ augment(const char *path, const char *outpath, int force, const struct opts *op)
 	tool_out *o = NULL;
 	ksk_writer *w = NULL;
 	ksk_header *oh = NULL;
-	ksk_frame f, g;
-	struct rec *rec = NULL;
-	float *val = NULL, *out = NULL;
+	struct take t = { NULL, NULL, 0, 0, 0, 0 };
+	float *out = NULL;
 	unsigned char *noisy = NULL, *scaled = NULL;
-	size_t nframes = 0, cap = 0, nch, per;
-	uint32_t runs = 0;
-	uint64_t rng;
 	const char *name;
-	long k, d;
-	int i, r, status = EXIT_DATA;
+	int i, status = EXIT_DATA;
 
 	if (tool_in_open(&in, path, KSK_KIND_FEATURE) < 0)
 		return EXIT_DATA;
 	name = tool_name(path);
-	nch = (size_t)ksk_header_channels(in.h);
-	for (i = 0; i < (int)nch; i++)
-		if (strncmp(ksk_header_channel_name(in.h, i), "in.", 3) == 0) {
-			tool_header_error(name, "already augmented (channel '%s')",
-			    ksk_header_channel_name(in.h, i));
-			goto out;
-		}
-	if (nch == 0 || 2 * nch > KSK_MAX_CHANNELS) {
-		tool_header_error(name, "%zu channels; kaugment needs 1 to %d", nch,
-		    KSK_MAX_CHANNELS / 2);
+	if (check_channels(in.h, name) < 0)
 		goto out;
-	}
-	if ((noisy = calloc(nch, 1)) == NULL || (scaled = calloc(nch, 1)) == NULL ||
-	    (out = calloc(2 * nch, sizeof *out)) == NULL) {
+	t.nch = (size_t)ksk_header_channels(in.h);
+	if ((noisy = calloc(t.nch, 1)) == NULL || (scaled = calloc(t.nch, 1)) == NULL ||
+	    (out = calloc(2 * t.nch, sizeof *out)) == NULL) {
 		tool_error("out of memory");
 		goto out;
 	}
-	for (i = 0; i < (int)nch; i++) {
+	for (i = 0; i < (int)t.nch; i++) {
 		noisy[i] = (unsigned char)selected(op->noise_list,
 		    ksk_header_channel_name(in.h, i), ksk_header_channel_unit(in.h, i));
 		scaled[i] = (unsigned char)selected(op->scale_list,
 		    ksk_header_channel_name(in.h, i), ksk_header_channel_unit(in.h, i));
 	}
-	per = nch * sizeof(float) + sizeof(struct rec);
-	while ((r = tool_in_next(&in, &f)) == 1) {
-		if (nframes == cap) {
-			size_t ncap = cap == 0 ? 256 : 2 * cap;
-			struct rec *nr;
-			float *nv;
-
-			if (ncap > max_bytes / per) {
-				ncap = max_bytes / per;
-				if (ncap <= cap) {
-					tool_frame_error(name, (int64_t)nframes,
-					    "more than %zu frames of %zu bytes; raise "
-					    "--max-memory (%zu MiB)", ncap, per,
-					    max_bytes >> 20);
-					goto out;
-				}
-			}
-			if ((nr = realloc(rec, ncap * sizeof *rec)) == NULL) {
-				tool_error("out of memory");
-				goto out;
-			}
-			rec = nr;
-			if ((nv = realloc(val, ncap * nch * sizeof *val)) == NULL) {
-				tool_error("out of memory");
-				goto out;
-			}
-			val = nv;
-			cap = ncap;
-		}
-		rec[nframes].index = f.index;
-		rec[nframes].device_us = f.device_us;
-		rec[nframes].host_us = f.host_us;
-		rec[nframes].segment = f.segment;
-		rec[nframes].contact[0] = f.contact[0];
-		rec[nframes].contact[1] = f.contact[1];
-		rec[nframes].phase = f.phase;
-		if (nframes == 0 || f.segment != rec[nframes - 1].segment)
-			runs++;
-		rec[nframes].run = runs - 1;
-		memcpy(val + nframes * nch, f.values, nch * sizeof *val);
-		nframes++;
-	}
-	if (r < 0)
+	if (take_read(&in, name, &t) < 0)
 		goto out;
-	if (runs > 0 && (uint64_t)op->scales * (uint64_t)op->draws * runs > (uint64_t)UINT32_MAX + 1) {
+	if (t.runs > 0 && (uint64_t)op->scales * (uint64_t)op->draws * t.runs > (uint64_t)UINT32_MAX + 1) {
 		tool_error("%s: %lu segments times %ld variants do not fit segment ids",
-		    name, (unsigned long)runs, op->scales * op->draws);
+		    name, (unsigned long)t.runs, op->scales * op->draws);
 		goto out;
 	}
-	if ((oh = out_header(in.h, op, runs, name)) == NULL)
+	if ((oh = out_header(in.h, op, t.runs, name)) == NULL)
 		goto out;
 	if ((o = tool_out_open(outpath, 1, force)) == NULL) {
 		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
@@ -307,39 +396,8 @@ augment(const char *path, const char *outpath, int force, const struct opts *op)
 		tool_out_discard(o);
 		goto out;
 	}
-	ksk_frame_init(&g, oh);
-	g.values = out;
-	g.nvalues = (int)(2 * nch);
-	rng = (uint64_t)op->seed;
-	for (k = 0; k < op->scales; k++) {
-		double s = scale_of(op, k);
-
-		for (d = 0; d < op->draws; d++) {
-			uint64_t variant = (uint64_t)k * (uint64_t)op->draws + (uint64_t)d;
-			size_t t, c;
-
-			for (t = 0; t < nframes; t++) {
-				const float *x = val + t * nch;
-
-				for (c = 0; c < nch; c++) {
-					double y = scaled[c] ? (double)x[c] * s : x[c];
-
-					out[nch + c] = (float)y;
-					out[c] = noisy[c] ? (float)(y + op->noise * next_sym(&rng)) :
-					    (float)y;
-				}
-				g.index = rec[t].index;
-				g.device_us = rec[t].device_us;
-				g.host_us = rec[t].host_us;
-				g.segment = (uint32_t)(variant * runs + rec[t].run);
-				g.contact[0] = rec[t].contact[0];
-				g.contact[1] = rec[t].contact[1];
-				g.phase = rec[t].phase;
-				if (tool_writer_put(w, o, &g) < 0)
-					goto out;
-			}
-		}
-	}
+	if (write_variants(w, o, oh, &t, noisy, scaled, out, op) < 0)
+		goto out;
 	if (tool_writer_finish(w, o) == 0)
 		status = EXIT_SUCCESS;
 	w = NULL;
@@ -347,8 +405,8 @@ out:
 	if (w != NULL)
 		tool_writer_discard(w, o);
 	ksk_header_free(oh);
-	free(rec);
-	free(val);
+	free(t.rec);
+	free(t.val);
 	free(out);
 	free(noisy);
 	free(scaled);

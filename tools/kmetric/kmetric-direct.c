@@ -12,6 +12,7 @@
 #include "featmap.h"
 #include "kmetric.h"
 #include "metrics.h"
+#include "pairing.h"
 
 /* A feature stream held in memory. */
 typedef struct km_feats {
@@ -509,7 +510,7 @@ direct_features(km_opts *o, km_table *tb, const km_feats *truth,
 		const char *name = ksk_header_channel_name(p.h, i);
 		int t;
 
-		if (strncmp(name, "in.", 3) == 0)
+		if (pair_is_input(name))
 			continue;
 		t = ksk_header_find_channel(truth->h, name);
 		if (t < 0)

@@ -16,6 +16,7 @@
 #include "metrics.h"
 #include "nn.h"
 #include "nn-model.h"
+#include "pairing.h"
 
 /* Values a dataset may hold in memory (1 GiB of floats). */
 #define KT_MAX_VALUES (1u << 28)
@@ -36,53 +37,34 @@ kt_data_free(kt_data *d)
 	memset(d, 0, sizeof *d);
 }
 
+/* D's inputs and targets (pairing.h); the arrays become D's. */
 static int
 layout(kt_data *d)
 {
-	const ksk_header *h = d->h;
-	int i, j, n = ksk_header_channels(h), nin = 0, nout = 0;
+	pair_layout p;
+	int rc = pair_split(d->h, &p);
 
-	d->nch = n;
-	d->in_ch = malloc((size_t)(n ? n : 1) * sizeof *d->in_ch);
-	d->out_ch = malloc((size_t)(n ? n : 1) * sizeof *d->out_ch);
-	d->in_src = malloc((size_t)(n ? n : 1) * sizeof *d->in_src);
-	if (d->in_ch == NULL || d->out_ch == NULL || d->in_src == NULL) {
+	if (rc == PAIR_NOMEM) {
 		tool_error("out of memory");
 		return -1;
 	}
-	for (i = 0; i < n; i++) {
-		const char *name = ksk_header_channel_name(h, i);
-		if (strncmp(name, "in.", 3) == 0)
-			d->in_ch[nin++] = i;
-		else
-			d->out_ch[nout++] = i;
-	}
-	if (nout == 0) {
+	d->nch = p.nch;
+	d->in_ch = p.in_ch;
+	d->out_ch = p.out_ch;
+	d->in_src = p.in_src;
+	d->nin = p.nin;
+	d->nout = p.nout;
+	if (rc == PAIR_NO_TARGETS) {
 		tool_header_error(d->path, "no target channels (all start with 'in.')");
 		return -1;
 	}
-	if (nin == 0) {
-		for (i = 0; i < nout; i++) {
-			d->in_ch[i] = d->out_ch[i];
-			d->in_src[i] = i;
-		}
-		nin = nout;
-	} else {
-		for (i = 0; i < nin; i++) {
-			const char *name = ksk_header_channel_name(h, d->in_ch[i]) + 3;
-			for (j = 0; j < nout; j++)
-				if (strcmp(ksk_header_channel_name(h, d->out_ch[j]), name) == 0)
-					break;
-			if (j == nout) {
-				tool_header_error(d->path, "input channel 'in.%s' has no "
-				    "target channel '%s'", name, name);
-				return -1;
-			}
-			d->in_src[i] = j;
-		}
+	if (rc == PAIR_UNPAIRED) {
+		const char *name = pair_target_of(ksk_header_channel_name(d->h,
+		    p.in_ch[p.bad]));
+		tool_header_error(d->path, "input channel 'in.%s' has no "
+		    "target channel '%s'", name, name);
+		return -1;
 	}
-	d->nin = nin;
-	d->nout = nout;
 	return 0;
 }
 
