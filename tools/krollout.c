@@ -476,51 +476,45 @@ load_model(run *u)
 enum { OPT_YAW = 256, OPT_POS, OPT_ROOT, OPT_BF16, OPT_OLDSEED, OPT_PUSH,
 	OPT_PUSH_SIZE, OPT_PUSH_TYPE, OPT_PUSH_JOINT, OPT_PUSH_AXIS };
 
-int
-main(int argc, char *argv[])
-{
-	static const struct option longopts[] = {
-		{ "start", required_argument, NULL, 'S' },
-		{ "seed", required_argument, NULL, OPT_OLDSEED },
-		{ "offset", required_argument, NULL, 'O' },
-		{ "seconds", required_argument, NULL, 't' },
-		{ "steps", required_argument, NULL, 'n' },
-		{ "yaw-abs", required_argument, NULL, OPT_YAW },
-		{ "pos-abs", required_argument, NULL, OPT_POS },
-		{ "root-abs", required_argument, NULL, OPT_ROOT },
-		{ "push", required_argument, NULL, OPT_PUSH },
-		{ "push-size", required_argument, NULL, OPT_PUSH_SIZE },
-		{ "push-type", required_argument, NULL, OPT_PUSH_TYPE },
-		{ "push-joint", required_argument, NULL, OPT_PUSH_JOINT },
-		{ "push-axis", required_argument, NULL, OPT_PUSH_AXIS },
-		{ "features", required_argument, NULL, 'F' },
-		{ "keep-seed", no_argument, NULL, 'k' },
-		{ "threads", required_argument, NULL, 'j' },
-		{ "bf16", no_argument, NULL, OPT_BF16 },
-		{ "push", required_argument, NULL, OPT_PUSH },
-		{ "push-size", required_argument, NULL, OPT_PUSH_SIZE },
-		{ "push-type", required_argument, NULL, OPT_PUSH_TYPE },
-		{ "push-joint", required_argument, NULL, OPT_PUSH_JOINT },
-		{ "push-axis", required_argument, NULL, OPT_PUSH_AXIS },
-		{ "force", no_argument, NULL, 'f' },
-		{ "output", required_argument, NULL, 'o' },
-		{ "help", no_argument, NULL, 'h' },
-		{ "version", no_argument, NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
-	};
-	static const char *seeds[MAX_SEEDS], *outs[MAX_SEEDS], *feats[MAX_SEEDS];
-	int nseed = 0, nouts = 0, nfeat = 0, stdin_seeds = 0;
-	double seconds = 60;
-	int c, threads = 1, status = EXIT_DATA, i, bf16 = 0;
-	const char *why;
-	run u;
+/* The command line's seeds, outputs and settings that are not U's. */
+typedef struct cmdline {
+	const char *seeds[MAX_SEEDS], *outs[MAX_SEEDS], *feats[MAX_SEEDS];
+	int nseed, nouts, nfeat, threads, bf16;
+	double seconds;
+} cmdline;
 
-	tool_init(argc, argv);
-	blas_fix_kernels(argv);
-	memset(&u, 0, sizeof u);
-	u.blend = (feat_blend)FEAT_BLEND_DEFAULT;
-	u.steps = -1;
-	u.pu = (push){ 0, 0, 100, PUSH_OFFSET, NULL, 0, 1, -1, 0 };
+static const struct option longopts[] = {
+	{ "start", required_argument, NULL, 'S' },
+	{ "seed", required_argument, NULL, OPT_OLDSEED },
+	{ "offset", required_argument, NULL, 'O' },
+	{ "seconds", required_argument, NULL, 't' },
+	{ "steps", required_argument, NULL, 'n' },
+	{ "yaw-abs", required_argument, NULL, OPT_YAW },
+	{ "pos-abs", required_argument, NULL, OPT_POS },
+	{ "root-abs", required_argument, NULL, OPT_ROOT },
+	{ "push", required_argument, NULL, OPT_PUSH },
+	{ "push-size", required_argument, NULL, OPT_PUSH_SIZE },
+	{ "push-type", required_argument, NULL, OPT_PUSH_TYPE },
+	{ "push-joint", required_argument, NULL, OPT_PUSH_JOINT },
+	{ "push-axis", required_argument, NULL, OPT_PUSH_AXIS },
+	{ "features", required_argument, NULL, 'F' },
+	{ "keep-seed", no_argument, NULL, 'k' },
+	{ "threads", required_argument, NULL, 'j' },
+	{ "bf16", no_argument, NULL, OPT_BF16 },
+	{ "force", no_argument, NULL, 'f' },
+	{ "output", required_argument, NULL, 'o' },
+	{ "help", no_argument, NULL, 'h' },
+	{ "version", no_argument, NULL, 'V' },
+	{ NULL, 0, NULL, 0 }
+};
+
+/* Options to U and CM.  The first operand's index comes back, 0 when
+ * --version has been printed. */
+static int
+parse_options(run *u, cmdline *cm, int argc, char *argv[])
+{
+	int c;
+
 	while ((c = getopt_long(argc, argv, "S:s:O:t:n:F:kj:fo:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 's': case OPT_OLDSEED:
@@ -529,126 +523,173 @@ main(int argc, char *argv[])
 			    "--seed is a random seed)", c == 's' ? "-s" : "--seed");
 			/* FALLTHROUGH */
 		case 'S':
-			if (nseed == MAX_SEEDS)
+			if (cm->nseed == MAX_SEEDS)
 				usage_error("at most %d seeds", MAX_SEEDS);
-			seeds[nseed++] = optarg;
+			cm->seeds[cm->nseed++] = optarg;
 			break;
-		case 'O': u.offset = opt_long("offset", optarg, 0, 1000000000L); break;
-		case 't': seconds = opt_double("seconds", optarg, 0, 1e7); u.steps = -1; break;
-		case 'n': u.steps = opt_long("steps", optarg, 0, 100000000L); break;
-		case OPT_YAW: u.blend.yaw_abs = opt_double("yaw-abs", optarg, 0, 1); break;
-		case OPT_POS: u.blend.pos_abs = opt_double("pos-abs", optarg, 0, 1); break;
-		case OPT_ROOT: u.blend.root_abs = opt_double("root-abs", optarg, 0, 1); break;
+		case 'O': u->offset = opt_long("offset", optarg, 0, 1000000000L); break;
+		case 't': cm->seconds = opt_double("seconds", optarg, 0, 1e7); u->steps = -1; break;
+		case 'n': u->steps = opt_long("steps", optarg, 0, 100000000L); break;
+		case OPT_YAW: u->blend.yaw_abs = opt_double("yaw-abs", optarg, 0, 1); break;
+		case OPT_POS: u->blend.pos_abs = opt_double("pos-abs", optarg, 0, 1); break;
+		case OPT_ROOT: u->blend.root_abs = opt_double("root-abs", optarg, 0, 1); break;
 		case 'F':
-			if (nfeat == MAX_SEEDS)
+			if (cm->nfeat == MAX_SEEDS)
 				usage_error("at most %d -F outputs", MAX_SEEDS);
-			feats[nfeat++] = optarg;
+			cm->feats[cm->nfeat++] = optarg;
 			break;
-		case 'k': u.keep = 1; break;
-		case 'j': threads = (int)opt_long("threads", optarg, 1, 256); break;
-		case OPT_BF16: bf16 = 1; break;
-		case OPT_PUSH: u.pu.on = 1; u.pu.at_s = opt_double("push", optarg, 0, 1e7); break;
-		case OPT_PUSH_SIZE: u.pu.size = opt_double("push-size", optarg, -1e5, 1e5); break;
+		case 'k': u->keep = 1; break;
+		case 'j': cm->threads = (int)opt_long("threads", optarg, 1, 256); break;
+		case OPT_BF16: cm->bf16 = 1; break;
+		case OPT_PUSH: u->pu.on = 1; u->pu.at_s = opt_double("push", optarg, 0, 1e7); break;
+		case OPT_PUSH_SIZE: u->pu.size = opt_double("push-size", optarg, -1e5, 1e5); break;
 		case OPT_PUSH_TYPE:
-			if ((u.pu.type = push_parse_type(optarg)) < 0)
+			if ((u->pu.type = push_parse_type(optarg)) < 0)
 				usage_error("invalid value '%s' for --push-type: not offset or impulse", optarg);
 			break;
-		case OPT_PUSH_JOINT: u.pu.joint = optarg; break;
+		case OPT_PUSH_JOINT: u->pu.joint = optarg; break;
 		case OPT_PUSH_AXIS:
-			if (push_parse_axis(&u.pu, optarg) < 0)
+			if (push_parse_axis(&u->pu, optarg) < 0)
 				usage_error("invalid value '%s' for --push-axis: not x, y, z, -x, -y or -z", optarg);
 			break;
-		case 'f': u.force = 1; break;
+		case 'f': u->force = 1; break;
 		case 'o':
-			if (nouts == MAX_SEEDS)
+			if (cm->nouts == MAX_SEEDS)
 				usage_error("at most %d -o outputs", MAX_SEEDS);
-			outs[nouts++] = optarg;
+			cm->outs[cm->nouts++] = optarg;
 			break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
+		case 'V': print_version(); return 0;
 		default: usage(stderr, EXIT_USAGE); break;
 		}
 	}
-	argc -= optind;
-	argv += optind;
+	return optind;
+}
+
+/* The MODEL and SEED operands, and the usage errors of seeds against
+ * outputs. */
+static void
+take_operands(run *u, cmdline *cm, int argc, char *argv[])
+{
+	int i, stdin_seeds = 0;
+
 	if (argc < 1) {
 		tool_error("missing the MODEL operand");
 		usage(stderr, EXIT_USAGE);
 	}
-	u.model_path = argv[0];
-	if (argc > 1 && nseed > 0) {
+	u->model_path = argv[0];
+	if (argc > 1 && cm->nseed > 0) {
 		tool_error("takes given both with -S and as operands");
 		usage(stderr, EXIT_USAGE);
 	}
 	for (i = 1; i < argc; i++) {
-		if (nseed == MAX_SEEDS)
+		if (cm->nseed == MAX_SEEDS)
 			usage_error("at most %d seeds", MAX_SEEDS);
-		seeds[nseed++] = argv[i];
+		cm->seeds[cm->nseed++] = argv[i];
 	}
-	if (nseed == 0)
-		seeds[nseed++] = "-";
-	for (i = 0; i < nseed; i++)
-		stdin_seeds += strcmp(seeds[i], "-") == 0;
-	if (stdin_seeds > (strcmp(u.model_path, "-") == 0 ? 0 : 1)) {
+	if (cm->nseed == 0)
+		cm->seeds[cm->nseed++] = "-";
+	for (i = 0; i < cm->nseed; i++)
+		stdin_seeds += strcmp(cm->seeds[i], "-") == 0;
+	if (stdin_seeds > (strcmp(u->model_path, "-") == 0 ? 0 : 1)) {
 		tool_error(stdin_seeds > 1 ? "only one seed can be standard input" :
 		    "the model and the seed cannot both be standard input");
 		usage(stderr, EXIT_USAGE);
 	}
-	if (nseed > 1 && nouts != nseed)
+	if (cm->nseed > 1 && cm->nouts != cm->nseed)
 		usage_error("%d seeds need %d -o outputs, one each (%d given)",
-		    nseed, nseed, nouts);
-	if (nseed == 1 && nouts > 1)
-		usage_error("%d -o outputs for one seed", nouts);
-	if (nfeat > 0 && nfeat != nseed)
+		    cm->nseed, cm->nseed, cm->nouts);
+	if (cm->nseed == 1 && cm->nouts > 1)
+		usage_error("%d -o outputs for one seed", cm->nouts);
+	if (cm->nfeat > 0 && cm->nfeat != cm->nseed)
 		usage_error("%d seeds need %d -F outputs, or none (%d given)",
-		    nseed, nseed, nfeat);
-	blas_set_threads(threads);
-	if (bf16 && blas_set_bf16(1) < 0) {
+		    cm->nseed, cm->nseed, cm->nfeat);
+}
+
+/* U's rollouts, one per seed, with their outputs open: a terminal is
+ * refused before anything is read.  An exit status, EXIT_SUCCESS when
+ * all are open. */
+static int
+rollouts_open(run *u, const cmdline *cm)
+{
+	int i;
+
+	u->n = cm->nseed;
+	if ((u->ro = calloc((size_t)cm->nseed, sizeof *u->ro)) == NULL) {
+		tool_error("out of memory");
+		return EXIT_DATA;
+	}
+	for (i = 0; i < cm->nseed; i++) {
+		u->ro[i].seed_path = cm->seeds[i];
+		u->ro[i].out_path = cm->nouts > 0 ? cm->outs[i] : NULL;
+		u->ro[i].feat_path = cm->nfeat > 0 ? cm->feats[i] : NULL;
+	}
+	for (i = 0; i < cm->nseed; i++) {
+		rollout *r = &u->ro[i];
+		if ((r->out = tool_out_open(r->out_path, 1, u->force)) == NULL ||
+		    (r->feat_path != NULL &&
+		    (r->fout = tool_out_open(r->feat_path, 1, 1)) == NULL))
+			return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	}
+	return EXIT_SUCCESS;
+}
+
+/* Loads the model and runs every rollout of U for SECONDS (or U->steps
+ * frames); an exit status. */
+static int
+rollout_all(run *u, double seconds)
+{
+	const char *why;
+	int i;
+
+	if (load_model(u) < 0)
+		return EXIT_DATA;
+	if (u->pu.on && push_resolve(&u->pu, &u->L, u->rate, &why) < 0) {
+		tool_error("invalid value '%s' for --push-joint: %s", u->pu.joint, why);
+		return EXIT_USAGE;
+	}
+	if (u->steps < 0)
+		u->steps = (long)floor(seconds * u->rate + 0.5);
+	if (make_headers(u) < 0)
+		return EXIT_DATA;
+	for (i = 0; i < u->n; i++)
+		if (rollout_seed(u, &u->ro[i], i) < 0)
+			return EXIT_DATA;
+	if (roll(u) < 0)
+		return EXIT_DATA;
+	return finish(u, 1) < 0 ? EXIT_DATA : EXIT_SUCCESS;
+}
+
+int
+main(int argc, char *argv[])
+{
+	static cmdline cm;
+	const char *why;
+	int first, status, i;
+	run u;
+
+	tool_init(argc, argv);
+	blas_fix_kernels(argv);
+	memset(&u, 0, sizeof u);
+	u.blend = (feat_blend)FEAT_BLEND_DEFAULT;
+	u.steps = -1;
+	u.pu = (push){ 0, 0, 100, PUSH_OFFSET, NULL, 0, 1, -1, 0 };
+	cm.seconds = 60;
+	cm.threads = 1;
+	if ((first = parse_options(&u, &cm, argc, argv)) == 0)
+		return EXIT_SUCCESS;
+	take_operands(&u, &cm, argc - first, argv + first);
+	blas_set_threads(cm.threads);
+	if (cm.bf16 && blas_set_bf16(1) < 0) {
 		blas_bf16_supported(&why);
 		tool_error("--bf16: %s", why);
 		return EXIT_USAGE;
 	}
-	u.n = nseed;
-	if ((u.ro = calloc((size_t)nseed, sizeof *u.ro)) == NULL) {
-		tool_error("out of memory");
-		return EXIT_DATA;
-	}
-	for (i = 0; i < nseed; i++) {
-		u.ro[i].seed_path = seeds[i];
-		u.ro[i].out_path = nouts > 0 ? outs[i] : NULL;
-		u.ro[i].feat_path = nfeat > 0 ? feats[i] : NULL;
-	}
-	/* The outputs first: a terminal is refused before anything is read. */
-	for (i = 0; i < nseed; i++) {
-		rollout *r = &u.ro[i];
-		if ((r->out = tool_out_open(r->out_path, 1, u.force)) == NULL ||
-		    (r->feat_path != NULL &&
-		    (r->fout = tool_out_open(r->feat_path, 1, 1)) == NULL)) {
-			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-			goto done;
-		}
-	}
-	if (load_model(&u) < 0)
-		goto done;
-	if (u.pu.on && push_resolve(&u.pu, &u.L, u.rate, &why) < 0) {
-		tool_error("invalid value '%s' for --push-joint: %s", u.pu.joint, why);
-		status = EXIT_USAGE;
-		goto done;
-	}
-	if (u.steps < 0)
-		u.steps = (long)floor(seconds * u.rate + 0.5);
-	if (make_headers(&u) < 0)
-		goto done;
-	for (i = 0; i < nseed; i++)
-		if (rollout_seed(&u, &u.ro[i], i) < 0)
-			goto done;
-	if (roll(&u) < 0)
-		goto done;
-	status = finish(&u, 1) < 0 ? EXIT_DATA : EXIT_SUCCESS;
-done:
+	if ((status = rollouts_open(&u, &cm)) == EXIT_SUCCESS)
+		status = rollout_all(&u, cm.seconds);
 	if (status != EXIT_SUCCESS && u.ro != NULL)
 		finish(&u, 0);
-	for (i = 0; i < nseed; i++) {
+	for (i = 0; u.ro != NULL && i < u.n; i++) {
 		free(u.ro[i].sd.v);
 		free(u.ro[i].v);
 	}

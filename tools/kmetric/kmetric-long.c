@@ -592,139 +592,195 @@ curve_rows(FILE *fp, int *header, const struct series *s, double rate,
 	}
 }
 
+/* The outputs of --long: the table, and the --curve and --recovery
+ * files, each committed only when the whole run succeeds. */
+struct long_out {
+	km_sink out, curve, recov;
+	km_table tb;
+	FILE *cfp, *rfp;	/* NULL without --curve, --recovery */
+	int open_out, open_curve, open_recov;
+	int curve_header, recov_header;
+};
+
+/* Opens L's outputs; an exit status, EXIT_SUCCESS when all are open. */
+static int
+long_open(struct long_out *l, const km_opts *o)
+{
+	int refused;
+
+	memset(l, 0, sizeof *l);
+	if ((l->tb.fp = km_sink_open(&l->out, o->output, &refused)) == NULL)
+		return refused ? EXIT_USAGE : EXIT_DATA;
+	l->open_out = 1;
+	if (o->curve != NULL) {
+		if ((l->cfp = km_sink_open(&l->curve, o->curve, &refused)) == NULL)
+			return refused ? EXIT_USAGE : EXIT_DATA;
+		l->open_curve = 1;
+	}
+	if (o->recovery != NULL) {
+		if ((l->rfp = km_sink_open(&l->recov, o->recovery, &refused)) == NULL)
+			return refused ? EXIT_USAGE : EXIT_DATA;
+		l->open_recov = 1;
+	}
+	return EXIT_SUCCESS;
+}
+
+/* Commits L's outputs, the table last, so that a failed curve leaves no
+ * table behind; 0 or -1. */
+static int
+long_commit(struct long_out *l)
+{
+	if (l->open_recov) {
+		l->open_recov = 0;
+		if (km_sink_commit(&l->recov) < 0)
+			return -1;
+	}
+	if (l->open_curve) {
+		l->open_curve = 0;
+		if (km_sink_commit(&l->curve) < 0)
+			return -1;
+	}
+	l->open_out = 0;
+	return km_sink_commit(&l->out);
+}
+
+/* Discards what of L is still open. */
+static void
+long_discard(struct long_out *l)
+{
+	if (l->open_recov)
+		km_sink_discard(&l->recov);
+	if (l->open_curve)
+		km_sink_discard(&l->curve);
+	if (l->open_out)
+		km_sink_discard(&l->out);
+}
+
+/* Loads the reference takes of --ref into RF; 0 or -1. */
+static int
+refs_load(struct ref *rf, const km_opts *o)
+{
+	int i;
+
+	for (i = 0; i < o->nrefs; i++) {
+		if (km_take_load(&rf->take[i], o->refs[i]) < 0)
+			return -1;
+		rf->ntake++;
+		if (!km_same_joints(&rf->take[i], &rf->take[0])) {
+			tool_header_error(o->refs[i], "joint set differs from that of '%s'",
+			    tool_name(o->refs[0]));
+			return -1;
+		}
+	}
+	return 0;
+}
+
+/* Loads the rollout PATH into T and checks it against the references;
+ * its rate goes to *RATE.  With --contact-height its contacts are the
+ * feet below that height.  0, or -1 with T freed. */
+static int
+rollout_load(km_take *t, const char *path, const km_opts *o,
+    const struct ref *rf, double *rate)
+{
+	int fi;
+
+	if (km_take_load(t, path) < 0)
+		return -1;
+	if (!km_same_joints(t, &rf->take[0])) {
+		tool_header_error(path, "joint set differs from that of '%s'",
+		    tool_name(o->refs[0]));
+		goto bad;
+	}
+	if (t->space == KSK_SPACE_CAMERA) {
+		tool_header_error(path, "camera-space stream; the foot metrics "
+		    "need world space (kfloor)");
+		goto bad;
+	}
+	if (!isnan(o->contact_height)) {
+		long k;
+		int f;
+
+		for (k = 0; k < t->n; k++)
+			for (f = 0; f < 2; f++)
+				t->contact[k][f] = km_pose(t, k)[t->skel.foot[f]][1] <
+				    o->contact_height ? KSK_CONTACT_YES : KSK_CONTACT_NO;
+	}
+	*rate = km_rate(path, t->rate, o->rate);
+	if (*rate < 0 || t->n == 0) {
+		if (t->n == 0 && *rate > 0)
+			tool_frame_error(path, -1, "no frames");
+		goto bad;
+	}
+	for (fi = 0; fi < o->nfoot_rates; fi++)
+		if (stride_of(path, *rate, o->foot_rates[fi]) < 0)
+			goto bad;
+	return 0;
+bad:
+	km_take_free(t);
+	return -1;
+}
+
+/* The rows of rollout T (PATH, keyed KEY) in L's outputs; 0 or -1. */
+static int
+rollout_rows(struct long_out *l, const km_opts *o, km_take *t,
+    const struct ref *rf, double rate, const char *key, const char *path)
+{
+	struct series s;
+	int rc = series_compute(&s, t, rf, o, rate);
+
+	if (rc == 0)
+		rc = long_rows(&l->tb, o, t, &s, rf, rate, key);
+	if (rc == 0 && l->cfp != NULL)
+		curve_rows(l->cfp, &l->curve_header, &s, rate, key);
+	if (rc == 0 && l->rfp != NULL)
+		rc = km_recovery_rows(l->rfp, &l->recov_header, o, key, path, s.bmew,
+		    s.smooth, s.n, rf->W, rate);
+	series_free(&s);
+	return rc;
+}
+
 int
 km_long(km_opts *o, int argc, char **argv)
 {
 	static struct ref rf;
-	km_sink out, curve, recov;
-	FILE *cfp = NULL, *rfp = NULL;
-	int open_recov = 0, recov_header = 0;
-	km_table tb;
-	int refused, open_out = 0, open_curve = 0;
-	int i, status = EXIT_SUCCESS, curve_header = 0;
+	struct long_out l;
 	double rate0 = 0;
+	int i, status;
 
-	memset(&tb, 0, sizeof(tb));
-	for (i = 0; i < o->nrefs; i++) {
-		if (km_take_load(&rf.take[i], o->refs[i]) < 0)
-			goto fail;
-		rf.ntake++;
-		if (!km_same_joints(&rf.take[i], &rf.take[0])) {
-			tool_header_error(o->refs[i], "joint set differs from that of '%s'",
-			    tool_name(o->refs[0]));
-			goto fail;
-		}
-	}
-	if ((tb.fp = km_sink_open(&out, o->output, &refused)) == NULL) {
-		status = refused ? EXIT_USAGE : EXIT_DATA;
+	memset(&l, 0, sizeof l);
+	if (refs_load(&rf, o) < 0) {
+		status = EXIT_DATA;
 		goto done;
 	}
-	open_out = 1;
-	if (o->curve != NULL) {
-		if ((cfp = km_sink_open(&curve, o->curve, &refused)) == NULL) {
-			status = refused ? EXIT_USAGE : EXIT_DATA;
-			goto done;
-		}
-		open_curve = 1;
-	}
-	if (o->recovery != NULL) {
-		if ((rfp = km_sink_open(&recov, o->recovery, &refused)) == NULL) {
-			status = refused ? EXIT_USAGE : EXIT_DATA;
-			goto done;
-		}
-		open_recov = 1;
-	}
+	if ((status = long_open(&l, o)) != EXIT_SUCCESS)
+		goto done;
+	status = EXIT_DATA;
 	for (i = 0; i < argc; i++) {
-		km_take t;
-		struct series s;
-		double rate;
 		const char *key = o->name != NULL ? o->name : tool_name(argv[i]);
-		int fi, rc;
+		km_take t;
+		double rate;
+		int rc;
 
-		if (km_take_load(&t, argv[i]) < 0)
-			goto fail;
-		if (!km_same_joints(&t, &rf.take[0])) {
-			tool_header_error(argv[i], "joint set differs from that of '%s'",
-			    tool_name(o->refs[0]));
-			km_take_free(&t);
-			goto fail;
-		}
-		if (t.space == KSK_SPACE_CAMERA) {
-			tool_header_error(argv[i], "camera-space stream; the foot metrics "
-			    "need world space (kfloor)");
-			km_take_free(&t);
-			goto fail;
-		}
-		if (!isnan(o->contact_height)) {
-			long k;
-			int f;
-
-			for (k = 0; k < t.n; k++)
-				for (f = 0; f < 2; f++)
-					t.contact[k][f] = km_pose(&t, k)[t.skel.foot[f]][1] <
-					    o->contact_height ? KSK_CONTACT_YES : KSK_CONTACT_NO;
-		}
-		rate = km_rate(argv[i], t.rate, o->rate);
-		if (rate < 0 || t.n == 0) {
-			if (t.n == 0 && rate > 0)
-				tool_frame_error(argv[i], -1, "no frames");
-			km_take_free(&t);
-			goto fail;
-		}
-		for (fi = 0; fi < o->nfoot_rates; fi++)
-			if (stride_of(argv[i], rate, o->foot_rates[fi]) < 0) {
-				km_take_free(&t);
-				goto fail;
-			}
+		if (rollout_load(&t, argv[i], o, &rf, &rate) < 0)
+			goto done;
+		/* The references are resampled once, at the first rollout's
+		 * rate, which every other rollout must share. */
 		if (rate0 == 0) {
 			rate0 = rate;
-			if (ref_prepare(&rf, o, rate) < 0) {
-				km_take_free(&t);
-				goto fail;
-			}
-		} else if (rate != rate0) {
+			rc = ref_prepare(&rf, o, rate);
+		} else if ((rc = rate != rate0 ? -1 : 0) < 0)
 			tool_header_error(argv[i], "rate %g Hz differs from the first rollout's %g Hz",
 			    rate, rate0);
-			km_take_free(&t);
-			goto fail;
-		}
-		rc = series_compute(&s, &t, &rf, o, rate);
 		if (rc == 0)
-			rc = long_rows(&tb, o, &t, &s, &rf, rate, key);
-		if (rc == 0 && cfp != NULL)
-			curve_rows(cfp, &curve_header, &s, rate, key);
-		if (rc == 0 && rfp != NULL)
-			rc = km_recovery_rows(rfp, &recov_header, o, key, argv[i], s.bmew,
-			    s.smooth, s.n, rf.W, rate);
-		series_free(&s);
+			rc = rollout_rows(&l, o, &t, &rf, rate, key, argv[i]);
 		km_take_free(&t);
 		if (rc < 0)
-			goto fail;
+			goto done;
 	}
-	/* the table goes last: a failed curve leaves no table behind */
-	if (open_recov) {
-		open_recov = 0;
-		if (km_sink_commit(&recov) < 0)
-			goto fail;
-	}
-	if (open_curve) {
-		open_curve = 0;
-		if (km_sink_commit(&curve) < 0)
-			goto fail;
-	}
-	open_out = 0;
-	if (km_sink_commit(&out) < 0)
-		status = EXIT_DATA;
-	goto done;
-fail:
-	status = EXIT_DATA;
+	if (long_commit(&l) == 0)
+		status = EXIT_SUCCESS;
 done:
-	if (open_recov)
-		km_sink_discard(&recov);
-	if (open_curve)
-		km_sink_discard(&curve);
-	if (open_out)
-		km_sink_discard(&out);
+	long_discard(&l);
 	ref_free(&rf);
 	return status;
 }

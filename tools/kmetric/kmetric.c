@@ -89,175 +89,219 @@ parse_list(const char *optname, const char *arg, double *out, int max)
 	return n;
 }
 
-int
-main(int argc, char *argv[])
-{
-	enum { O_RATE = 256, O_BONES, O_MODEL, O_WEIGHTS, O_WEIGHT, O_FOOT_RATE,
-	    O_MATCH_WINDOW, O_START_FRAMES, O_DEADLOCK, O_CHAOS, O_COVER_MSE,
-	    O_CURVE, O_SCAN, O_CONTACT_HEIGHT, O_RECOVERY, O_PUSH_AT, O_PRE, O_HOLD,
-	    O_BAND, O_BAND_MM2 };
-	static const struct option longopts[] = {
-		{ "truth",        required_argument, NULL, 't' },
-		{ "long",         no_argument,       NULL, 'l' },
-		{ "ref",          required_argument, NULL, 'r' },
-		{ "output",       required_argument, NULL, 'o' },
-		{ "name",         required_argument, NULL, 'n' },
-		{ "window",       required_argument, NULL, 'w' },
-		{ "rate",         required_argument, NULL, O_RATE },
-		{ "bones",        required_argument, NULL, O_BONES },
-		{ "model",        required_argument, NULL, O_MODEL },
-		{ "weights",      required_argument, NULL, O_WEIGHTS },
-		{ "weight",       required_argument, NULL, O_WEIGHT },
-		{ "foot-rate",    required_argument, NULL, O_FOOT_RATE },
-		{ "match-window", required_argument, NULL, O_MATCH_WINDOW },
-		{ "start-frames", required_argument, NULL, O_START_FRAMES },
-		{ "deadlock",     required_argument, NULL, O_DEADLOCK },
-		{ "chaos",        required_argument, NULL, O_CHAOS },
-		{ "cover-mse",    required_argument, NULL, O_COVER_MSE },
-		{ "curve",        required_argument, NULL, O_CURVE },
-		{ "scan",         no_argument,       NULL, O_SCAN },
-		{ "contact-height", required_argument, NULL, O_CONTACT_HEIGHT },
-		{ "recovery",     required_argument, NULL, O_RECOVERY },
-		{ "push-at",      required_argument, NULL, O_PUSH_AT },
-		{ "pre",          required_argument, NULL, O_PRE },
-		{ "hold",         required_argument, NULL, O_HOLD },
-		{ "band",         required_argument, NULL, O_BAND },
-		{ "band-mm2",     required_argument, NULL, O_BAND_MM2 },
-		{ "help",         no_argument,       NULL, 'h' },
-		{ "version",      no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
-	};
-	static km_opts o;
-	const char *model = NULL, *wfiles[KM_MAX_REFS];
-	const char *wrules[KM_MAX_RULES];
-	int nwfiles = 0, nwrules = 0, c, i, status;
+enum { O_RATE = 256, O_BONES, O_MODEL, O_WEIGHTS, O_WEIGHT, O_FOOT_RATE,
+    O_MATCH_WINDOW, O_START_FRAMES, O_DEADLOCK, O_CHAOS, O_COVER_MSE,
+    O_CURVE, O_SCAN, O_CONTACT_HEIGHT, O_RECOVERY, O_PUSH_AT, O_PRE, O_HOLD,
+    O_BAND, O_BAND_MM2 };
 
-	tool_init(argc, argv);
-	o.windows[0] = 5;
-	o.windows[1] = 10;
-	o.windows[2] = 20;
-	o.windows[3] = 60;
-	o.nwindows = 4;
-	o.match_window = 1;
-	o.start_frames = 1;
-	o.deadlock = 0.1;
-	o.chaos = 4;
-	o.cover_mse = INFINITY;
-	o.contact_height = NAN;
-	o.push_at = NAN;
-	o.pre = 2;
-	o.hold = 1;
-	o.band = 0.25;
-	o.band_mm2 = 1;
+static const struct option longopts[] = {
+	{ "truth",        required_argument, NULL, 't' },
+	{ "long",         no_argument,       NULL, 'l' },
+	{ "ref",          required_argument, NULL, 'r' },
+	{ "output",       required_argument, NULL, 'o' },
+	{ "name",         required_argument, NULL, 'n' },
+	{ "window",       required_argument, NULL, 'w' },
+	{ "rate",         required_argument, NULL, O_RATE },
+	{ "bones",        required_argument, NULL, O_BONES },
+	{ "model",        required_argument, NULL, O_MODEL },
+	{ "weights",      required_argument, NULL, O_WEIGHTS },
+	{ "weight",       required_argument, NULL, O_WEIGHT },
+	{ "foot-rate",    required_argument, NULL, O_FOOT_RATE },
+	{ "match-window", required_argument, NULL, O_MATCH_WINDOW },
+	{ "start-frames", required_argument, NULL, O_START_FRAMES },
+	{ "deadlock",     required_argument, NULL, O_DEADLOCK },
+	{ "chaos",        required_argument, NULL, O_CHAOS },
+	{ "cover-mse",    required_argument, NULL, O_COVER_MSE },
+	{ "curve",        required_argument, NULL, O_CURVE },
+	{ "scan",         no_argument,       NULL, O_SCAN },
+	{ "contact-height", required_argument, NULL, O_CONTACT_HEIGHT },
+	{ "recovery",     required_argument, NULL, O_RECOVERY },
+	{ "push-at",      required_argument, NULL, O_PUSH_AT },
+	{ "pre",          required_argument, NULL, O_PRE },
+	{ "hold",         required_argument, NULL, O_HOLD },
+	{ "band",         required_argument, NULL, O_BAND },
+	{ "band-mm2",     required_argument, NULL, O_BAND_MM2 },
+	{ "help",         no_argument,       NULL, 'h' },
+	{ "version",      no_argument,       NULL, 'V' },
+	{ NULL, 0, NULL, 0 }
+};
+
+/* The weight rules' sources on the command line, read after the options
+ * (later rules override earlier ones). */
+typedef struct weight_args {
+	const char *model, *files[KM_MAX_REFS], *rules[KM_MAX_RULES];
+	int nfiles, nrules;
+} weight_args;
+
+/* O's defaults (see kmetric(1)). */
+static void
+opts_defaults(km_opts *o)
+{
+	o->windows[0] = 5;
+	o->windows[1] = 10;
+	o->windows[2] = 20;
+	o->windows[3] = 60;
+	o->nwindows = 4;
+	o->match_window = 1;
+	o->start_frames = 1;
+	o->deadlock = 0.1;
+	o->chaos = 4;
+	o->cover_mse = INFINITY;
+	o->contact_height = NAN;
+	o->push_at = NAN;
+	o->pre = 2;
+	o->hold = 1;
+	o->band = 0.25;
+	o->band_mm2 = 1;
+}
+
+/* Reads the options into O and WA; returns the index of the first
+ * operand.  Usage errors exit. */
+static int
+parse_options(km_opts *o, weight_args *wa, int argc, char *argv[])
+{
+	int c;
+
 	while ((c = getopt_long(argc, argv, "t:lr:o:n:w:hV", longopts, NULL)) != -1) {
 		switch (c) {
-		case 't': o.truth = optarg; break;
-		case 'l': o.lng = 1; break;
+		case 't': o->truth = optarg; break;
+		case 'l': o->lng = 1; break;
 		case 'r':
-			if (o.nrefs == KM_MAX_REFS) {
+			if (o->nrefs == KM_MAX_REFS) {
 				tool_error("more than %d --ref files", KM_MAX_REFS);
-				return EXIT_USAGE;
+				exit(EXIT_USAGE);
 			}
-			o.refs[o.nrefs++] = optarg;
+			o->refs[o->nrefs++] = optarg;
 			break;
-		case 'o': o.output = optarg; break;
-		case 'n': o.name = optarg; break;
-		case 'w': o.nwindows = parse_list("window", optarg, o.windows, KM_MAX_WINDOWS); break;
-		case O_RATE: o.rate = opt_double("rate", optarg, 1e-3, 1e6); break;
-		case O_BONES: o.bones = optarg; break;
-		case O_MODEL: model = optarg; break;
+		case 'o': o->output = optarg; break;
+		case 'n': o->name = optarg; break;
+		case 'w': o->nwindows = parse_list("window", optarg, o->windows, KM_MAX_WINDOWS); break;
+		case O_RATE: o->rate = opt_double("rate", optarg, 1e-3, 1e6); break;
+		case O_BONES: o->bones = optarg; break;
+		case O_MODEL: wa->model = optarg; break;
 		case O_WEIGHTS:
-			if (nwfiles == KM_MAX_REFS) {
+			if (wa->nfiles == KM_MAX_REFS) {
 				tool_error("more than %d --weights files", KM_MAX_REFS);
-				return EXIT_USAGE;
+				exit(EXIT_USAGE);
 			}
-			wfiles[nwfiles++] = optarg;
+			wa->files[wa->nfiles++] = optarg;
 			break;
 		case O_WEIGHT:
-			if (nwrules == KM_MAX_RULES) {
+			if (wa->nrules == KM_MAX_RULES) {
 				tool_error("more than %d --weight rules", KM_MAX_RULES);
-				return EXIT_USAGE;
+				exit(EXIT_USAGE);
 			}
-			wrules[nwrules++] = optarg;
+			wa->rules[wa->nrules++] = optarg;
 			break;
 		case O_FOOT_RATE:
-			o.nfoot_rates = parse_list("foot-rate", optarg, o.foot_rates, KM_MAX_RATES);
+			o->nfoot_rates = parse_list("foot-rate", optarg, o->foot_rates, KM_MAX_RATES);
 			break;
-		case O_MATCH_WINDOW: o.match_window = opt_double("match-window", optarg, 1e-3, 60); break;
-		case O_START_FRAMES: o.start_frames = opt_long("start-frames", optarg, 1, 1000000); break;
-		case O_DEADLOCK: o.deadlock = opt_double("deadlock", optarg, 0, 1e6); break;
-		case O_CHAOS: o.chaos = opt_double("chaos", optarg, 0, 1e6); break;
-		case O_COVER_MSE: o.cover_mse = opt_double("cover-mse", optarg, 0, 1e12); break;
-		case O_CURVE: o.curve = optarg; break;
-		case O_SCAN: o.scan = 1; break;
+		case O_MATCH_WINDOW: o->match_window = opt_double("match-window", optarg, 1e-3, 60); break;
+		case O_START_FRAMES: o->start_frames = opt_long("start-frames", optarg, 1, 1000000); break;
+		case O_DEADLOCK: o->deadlock = opt_double("deadlock", optarg, 0, 1e6); break;
+		case O_CHAOS: o->chaos = opt_double("chaos", optarg, 0, 1e6); break;
+		case O_COVER_MSE: o->cover_mse = opt_double("cover-mse", optarg, 0, 1e12); break;
+		case O_CURVE: o->curve = optarg; break;
+		case O_SCAN: o->scan = 1; break;
 		case O_CONTACT_HEIGHT:
-			o.contact_height = opt_double("contact-height", optarg, 0, 1e6);
+			o->contact_height = opt_double("contact-height", optarg, 0, 1e6);
 			break;
-		case O_RECOVERY: o.recovery = optarg; break;
-		case O_PUSH_AT: o.push_at = opt_double("push-at", optarg, 0, 1e7); break;
-		case O_PRE: o.pre = opt_double("pre", optarg, 1e-3, 1e4); break;
-		case O_HOLD: o.hold = opt_double("hold", optarg, 0, 1e4); break;
-		case O_BAND: o.band = opt_double("band", optarg, 0, 1e6); break;
-		case O_BAND_MM2: o.band_mm2 = opt_double("band-mm2", optarg, 0, 1e12); break;
+		case O_RECOVERY: o->recovery = optarg; break;
+		case O_PUSH_AT: o->push_at = opt_double("push-at", optarg, 0, 1e7); break;
+		case O_PRE: o->pre = opt_double("pre", optarg, 1e-3, 1e4); break;
+		case O_HOLD: o->hold = opt_double("hold", optarg, 0, 1e4); break;
+		case O_BAND: o->band = opt_double("band", optarg, 0, 1e6); break;
+		case O_BAND_MM2: o->band_mm2 = opt_double("band-mm2", optarg, 0, 1e12); break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
+		case 'V': print_version(); exit(EXIT_SUCCESS);
 		default: usage(stderr, EXIT_USAGE); break;
 		}
 	}
-	argc -= optind;
-	argv += optind;
+	return optind;
+}
 
-	if (o.lng) {
-		if (o.nrefs == 0) {
+/* The usage errors of option combinations, for NIN inputs. */
+static void
+check_options(const km_opts *o, const weight_args *wa, int nin)
+{
+	if (o->lng) {
+		if (o->nrefs == 0) {
 			tool_error("--long needs a reference: use --ref FILE");
 			usage(stderr, EXIT_USAGE);
 		}
-		if (o.truth != NULL || o.bones != NULL || model != NULL || nwfiles > 0 ||
-		    nwrules > 0) {
+		if (o->truth != NULL || o->bones != NULL || wa->model != NULL || wa->nfiles > 0 ||
+		    wa->nrules > 0) {
 			tool_error("--truth, --bones and weights belong to the direct metrics, not --long");
 			usage(stderr, EXIT_USAGE);
 		}
 	} else {
-		if (o.truth == NULL) {
+		if (o->truth == NULL) {
 			tool_error("no truth to compare with: use --truth FILE (or --long)");
 			usage(stderr, EXIT_USAGE);
 		}
-		if (o.nrefs > 0 || o.curve != NULL || o.scan || !isnan(o.contact_height)) {
+		if (o->nrefs > 0 || o->curve != NULL || o->scan || !isnan(o->contact_height)) {
 			tool_error("--ref, --curve, --scan and --contact-height belong to --long");
 			usage(stderr, EXIT_USAGE);
 		}
 	}
-	if ((o.recovery != NULL) != !isnan(o.push_at) || (o.recovery != NULL && !o.lng)) {
+	if ((o->recovery != NULL) != !isnan(o->push_at) || (o->recovery != NULL && !o->lng)) {
 		tool_error("--recovery and --push-at go together, with --long");
 		usage(stderr, EXIT_USAGE);
 	}
-	if (o.recovery != NULL && strcmp(o.recovery, "-") == 0 &&
-	    (o.output == NULL || strcmp(o.output, "-") == 0)) {
+	if (o->recovery != NULL && strcmp(o->recovery, "-") == 0 &&
+	    (o->output == NULL || strcmp(o->output, "-") == 0)) {
 		tool_error("--recovery and the table cannot both go to standard output");
 		usage(stderr, EXIT_USAGE);
 	}
-	if (o.curve != NULL && strcmp(o.curve, "-") == 0 &&
-	    (o.output == NULL || strcmp(o.output, "-") == 0)) {
+	if (o->curve != NULL && strcmp(o->curve, "-") == 0 &&
+	    (o->output == NULL || strcmp(o->output, "-") == 0)) {
 		tool_error("--curve and the table cannot both go to standard output");
 		usage(stderr, EXIT_USAGE);
 	}
-	if (o.name != NULL && argc > 1) {
-		tool_error("--name names one input, not %d", argc);
+	if (o->name != NULL && nin > 1) {
+		tool_error("--name names one input, not %d", nin);
 		usage(stderr, EXIT_USAGE);
 	}
-	/* Later rules override earlier ones: the model's, then the files',
+}
+
+/* O's weight rules: the model's, then the files', then the --weight
+ * options'.  An exit status, EXIT_SUCCESS when all are read. */
+static int
+load_weights(km_opts *o, const weight_args *wa)
+{
+	int i;
+
+	/* Later rules override earlier ones: the wa->model's, then the files',
 	 * then the --weight options'. */
-	if (model != NULL && km_weights_from_model(&o.weights, model) < 0)
+	if (wa->model != NULL && km_weights_from_model(&o->weights, wa->model) < 0)
 		return EXIT_DATA;
-	for (i = 0; i < nwfiles; i++)
-		if (km_weights_from_file(&o.weights, wfiles[i]) < 0)
+	for (i = 0; i < wa->nfiles; i++)
+		if (km_weights_from_file(&o->weights, wa->files[i]) < 0)
 			return EXIT_DATA;
-	for (i = 0; i < nwrules; i++)
-		if (km_weights_rule(&o.weights, wrules[i], NULL, 0) < 0) {
-			tool_error("invalid value '%s' for --weight: expected GLOB=W", wrules[i]);
+	for (i = 0; i < wa->nrules; i++)
+		if (km_weights_rule(&o->weights, wa->rules[i], NULL, 0) < 0) {
+			tool_error("invalid value '%s' for --weight: expected GLOB=W", wa->rules[i]);
 			return EXIT_USAGE;
 		}
 
+	return EXIT_SUCCESS;
+}
+
+int
+main(int argc, char *argv[])
+{
+	static km_opts o;
+	static weight_args wa;
+	int first, status;
+
+	tool_init(argc, argv);
+	opts_defaults(&o);
+	first = parse_options(&o, &wa, argc, argv);
+	argc -= first;
+	argv += first;
+	check_options(&o, &wa, argc);
+	if ((status = load_weights(&o, &wa)) != EXIT_SUCCESS)
+		return status;
 	if (argc == 0) {
 		static char *stdin_only[] = { "-", NULL };
 		argc = 1;

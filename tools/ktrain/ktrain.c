@@ -785,121 +785,123 @@ parse_override(cmdline *cl, const char *arg)
 }
 
 
-int
-main(int argc, char *argv[])
+
+/* The defaults: thesis 7.2's net and Keras' Adam. */
+static void
+cmdline_defaults(cmdline *cl)
 {
-	static const struct option longopts[] = {
-		{ "cell", required_argument, NULL, OPT_CELL },
-		{ "activation", required_argument, NULL, OPT_ACT },
-		{ "layers", required_argument, NULL, OPT_LAYERS },
-		{ "units", required_argument, NULL, OPT_UNITS },
-		{ "dense-layers", required_argument, NULL, OPT_DLAYERS },
-		{ "dense-units", required_argument, NULL, OPT_DUNITS },
-		{ "dropout", required_argument, NULL, OPT_DROP },
-		{ "recurrent-dropout", required_argument, NULL, OPT_RDROP },
-		{ "steps", required_argument, NULL, OPT_STEPS },
-		{ "batch", required_argument, NULL, 'b' },
-		{ "epochs", required_argument, NULL, 'e' },
-		{ "patience", required_argument, NULL, OPT_PATIENCE },
-		{ "min-delta", required_argument, NULL, OPT_MINDELTA },
-		{ "lr", required_argument, NULL, OPT_LR },
-		{ "decay-rate", required_argument, NULL, OPT_DRATE },
-		{ "decay-steps", required_argument, NULL, OPT_DSTEPS },
-		{ "beta1", required_argument, NULL, OPT_BETA1 },
-		{ "beta2", required_argument, NULL, OPT_BETA2 },
-		{ "epsilon", required_argument, NULL, OPT_EPS },
-		{ "seed", required_argument, NULL, 's' },
-		{ "weight", required_argument, NULL, 'w' },
-		{ "validation", required_argument, NULL, OPT_VAL },
-		{ "validation-split", required_argument, NULL, OPT_VSPLIT },
-		{ "log", required_argument, NULL, OPT_LOG },
-		{ "checkpoint", required_argument, NULL, OPT_CKPT },
-		{ "resume", required_argument, NULL, OPT_RESUME },
-		{ "predict", required_argument, NULL, OPT_PREDICT },
-		{ "keep-every", required_argument, NULL, OPT_KEEPEVERY },
-		{ "keep-dir", required_argument, NULL, OPT_KEEPDIR },
-		{ "threads", required_argument, NULL, 'j' },
-		{ "bf16", no_argument, NULL, OPT_BF16 },
-		{ "grid", required_argument, NULL, OPT_GRID },
-		{ "folds", required_argument, NULL, OPT_FOLDS },
-		{ "fold", required_argument, NULL, OPT_FOLD },
-		{ "emit-jobs", no_argument, NULL, OPT_EMIT },
-		{ "job-dir", required_argument, NULL, OPT_JOBDIR },
-		{ "results", required_argument, NULL, OPT_RESULTS },
-		{ "merge", no_argument, NULL, OPT_MERGE },
-		{ "override-dropout", optional_argument, NULL, OPT_OVERRIDE },
-		{ "max-memory", required_argument, NULL, OPT_MAXMEM },
-		{ "force", no_argument, NULL, 'f' },
-		{ "output", required_argument, NULL, 'o' },
-		{ "help", no_argument, NULL, 'h' },
-		{ "version", no_argument, NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
-	};
+	long ncpu;
+
+	memset(cl, 0, sizeof *cl);
+	cl->net.cell = NN_LSTM;
+	cl->net.act = NN_RELU;
+	cl->net.layers = 2;
+	cl->net.units = 1024;
+	cl->net.dense_layers = 2;
+	cl->net.dense_units = 512;
+	cl->net.dropout = 0.3;
+	cl->net.rdropout = 0.2;
+	cl->steps = 5;
+	cl->o.batch = 32;
+	cl->o.epochs = 150;
+	cl->o.patience = 10;
+	cl->o.adam.lr = 1e-4;
+	cl->o.adam.decay_rate = 0.9;
+	cl->o.adam.decay_steps = 10000;
+	cl->o.adam.beta1 = 0.9;
+	cl->o.adam.beta2 = 0.999;
+	cl->o.adam.eps = 1e-7;
+	cl->o.seed = 1;
+	cl->folds = 3;
+	cl->fold = -1;
+	cl->job_dir = ".";
+	cl->max_mib = 1024;
+	ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+	cl->threads = ncpu > 0 ? (int)ncpu : 1;
+}
+
+static const struct option longopts[] = {
+	{ "cell", required_argument, NULL, OPT_CELL },
+	{ "activation", required_argument, NULL, OPT_ACT },
+	{ "layers", required_argument, NULL, OPT_LAYERS },
+	{ "units", required_argument, NULL, OPT_UNITS },
+	{ "dense-layers", required_argument, NULL, OPT_DLAYERS },
+	{ "dense-units", required_argument, NULL, OPT_DUNITS },
+	{ "dropout", required_argument, NULL, OPT_DROP },
+	{ "recurrent-dropout", required_argument, NULL, OPT_RDROP },
+	{ "steps", required_argument, NULL, OPT_STEPS },
+	{ "batch", required_argument, NULL, 'b' },
+	{ "epochs", required_argument, NULL, 'e' },
+	{ "patience", required_argument, NULL, OPT_PATIENCE },
+	{ "min-delta", required_argument, NULL, OPT_MINDELTA },
+	{ "lr", required_argument, NULL, OPT_LR },
+	{ "decay-rate", required_argument, NULL, OPT_DRATE },
+	{ "decay-steps", required_argument, NULL, OPT_DSTEPS },
+	{ "beta1", required_argument, NULL, OPT_BETA1 },
+	{ "beta2", required_argument, NULL, OPT_BETA2 },
+	{ "epsilon", required_argument, NULL, OPT_EPS },
+	{ "seed", required_argument, NULL, 's' },
+	{ "weight", required_argument, NULL, 'w' },
+	{ "validation", required_argument, NULL, OPT_VAL },
+	{ "validation-split", required_argument, NULL, OPT_VSPLIT },
+	{ "log", required_argument, NULL, OPT_LOG },
+	{ "checkpoint", required_argument, NULL, OPT_CKPT },
+	{ "resume", required_argument, NULL, OPT_RESUME },
+	{ "predict", required_argument, NULL, OPT_PREDICT },
+	{ "keep-every", required_argument, NULL, OPT_KEEPEVERY },
+	{ "keep-dir", required_argument, NULL, OPT_KEEPDIR },
+	{ "threads", required_argument, NULL, 'j' },
+	{ "bf16", no_argument, NULL, OPT_BF16 },
+	{ "grid", required_argument, NULL, OPT_GRID },
+	{ "folds", required_argument, NULL, OPT_FOLDS },
+	{ "fold", required_argument, NULL, OPT_FOLD },
+	{ "emit-jobs", no_argument, NULL, OPT_EMIT },
+	{ "job-dir", required_argument, NULL, OPT_JOBDIR },
+	{ "results", required_argument, NULL, OPT_RESULTS },
+	{ "merge", no_argument, NULL, OPT_MERGE },
+	{ "override-dropout", optional_argument, NULL, OPT_OVERRIDE },
+	{ "max-memory", required_argument, NULL, OPT_MAXMEM },
+	{ "force", no_argument, NULL, 'f' },
+	{ "output", required_argument, NULL, 'o' },
+	{ "help", no_argument, NULL, 'h' },
+	{ "version", no_argument, NULL, 'V' },
+	{ NULL, 0, NULL, 0 }
+};
+
+/* Reads the options into CL (defaults set, cl->o.weights room for ARGC);
+ * returns the index of the first operand, or 0 after --version. */
+static int
+parse_options(cmdline *cl, int argc, char *argv[])
+{
 	static const char *const netkey[] = { "cell", "activation", "layers",
 	    "units", "dense-layers", "dense-units", "dropout", "recurrent-dropout" };
-	cmdline cl;
-	kt_data d, vd;
-	grid g;
-	const char *why, *input;
-	long ncpu;
-	int c, status;
+	const char *why;
+	int c;
 
-	tool_init(argc, argv);
-	blas_fix_kernels(argv);
-	memset(&cl, 0, sizeof cl);
-	cl.net.cell = NN_LSTM;
-	cl.net.act = NN_RELU;
-	cl.net.layers = 2;
-	cl.net.units = 1024;
-	cl.net.dense_layers = 2;
-	cl.net.dense_units = 512;
-	cl.net.dropout = 0.3;
-	cl.net.rdropout = 0.2;
-	cl.steps = 5;
-	cl.o.batch = 32;
-	cl.o.epochs = 150;
-	cl.o.patience = 10;
-	cl.o.adam.lr = 1e-4;
-	cl.o.adam.decay_rate = 0.9;
-	cl.o.adam.decay_steps = 10000;
-	cl.o.adam.beta1 = 0.9;
-	cl.o.adam.beta2 = 0.999;
-	cl.o.adam.eps = 1e-7;
-	cl.o.seed = 1;
-	cl.folds = 3;
-	cl.fold = -1;
-	cl.job_dir = ".";
-	cl.max_mib = 1024;
-	ncpu = sysconf(_SC_NPROCESSORS_ONLN);
-	cl.threads = ncpu > 0 ? (int)ncpu : 1;
-	if ((cl.o.weights = calloc((size_t)argc + 1, sizeof *cl.o.weights)) == NULL) {
-		tool_error("out of memory");
-		return EXIT_DATA;
-	}
 	while ((c = getopt_long(argc, argv, "b:e:s:w:j:fo:hV", longopts, NULL)) != -1) {
-		if (c >= 0 && c < (int)sizeof cl.given)
-			cl.given[c] = 1;
+		if (c >= 0 && c < (int)sizeof cl->given)
+			cl->given[c] = 1;
 		switch (c) {
 		case OPT_CELL: case OPT_ACT: case OPT_LAYERS: case OPT_UNITS:
 		case OPT_DLAYERS: case OPT_DUNITS: case OPT_DROP: case OPT_RDROP:
-			if ((why = set_net_option(&cl.net, netkey[c - OPT_CELL], optarg)) != NULL) {
+			if ((why = set_net_option(&cl->net, netkey[c - OPT_CELL], optarg)) != NULL) {
 				tool_error("invalid value '%s' for --%s: %s", optarg,
 				    netkey[c - OPT_CELL], why);
 				usage(stderr, EXIT_USAGE);
 			}
 			break;
-		case OPT_STEPS: cl.steps = (int)opt_long("steps", optarg, 1, NN_MAX_STEPS); break;
-		case 'b': cl.o.batch = (int)opt_long("batch", optarg, 1, NN_MAX_BATCH); break;
-		case 'e': cl.o.epochs = (int)opt_long("epochs", optarg, 1, 1000000); break;
-		case OPT_PATIENCE: cl.o.patience = (int)opt_long("patience", optarg, 1, 1000000); break;
-		case OPT_MINDELTA: cl.o.min_delta = opt_double("min-delta", optarg, 0, 1e30); break;
-		case OPT_LR: cl.o.adam.lr = opt_double("lr", optarg, 0, 1e3); break;
-		case OPT_DRATE: cl.o.adam.decay_rate = opt_double("decay-rate", optarg, 1e-9, 1); break;
-		case OPT_DSTEPS: cl.o.adam.decay_steps = opt_double("decay-steps", optarg, 1, 1e15); break;
-		case OPT_BETA1: cl.o.adam.beta1 = opt_double("beta1", optarg, 0, 0.999999999); break;
-		case OPT_BETA2: cl.o.adam.beta2 = opt_double("beta2", optarg, 0, 0.999999999); break;
-		case OPT_EPS: cl.o.adam.eps = opt_double("epsilon", optarg, 1e-30, 1); break;
-		case 's': cl.o.seed = (uint64_t)opt_long("seed", optarg, 0, 0x7fffffffL); break;
+		case OPT_STEPS: cl->steps = (int)opt_long("steps", optarg, 1, NN_MAX_STEPS); break;
+		case 'b': cl->o.batch = (int)opt_long("batch", optarg, 1, NN_MAX_BATCH); break;
+		case 'e': cl->o.epochs = (int)opt_long("epochs", optarg, 1, 1000000); break;
+		case OPT_PATIENCE: cl->o.patience = (int)opt_long("patience", optarg, 1, 1000000); break;
+		case OPT_MINDELTA: cl->o.min_delta = opt_double("min-delta", optarg, 0, 1e30); break;
+		case OPT_LR: cl->o.adam.lr = opt_double("lr", optarg, 0, 1e3); break;
+		case OPT_DRATE: cl->o.adam.decay_rate = opt_double("decay-rate", optarg, 1e-9, 1); break;
+		case OPT_DSTEPS: cl->o.adam.decay_steps = opt_double("decay-steps", optarg, 1, 1e15); break;
+		case OPT_BETA1: cl->o.adam.beta1 = opt_double("beta1", optarg, 0, 0.999999999); break;
+		case OPT_BETA2: cl->o.adam.beta2 = opt_double("beta2", optarg, 0, 0.999999999); break;
+		case OPT_EPS: cl->o.adam.eps = opt_double("epsilon", optarg, 1e-30, 1); break;
+		case 's': cl->o.seed = (uint64_t)opt_long("seed", optarg, 0, 0x7fffffffL); break;
 		case 'w': {
 			const char *eq = strrchr(optarg, '=');
 			double v;
@@ -907,108 +909,140 @@ main(int argc, char *argv[])
 			    parse_double(eq + 1, &v) < 0 || v < 0)
 				usage_error("invalid value '%s' for --weight: expected "
 				    "GLOB=W with W >= 0%s", optarg, "");
-			cl.o.weights[cl.o.nweights++] = optarg;
+			cl->o.weights[cl->o.nweights++] = optarg;
 			break;
 		}
-		case OPT_VAL: cl.validation = optarg; break;
-		case OPT_VSPLIT: cl.vsplit = opt_double("validation-split", optarg, 0, 0.99); break;
-		case OPT_LOG: cl.o.log = optarg; break;
-		case OPT_CKPT: cl.o.checkpoint = optarg; break;
-		case OPT_RESUME: cl.resume = optarg; break;
-		case OPT_PREDICT: cl.predict = optarg; break;
-		case OPT_KEEPEVERY: cl.o.keep_every = (int)opt_long("keep-every", optarg, 1, 1000000); break;
-		case OPT_KEEPDIR: cl.o.keep_dir = optarg; break;
-		case 'j': cl.threads = (int)opt_long("threads", optarg, 1, 256); cl.threads_set = 1; break;
-		case OPT_BF16: cl.bf16 = 1; break;
-		case OPT_GRID: cl.grid = optarg; break;
-		case OPT_FOLDS: cl.folds = (int)opt_long("folds", optarg, 2, 64); break;
-		case OPT_FOLD: cl.fold = (int)opt_long("fold", optarg, 0, 63); break;
-		case OPT_EMIT: cl.emit = 1; break;
-		case OPT_JOBDIR: cl.job_dir = optarg; break;
-		case OPT_RESULTS: cl.results = optarg; break;
-		case OPT_MERGE: cl.merge = 1; break;
-		case OPT_MAXMEM: cl.max_mib = opt_long("max-memory", optarg, 1, 1L << 20); break;
+		case OPT_VAL: cl->validation = optarg; break;
+		case OPT_VSPLIT: cl->vsplit = opt_double("validation-split", optarg, 0, 0.99); break;
+		case OPT_LOG: cl->o.log = optarg; break;
+		case OPT_CKPT: cl->o.checkpoint = optarg; break;
+		case OPT_RESUME: cl->resume = optarg; break;
+		case OPT_PREDICT: cl->predict = optarg; break;
+		case OPT_KEEPEVERY: cl->o.keep_every = (int)opt_long("keep-every", optarg, 1, 1000000); break;
+		case OPT_KEEPDIR: cl->o.keep_dir = optarg; break;
+		case 'j': cl->threads = (int)opt_long("threads", optarg, 1, 256); cl->threads_set = 1; break;
+		case OPT_BF16: cl->bf16 = 1; break;
+		case OPT_GRID: cl->grid = optarg; break;
+		case OPT_FOLDS: cl->folds = (int)opt_long("folds", optarg, 2, 64); break;
+		case OPT_FOLD: cl->fold = (int)opt_long("fold", optarg, 0, 63); break;
+		case OPT_EMIT: cl->emit = 1; break;
+		case OPT_JOBDIR: cl->job_dir = optarg; break;
+		case OPT_RESULTS: cl->results = optarg; break;
+		case OPT_MERGE: cl->merge = 1; break;
+		case OPT_MAXMEM: cl->max_mib = opt_long("max-memory", optarg, 1, 1L << 20); break;
 		case OPT_OVERRIDE:
-			if (parse_override(&cl, optarg) < 0)
+			if (parse_override(cl, optarg) < 0)
 				usage_error("invalid value '%s' for --override-dropout: "
 				    "expected D,R with both in [0, 1)%s", optarg, "");
 			break;
-		case 'f': cl.force = 1; break;
-		case 'o': cl.output = optarg; break;
+		case 'f': cl->force = 1; break;
+		case 'o': cl->output = optarg; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); free(cl.o.weights); return EXIT_SUCCESS;
+		case 'V': print_version(); return 0;
 		default: usage(stderr, EXIT_USAGE); break;
 		}
 	}
-	argc -= optind;
-	argv += optind;
-	cl.net.steps = cl.steps;
-	if (cl.merge) {
-		status = merge(&cl, argc, argv);
-		free(cl.o.weights);
-		return status;
-	}
-	if (argc > 1)
-		usage_error("too many operands%s%s", "", "");
-	input = argc == 1 ? argv[0] : "-";
-	if (cl.grid != NULL && grid_parse(&g, cl.grid) < 0)
+	return optind;
+}
+
+/* The usage errors of option combinations; G gets --grid's grid. */
+static void
+check_options(const cmdline *cl, int argc, grid *g)
+{
+	if (cl->grid != NULL && grid_parse(g, cl->grid) < 0)
 		usage_error("invalid value '%s' for --grid: expected stage1, stage2, "
-		    "stage3 or KEY=V,V;KEY=V,... over the net options%s", cl.grid, "");
-	if (cl.fold >= cl.folds)
+		    "stage3 or KEY=V,V;KEY=V,... over the net options%s", cl->grid, "");
+	if (cl->fold >= cl->folds)
 		usage_error("--fold must be below --folds%s%s", "", "");
-	if (cl.emit && cl.grid == NULL)
+	if (cl->emit && cl->grid == NULL)
 		usage_error("--emit-jobs needs --grid%s%s", "", "");
-	if (cl.emit && argc != 1)
+	if (cl->emit && argc != 1)
 		usage_error("--emit-jobs needs the data FILE%s%s", "", "");
-	if (cl.resume != NULL && (cl.grid != NULL || cl.fold >= 0))
+	if (cl->resume != NULL && (cl->grid != NULL || cl->fold >= 0))
 		usage_error("--resume works on a plain training run%s%s", "", "");
-	if ((cl.predict != NULL || cl.o.keep_every > 0) && (cl.grid != NULL || cl.fold >= 0))
+	if ((cl->predict != NULL || cl->o.keep_every > 0) && (cl->grid != NULL || cl->fold >= 0))
 		usage_error("--predict and --keep-every work on a plain training run%s%s", "", "");
-	if ((cl.o.keep_every > 0) != (cl.o.keep_dir != NULL))
+	if ((cl->o.keep_every > 0) != (cl->o.keep_dir != NULL))
 		usage_error("--keep-every and --keep-dir go together%s%s", "", "");
-	if (cl.grid != NULL && cl.fold >= 0)
+	if (cl->grid != NULL && cl->fold >= 0)
 		usage_error("--fold runs one fold of one configuration; use it "
 		    "without --grid%s%s", "", "");
-	if (cl.validation != NULL && cl.vsplit > 0)
+	if (cl->validation != NULL && cl->vsplit > 0)
 		usage_error("--validation and --validation-split exclude each "
 		    "other%s%s", "", "");
-	if (cl.emit) {
-		status = emit_jobs(&cl, &g, input);
-		free(cl.o.weights);
-		return status;
-	}
-	if (cl.o.keep_dir != NULL && mkdir(cl.o.keep_dir, 0777) < 0 && errno != EEXIST) {
-		tool_syserror("%s", cl.o.keep_dir);
-		free(cl.o.weights);
+}
+
+/* Training, a fold or a grid search on INPUT, by CL. */
+static int
+run(cmdline *cl, grid *g, const char *input)
+{
+	kt_data d, vd;
+	const char *why;
+	int status;
+
+	if (cl->o.keep_dir != NULL && mkdir(cl->o.keep_dir, 0777) < 0 && errno != EEXIST) {
+		tool_syserror("%s", cl->o.keep_dir);
 		return EXIT_DATA;
 	}
-	blas_set_threads(cl.threads);
-	if (cl.bf16 && blas_set_bf16(1) < 0) {
+	blas_set_threads(cl->threads);
+	if (cl->bf16 && blas_set_bf16(1) < 0) {
 		blas_bf16_supported(&why);
 		tool_error("--bf16: %s", why);
 		exit(EXIT_USAGE);
 	}
-	cl.o.progress = tool_stderr_tty();
-	if (kt_data_load(&d, input, cl.steps, (size_t)cl.max_mib << 20) < 0) {
-		free(cl.o.weights);
+	cl->o.progress = tool_stderr_tty();
+	if (kt_data_load(&d, input, cl->steps, (size_t)cl->max_mib << 20) < 0)
 		return EXIT_DATA;
-	}
 	memset(&vd, 0, sizeof vd);
 	if (d.nwin == 0) {
 		tool_error("%s: no windows of %d frames within one segment",
-		    tool_name(input), cl.steps + 1);
+		    tool_name(input), cl->steps + 1);
 		status = EXIT_DATA;
-	} else if (cl.validation != NULL && (kt_data_load(&vd, cl.validation,
-	    cl.steps, (size_t)cl.max_mib << 20) < 0 || kt_data_same_layout(&d, &vd) < 0))
+	} else if (cl->validation != NULL && (kt_data_load(&vd, cl->validation,
+	    cl->steps, (size_t)cl->max_mib << 20) < 0 || kt_data_same_layout(&d, &vd) < 0))
 		status = EXIT_DATA;
-	else if (cl.fold >= 0)
-		status = one_fold(&cl, &d);
-	else if (cl.grid != NULL)
-		status = grid_search(&cl, &g, &d, cl.validation ? &vd : NULL);
+	else if (cl->fold >= 0)
+		status = one_fold(cl, &d);
+	else if (cl->grid != NULL)
+		status = grid_search(cl, g, &d, cl->validation ? &vd : NULL);
 	else
-		status = train_plain(&cl, &d, cl.validation ? &vd : NULL);
+		status = train_plain(cl, &d, cl->validation ? &vd : NULL);
 	kt_data_free(&d);
 	kt_data_free(&vd);
+	return status;
+}
+
+int
+main(int argc, char *argv[])
+{
+	cmdline cl;
+	grid g;
+	const char *input;
+	int first, status;
+
+	tool_init(argc, argv);
+	blas_fix_kernels(argv);
+	cmdline_defaults(&cl);
+	if ((cl.o.weights = calloc((size_t)argc + 1, sizeof *cl.o.weights)) == NULL) {
+		tool_error("out of memory");
+		return EXIT_DATA;
+	}
+	if ((first = parse_options(&cl, argc, argv)) == 0) {
+		free(cl.o.weights);
+		return EXIT_SUCCESS;
+	}
+	argc -= first;
+	argv += first;
+	cl.net.steps = cl.steps;
+	if (cl.merge)
+		status = merge(&cl, argc, argv);
+	else {
+		if (argc > 1)
+			usage_error("too many operands%s%s", "", "");
+		input = argc == 1 ? argv[0] : "-";
+		check_options(&cl, argc, &g);
+		status = cl.emit ? emit_jobs(&cl, &g, input) : run(&cl, &g, input);
+	}
 	free(cl.o.weights);
 	return status;
 }
