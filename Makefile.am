@@ -33,7 +33,7 @@ TOOLS_LIB_SOURCES = tools/lib/common.c tools/lib/common.h tools/lib/geom.c tools
 	tools/lib/bvh.c tools/lib/bvh.h tools/lib/bodyup.c tools/lib/bodyup.h tools/lib/spool.h \
 	tools/lib/pairing.c tools/lib/pairing.h \
 	tools/lib/nn.c tools/lib/nn.h tools/lib/nn-real.h tools/lib/nn-cell.c tools/lib/nn-cell.h \
-	tools/lib/nn-model.c tools/lib/nn-model.h \
+	tools/lib/nn-model.c tools/lib/nn-model-file.c tools/lib/nn-model.h \
 	tools/lib/blas.c tools/lib/blas.h tools/lib/blas-bf16.c
 tools_libcommon_la_SOURCES = $(TOOLS_LIB_SOURCES)
 # blas.c includes the CBLAS's cblas.h.

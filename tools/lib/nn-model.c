@@ -1,11 +1,10 @@
 /* SPDX-License-Identifier: MIT */
-/* nn-model.c - the model file: configuration metadata, tensors, reading
- * and writing (see nn-model.h) */
+/* nn-model.c - a net's model file: configuration metadata, tensors, read
+ * into the net and written from it (see nn-model.h) */
 #include <config.h>
 
 #include <errno.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,45 +20,6 @@
 /* The weights changed: blas-bf16.c's converted copies are stale. */
 #define BF16_CHANGED() blas_bf16_changed()
 #endif
-
-static void why_set(char *why, size_t n, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-
-static void
-why_set(char *why, size_t n, const char *fmt, ...)
-{
-	va_list ap;
-
-	va_start(ap, fmt);
-	vsnprintf(why, n, fmt, ap);
-	va_end(ap);
-}
-
-/* E's reason, at tensor AT (-1: the header). */
-static void err_set(nn_model_err *e, long at, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-
-static void
-err_set(nn_model_err *e, long at, const char *fmt, ...)
-{
-	va_list ap;
-
-	e->tensor = at;
-	va_start(ap, fmt);
-	vsnprintf(e->why, sizeof e->why, fmt, ap);
-	va_end(ap);
-}
-
-void
-nn_model_error(const char *path, const ksk_reader *r, const nn_model_err *e)
-{
-	if (e->why[0] == '\0')
-		tool_reader_error(path, r);
-	else if (e->tensor < 0)
-		tool_header_error(path, "%s", e->why);
-	else
-		tool_error("%s: tensor %ld: %s", tool_name(path), e->tensor, e->why);
-}
 
 int
 nn_config_to_header(const nn_config *c, ksk_header *h)
@@ -89,20 +49,20 @@ nn_config_to_header(const nn_config *c, ksk_header *h)
 
 static int
 meta_long(const ksk_header *h, const char *key, long min, long max, int *out,
-    char *why, size_t wl)
+    nn_model_err *e)
 {
 	const char *v = ksk_header_get_meta(h, key);
 	char *end;
 	long x;
 
 	if (v == NULL) {
-		why_set(why, wl, "no '%s' in the metadata", key);
+		nn_model_err_set(e, -1, "no '%s' in the metadata", key);
 		return -1;
 	}
 	errno = 0;
 	x = strtol(v, &end, 10);
 	if (errno || end == v || *end != '\0' || x < min || x > max) {
-		why_set(why, wl, "bad '%s' value '%.40s'", key, v);
+		nn_model_err_set(e, -1, "bad '%s' value '%.40s'", key, v);
 		return -1;
 	}
 	*out = (int)x;
@@ -110,27 +70,27 @@ meta_long(const ksk_header *h, const char *key, long min, long max, int *out,
 }
 
 static int
-meta_double(const ksk_header *h, const char *key, double *out, char *why,
-    size_t wl)
+meta_double(const ksk_header *h, const char *key, double *out,
+    nn_model_err *e)
 {
 	const char *v = ksk_header_get_meta(h, key);
 	char *end;
 
 	if (v == NULL) {
-		why_set(why, wl, "no '%s' in the metadata", key);
+		nn_model_err_set(e, -1, "no '%s' in the metadata", key);
 		return -1;
 	}
 	errno = 0;
 	*out = strtod(v, &end);
 	if (errno || end == v || *end != '\0' || !isfinite(*out)) {
-		why_set(why, wl, "bad '%s' value '%.40s'", key, v);
+		nn_model_err_set(e, -1, "bad '%s' value '%.40s'", key, v);
 		return -1;
 	}
 	return 0;
 }
 
 static int
-config_from_header(const ksk_header *h, nn_config *c, char *why, size_t wl)
+config_from_header(const ksk_header *h, nn_config *c, nn_model_err *e)
 {
 	const char *s;
 	const char *bad;
@@ -138,26 +98,26 @@ config_from_header(const ksk_header *h, nn_config *c, char *why, size_t wl)
 	memset(c, 0, sizeof *c);
 	if ((s = ksk_header_get_meta(h, "model.cell")) == NULL ||
 	    (c->cell = nn_parse_cell(s)) < 0) {
-		why_set(why, wl, "no valid 'model.cell' in the metadata");
+		nn_model_err_set(e, -1, "no valid 'model.cell' in the metadata");
 		return -1;
 	}
 	if ((s = ksk_header_get_meta(h, "model.activation")) == NULL ||
 	    (c->act = nn_parse_act(s)) < 0) {
-		why_set(why, wl, "no valid 'model.activation' in the metadata");
+		nn_model_err_set(e, -1, "no valid 'model.activation' in the metadata");
 		return -1;
 	}
-	if (meta_long(h, "model.layers", 1, NN_MAX_REC, &c->layers, why, wl) < 0 ||
-	    meta_long(h, "model.units", 1, NN_MAX_UNITS, &c->units, why, wl) < 0 ||
-	    meta_long(h, "model.dense_layers", 1, NN_MAX_DENSE, &c->dense_layers, why, wl) < 0 ||
-	    meta_long(h, "model.dense_units", 1, NN_MAX_UNITS, &c->dense_units, why, wl) < 0 ||
-	    meta_long(h, "model.steps", 1, NN_MAX_STEPS, &c->steps, why, wl) < 0 ||
-	    meta_long(h, "model.inputs", 1, KSK_MAX_CHANNELS, &c->nin, why, wl) < 0 ||
-	    meta_double(h, "model.dropout", &c->dropout, why, wl) < 0 ||
-	    meta_double(h, "model.recurrent_dropout", &c->rdropout, why, wl) < 0)
+	if (meta_long(h, "model.layers", 1, NN_MAX_REC, &c->layers, e) < 0 ||
+	    meta_long(h, "model.units", 1, NN_MAX_UNITS, &c->units, e) < 0 ||
+	    meta_long(h, "model.dense_layers", 1, NN_MAX_DENSE, &c->dense_layers, e) < 0 ||
+	    meta_long(h, "model.dense_units", 1, NN_MAX_UNITS, &c->dense_units, e) < 0 ||
+	    meta_long(h, "model.steps", 1, NN_MAX_STEPS, &c->steps, e) < 0 ||
+	    meta_long(h, "model.inputs", 1, KSK_MAX_CHANNELS, &c->nin, e) < 0 ||
+	    meta_double(h, "model.dropout", &c->dropout, e) < 0 ||
+	    meta_double(h, "model.recurrent_dropout", &c->rdropout, e) < 0)
 		return -1;
 	c->nout = ksk_header_channels(h);
 	if ((bad = nn_config_check(c)) != NULL) {
-		why_set(why, wl, "bad model configuration: %s", bad);
+		nn_model_err_set(e, -1, "bad model configuration: %s", bad);
 		return -1;
 	}
 	return 0;
@@ -167,7 +127,7 @@ config_from_header(const ksk_header *h, nn_config *c, char *why, size_t wl)
 enum { V_LAYOUT, V_IN_MEAN, V_IN_STD, V_OUT_MEAN, V_OUT_STD, V_LOSS, V_ADAM_M,
     V_ADAM_V, NV };
 static const char *const vec_name[NV] = { "layout.inputs", "norm.in.mean",
-    "norm.in.std", "norm.out.mean", "norm.out.std", "loss.weights",
+    "norm.in.std", "norm.out.mean", "norm.out.std", NN_LOSS_WEIGHTS,
     "adam.m", "adam.v" };
 
 void
@@ -196,18 +156,18 @@ net_tensor(nn_model *m, const nn_tensor *nt, const ksk_tensor *t, long at,
 
 	if (t->ndim != nt->ndim || size != (size_t)nt->rows * nt->cols ||
 	    rows != nt->rows) {
-		err_set(e, at, "tensor '%s' has the wrong shape", t->name);
+		nn_model_err_set(e, at, "tensor '%s' has the wrong shape", t->name);
 		return -1;
 	}
 	for (k = 0; k < size; k++) {
 		if (!isfinite(t->data[k])) {
-			err_set(e, at, "tensor '%s' is not finite", t->name);
+			nn_model_err_set(e, at, "tensor '%s' is not finite", t->name);
 			return -1;
 		}
 		/* Finite but huge weights overflow the forward pass into
 		 * NaNs. */
 		if (fabsf(t->data[k]) > NN_MAX_WEIGHT) {
-			err_set(e, at, "tensor '%s' element %zu is %g, beyond +-%g",
+			nn_model_err_set(e, at, "tensor '%s' element %zu is %g, beyond +-%g",
 			    t->name, k, (double)t->data[k], (double)NN_MAX_WEIGHT);
 			return -1;
 		}
@@ -229,35 +189,6 @@ vec_find(const char *name)
 	return -1;
 }
 
-/* A copy of vector tensor T, which must have N elements, in *OUT; 0, or
- * -1 with E's reason. */
-static int
-vec_copy(const ksk_tensor *t, size_t n, float **out, long at, nn_model_err *e)
-{
-	if (t->ndim != 1 || ksk_tensor_size(t) != n) {
-		err_set(e, at, "tensor '%s' has the wrong shape", t->name);
-		return -1;
-	}
-	if ((*out = malloc((n ? n : 1) * sizeof **out)) == NULL) {
-		err_set(e, at, "out of memory");
-		return -1;
-	}
-	memcpy(*out, t->data, n * sizeof **out);
-	return 0;
-}
-
-/* Loss weights W of N outputs within the reader's bounds. */
-static int
-loss_ok(const float *w, int n)
-{
-	int i;
-
-	for (i = 0; i < n; i++)
-		if (!(w[i] >= 0 && w[i] <= NN_MAX_LOSS_W))
-			return 0;
-	return 1;
-}
-
 /* Reads R's tensors into M's net and VEC, to the end marker; the index of
  * the end marker goes to *END.  0, or -1 with E's reason ("" for the
  * reader's own error). */
@@ -271,7 +202,7 @@ read_tensors(nn_model *m, ksk_reader *r, float **vec, const size_t *vlen,
 	int rc = 0, i;
 
 	if ((seen = calloc((size_t)m->net.ntensor + NV, 1)) == NULL) {
-		err_set(e, -1, "out of memory");
+		nn_model_err_set(e, -1, "out of memory");
 		return -1;
 	}
 	for (at = 0; (rc = ksk_reader_next_tensor(r, &t)) == 1; at++) {
@@ -281,20 +212,20 @@ read_tensors(nn_model *m, ksk_reader *r, float **vec, const size_t *vlen,
 			continue;	/* tensors of later versions */
 		slot = ti >= 0 ? ti : m->net.ntensor + v;
 		if (seen[slot]) {
-			err_set(e, at, "tensor '%s' twice", t.name);
+			nn_model_err_set(e, at, "tensor '%s' twice", t.name);
 			rc = -1;
 			break;
 		}
 		seen[slot] = 1;
 		if (ti >= 0 ? net_tensor(m, &m->net.tensor[ti], &t, at, e) < 0 :
-		    vec_copy(&t, vlen[v], &vec[v], at, e) < 0) {
+		    nn_model_vec_copy(&t, vlen[v], &vec[v], at, e) < 0) {
 			rc = -1;
 			break;
 		}
 	}
 	for (i = 0; rc == 0 && i < m->net.ntensor; i++)
 		if (!seen[i]) {
-			err_set(e, at, "no tensor '%s'", m->net.tensor[i].name);
+			nn_model_err_set(e, at, "no tensor '%s'", m->net.tensor[i].name);
 			rc = -1;
 		}
 	free(seen);
@@ -312,42 +243,42 @@ take_vectors(nn_model *m, const nn_config *c, float **vec, long end,
 
 	for (i = 0; i < V_ADAM_M; i++)
 		if (vec[i] == NULL) {
-			err_set(e, end, "no tensor '%s'", vec_name[i]);
+			nn_model_err_set(e, end, "no tensor '%s'", vec_name[i]);
 			return -1;
 		}
 	if ((m->in_src = malloc((size_t)c->nin * sizeof *m->in_src)) == NULL) {
-		err_set(e, end, "out of memory");
+		nn_model_err_set(e, end, "out of memory");
 		return -1;
 	}
 	for (i = 0; i < c->nin; i++) {
 		float s = vec[V_LAYOUT][i];
 		if (!(s >= 0 && s < c->nout) || s != (int)s) {
-			err_set(e, end, "bad 'layout.inputs' entry %d", i);
+			nn_model_err_set(e, end, "bad 'layout.inputs' entry %d", i);
 			return -1;
 		}
 		m->in_src[i] = (int)s;
 		if (!(vec[V_IN_STD][i] >= NN_MIN_STD && vec[V_IN_STD][i] <= NN_MAX_STD) ||
 		    !(fabsf(vec[V_IN_MEAN][i]) <= NN_MAX_STD)) {
-			err_set(e, end, "bad input standardisation");
+			nn_model_err_set(e, end, "bad input standardisation");
 			return -1;
 		}
 	}
 	for (i = 0; i < c->nout; i++)
 		if (!(vec[V_OUT_STD][i] >= NN_MIN_STD && vec[V_OUT_STD][i] <= NN_MAX_STD) ||
 		    !(fabsf(vec[V_OUT_MEAN][i]) <= NN_MAX_STD) ||
-		    !loss_ok(vec[V_LOSS] + i, 1)) {
-			err_set(e, end, "bad output standardisation or loss weights");
+		    !nn_model_loss_ok(vec[V_LOSS] + i, 1)) {
+			nn_model_err_set(e, end, "bad output standardisation or loss weights");
 			return -1;
 		}
 	if (vec[V_ADAM_M] != NULL && vec[V_ADAM_V] != NULL) {
 		size_t k;
 		if (nn_net_adam_init(&m->net) < 0) {
-			err_set(e, end, "out of memory");
+			nn_model_err_set(e, end, "out of memory");
 			return -1;
 		}
 		for (k = 0; k < m->net.nparam; k++) {
 			if (!(vec[V_ADAM_V][k] >= 0)) {
-				err_set(e, end, "tensor '%s' element %zu is negative",
+				nn_model_err_set(e, end, "tensor '%s' element %zu is negative",
 				    vec_name[V_ADAM_V], k);
 				return -1;
 			}
@@ -382,19 +313,19 @@ nn_model_read(nn_model *m, ksk_reader *r, int bmax, nn_model_err *e)
 	if (h == NULL)
 		return -1;
 	if (ksk_header_kind(h) != KSK_KIND_MODEL) {
-		err_set(e, -1, "not a model stream");
+		nn_model_err_set(e, -1, "not a model stream");
 		return -1;
 	}
-	if (config_from_header(h, &c, e->why, sizeof e->why) < 0)
+	if (config_from_header(h, &c, e) < 0)
 		return -1;
 	if (nn_config_params(&c) > NN_MAX_PARAMS) {
-		err_set(e, -1, "model of %.0f parameters is over the limit of %d",
+		nn_model_err_set(e, -1, "model of %.0f parameters is over the limit of %d",
 		    nn_config_params(&c), NN_MAX_PARAMS);
 		return -1;
 	}
 	if ((m->h = ksk_header_dup(h)) == NULL ||
 	    nn_net_init(&m->net, &c, bmax) < 0) {
-		err_set(e, -1, "out of memory");
+		nn_model_err_set(e, -1, "out of memory");
 		goto out;
 	}
 	vlen[V_LAYOUT] = vlen[V_IN_MEAN] = vlen[V_IN_STD] = (size_t)c.nin;
@@ -409,46 +340,6 @@ out:
 	if (rc < 0)
 		nn_model_free(m);
 	return rc;
-}
-
-int
-nn_model_read_loss_weights(ksk_reader *r, float **w, nn_model_err *e)
-{
-	const ksk_header *h = ksk_reader_header(r);
-	int n = h != NULL ? ksk_header_channels(h) : 0, rc;
-	ksk_tensor t;
-	long at;
-
-	*w = NULL;
-	e->why[0] = '\0';
-	e->tensor = -1;
-	if (h == NULL)
-		return -1;
-	for (at = 0; (rc = ksk_reader_next_tensor(r, &t)) == 1; at++) {
-		if (strcmp(t.name, vec_name[V_LOSS]) != 0)
-			continue;
-		if (*w != NULL) {
-			err_set(e, at, "tensor '%s' twice", t.name);
-			goto bad;
-		}
-		if (vec_copy(&t, (size_t)n, w, at, e) < 0)
-			goto bad;
-		if (!loss_ok(*w, n)) {
-			err_set(e, at, "bad loss weights");
-			goto bad;
-		}
-	}
-	if (rc < 0)
-		goto bad;
-	if (*w == NULL) {
-		err_set(e, at, "no tensor '%s'", vec_name[V_LOSS]);
-		return -1;
-	}
-	return 0;
-bad:
-	free(*w);
-	*w = NULL;
-	return -1;
 }
 
 static int
@@ -532,7 +423,7 @@ nn_model_write_tensors(const nn_model *m, ksk_writer *w, int adam)
 	if (rc == KSK_OK)
 		rc = put_vec(w, "norm.out.std", m->out_std, (size_t)net->c.nout);
 	if (rc == KSK_OK)
-		rc = put_vec(w, "loss.weights", m->loss_w, (size_t)net->c.nout);
+		rc = put_vec(w, NN_LOSS_WEIGHTS, m->loss_w, (size_t)net->c.nout);
 	if (rc == KSK_OK && adam && net->adam_m != NULL) {
 		if ((d = as_float(net->adam_m, net->nparam, &tmp)) == NULL)
 			rc = KSK_E_NOMEM;

@@ -43,6 +43,9 @@ typedef struct nn_model_err {
 	long tensor;
 } nn_model_err;
 
+/* The loss weights' tensor. */
+#define NN_LOSS_WEIGHTS "loss.weights"
+
 /* Reads a model from R (header already read).  Returns 0, or -1 with E
  * filled in.  BMAX sizes the net's buffers. */
 int nn_model_read(nn_model *m, ksk_reader *r, int bmax, nn_model_err *e);
@@ -64,5 +67,18 @@ void nn_model_free(nn_model *m);
  * filled in as by nn_model_read().
  */
 int nn_model_read_loss_weights(ksk_reader *r, float **w, nn_model_err *e);
+
+/*
+ * The readers' parts (nn-model-file.c, which needs no net: kmetric links
+ * it without the engine).  nn_model_err_set() fills E; nn_model_vec_copy()
+ * gives a malloc'ed copy of vector tensor T, which must have N elements
+ * (0, or -1 with E at tensor AT); nn_model_loss_ok() is nonzero when the
+ * N loss weights W are all in [0, NN_MAX_LOSS_W].
+ */
+void nn_model_err_set(nn_model_err *e, long at, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+int nn_model_vec_copy(const ksk_tensor *t, size_t n, float **out, long at,
+    nn_model_err *e);
+int nn_model_loss_ok(const float *w, int n);
 
 #endif
