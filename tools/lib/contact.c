@@ -197,7 +197,7 @@ cn_model_free(cn_model *c)
 int
 cn_model_load(cn_model *c, const char *path, int bmax)
 {
-	char why[256];
+	nn_model_err err;
 	const char *task, *v;
 	tool_in in;
 	long half;
@@ -212,11 +212,8 @@ cn_model_load(cn_model *c, const char *path, int bmax)
 		tool_in_close(&in);
 		return -1;
 	}
-	if (nn_model_read(&c->m, in.r, bmax, why, sizeof why) < 0) {
-		if (why[0] != '\0')
-			tool_frame_error(path, ksk_reader_frame(in.r), "%s", why);
-		else
-			tool_reader_error(path, in.r);
+	if (nn_model_read(&c->m, in.r, bmax, &err) < 0) {
+		nn_model_error(path, in.r, &err);
 		tool_in_close(&in);
 		return -1;
 	}

@@ -61,7 +61,7 @@
 
 #include "ksk.h"
 #include "metrics.h"
-#include "nn.h"
+#include "nn-model.h"
 
 #define CN_NFEAT 11
 #define CN_MAX_HALF 16
