@@ -23,7 +23,7 @@ pkgconfig_DATA = libfmt/ksk.pc
 # numbers.
 noinst_LTLIBRARIES = tools/libcommon.la
 tools_libcommon_la_SOURCES = tools/lib/common.c tools/lib/common.h tools/lib/geom.c tools/lib/geom.h \
-	tools/lib/dumpfmt.c tools/lib/dumpfmt.h tools/lib/rng.c tools/lib/rng.h
+	tools/lib/dumpfmt.c tools/lib/dumpfmt.h tools/lib/rng.c tools/lib/rng.h tools/lib/take.c tools/lib/take.h
 LDADD = tools/libcommon.la libfmt/libksk.la $(LIBM)
 
 bin_PROGRAMS = bin/kinfo bin/kdump bin/kpack bin/kcat

@@ -12,13 +12,14 @@
 #include "ksk.h"
 #include "common.h"
 #include "klabel.h"
+#include "take.h"
 
 #define MAX_FRAMES (1L << 21)
-/* Bytes klabel holds per frame: the frame itself and its derived series
- * (man/klabel.1 says about 2.5 KB). */
+/* Bytes a frame costs the reader, which the --max-frames message names
+ * (kept as it was when klabel held the frames in memory). */
 #define FRAME_BYTES (sizeof(ksk_frame) + 64)
-/* --max-frames: checked before allocating, so a small deflated stream
- * cannot make klabel take gigabytes. */
+/* --max-frames: a small deflated stream cannot fill the disk with the
+ * spooled take, nor memory with its per-frame series. */
 static long max_frames = 200000;
 #define TWO_PI 6.283185307179586
 
@@ -39,17 +40,25 @@ struct thresholds {
 	double gait;		/* m/s; NaN: none */
 };
 
-typedef struct take {
-	ksk_frame *f;
-	long n, cap;
+/*
+ * The take being labelled.  Its frames stay on disk (take.h); memory holds
+ * only what the passes need at every frame: the labels made so far (the
+ * input's until replaced) and, for --auto, the tracking, floor plane and
+ * one joint's positions.
+ */
+typedef struct work {
+	struct take tk;		/* frames, times, breaks, period */
 	const ksk_header *h;
-	double period;		/* µs */
+	long n;			/* frames */
+	int8_t (*contact)[2];	/* [n] the labels written */
+	float *phase;		/* [n] */
+	long cap;		/* of contact and phase */
 	/* --auto scratch, per frame */
-	double *t;		/* µs */
-	unsigned char *brk;	/* not contiguous with the frame before */
 	unsigned char *ok;	/* view tracked, floor known */
 	double (*plane)[4];
-} take;
+	float (*pos)[3];	/* joint POSJOINT of the view, [n] */
+	int posjoint;		/* -1: none read yet */
+} work;
 
 typedef struct score {
 	long tp, fp, fn, tn;
@@ -150,38 +159,67 @@ fail:
 	return -1;
 }
 
+/* Grows the label arrays of WK to hold frame N.  Returns 0, -1 when out
+ * of memory. */
 static int
-load(take *tk, tool_in *in)
+grow_labels(work *wk, long n)
 {
+	long ncap = wk->cap ? wk->cap * 2 : 1024;
+	int8_t (*c)[2];
+	float *p;
+
+	if (n < wk->cap)
+		return 0;
+	if ((c = realloc(wk->contact, (size_t)ncap * sizeof *c)) == NULL)
+		return -1;
+	wk->contact = c;
+	if ((p = realloc(wk->phase, (size_t)ncap * sizeof *p)) == NULL)
+		return -1;
+	wk->phase = p;
+	wk->cap = ncap;
+	return 0;
+}
+
+/* Reads the whole of IN into WK: the frames to disk, their labels to
+ * memory.  Reports and returns -1 on failure. */
+static int
+load(work *wk, tool_in *in)
+{
+	static ksk_frame f;
 	int rc;
 
-	for (;;) {
-		if (tk->n == tk->cap) {
-			long ncap = tk->cap ? tk->cap * 2 : 256;
-			ksk_frame *q;
-
-			if (tk->n >= max_frames) {
-				tool_frame_error(tool_name(in->path), tk->n,
-				    "more than %ld frames of %zu bytes; raise "
-				    "--max-frames", max_frames, FRAME_BYTES);
-				return -1;
-			}
-			if (ncap > max_frames)
-				ncap = max_frames;
-			if ((q = realloc(tk->f, (size_t)ncap * sizeof *q)) == NULL) {
-				tool_error("out of memory");
-				return -1;
-			}
-			tk->f = q;
-			tk->cap = ncap;
-		}
-		rc = tool_in_next(in, &tk->f[tk->n]);
-		if (rc < 0)
-			return -1;
-		if (rc == 0)
-			return 0;
-		tk->n++;
+	wk->h = in->h;
+	wk->posjoint = -1;
+	if (take_open(&wk->tk, in->h, (size_t)max_frames) < 0) {
+		tool_syserror("cannot create a temporary file in %s", spool_dir());
+		return -1;
 	}
+	while ((rc = tool_in_next(in, &f)) > 0) {
+		if (grow_labels(wk, wk->n) < 0) {
+			tool_error("out of memory");
+			return -1;
+		}
+		rc = take_add(&wk->tk, &f);
+		if (rc == -1) {
+			tool_frame_error(tool_name(in->path), wk->n,
+			    "more than %ld frames of %zu bytes; raise "
+			    "--max-frames", max_frames, FRAME_BYTES);
+			return -1;
+		}
+		if (rc == -2) {
+			tool_syserror("cannot write a temporary file in %s", spool_dir());
+			return -1;
+		}
+		if (rc < 0) {
+			tool_error("out of memory");
+			return -1;
+		}
+		wk->contact[wk->n][0] = f.contact[0];
+		wk->contact[wk->n][1] = f.contact[1];
+		wk->phase[wk->n] = f.phase;
+		wk->n++;
+	}
+	return rc;
 }
 
 static int
@@ -192,73 +230,54 @@ cmp_double(const void *a, const void *b)
 	return x < y ? -1 : x > y;
 }
 
-/* A frame's time in µs: device clock, host clock where the device clock
- * did not move, else its position at the nominal rate. */
-static void
-frame_times(take *tk)
+/* The nominal period and the breaks of the take (take.h: a step over 1.5
+ * periods breaks).  Reports and returns -1 when there is no period. */
+static int
+find_period(work *wk, const char *name)
 {
-	int timed = (ksk_header_fields(tk->h) & KSK_F_TIME) != 0;
-	long i;
+	int rc = take_finish(&wk->tk, 1.5);
 
-	for (i = 0; i < tk->n; i++) {
-		const ksk_frame *f = &tk->f[i];
-
-		if (!timed)
-			tk->t[i] = (double)i * tk->period;
-		else if (i > 0 && f->device_us == tk->f[i - 1].device_us)
-			tk->t[i] = tk->t[i - 1] + (double)(f->host_us - tk->f[i - 1].host_us);
-		else
-			tk->t[i] = (double)f->device_us;
-	}
+	if (rc == -2)
+		tool_error("out of memory");
+	else if (rc < 0 && !wk->tk.timed)
+		tool_header_error(name, "no frame times and no rate");
+	else if (rc < 0)
+		tool_header_error(name, "no rate, and frame times do not move");
+	return rc < 0 ? -1 : 0;
 }
 
-/* The nominal period: the header's rate, else the median time step. */
+/* Reads the positions of JOINT in VIEW at every frame into wk->pos,
+ * unless they are there already.  Returns 0, or -1 after a message. */
 static int
-find_period(take *tk, const char *name)
+load_joint(work *wk, int view, int joint)
 {
-	double *d;
-	long i, nd = 0;
+	static struct fbuf_frame fr;
+	long i;
 
-	if (ksk_header_rate(tk->h) > 0) {
-		tk->period = 1e6 / ksk_header_rate(tk->h);
+	if (wk->posjoint == joint)
 		return 0;
+	wk->posjoint = -1;
+	for (i = 0; i < wk->n; i++) {
+		if (take_read(&wk->tk, (size_t)i, &fr) < 0)
+			return -1;
+		memcpy(wk->pos[i], fr.pos[view] + 3 * joint, sizeof wk->pos[i]);
 	}
-	if (!(ksk_header_fields(tk->h) & KSK_F_TIME)) {
-		tool_header_error(name, "no frame times and no rate");
-		return -1;
-	}
-	if ((d = malloc((size_t)(tk->n + 1) * sizeof *d)) == NULL) {
-		tool_error("out of memory");
-		return -1;
-	}
-	for (i = 1; i < tk->n; i++)
-		if (tk->f[i].device_us > tk->f[i - 1].device_us)
-			d[nd++] = (double)(tk->f[i].device_us - tk->f[i - 1].device_us);
-		else if (tk->f[i].host_us > tk->f[i - 1].host_us)
-			d[nd++] = (double)(tk->f[i].host_us - tk->f[i - 1].host_us);
-	if (nd == 0) {
-		free(d);
-		tool_header_error(name, "no rate, and frame times do not move");
-		return -1;
-	}
-	qsort(d, (size_t)nd, sizeof *d, cmp_double);
-	tk->period = d[nd / 2];
-	free(d);
+	wk->posjoint = joint;
 	return 0;
 }
 
 /*
- * Contiguity, tracking and the floor of every frame.  A frame breaks from
- * the one before on a change of segment or a time step that is not in
- * (0, 1.5 periods].  The floor is world y = 0 in world space, else the
- * frame's floor plane when its confidence is above 0, else the nearest
- * earlier (or, at the start, later) confident plane.
+ * Tracking and the floor of every frame (the breaks are the take's).  The
+ * floor is world y = 0 in world space, else the frame's floor plane when
+ * its confidence is above 0, else the nearest earlier (or, at the start,
+ * later) confident plane.
  */
 static int
-prepare(take *tk, const params *pp, const char *name)
+prepare(work *wk, const params *pp, const char *name)
 {
-	int space = ksk_header_space(tk->h);
-	int has_floor = (ksk_header_fields(tk->h) & KSK_F_FLOOR) != 0;
+	static struct fbuf_frame fr;
+	int space = ksk_header_space(wk->h);
+	int has_floor = (ksk_header_fields(wk->h) & KSK_F_FLOOR) != 0;
 	long i, first = -1;
 
 	if (space == KSK_SPACE_ROOT) {
@@ -269,36 +288,35 @@ prepare(take *tk, const params *pp, const char *name)
 		tool_header_error(name, "camera-space stream without floor planes (run kfloor)");
 		return -1;
 	}
-	for (i = 0; i < tk->n; i++) {
-		const ksk_frame *f = &tk->f[i];
-		double dt = i > 0 ? tk->t[i] - tk->t[i - 1] : 0;
+	for (i = 0; i < wk->n; i++) {
+		const struct fbuf_view *v = &fr.view[pp->view];
 
-		tk->brk[i] = i == 0 || f->segment != tk->f[i - 1].segment ||
-		    dt <= 0 || dt > 1.5 * tk->period;
-		tk->ok[i] = f->view[pp->view].state == KSK_STATE_TRACKED;
+		if (take_read(&wk->tk, (size_t)i, &fr) < 0)
+			return -1;
+		wk->ok[i] = v->state == KSK_STATE_TRACKED;
 		if (space == KSK_SPACE_WORLD) {
-			tk->plane[i][0] = 0;
-			tk->plane[i][1] = 1;
-			tk->plane[i][2] = 0;
-			tk->plane[i][3] = 0;
-		} else if (f->view[pp->view].floor_conf > 0) {
-			const float *p = f->view[pp->view].floor;
+			wk->plane[i][0] = 0;
+			wk->plane[i][1] = 1;
+			wk->plane[i][2] = 0;
+			wk->plane[i][3] = 0;
+		} else if (v->floor_conf > 0) {
+			const float *p = v->floor;
 			double nn = sqrt((double)p[0] * p[0] + (double)p[1] * p[1] + (double)p[2] * p[2]);
 
 			if (!(nn > 0) || !isfinite(nn) || !isfinite(p[3])) {
 				tool_frame_error(name, i, "bad floor plane");
 				return -1;
 			}
-			tk->plane[i][0] = p[0] / nn;
-			tk->plane[i][1] = p[1] / nn;
-			tk->plane[i][2] = p[2] / nn;
-			tk->plane[i][3] = p[3] / nn;
+			wk->plane[i][0] = p[0] / nn;
+			wk->plane[i][1] = p[1] / nn;
+			wk->plane[i][2] = p[2] / nn;
+			wk->plane[i][3] = p[3] / nn;
 			if (first < 0)
 				first = i;
 		} else if (first >= 0) {
-			memcpy(tk->plane[i], tk->plane[i - 1], sizeof tk->plane[i]);
+			memcpy(wk->plane[i], wk->plane[i - 1], sizeof wk->plane[i]);
 		} else {
-			tk->plane[i][0] = NAN;
+			wk->plane[i][0] = NAN;
 		}
 	}
 	if (space != KSK_SPACE_WORLD) {
@@ -307,19 +325,19 @@ prepare(take *tk, const params *pp, const char *name)
 			return -1;
 		}
 		for (i = 0; i < first; i++)
-			memcpy(tk->plane[i], tk->plane[first], sizeof tk->plane[i]);
+			memcpy(wk->plane[i], wk->plane[first], sizeof wk->plane[i]);
 	}
 	return 0;
 }
 
 /* The P-th percentile of the finite values of HH at tracked frames. */
 static double
-percentile(const take *tk, const double *hh, double *tmp, double p)
+percentile(const work *wk, const double *hh, double *tmp, double p)
 {
 	long i, n = 0;
 
-	for (i = 0; i < tk->n; i++)
-		if (tk->ok[i] && isfinite(hh[i]))
+	for (i = 0; i < wk->n; i++)
+		if (wk->ok[i] && isfinite(hh[i]))
 			tmp[n++] = hh[i];
 	if (n == 0)
 		return NAN;
@@ -362,27 +380,27 @@ select_kth(double *v, long n, long k)
 }
 
 /*
- * Heights of JOINT above the floor, less its resting height: REST when
+ * Heights of the joint in wk->pos above the floor, less its resting height: REST when
  * it is a number, else the P-th percentile of the joint's own heights
  * within REST_WIN ms either side of each frame, so that a foot that
  * rests higher for a while (a mocap floor that is not level, a marker
  * that slipped) is still at rest there.  TMP holds n + 1 doubles.
  */
 static void
-heights(take *tk, const params *pp, int joint, double rest, double *hh, double *tmp)
+heights(work *wk, const params *pp, double rest, double *hh, double *tmp)
 {
-	long i, w = (long)floor(pp->rest_win * 1000 / tk->period + 0.5);
+	long i, w = (long)floor(pp->rest_win * 1000 / wk->tk.period + 0.5);
 
-	for (i = 0; i < tk->n; i++) {
-		const double *pl = tk->plane[i];
-		const float *p = tk->f[i].view[pp->view].joint[joint];
+	for (i = 0; i < wk->n; i++) {
+		const double *pl = wk->plane[i];
+		const float *p = wk->pos[i];
 
 		hh[i] = pl[0] * p[0] + pl[1] * p[1] + pl[2] * p[2] + pl[3];
-		if (!tk->ok[i] || !isfinite(hh[i]))
+		if (!wk->ok[i] || !isfinite(hh[i]))
 			hh[i] = NAN;
 	}
 	if (!isnan(rest)) {
-		for (i = 0; i < tk->n; i++)
+		for (i = 0; i < wk->n; i++)
 			hh[i] -= rest;
 		return;
 	}
@@ -392,16 +410,16 @@ heights(take *tk, const params *pp, int joint, double rest, double *hh, double *
 
 		/* One rest for the take without a window (or the memory for
 		 * one). */
-		if (pp->rest_win <= 0 || w < 1 || 2 * w + 1 >= tk->n ||
+		if (pp->rest_win <= 0 || w < 1 || 2 * w + 1 >= wk->n ||
 		    (win = malloc((size_t)(2 * w + 2) * sizeof *win)) == NULL) {
-			double r = percentile(tk, hh, tmp, pp->rest_pct);
+			double r = percentile(wk, hh, tmp, pp->rest_pct);
 
-			for (i = 0; i < tk->n; i++)
+			for (i = 0; i < wk->n; i++)
 				hh[i] -= r;
 			return;
 		}
-		for (i = 0; i < tk->n; i++) {
-			long a = i - w < 0 ? 0 : i - w, b = i + w >= tk->n ? tk->n - 1 : i + w, k;
+		for (i = 0; i < wk->n; i++) {
+			long a = i - w < 0 ? 0 : i - w, b = i + w >= wk->n ? wk->n - 1 : i + w, k;
 
 			loc[i] = NAN;
 			if (isnan(hh[i]))
@@ -412,12 +430,12 @@ heights(take *tk, const params *pp, int joint, double rest, double *hh, double *
 			loc[i] = select_kth(win, m, (long)floor(pp->rest_pct / 100 * (double)(m - 1) + 0.5));
 		}
 		free(win);
-		for (i = 0; i < tk->n; i++)
+		for (i = 0; i < wk->n; i++)
 			hh[i] -= loc[i];
 	}
 }
 
-/* Horizontal speed of JOINT in m/s: the central difference over SPAN
+/* Horizontal speed of the joint in wk->pos in m/s: the central difference over SPAN
  * frames each side (fewer where a contiguous run ends); NaN where
  * untracked.  Where a frame period is longer than 1.5 times --speed-span
  * (5 Hz), the central difference would span most of a swing: the slower
@@ -425,30 +443,29 @@ heights(take *tk, const params *pp, int joint, double rest, double *hh, double *
  * foot that lands or lifts rests on one side of its frame (the faster,
  * with SWING, for the speed of the swings). */
 static void
-speeds(take *tk, const params *pp, int joint, int swing, double *vv)
+speeds(work *wk, const params *pp, int swing, double *vv)
 {
-	long i, span = (long)floor(pp->span * 1000 / tk->period + 0.5);
-	int view = pp->view;
+	long i, span = (long)floor(pp->span * 1000 / wk->tk.period + 0.5);
 
 	if (span < 1)
 		span = 1;
-	for (i = 0; i < tk->n; i++) {
+	for (i = 0; i < wk->n; i++) {
 		long a = i, b = i;
 		double d[3], dn;
 		int k;
 
 		vv[i] = NAN;
-		if (!tk->ok[i])
+		if (!wk->ok[i])
 			continue;
-		while (a > 0 && i - a < span && !tk->brk[a] && tk->ok[a - 1])
+		while (a > 0 && i - a < span && !wk->tk.brk[a] && wk->ok[a - 1])
 			a--;
-		while (b + 1 < tk->n && b - i < span && !tk->brk[b + 1] && tk->ok[b + 1])
+		while (b + 1 < wk->n && b - i < span && !wk->tk.brk[b + 1] && wk->ok[b + 1])
 			b++;
 		if (a == b)
 			continue;
 		{
 			long e[3][2] = { { a, b }, { a, i }, { i, b } };
-			int side, sparse = tk->period > 1.5 * pp->span * 1000;
+			int side, sparse = wk->tk.period > 1.5 * pp->span * 1000;
 
 			for (side = sparse; side < (sparse ? 3 : 1); side++) {
 				long x = e[side][0], y = e[side][1];
@@ -457,13 +474,12 @@ speeds(take *tk, const params *pp, int joint, int swing, double *vv)
 				if (x == y)
 					continue;
 				for (k = 0; k < 3; k++)
-					d[k] = (double)tk->f[y].view[view].joint[joint][k] -
-					    tk->f[x].view[view].joint[joint][k];
-				dn = d[0] * tk->plane[i][0] + d[1] * tk->plane[i][1] + d[2] * tk->plane[i][2];
+					d[k] = (double)wk->pos[y][k] - wk->pos[x][k];
+				dn = d[0] * wk->plane[i][0] + d[1] * wk->plane[i][1] + d[2] * wk->plane[i][2];
 				for (k = 0; k < 3; k++)
-					d[k] -= dn * tk->plane[i][k];
+					d[k] -= dn * wk->plane[i][k];
 				/* mm/µs * 1000 = m/s */
-				sp = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * 1000 / (tk->t[y] - tk->t[x]);
+				sp = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * 1000 / (wk->tk.t[y] - wk->tk.t[x]);
 				if (isnan(vv[i]) || (swing ? sp > vv[i] : sp < vv[i]))
 					vv[i] = sp;
 			}
@@ -505,12 +521,12 @@ adapt(const params *pp, double gait, struct thresholds *th)
  * (unknown) per frame.
  */
 static void
-hysteresis(const take *tk, const double *hh, const double *vv, const struct thresholds *th,
+hysteresis(const work *wk, const double *hh, const double *vv, const struct thresholds *th,
     int8_t *out)
 {
 	long s = 0, i;
 
-	while (s < tk->n) {
+	while (s < wk->n) {
 		long e;
 		int core = 0;
 
@@ -522,7 +538,7 @@ hysteresis(const take *tk, const double *hh, const double *vv, const struct thre
 			out[s++] = 0;
 			continue;
 		}
-		for (e = s; e < tk->n && (e == s || !tk->brk[e]) && !isnan(vv[e]) && !isnan(hh[e]) &&
+		for (e = s; e < wk->n && (e == s || !wk->tk.brk[e]) && !isnan(vv[e]) && !isnan(hh[e]) &&
 		    hh[e] <= th->h_off && vv[e] <= th->v_off; e++)
 			core |= hh[e] < th->h_on && vv[e] < th->v_on;
 		for (i = s; i < e; i++)
@@ -537,12 +553,13 @@ hysteresis(const take *tk, const double *hh, const double *vv, const struct thre
  * foot is down when any of its joints is.  Short runs are then merged
  * into their neighbours.  HH, VV, TMP are scratch arrays of n + 1
  * doubles, LAB of n bytes; TH gets the thresholds of the foot joint.
+ * Returns 0, or -1 after a message (the take could not be read).
  */
-static void
-detect(take *tk, const params *pp, int foot, const int *jt, int nj, double rest, double gait,
+static int
+detect(work *wk, const params *pp, int foot, const int *jt, int nj, double rest, double gait,
     double *hh, double *vv, double *tmp, int8_t *lab, struct thresholds *th)
 {
-	long i, m = (long)floor(pp->min_run * 1000 / tk->period + 0.5);
+	long i, m = (long)floor(pp->min_run * 1000 / wk->tk.period + 0.5);
 	int pass, q;
 
 	if (m < 1)
@@ -550,14 +567,16 @@ detect(take *tk, const params *pp, int foot, const int *jt, int nj, double rest,
 	for (q = 0; q < nj; q++) {
 		struct thresholds t;
 
-		heights(tk, pp, jt[q], q == 0 ? rest : NAN, hh, tmp);
-		speeds(tk, pp, jt[q], 0, vv);
+		if (load_joint(wk, pp->view, jt[q]) < 0)
+			return -1;
+		heights(wk, pp, q == 0 ? rest : NAN, hh, tmp);
+		speeds(wk, pp, 0, vv);
 		adapt(pp, gait, &t);
-		hysteresis(tk, hh, vv, &t, lab);
+		hysteresis(wk, hh, vv, &t, lab);
 		if (q == 0)
 			*th = t;
-		for (i = 0; i < tk->n; i++) {
-			int8_t *c = &tk->f[i].contact[foot];
+		for (i = 0; i < wk->n; i++) {
+			int8_t *c = &wk->contact[i][foot];
 
 			if (q == 0 || *c == KSK_CONTACT_UNKNOWN)
 				*c = lab[i];
@@ -571,25 +590,26 @@ detect(take *tk, const params *pp, int foot, const int *jt, int nj, double rest,
 	for (pass = 0; pass < 2; pass++) {
 		long s = 0;
 
-		while (s < tk->n) {
+		while (s < wk->n) {
 			long e = s;
-			int8_t c = tk->f[s].contact[foot];
+			int8_t c = wk->contact[s][foot];
 
-			while (e + 1 < tk->n && !tk->brk[e + 1] && tk->f[e + 1].contact[foot] == c)
+			while (e + 1 < wk->n && !wk->tk.brk[e + 1] && wk->contact[e + 1][foot] == c)
 				e++;
-			if (c != KSK_CONTACT_UNKNOWN && e - s + 1 < m && s > 0 && !tk->brk[s] &&
-			    e + 1 < tk->n && !tk->brk[e + 1] &&
-			    tk->f[s - 1].contact[foot] == !c && tk->f[e + 1].contact[foot] == !c) {
+			if (c != KSK_CONTACT_UNKNOWN && e - s + 1 < m && s > 0 && !wk->tk.brk[s] &&
+			    e + 1 < wk->n && !wk->tk.brk[e + 1] &&
+			    wk->contact[s - 1][foot] == !c && wk->contact[e + 1][foot] == !c) {
 				for (i = s; i <= e; i++)
-					tk->f[i].contact[foot] = (int8_t)!c;
+					wk->contact[i][foot] = (int8_t)!c;
 			}
 			s = e + 1;
 		}
 	}
+	return 0;
 }
 
 static int
-auto_contacts(take *tk, const params *pp, const char *name, double rest_out[2],
+auto_contacts(work *wk, const params *pp, const char *name, double rest_out[2],
     struct thresholds th[2], int njoints[2])
 {
 	static const char *const jn[2][3] = { { "l_foot", "l_heel", "l_toe" }, { "r_foot", "r_heel", "r_toe" } };
@@ -598,32 +618,30 @@ auto_contacts(take *tk, const params *pp, const char *name, double rest_out[2],
 	double gait = NAN;
 	int foot, status = -1;
 
-	if (pp->view >= ksk_header_views(tk->h)) {
-		tool_header_error(name, "no view %d (the stream has %d)", pp->view, ksk_header_views(tk->h));
+	if (pp->view >= ksk_header_views(wk->h)) {
+		tool_header_error(name, "no view %d (the stream has %d)", pp->view, ksk_header_views(wk->h));
 		return -1;
 	}
 	for (foot = 0; foot < 2; foot++)
-		if (ksk_header_find_joint(tk->h, jn[foot][0]) < 0) {
+		if (ksk_header_find_joint(wk->h, jn[foot][0]) < 0) {
 			tool_header_error(name, "no '%s' joint", jn[foot][0]);
 			return -1;
 		}
-	if (tk->n == 0)
+	if (wk->n == 0)
 		return 0;
-	tk->t = malloc((size_t)tk->n * sizeof *tk->t);
-	tk->brk = malloc((size_t)tk->n);
-	tk->ok = malloc((size_t)tk->n);
-	tk->plane = malloc((size_t)tk->n * sizeof *tk->plane);
-	hh = malloc((size_t)(tk->n + 1) * sizeof *hh);
-	vv = malloc((size_t)(tk->n + 1) * sizeof *vv);
-	tmp = malloc((size_t)(tk->n + 1) * sizeof *tmp);
-	lab = malloc((size_t)tk->n);
-	if (tk->t == NULL || tk->brk == NULL || tk->ok == NULL || tk->plane == NULL ||
+	wk->ok = malloc((size_t)wk->n);
+	wk->plane = malloc((size_t)wk->n * sizeof *wk->plane);
+	wk->pos = malloc((size_t)wk->n * sizeof *wk->pos);
+	hh = malloc((size_t)(wk->n + 1) * sizeof *hh);
+	vv = malloc((size_t)(wk->n + 1) * sizeof *vv);
+	tmp = malloc((size_t)(wk->n + 1) * sizeof *tmp);
+	lab = malloc((size_t)wk->n);
+	if (wk->ok == NULL || wk->plane == NULL || wk->pos == NULL ||
 	    hh == NULL || vv == NULL || tmp == NULL || lab == NULL) {
 		tool_error("out of memory");
 		goto out;
 	}
-	frame_times(tk);
-	if (prepare(tk, pp, name) < 0)
+	if (prepare(wk, pp, name) < 0)
 		goto out;
 	/* The gait's swing speed, shared by both feet (a foot that mostly
 	 * stands would otherwise set its own thresholds too tight); at 5 Hz
@@ -632,8 +650,10 @@ auto_contacts(take *tk, const params *pp, const char *name, double rest_out[2],
 	for (foot = 0; foot < 2; foot++) {
 		double v;
 
-		speeds(tk, pp, ksk_header_find_joint(tk->h, jn[foot][0]), 1, vv);
-		v = percentile(tk, vv, tmp, 95);
+		if (load_joint(wk, pp->view, ksk_header_find_joint(wk->h, jn[foot][0])) < 0)
+			goto out;
+		speeds(wk, pp, 1, vv);
+		v = percentile(wk, vv, tmp, 95);
 		if (isfinite(v) && !(v <= gait))
 			gait = v;
 	}
@@ -641,21 +661,24 @@ auto_contacts(take *tk, const params *pp, const char *name, double rest_out[2],
 		int jt[3], nj = 0, q;
 
 		for (q = 0; q < 3; q++)
-			if ((jt[nj] = ksk_header_find_joint(tk->h, jn[foot][q])) >= 0)
+			if ((jt[nj] = ksk_header_find_joint(wk->h, jn[foot][q])) >= 0)
 				nj++;
 		njoints[foot] = nj;
 		/* The recorded resting height: the given one, else the take's
 		 * percentile (the detection itself rests on local ones). */
 		rest_out[foot] = pp->rest[foot];
 		if (isnan(rest_out[foot])) {
-			heights(tk, pp, jt[0], 0, hh, tmp);
-			rest_out[foot] = percentile(tk, hh, tmp, pp->rest_pct);
+			if (load_joint(wk, pp->view, jt[0]) < 0)
+				goto out;
+			heights(wk, pp, 0, hh, tmp);
+			rest_out[foot] = percentile(wk, hh, tmp, pp->rest_pct);
 			if (isnan(rest_out[foot])) {
 				tool_error("%s: no tracked frame in view %d", name, pp->view);
 				goto out;
 			}
 		}
-		detect(tk, pp, foot, jt, nj, pp->rest[foot], gait, hh, vv, tmp, lab, &th[foot]);
+		if (detect(wk, pp, foot, jt, nj, pp->rest[foot], gait, hh, vv, tmp, lab, &th[foot]) < 0)
+			goto out;
 	}
 	status = 0;
 out:
@@ -678,255 +701,368 @@ out:
  * The partial cycles at both ends of the take (or of the run of tracked,
  * contiguous frames) are given the length of their neighbours.  Inside
  * each found cycle the keyframes keep their relative positions.
+ *
+ * Memory holds the template's poses and those of one search window (about
+ * 2.3 cycle lengths of poses), not the take's.
  */
 typedef struct cycle {
 	long s, e;		/* stream positions of the boundaries */
 } cycle;
 
-static double
-pose_dist(const take *tk, int view, int nj, int root, long a, long b)
+/* The poses of frames first .. first+n-1 of one view: nj * 3 floats each. */
+typedef struct poses {
+	float *p;
+	long first, n, cap;
+} poses;
+
+typedef struct phaser {
+	work *wk;
+	const klabel_file *lf;
+	int view, nj, root;
+	long ts, te, L;		/* the labelled cycle */
+	unsigned char *trk;	/* [n] view tracked */
+	long *run;		/* [n] breaks and untracked frames up to each */
+	poses tpl, win;		/* the template's, the search window's */
+	double var;		/* the template's pose variance */
+	cycle *cy;
+	long nc, cap;
+} phaser;
+
+static const float *
+pose(const poses *ps, int nj, long i)
 {
-	const ksk_view *va = &tk->f[a].view[view], *vb = &tk->f[b].view[view];
+	return ps->p + (size_t)(i - ps->first) * (size_t)nj * 3;
+}
+
+/* Reads the poses of frames A .. B (A <= B) into PS.  Returns 0, or -1
+ * after a message. */
+static int
+load_poses(phaser *ph, poses *ps, long a, long b)
+{
+	static struct fbuf_frame fr;
+	size_t rec = (size_t)ph->nj * 3;
+	long i;
+
+	if (b - a + 1 > ps->cap) {
+		float *q = realloc(ps->p, (size_t)(b - a + 1) * rec * sizeof *q);
+
+		if (q == NULL) {
+			tool_error("out of memory");
+			return -1;
+		}
+		ps->p = q;
+		ps->cap = b - a + 1;
+	}
+	for (i = a; i <= b; i++) {
+		if (take_read(&ph->wk->tk, (size_t)i, &fr) < 0)
+			return -1;
+		memcpy(ps->p + (size_t)(i - a) * rec, fr.pos[ph->view], rec * sizeof(float));
+	}
+	ps->first = a;
+	ps->n = b - a + 1;
+	return 0;
+}
+
+/* Mean squared root-relative joint distance of two poses. */
+static double
+pose_dist(const float *va, const float *vb, int nj, int root)
+{
 	double sum = 0;
 	int j, k;
 
 	for (j = 0; j < nj; j++)
 		for (k = 0; k < 3; k++) {
-			double d = ((double)va->joint[j][k] - va->joint[root][k]) -
-			    ((double)vb->joint[j][k] - vb->joint[root][k]);
+			double d = ((double)va[3 * j + k] - va[3 * root + k]) -
+			    ((double)vb[3 * j + k] - vb[3 * root + k]);
 
 			sum += d * d;
 		}
 	return sum / nj;
 }
 
-static long
-find_pos(const take *tk, int64_t index)
-{
-	long i;
-
-	for (i = 0; i < tk->n; i++)
-		if (tk->f[i].index == index)
-			return i;
-	return -1;
-}
-
-/* Cost of matching the template [ts, te] onto the span [s, e] of the
- * stream (either direction: e may be before s). */
+/* Cost of matching the template onto the span [s, e] of the stream, held
+ * in the search window (either direction: e may be before s). */
 static double
-match_cost(const take *tk, int view, int nj, int root, long ts, long te, long s, long e)
+match_cost(const phaser *ph, long s, long e)
 {
-	long L = te - ts, i, step = L > 40 ? L / 40 : 1, cnt = 0;
+	long L = ph->L, i, step = L > 40 ? L / 40 : 1, cnt = 0;
 	double sum = 0;
 
 	for (i = 0; i <= L; i += step) {
 		double u = (double)i / (double)L;
 		long p = s + (long)floor(u * (double)(e - s) + 0.5);
 
-		sum += pose_dist(tk, view, nj, root, ts + i, p);
+		sum += pose_dist(pose(&ph->tpl, ph->nj, ph->ts + i), pose(&ph->win, ph->nj, p),
+		    ph->nj, ph->root);
 		cnt++;
 	}
 	return sum / (double)cnt;
 }
 
-/* Whether frames A and B lie in one run of contiguous tracked frames:
- * RUN[i] counts the breaks and untracked frames up to frame i. */
+/* Whether frames A and B lie in one run of contiguous tracked frames. */
 static int
-contiguous(const long *run, long a, long b)
+contiguous(const phaser *ph, long a, long b)
 {
-	return run[a] == run[b];
+	return ph->run[a] == ph->run[b];
 }
 
+/* Checks the label file's cycle and finds it in the take: tracking, runs
+ * and the positions ts, te.  Returns 0, or -1 after a message. */
 static int
-auto_phase(take *tk, const klabel_file *lf, int view, const char *lname, const char *name,
-    long *ncycles)
+find_cycle(phaser *ph, const char *lname, const char *name)
 {
-	long ts, te, L, i, cap = 64, nc = 0, c, lo_clip = 0, hi_clip = -1;
-	int nj = ksk_header_joints(tk->h), root = ksk_header_find_joint(tk->h, "torso");
-	double var = 0, *mean;
-	cycle *cy = NULL;
-	unsigned char *brk;
-	long *run;
-	int status = -1;
+	static struct fbuf_frame fr;
+	const klabel_file *lf = ph->lf;
+	work *wk = ph->wk;
+	long i;
 
-	*ncycles = 0;
 	if (lf->nkey < 2 || fabs(lf->key[0].phase - lf->key[lf->nkey - 1].phase) > 1e-9) {
 		tool_error("%s: --auto-phase needs keyframes of one whole cycle (first and last phase equal)",
 		    lname);
 		return -1;
 	}
-	if (root < 0) {
+	if (ph->root < 0) {
 		tool_header_error(name, "no 'torso' joint for --auto-phase");
 		return -1;
 	}
-	ts = find_pos(tk, lf->key[0].frame);
-	te = find_pos(tk, lf->key[lf->nkey - 1].frame);
-	if (ts < 0 || te < 0 || te - ts < 4) {
+	if ((ph->trk = malloc((size_t)wk->n + 1)) == NULL ||
+	    (ph->run = malloc(((size_t)wk->n + 1) * sizeof *ph->run)) == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	/* The first frame of each keyframe's index, as the label file means. */
+	ph->ts = ph->te = -1;
+	for (i = 0; i < wk->n; i++) {
+		if (take_read(&wk->tk, (size_t)i, &fr) < 0)
+			return -1;
+		if (ph->ts < 0 && fr.meta.index == lf->key[0].frame)
+			ph->ts = i;
+		if (ph->te < 0 && fr.meta.index == lf->key[lf->nkey - 1].frame)
+			ph->te = i;
+		ph->trk[i] = fr.view[ph->view].state == KSK_STATE_TRACKED;
+		ph->run[i] = (i > 0 ? ph->run[i - 1] : 0) + (i > 0 && (wk->tk.brk[i] || !ph->trk[i]));
+	}
+	if (ph->ts < 0 || ph->te < 0 || ph->te - ph->ts < 4) {
 		tool_error("%s: the labelled cycle (frames %lld-%lld) is not in '%s' or is too short",
 		    lname, (long long)lf->key[0].frame, (long long)lf->key[lf->nkey - 1].frame, name);
 		return -1;
 	}
-	L = te - ts;
-	brk = malloc((size_t)tk->n);
-	run = malloc((size_t)tk->n * sizeof *run);
-	mean = calloc((size_t)nj * 3, sizeof *mean);
-	cy = malloc((size_t)cap * sizeof *cy);
-	if (brk == NULL || run == NULL || mean == NULL || cy == NULL) {
-		tool_error("out of memory");
-		goto out;
-	}
-	for (i = 0; i < tk->n; i++) {
-		double dt = i > 0 ? (double)(tk->f[i].device_us - tk->f[i - 1].device_us) : 0;
-		int timed = (ksk_header_fields(tk->h) & KSK_F_TIME) != 0;
-
-		brk[i] = i == 0 || tk->f[i].segment != tk->f[i - 1].segment ||
-		    (timed && dt != 0 && (dt < 0 || dt > 1.5 * tk->period));
-		run[i] = (i > 0 ? run[i - 1] : 0) +
-		    (i > 0 && (brk[i] || tk->f[i].view[view].state != KSK_STATE_TRACKED));
-	}
-	if (!contiguous(run, ts, te)) {
+	ph->L = ph->te - ph->ts;
+	if (!contiguous(ph, ph->ts, ph->te)) {
 		tool_error("%s: the labelled cycle spans a gap or untracked frames", lname);
-		goto out;
+		return -1;
 	}
-	for (i = ts; i <= te; i++)
-		for (int j = 0; j < nj; j++)
-			for (int k = 0; k < 3; k++)
-				mean[j * 3 + k] += (double)tk->f[i].view[view].joint[j][k] -
-				    tk->f[i].view[view].joint[root][k];
+	return 0;
+}
+
+/* The template: the labelled cycle's poses and their variance about
+ * their mean.  Returns 0, or -1 after a message. */
+static int
+make_template(phaser *ph)
+{
+	int nj = ph->nj, root = ph->root, j, k;
+	double *mean;
+	long i, L = ph->L;
+
+	if (load_poses(ph, &ph->tpl, ph->ts, ph->te) < 0)
+		return -1;
+	if ((mean = calloc((size_t)nj * 3, sizeof *mean)) == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	for (i = ph->ts; i <= ph->te; i++) {
+		const float *p = pose(&ph->tpl, nj, i);
+
+		for (j = 0; j < nj; j++)
+			for (k = 0; k < 3; k++)
+				mean[j * 3 + k] += (double)p[3 * j + k] - p[3 * root + k];
+	}
 	for (i = 0; i < nj * 3; i++)
 		mean[i] /= (double)(L + 1);
-	for (i = ts; i <= te; i++)
-		for (int j = 0; j < nj; j++)
-			for (int k = 0; k < 3; k++) {
-				double d = (double)tk->f[i].view[view].joint[j][k] -
-				    tk->f[i].view[view].joint[root][k] - mean[j * 3 + k];
-				var += d * d;
+	ph->var = 0;
+	for (i = ph->ts; i <= ph->te; i++) {
+		const float *p = pose(&ph->tpl, nj, i);
+
+		for (j = 0; j < nj; j++)
+			for (k = 0; k < 3; k++) {
+				double d = (double)p[3 * j + k] - p[3 * root + k] - mean[j * 3 + k];
+
+				ph->var += d * d;
 			}
-	var /= (double)(L + 1) * nj;
-	cy[nc].s = ts;
-	cy[nc].e = te;
-	nc++;
-	/* Forward, then backward. */
-	for (int dir = 1; dir >= -1; dir -= 2) {
-		long at = dir > 0 ? te : ts;
+	}
+	ph->var /= (double)(L + 1) * nj;
+	free(mean);
+	return 0;
+}
 
-		for (;;) {
-			long lo = at + dir * (long)ceil(0.7 * (double)L);
-			long hi = at + dir * (long)floor(1.3 * (double)L);
-			long best = -1, e, last = -1;
-			double bc = INFINITY;
-			int cut = 0;
+/* Appends the cycle S .. E.  Returns 0, or -1 after a message. */
+static int
+add_cycle(phaser *ph, long s, long e)
+{
+	if (ph->nc == ph->cap) {
+		long ncap = ph->cap ? ph->cap * 2 : 64;
+		cycle *q = realloc(ph->cy, (size_t)ncap * sizeof *q);
 
-			for (e = lo; dir > 0 ? e <= hi : e >= hi; e += dir) {
-				double cost;
+		if (q == NULL) {
+			tool_error("out of memory");
+			return -1;
+		}
+		ph->cy = q;
+		ph->cap = ncap;
+	}
+	ph->cy[ph->nc].s = s;
+	ph->cy[ph->nc].e = e;
+	ph->nc++;
+	return 0;
+}
 
-				if (e < 0 || e >= tk->n || !contiguous(run, at, e)) {
-					cut = 1;
-					break;
-				}
-				cost = dir > 0 ? match_cost(tk, view, nj, root, ts, te, at, e) :
-				    match_cost(tk, view, nj, root, ts, te, e, at);
-				last = e;
-				if (cost < bc) {
-					bc = cost;
-					best = e;
-				}
-			}
-			/* A best match at a window cut short by the end of the
-			 * take or a break may lie beyond it: stop there. */
-			if (best < 0 || (cut && best == last) || !(bc <= 0.25 * var))
+/* Finds the cycles after the labelled one (DIR 1) or before it (DIR -1),
+ * one boundary at a time.  Returns 0, or -1 after a message. */
+static int
+propagate(phaser *ph, int dir)
+{
+	long L = ph->L, n = ph->wk->n, at = dir > 0 ? ph->te : ph->ts;
+
+	for (;;) {
+		long lo = at + dir * (long)ceil(0.7 * (double)L);
+		long hi = at + dir * (long)floor(1.3 * (double)L);
+		long best = -1, e, last = -1;
+		long wa = dir > 0 ? at : (hi < 0 ? 0 : hi), wb = dir > 0 ? (hi >= n ? n - 1 : hi) : at;
+		double bc = INFINITY;
+		int cut = 0;
+
+		/* The frames any match from AT can reach. */
+		if (load_poses(ph, &ph->win, wa, wb) < 0)
+			return -1;
+		for (e = lo; dir > 0 ? e <= hi : e >= hi; e += dir) {
+			double cost;
+
+			if (e < 0 || e >= n || !contiguous(ph, at, e)) {
+				cut = 1;
 				break;
-			if (nc == cap) {
-				cycle *q;
-
-				cap *= 2;
-				if ((q = realloc(cy, (size_t)cap * sizeof *cy)) == NULL) {
-					tool_error("out of memory");
-					goto out;
-				}
-				cy = q;
 			}
-			cy[nc].s = dir > 0 ? at : best;
-			cy[nc].e = dir > 0 ? best : at;
-			nc++;
-			at = best;
+			cost = dir > 0 ? match_cost(ph, at, e) : match_cost(ph, e, at);
+			last = e;
+			if (cost < bc) {
+				bc = cost;
+				best = e;
+			}
 		}
+		/* A best match at a window cut short by the end of the
+		 * take or a break may lie beyond it: stop there. */
+		if (best < 0 || (cut && best == last) || !(bc <= 0.25 * ph->var))
+			return 0;
+		if (add_cycle(ph, dir > 0 ? at : best, dir > 0 ? best : at) < 0)
+			return -1;
+		at = best;
 	}
-	*ncycles = nc;
-	/* The partial cycles before the first and after the last found one,
-	 * as long as their neighbours, clipped to the contiguous block. */
+}
+
+/* The phase of position U (0..1) of a cycle: the keyframes at their
+ * relative places in the template. */
+static float
+cycle_phase(const klabel_file *lf, long L, double u)
+{
+	double frac = u * (double)L, ph;
+	size_t k = 0, hi = lf->nkey - 1;
+
+	/* Interpolate at the fractional template position: K is the last
+	 * keyframe at or before it (binary search). */
+	while (hi - k > 1) {
+		size_t mid = k + (hi - k) / 2;
+
+		if ((double)(lf->key[mid].frame - lf->key[0].frame) <= frac)
+			k = mid;
+		else
+			hi = mid;
+	}
+	if (k + 1 < lf->nkey) {
+		double a = (double)(lf->key[k].frame - lf->key[0].frame);
+		double b = (double)(lf->key[k + 1].frame - lf->key[0].frame);
+		double step = lf->key[k + 1].phase - lf->key[k].phase;
+
+		if (step <= 0)
+			step += TWO_PI;
+		ph = lf->key[k].phase + step * (frac - a) / (b - a);
+	} else {
+		ph = lf->key[lf->nkey - 1].phase;
+	}
+	ph = fmod(ph, TWO_PI);
+	if ((float)ph >= (float)TWO_PI || ph < 0)
+		ph = 0;
+	return (float)ph;
+}
+
+/* The partial cycles before the first and after the last found one, as
+ * long as their neighbours, and the phase of every frame of the block of
+ * contiguous tracked frames around the labelled cycle.  Returns 0, or -1
+ * after a message. */
+static int
+assign_phase(phaser *ph)
+{
+	work *wk = ph->wk;
+	long first = 0, lastc = 0, bs = ph->ts, be = ph->te, nc = ph->nc, c, i;
+
+	for (c = 1; c < nc; c++) {
+		if (ph->cy[c].s < ph->cy[first].s)
+			first = c;
+		if (ph->cy[c].e > ph->cy[lastc].e)
+			lastc = c;
+	}
+	while (bs > 0 && !wk->tk.brk[bs] && ph->trk[bs - 1])
+		bs--;
+	while (be + 1 < wk->n && !wk->tk.brk[be + 1] && ph->trk[be + 1])
+		be++;
 	{
-		long first = 0, lastc = 0, bs = ts, be = te;
+		cycle f = ph->cy[first], l = ph->cy[lastc];
 
-		for (c = 1; c < nc; c++) {
-			if (cy[c].s < cy[first].s)
-				first = c;
-			if (cy[c].e > cy[lastc].e)
-				lastc = c;
-		}
-		while (bs > 0 && !brk[bs] && tk->f[bs - 1].view[view].state == KSK_STATE_TRACKED)
-			bs--;
-		while (be + 1 < tk->n && !brk[be + 1] && tk->f[be + 1].view[view].state == KSK_STATE_TRACKED)
-			be++;
-		if (nc + 2 > cap) {
-			cycle *q = realloc(cy, (size_t)(nc + 2) * sizeof *cy);
-
-			if (q == NULL) {
-				tool_error("out of memory");
-				goto out;
-			}
-			cy = q;
-		}
-		cy[nc].s = cy[first].s - (cy[first].e - cy[first].s);
-		cy[nc].e = cy[first].s;
-		cy[nc + 1].s = cy[lastc].e;
-		cy[nc + 1].e = cy[lastc].e + (cy[lastc].e - cy[lastc].s);
-		nc += 2;
-		lo_clip = bs;
-		hi_clip = be;
+		if (add_cycle(ph, f.s - (f.e - f.s), f.s) < 0 ||
+		    add_cycle(ph, l.e, l.e + (l.e - l.s)) < 0)
+			return -1;
 	}
-	/* Phase inside each cycle: the keyframes at their relative places. */
-	for (c = 0; c < nc; c++) {
-		long s = cy[c].s, e = cy[c].e;
+	for (c = 0; c < ph->nc; c++) {
+		long s = ph->cy[c].s, e = ph->cy[c].e;
 
-		for (i = s < lo_clip ? lo_clip : s; i <= e && i <= hi_clip; i++) {
-			double u = (double)(i - s) / (double)(e - s);
-			double frac = u * (double)L, ph;
-			size_t k = 0, hi = lf->nkey - 1;
-
-			/* Interpolate at the fractional template position: K is
-			 * the last keyframe at or before it (binary search). */
-			while (hi - k > 1) {
-				size_t mid = k + (hi - k) / 2;
-
-				if ((double)(lf->key[mid].frame - lf->key[0].frame) <= frac)
-					k = mid;
-				else
-					hi = mid;
-			}
-			if (k + 1 < lf->nkey) {
-				double a = (double)(lf->key[k].frame - lf->key[0].frame);
-				double b = (double)(lf->key[k + 1].frame - lf->key[0].frame);
-				double step = lf->key[k + 1].phase - lf->key[k].phase;
-
-				if (step <= 0)
-					step += TWO_PI;
-				ph = lf->key[k].phase + step * (frac - a) / (b - a);
-			} else {
-				ph = lf->key[lf->nkey - 1].phase;
-			}
-			ph = fmod(ph, TWO_PI);
-			if ((float)ph >= (float)TWO_PI || ph < 0)
-				ph = 0;
-			tk->f[i].phase = (float)ph;
-		}
+		for (i = s < bs ? bs : s; i <= e && i <= be; i++)
+			wk->phase[i] = cycle_phase(ph->lf, ph->L, (double)(i - s) / (double)(e - s));
 	}
+	return 0;
+}
+
+static int
+auto_phase(work *wk, const klabel_file *lf, int view, const char *lname, const char *name,
+    long *ncycles)
+{
+	phaser ph;
+	int status = -1;
+
+	if (view >= ksk_header_views(wk->h)) {
+		tool_header_error(name, "no view %d (the stream has %d)", view, ksk_header_views(wk->h));
+		return -1;
+	}
+	memset(&ph, 0, sizeof ph);
+	ph.wk = wk;
+	ph.lf = lf;
+	ph.view = view;
+	ph.nj = ksk_header_joints(wk->h);
+	ph.root = ksk_header_find_joint(wk->h, "torso");
+	*ncycles = 0;
+	if (find_cycle(&ph, lname, name) < 0 || make_template(&ph) < 0 ||
+	    add_cycle(&ph, ph.ts, ph.te) < 0)
+		goto out;
+	/* Forward, then backward. */
+	if (propagate(&ph, 1) < 0 || propagate(&ph, -1) < 0)
+		goto out;
+	*ncycles = ph.nc;
+	if (assign_phase(&ph) < 0)
+		goto out;
 	status = 0;
 out:
-	free(brk);
-	free(run);
-	free(mean);
-	free(cy);
+	free(ph.trk);
+	free(ph.run);
+	free(ph.tpl.p);
+	free(ph.win.p);
+	free(ph.cy);
 	return status;
 }
 
@@ -943,10 +1079,11 @@ cmp_ref(const void *a, const void *b)
 	return x->index < y->index ? -1 : x->index > y->index;
 }
 
-/* Compares the contacts of TK with REF's, matching frames by index. */
+/* Compares the contacts of WK with REF's, matching frames by index. */
 static int
-compare(const take *tk, const char *refpath)
+compare(work *wk, const char *refpath)
 {
+	static struct fbuf_frame fr;
 	tool_in in;
 	reflabel *rl = NULL;
 	long n = 0, cap = 0, i;
@@ -993,15 +1130,19 @@ compare(const take *tk, const char *refpath)
 	if (n > 0)
 		qsort(rl, (size_t)n, sizeof *rl, cmp_ref);
 	memset(sc, 0, sizeof sc);
-	for (i = 0; i < tk->n; i++) {
+	for (i = 0; i < wk->n; i++) {
 		reflabel key, *r;
 
-		key.index = tk->f[i].index;
+		if (take_read(&wk->tk, (size_t)i, &fr) < 0) {
+			free(rl);
+			return -1;
+		}
+		key.index = fr.meta.index;
 		r = n > 0 ? bsearch(&key, rl, (size_t)n, sizeof *rl, cmp_ref) : NULL;
 		if (r == NULL)
 			continue;
 		for (foot = 0; foot < 2; foot++) {
-			int p = tk->f[i].contact[foot], t = r->contact[foot];
+			int p = wk->contact[i][foot], t = r->contact[foot];
 
 			if (p == KSK_CONTACT_UNKNOWN || t == KSK_CONTACT_UNKNOWN)
 				continue;
@@ -1034,28 +1175,36 @@ compare(const take *tk, const char *refpath)
 	return 0;
 }
 
-static void
-apply_file(take *tk, const klabel_file *lf)
+/* The labels of the label file LF at every frame it says something of.
+ * Returns 0, or -1 after a message. */
+static int
+apply_file(work *wk, const klabel_file *lf)
 {
+	static struct fbuf_frame fr;
 	long i;
 	int foot;
 
-	for (i = 0; i < tk->n; i++) {
-		ksk_frame *f = &tk->f[i];
-		int in = klabel_in_range(lf, f->index);
+	for (i = 0; i < wk->n; i++) {
+		int64_t index;
+		int in;
 
+		if (take_read(&wk->tk, (size_t)i, &fr) < 0)
+			return -1;
+		index = fr.meta.index;
+		in = klabel_in_range(lf, index);
 		for (foot = 0; foot < 2; foot++)
 			if (lf->has_foot[foot])
-				f->contact[foot] = !in ? KSK_CONTACT_UNKNOWN :
-				    klabel_in_contact(lf, foot, f->index) ? KSK_CONTACT_YES : KSK_CONTACT_NO;
+				wk->contact[i][foot] = !in ? KSK_CONTACT_UNKNOWN :
+				    klabel_in_contact(lf, foot, index) ? KSK_CONTACT_YES : KSK_CONTACT_NO;
 		if (lf->nkey > 0) {
-			double ph = in ? klabel_phase(lf, f->index) : NAN;
+			double ph = in ? klabel_phase(lf, index) : NAN;
 
 			if (!isnan(ph) && (float)ph >= (float)TWO_PI)
 				ph = 0;
-			f->phase = (float)ph;
+			wk->phase[i] = (float)ph;
 		}
 	}
+	return 0;
 }
 
 static double
@@ -1064,8 +1213,25 @@ opt_num(const char *name, double min, double max)
 	return opt_double(name, optarg, min, max);
 }
 
-int
-main(int argc, char *argv[])
+/* What the command line asks for. */
+typedef struct options {
+	params pp;
+	const char *path, *outpath, *lpath, *refpath;
+	int force, autoc, autoph;
+} options;
+
+/* What the labelling found, for the header. */
+typedef struct findings {
+	double rest_used[2];
+	struct thresholds th[2];
+	int njoints[2];
+	long ncycles;
+} findings;
+
+/* Reads the command line into OP.  Returns 0, or EXIT_USAGE after a
+ * message (--help, --version and bad options exit here). */
+static int
+parse_options(int argc, char *argv[], options *op)
 {
 	enum { O_HON = 256, O_HOFF, O_VON, O_VOFF, O_MINRUN, O_REST, O_SPAN, O_RWIN, O_FIXED, O_MAXF };
 	static const struct option longopts[] = {
@@ -1090,56 +1256,43 @@ main(int argc, char *argv[])
 		{ "version",    no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
-	params pp;
-	take tk;
-	tool_in in;
-	tool_out *o = NULL;
-	ksk_writer *w = NULL;
-	ksk_header *h = NULL;
-	klabel_file lf;
-	const char *path = "-", *outpath = "-", *lpath = NULL, *refpath = NULL;
-	int c, force = 0, autoc = 0, autoph = 0, status = EXIT_DATA, in_open = 0;
-	double rest_used[2] = { NAN, NAN };
-	struct thresholds th[2] = { { 0, 0, 0, 0, NAN }, { 0, 0, 0, 0, NAN } };
-	int njoints[2] = { 1, 1 };
-	long ncycles = 0, i;
-	char buf[256];
+	params *pp = &op->pp;
+	int c;
 
-	tool_init(argc, argv);
-	memset(&tk, 0, sizeof tk);
-	memset(&lf, 0, sizeof lf);
-	pp.h_on = 30;
-	pp.h_off = 50;
-	pp.v_on = 0.3;
-	pp.v_off = 0.5;
-	pp.min_run = 100;
-	pp.span = 33.3;
-	pp.rest_win = 1000;
-	pp.fixed = 0;
-	pp.rest[0] = pp.rest[1] = NAN;
-	pp.rest_pct = 5;
-	pp.view = 0;
+	memset(op, 0, sizeof *op);
+	op->path = op->outpath = "-";
+	pp->h_on = 30;
+	pp->h_off = 50;
+	pp->v_on = 0.3;
+	pp->v_off = 0.5;
+	pp->min_run = 100;
+	pp->span = 33.3;
+	pp->rest_win = 1000;
+	pp->fixed = 0;
+	pp->rest[0] = pp->rest[1] = NAN;
+	pp->rest_pct = 5;
+	pp->view = 0;
 	while ((c = getopt_long(argc, argv, "l:pav:c:o:fhV", longopts, NULL)) != -1) {
 		switch (c) {
-		case 'l': lpath = optarg; break;
-		case 'p': autoph = 1; break;
-		case 'a': autoc = 1; break;
-		case 'v': pp.view = (int)opt_long("view", optarg, 0, KSK_MAX_VIEWS - 1); break;
-		case O_HON: pp.h_on = opt_num("height-on", -1000, 1000); break;
-		case O_HOFF: pp.h_off = opt_num("height-off", -1000, 1000); break;
-		case O_VON: pp.v_on = opt_num("speed-on", 0, 100); break;
-		case O_VOFF: pp.v_off = opt_num("speed-off", 0, 100); break;
-		case O_MINRUN: pp.min_run = opt_num("min-run", 0, 1e6); break;
-		case O_SPAN: pp.span = opt_num("speed-span", 0, 1e6); break;
-		case O_REST: pp.rest[0] = pp.rest[1] = opt_num("rest", -1000, 1000); break;
-		case O_RWIN: pp.rest_win = opt_num("rest-window", 0, 1e7); break;
-		case O_FIXED: pp.fixed = 1; break;
-		case 'c': refpath = optarg; break;
-		case 'o': outpath = optarg; break;
-		case 'f': force = 1; break;
+		case 'l': op->lpath = optarg; break;
+		case 'p': op->autoph = 1; break;
+		case 'a': op->autoc = 1; break;
+		case 'v': pp->view = (int)opt_long("view", optarg, 0, KSK_MAX_VIEWS - 1); break;
+		case O_HON: pp->h_on = opt_num("height-on", -1000, 1000); break;
+		case O_HOFF: pp->h_off = opt_num("height-off", -1000, 1000); break;
+		case O_VON: pp->v_on = opt_num("speed-on", 0, 100); break;
+		case O_VOFF: pp->v_off = opt_num("speed-off", 0, 100); break;
+		case O_MINRUN: pp->min_run = opt_num("min-run", 0, 1e6); break;
+		case O_SPAN: pp->span = opt_num("speed-span", 0, 1e6); break;
+		case O_REST: pp->rest[0] = pp->rest[1] = opt_num("rest", -1000, 1000); break;
+		case O_RWIN: pp->rest_win = opt_num("rest-window", 0, 1e7); break;
+		case O_FIXED: pp->fixed = 1; break;
+		case 'c': op->refpath = optarg; break;
+		case 'o': op->outpath = optarg; break;
+		case 'f': op->force = 1; break;
 		case O_MAXF: max_frames = opt_long("max-frames", optarg, 1, MAX_FRAMES); break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
+		case 'V': print_version(); exit(EXIT_SUCCESS);
 		default:  usage(stderr, EXIT_USAGE); break;
 		}
 	}
@@ -1148,103 +1301,162 @@ main(int argc, char *argv[])
 	if (argc > 1)
 		usage(stderr, EXIT_USAGE);
 	if (argc == 1)
-		path = argv[0];
-	if (lpath == NULL && !autoc) {
+		op->path = argv[0];
+	if (op->lpath == NULL && !op->autoc) {
 		tool_error("nothing to do: give --labels FILE or --auto");
 		return EXIT_USAGE;
 	}
-	if (autoph && lpath == NULL) {
+	if (op->autoph && op->lpath == NULL) {
 		tool_error("--auto-phase needs --labels FILE");
 		return EXIT_USAGE;
 	}
-	if (pp.h_off < pp.h_on || pp.v_off < pp.v_on) {
+	if (pp->h_off < pp->h_on || pp->v_off < pp->v_on) {
 		tool_error("the 'off' thresholds must not be below the 'on' ones");
 		return EXIT_USAGE;
 	}
-	if (lpath != NULL && ((strcmp(lpath, "-") == 0 && strcmp(path, "-") == 0) ||
-	    (refpath != NULL && strcmp(lpath, "-") == 0 && strcmp(refpath, "-") == 0))) {
+	if (op->lpath != NULL && ((strcmp(op->lpath, "-") == 0 && strcmp(op->path, "-") == 0) ||
+	    (op->refpath != NULL && strcmp(op->lpath, "-") == 0 && strcmp(op->refpath, "-") == 0))) {
 		tool_error("only one input can be standard input");
 		return EXIT_USAGE;
 	}
-	if (refpath != NULL && strcmp(refpath, "-") == 0 && strcmp(path, "-") == 0) {
+	if (op->refpath != NULL && strcmp(op->refpath, "-") == 0 && strcmp(op->path, "-") == 0) {
 		tool_error("only one input can be standard input");
 		return EXIT_USAGE;
 	}
+	return 0;
+}
 
-	if ((o = tool_out_open(outpath, 1, force)) == NULL)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-	if (lpath != NULL && read_labels(lpath, &lf) < 0)
-		goto out;
-	if (tool_in_open(&in, path, KSK_KIND_SKELETON) < 0)
-		goto out;
-	in_open = 1;
-	tk.h = in.h;
-	if (load(&tk, &in) < 0)
-		goto out;
-	if ((autoc || autoph) && tk.n > 0 && find_period(&tk, tool_name(path)) < 0)
-		goto out;
-	if (autoc && auto_contacts(&tk, &pp, tool_name(path), rest_used, th, njoints) < 0)
-		goto out;
-	if (lpath != NULL)
-		apply_file(&tk, &lf);
-	if (autoph && auto_phase(&tk, &lf, pp.view, tool_name(lpath), tool_name(path), &ncycles) < 0)
-		goto out;
+/* Labels the loaded take: contacts detected, then the label file's,
+ * then its phase carried to the other cycles.  Returns 0, or -1 after a
+ * message. */
+static int
+label_take(work *wk, const options *op, const klabel_file *lf, findings *fd)
+{
+	const char *name = tool_name(op->path);
 
-	if ((h = ksk_header_dup(in.h)) == NULL ||
-	    ksk_header_set_fields(h, ksk_header_fields(in.h) | KSK_F_LABELS) != KSK_OK) {
-		tool_error("out of memory");
-		goto out;
-	}
-	if (autoc) {
+	if ((op->autoc || op->autoph) && wk->n > 0 && find_period(wk, name) < 0)
+		return -1;
+	if (op->autoc && auto_contacts(wk, &op->pp, name, fd->rest_used, fd->th, fd->njoints) < 0)
+		return -1;
+	if (op->lpath != NULL && apply_file(wk, lf) < 0)
+		return -1;
+	if (op->autoph && auto_phase(wk, lf, op->pp.view, tool_name(op->lpath), name, &fd->ncycles) < 0)
+		return -1;
+	return 0;
+}
+
+/* The output header: IN's with labels, and the label.* keys that say how
+ * they were made.  NULL after a message. */
+static ksk_header *
+out_header(const ksk_header *in, const options *op, const findings *fd)
+{
+	const params *pp = &op->pp;
+	const struct thresholds *th = fd->th;
+	ksk_header *h;
+	char buf[256];
+	int ok;
+
+	if ((h = ksk_header_dup(in)) == NULL)
+		goto nomem;
+	ok = ksk_header_set_fields(h, ksk_header_fields(in) | KSK_F_LABELS) == KSK_OK;
+	if (ok && op->autoc) {
 		snprintf(buf, sizeof buf, "view %d height-on %g height-off %g speed-on %g speed-off %g "
-		    "speed-span %g min-run %g rest %.1f %.1f rest-window %g%s", pp.view, pp.h_on, pp.h_off, pp.v_on,
-		    pp.v_off, pp.span, pp.min_run, rest_used[0], rest_used[1], pp.rest_win,
-		    pp.fixed ? " fixed" : "");
-		if (ksk_header_set_meta(h, "label.auto", buf) != KSK_OK) {
-			tool_error("out of memory");
-			goto out;
-		}
+		    "speed-span %g min-run %g rest %.1f %.1f rest-window %g%s", pp->view, pp->h_on, pp->h_off,
+		    pp->v_on, pp->v_off, pp->span, pp->min_run, fd->rest_used[0], fd->rest_used[1],
+		    pp->rest_win, pp->fixed ? " fixed" : "");
+		ok = ksk_header_set_meta(h, "label.auto", buf) == KSK_OK;
 		/* The thresholds the take's own motion set, per foot. */
 		snprintf(buf, sizeof buf, "gait %.2f left %.1f %.1f %.3f %.3f joints %d right %.1f %.1f %.3f %.3f joints %d",
-		    th[0].gait, th[0].h_on, th[0].h_off, th[0].v_on, th[0].v_off, njoints[0],
-		    th[1].h_on, th[1].h_off, th[1].v_on, th[1].v_off, njoints[1]);
-		if (ksk_header_set_meta(h, "label.thresholds", buf) != KSK_OK) {
-			tool_error("out of memory");
-			goto out;
-		}
+		    th[0].gait, th[0].h_on, th[0].h_off, th[0].v_on, th[0].v_off, fd->njoints[0],
+		    th[1].h_on, th[1].h_off, th[1].v_on, th[1].v_off, fd->njoints[1]);
+		ok = ok && ksk_header_set_meta(h, "label.thresholds", buf) == KSK_OK;
 	}
-	if (lpath != NULL) {
-		if (ksk_header_set_meta(h, "label.file", tool_name(lpath)) != KSK_OK) {
-			tool_error("out of memory");
-			goto out;
-		}
+	if (ok && op->lpath != NULL)
+		ok = ksk_header_set_meta(h, "label.file", tool_name(op->lpath)) == KSK_OK;
+	if (ok && op->autoph) {
+		snprintf(buf, sizeof buf, "%ld", fd->ncycles);
+		ok = ksk_header_set_meta(h, "label.cycles", buf) == KSK_OK;
 	}
-	if (autoph) {
-		snprintf(buf, sizeof buf, "%ld", ncycles);
-		if (ksk_header_set_meta(h, "label.cycles", buf) != KSK_OK) {
-			tool_error("out of memory");
-			goto out;
-		}
-	}
-	if (refpath != NULL && compare(&tk, refpath) < 0)
-		goto out;
+	if (ok)
+		return h;
+	ksk_header_free(h);
+nomem:
+	tool_error("out of memory");
+	return NULL;
+}
+
+/* Writes the take with its labels to O under header H; O is closed or
+ * discarded either way.  Returns 0, or -1 after a message. */
+static int
+write_take(work *wk, tool_out *o, const ksk_header *h)
+{
+	static ksk_frame f;
+	ksk_writer *w;
+	long i;
+
 	if ((w = tool_writer_open(o, h, 0)) == NULL) {
 		tool_out_discard(o);	/* a failed open leaves O to us */
-		o = NULL;
-		goto out;
+		return -1;
 	}
-	for (i = 0; i < tk.n; i++)
-		if (tool_writer_put(w, o, &tk.f[i]) < 0) {
+	ksk_frame_init(&f, wk->h);
+	for (i = 0; i < wk->n; i++) {
+		if (take_frame(&wk->tk, (size_t)i, &f) < 0) {
 			tool_writer_discard(w, o);
-			o = NULL;
-			goto out;
+			return -1;
 		}
-	if (tool_writer_finish(w, o) < 0) {
-		o = NULL;
-		goto out;
+		f.contact[0] = wk->contact[i][0];
+		f.contact[1] = wk->contact[i][1];
+		f.phase = wk->phase[i];
+		if (tool_writer_put(w, o, &f) < 0) {
+			tool_writer_discard(w, o);
+			return -1;
+		}
 	}
+	return tool_writer_finish(w, o) < 0 ? -1 : 0;
+}
+
+static void
+work_free(work *wk)
+{
+	take_close(&wk->tk);
+	free(wk->contact);
+	free(wk->phase);
+	free(wk->ok);
+	free(wk->plane);
+	free(wk->pos);
+}
+
+int
+main(int argc, char *argv[])
+{
+	options op;
+	findings fd = { { NAN, NAN }, { { 0, 0, 0, 0, NAN }, { 0, 0, 0, 0, NAN } }, { 1, 1 }, 0 };
+	work wk;
+	tool_in in;
+	tool_out *o = NULL;
+	ksk_header *h = NULL;
+	klabel_file lf;
+	int status = EXIT_DATA, in_open = 0;
+
+	tool_init(argc, argv);
+	memset(&wk, 0, sizeof wk);
+	memset(&lf, 0, sizeof lf);
+	if (parse_options(argc, argv, &op) != 0)
+		return EXIT_USAGE;
+	if ((o = tool_out_open(op.outpath, 1, op.force)) == NULL)
+		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if (op.lpath != NULL && read_labels(op.lpath, &lf) < 0)
+		goto out;
+	if (tool_in_open(&in, op.path, KSK_KIND_SKELETON) < 0)
+		goto out;
+	in_open = 1;
+	if (load(&wk, &in) < 0 || label_take(&wk, &op, &lf, &fd) < 0 ||
+	    (h = out_header(in.h, &op, &fd)) == NULL)
+		goto out;
+	if (op.refpath != NULL && compare(&wk, op.refpath) < 0)
+		goto out;
+	status = write_take(&wk, o, h) < 0 ? EXIT_DATA : EXIT_SUCCESS;
 	o = NULL;
-	status = EXIT_SUCCESS;
 out:
 	if (o != NULL)
 		tool_out_discard(o);
@@ -1253,10 +1465,6 @@ out:
 	if (in_open)
 		tool_in_close(&in);
 	klabel_file_free(&lf);
-	free(tk.f);
-	free(tk.t);
-	free(tk.brk);
-	free(tk.ok);
-	free(tk.plane);
+	work_free(&wk);
 	return status;
 }
