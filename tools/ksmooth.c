@@ -9,6 +9,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "take.h"
 
 #define MAX_WIDTH 255
 
@@ -22,8 +23,8 @@ typedef struct smoother {
 	int median;
 	int njoints;
 	int nviews;
-	int timed;		/* the stream carries times */
-	double max_gap;		/* µs; 0 = no time test */
+	struct take_clock clk;	/* the frame clock (take.h) */
+	double max_gap;		/* µs; 0 = no upper bound on a step */
 	slot *ring;		/* 2k+1 slots, frame n in ring[n % width] */
 	int width;
 	float *buf;		/* MAX_WIDTH values for the median */
@@ -51,25 +52,6 @@ static slot *
 at(smoother *s, int64_t n)
 {
 	return &s->ring[n % s->width];
-}
-
-/* The frame's clock: device time, or host time where the device clock
- * did not move (sources without one). */
-static int
-is_break(const smoother *s, const ksk_frame *prev, const ksk_frame *f)
-{
-	int64_t dt;
-
-	if (f->segment != prev->segment)
-		return 1;
-	if (!s->timed)
-		return 0;
-	dt = f->device_us - prev->device_us;
-	if (dt == 0)
-		dt = f->host_us - prev->host_us;
-	if (dt <= 0)
-		return 1;
-	return s->max_gap > 0 && (double)dt > s->max_gap;
 }
 
 static int
@@ -153,6 +135,7 @@ static int
 run(smoother *s, tool_in *in, ksk_writer *w, tool_out *o)
 {
 	int64_t n = 0, i = 0;
+	double t, dt;
 	int rc;
 
 	for (;;) {
@@ -163,7 +146,7 @@ run(smoother *s, tool_in *in, ksk_writer *w, tool_out *o)
 			return -1;
 		if (rc == 0)
 			break;
-		sl->brk = n == 0 || is_break(s, &at(s, n - 1)->f, &sl->f);
+		sl->brk = take_clock_next(&s->clk, &sl->f, s->max_gap, &t, &dt);
 		/* Frame n is in: frame n - k has its whole window. */
 		if (n - s->half >= 0) {
 			i = n - s->half;
@@ -240,7 +223,7 @@ main(int argc, char *argv[])
 	s.width = (int)width;
 	s.njoints = ksk_header_joints(in.h);
 	s.nviews = ksk_header_views(in.h);
-	s.timed = (ksk_header_fields(in.h) & KSK_F_TIME) != 0;
+	take_clock_init(&s.clk, in.h, 0);
 	if (max_gap > 0)
 		s.max_gap = max_gap;
 	else if (ksk_header_rate(in.h) > 0)

@@ -12,6 +12,7 @@
 #include "ksk.h"
 #include "common.h"
 #include "spool.h"
+#include "take.h"
 
 #define GRID_US 10000.0		/* step of the speed signals for --estimate-offset */
 #define MAX_GRID (1L << 21)	/* 5.8 hours of both windows together */
@@ -80,14 +81,6 @@ usage(FILE *fp, int status)
 		    "  -h, --help             display this help and exit\n"
 		    "  -V, --version          output version information and exit\n", fp);
 	exit(status);
-}
-
-static int
-cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return x < y ? -1 : x > y;
 }
 
 /* Opens S and checks its header against REF (stream 0's, or NULL). */
@@ -380,7 +373,9 @@ speed_signal(const stream *s, double t0, long ng, double *out)
 		const wcand *a = &s->wc[c - 1], *b = &s->wc[c];
 		double dt = (double)(b->host_us - a->host_us), v, t;
 
-		if (dt <= 0 || dt > 2.5 * s->period || a->segment != b->segment) {
+		/* Consecutive tracked frames, a little more tolerant of
+		 * dropped ones than take.h's 1.5 periods. */
+		if (take_breaks(a->segment != b->segment, 1, dt, 2.5 * s->period)) {
 			have_prev = 0;
 			continue;
 		}
@@ -656,27 +651,36 @@ nearest(stream *s, long *j, double t)
 	return *j;
 }
 
-/* The rate of S: its header's, else the median frame step of its window,
- * which dropped frames do not move. */
+/* The rate of S: its header's, else the median frame step of its window
+ * (take.h), which dropped frames do not move. */
 static int
 find_period(stream *s)
 {
-	if (ksk_header_rate(s->in.h) > 0) {
-		s->period = 1e6 / ksk_header_rate(s->in.h);
-		return 0;
-	}
-	if (s->nwd == 0) {
+	s->period = take_period(s->in.h, s->wd, (size_t)s->nwd);
+	if (s->period <= 0) {
 		tool_error("%s: cannot tell the frame rate (no rate, host times do not move)",
 		    tool_name(s->path));
 		return -1;
 	}
-	qsort(s->wd, (size_t)s->nwd, sizeof *s->wd, cmp_double);
-	s->period = s->wd[s->nwd / 2];
 	return 0;
 }
 
-int
-main(int argc, char *argv[])
+/* What the command line asks for. */
+typedef struct options {
+	const char *path[2], *outpath;
+	double rate, offset, max_offset, window;
+	int force, estimate, given, quiet;
+} options;
+
+/* What pairing the ticks counted. */
+typedef struct counts {
+	long ntick, npair, skipped, skip_v[2];
+} counts;
+
+/* Reads the command line into OP.  Returns 0, or EXIT_USAGE after a
+ * message (--help, --version and bad options exit here). */
+static int
+parse_options(int argc, char *argv[], options *op)
 {
 	static const struct option longopts[] = {
 		{ "rate",            required_argument, NULL, 'r' },
@@ -691,36 +695,24 @@ main(int argc, char *argv[])
 		{ "version",         no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
-	static stream s[2];
-	static ksk_frame f;
-	static struct fbuf_frame fb;
-	struct fbuf ob;
-	tool_out *o = NULL;
-	ksk_writer *w = NULL;
-	ksk_header *h = NULL;
-	const char *outpath = "-";
-	double rate = 5, offset = 0, max_offset = 0, corr = 0, window = 60, period, t0;
-	long npair = 0, ntick = 0, skipped = 0, skip_v[2] = { 0, 0 }, ja = 0, jb = 0;
-	int c, force = 0, estimate = 0, given = 0, quiet = 0, status = EXIT_DATA, v, gap = 0;
-	int labels0, labels1, rc;
-	uint32_t seg = 0, last_seg[2] = { 0, 0 };
-	long sensor[2];
-	char vbuf[32];
+	int c;
 
-	tool_init(argc, argv);
-	memset(&ob, 0, sizeof ob);
+	memset(op, 0, sizeof *op);
+	op->outpath = "-";
+	op->rate = 5;
+	op->window = 60;
 	while ((c = getopt_long(argc, argv, "r:t:em:w:qo:fhV", longopts, NULL)) != -1) {
 		switch (c) {
-		case 'r': rate = opt_double("rate", optarg, 0.001, 1000); break;
-		case 't': offset = opt_double("offset", optarg, -1e15, 1e15); given = 1; break;
-		case 'e': estimate = 1; break;
-		case 'm': max_offset = opt_double("max-offset", optarg, 1, 1e15); break;
-		case 'w': window = opt_double("window", optarg, 1, 1e6); break;
-		case 'q': quiet = 1; break;
-		case 'o': outpath = optarg; break;
-		case 'f': force = 1; break;
+		case 'r': op->rate = opt_double("rate", optarg, 0.001, 1000); break;
+		case 't': op->offset = opt_double("offset", optarg, -1e15, 1e15); op->given = 1; break;
+		case 'e': op->estimate = 1; break;
+		case 'm': op->max_offset = opt_double("max-offset", optarg, 1, 1e15); break;
+		case 'w': op->window = opt_double("window", optarg, 1, 1e6); break;
+		case 'q': op->quiet = 1; break;
+		case 'o': op->outpath = optarg; break;
+		case 'f': op->force = 1; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
+		case 'V': print_version(); exit(EXIT_SUCCESS);
 		default:  usage(stderr, EXIT_USAGE); break;
 		}
 	}
@@ -728,7 +720,9 @@ main(int argc, char *argv[])
 	argv += optind;
 	if (argc != 2)
 		usage(stderr, EXIT_USAGE);
-	if (given && estimate) {
+	op->path[0] = argv[0];
+	op->path[1] = argv[1];
+	if (op->given && op->estimate) {
 		tool_error("--offset and --estimate-offset exclude each other");
 		return EXIT_USAGE;
 	}
@@ -736,35 +730,42 @@ main(int argc, char *argv[])
 		tool_error("only one input can be standard input");
 		return EXIT_USAGE;
 	}
-	if ((o = tool_out_open(outpath, 1, force)) == NULL)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-	if (open_stream(&s[0], argv[0], NULL) < 0 || open_stream(&s[1], argv[1], s[0].in.h) < 0)
-		goto out;
-	s[1].shift = offset;
+	return 0;
+}
 
-	/* The windows, where the offset or a rate must be estimated; the
-	 * checks of each input in the order the tool has always made them. */
+/* The windows, where the offset or a rate must be estimated (the checks of
+ * each input in the order the tool has always made them), the periods,
+ * and the offset: OP's, or estimated into *OFFSET and *CORR.  Returns 0,
+ * or -1 after a message. */
+static int
+prepare_inputs(stream *s, const options *op, double *offset, double *corr)
+{
+	int v, rc;
+
+	*offset = op->offset;
+	*corr = 0;
+	s[1].shift = *offset;
 	for (v = 0; v < 2; v++) {
-		if ((estimate || ksk_header_rate(s[v].in.h) <= 0) && prefetch(&s[v], window * 1e6) < 0)
-			goto out;
-		rc = s[v].have_win && estimate ? s[v].nwc >= 2 : fill(&s[v], 1);
+		if ((op->estimate || ksk_header_rate(s[v].in.h) <= 0) && prefetch(&s[v], op->window * 1e6) < 0)
+			return -1;
+		rc = s[v].have_win && op->estimate ? s[v].nwc >= 2 : fill(&s[v], 1);
 		if (rc < 0)
-			goto out;
+			return -1;
 		if (rc == 0) {
 			tool_error("%s: fewer than 2 tracked frames", tool_name(s[v].path));
-			goto out;
+			return -1;
 		}
 		if (find_period(&s[v]) < 0)
-			goto out;
+			return -1;
 	}
-	if (estimate) {
-		if (estimate_offset(s, max_offset, &offset, &corr) < 0)
-			goto out;
-		if (!quiet)
-			tool_error("estimated offset %+.0f us (correlation %.3f)", offset, corr);
-		s[1].shift = offset;
+	if (op->estimate) {
+		if (estimate_offset(s, op->max_offset, offset, corr) < 0)
+			return -1;
+		if (!op->quiet)
+			tool_error("estimated offset %+.0f us (correlation %.3f)", *offset, *corr);
+		s[1].shift = *offset;
 		if (fill(&s[0], 0) < 0 || fill(&s[1], 0) < 0)
-			goto out;
+			return -1;
 	}
 	for (v = 0; v < 2; v++) {
 		free(s[v].wc);
@@ -772,57 +773,107 @@ main(int argc, char *argv[])
 		s[v].wc = NULL;
 		s[v].wd = NULL;
 	}
+	return 0;
+}
 
-	/* The header, less the counts that only the end of the inputs tells. */
-	period = 1e6 / rate;
-	t0 = fmax(ctime_of(&s[0], 0), ctime_of(&s[1], 0));
-	if ((h = ksk_header_dup(s[0].in.h)) == NULL ||
+/* The output header, less the counts that only the end of the inputs
+ * tells: stream 0's, two views, the sync.* keys.  NULL after a message. */
+static ksk_header *
+sync_header(const stream *s, const options *op, double offset, double corr, double t0)
+{
+	ksk_header *h = ksk_header_dup(s[0].in.h);
+
+	if (h == NULL ||
 	    ksk_header_set_views(h, 2) != KSK_OK ||
 	    ksk_header_set_fields(h, ksk_header_fields(s[0].in.h) |
 	    ksk_header_fields(s[1].in.h) | KSK_F_TIME) != KSK_OK ||
-	    ksk_header_set_rate(h, rate) != KSK_OK ||
+	    ksk_header_set_rate(h, op->rate) != KSK_OK ||
 	    merge_meta(h, s[1].in.h, s[0].in.h) < 0 ||
-	    set_meta_num(h, "sync.rate", "%g", rate) < 0 ||
-	    set_meta_num(h, "sync.period_us", "%.0f", period) < 0 ||
+	    set_meta_num(h, "sync.rate", "%g", op->rate) < 0 ||
+	    set_meta_num(h, "sync.period_us", "%.0f", 1e6 / op->rate) < 0 ||
 	    set_meta_num(h, "sync.start_us", "%.0f", t0) < 0 ||
 	    set_meta_num(h, "sync.offset_us", "%.0f", offset) < 0 ||
-	    ksk_header_set_meta(h, "sync.offset", estimate ? "estimated" : given ? "given" : "none") != KSK_OK ||
-	    (estimate && set_meta_num(h, "sync.correlation", "%.3f", corr) < 0)) {
+	    ksk_header_set_meta(h, "sync.offset", op->estimate ? "estimated" : op->given ? "given" : "none") != KSK_OK ||
+	    (op->estimate && set_meta_num(h, "sync.correlation", "%.3f", corr) < 0)) {
 		tool_error("out of memory");
-		goto out;
+		if (h != NULL)
+			ksk_header_free(h);
+		return NULL;
 	}
-	if (fbuf_open(&ob, 2, ksk_header_joints(h), SIZE_MAX) < 0) {
-		tool_syserror("cannot create a temporary file in %s", spool_dir());
-		goto out;
-	}
-	ksk_frame_init(&f, h);
-	labels0 = (ksk_header_fields(s[0].in.h) & KSK_F_LABELS) != 0;
-	labels1 = (ksk_header_fields(s[1].in.h) & KSK_F_LABELS) != 0;
+	return h;
+}
 
-	/*
-	 * The ticks: regular, from the later first tracked frame to the
-	 * earlier last one.  Each pair is spooled as it is decided; the
-	 * inputs are read only as far as the current tick needs.
-	 */
-	for (ntick = 0;; ntick++) {
-		double t = t0 + (double)ntick * period;
+/*
+ * Neither stream has a frame near tick NTICK (frames A and B are the
+ * nearest): the first tick that could reach the next unused frame of
+ * either, so that a long hole costs no time; never further than the last
+ * tick, never before NTICK + 1.  Returns it, or -1 after a message.
+ */
+static double
+skip_hole(stream *s, long a, long b, long ntick, double t0, double period)
+{
+	double t = t0 + (double)ntick * period, next = INFINITY, jump;
+	int v, rc;
+
+	for (v = 0; v < 2; v++) {
+		long j = v == 0 ? a : b;
+
+		if ((rc = fill(&s[v], j + 1)) < 0)
+			return -1;
+		if (ctime_of(&s[v], j) < t && rc > 0)
+			j++;
+		if (ctime_of(&s[v], j) >= t)
+			next = fmin(next, ctime_of(&s[v], j) - s[v].period / 2);
+	}
+	jump = isfinite(next) ? ceil((next - t0) / period) : HUGE_VAL;
+	for (v = 0; v < 2; v++) {
+		if ((rc = reaches(&s[v], jump - 1, t0, period)) < 0)
+			return -1;
+		if (rc == 0)
+			jump = fmin(jump, floor((s[v].last_ct - t0) / period) + 1);
+	}
+	if (jump <= (double)ntick)
+		jump = (double)ntick + 1;
+	return jump;
+}
+
+/*
+ * The ticks: regular, from the later first tracked frame to the earlier
+ * last one.  Each pair is spooled to OB as it is decided, with a frame
+ * made for header H; the inputs are read only as far as the current tick
+ * needs, and then to their end, so that bad input is still an error.
+ * Returns 0, or -1 after a message.
+ */
+static int
+pair_ticks(stream *s, double t0, double period, const ksk_header *h, struct fbuf *ob, counts *n)
+{
+	static ksk_frame f;
+	long ja = 0, jb = 0;
+	int labels0 = (ksk_header_fields(s[0].in.h) & KSK_F_LABELS) != 0;
+	int labels1 = (ksk_header_fields(s[1].in.h) & KSK_F_LABELS) != 0;
+	int v, rc, gap = 0;
+	uint32_t seg = 0, last_seg[2] = { 0, 0 };
+
+	ksk_frame_init(&f, h);
+	for (n->ntick = 0;; n->ntick++) {
+		double t = t0 + (double)n->ntick * period;
 		long a = nearest(&s[0], &ja, t), b = nearest(&s[1], &jb, t);
 		int far0, far1, r0, r1;
 
 		if (a == -2 || b == -2)
-			goto out;
-		if ((r0 = reaches(&s[0], (double)ntick, t0, period)) < 0 ||
-		    (r1 = reaches(&s[1], (double)ntick, t0, period)) < 0)
-			goto out;
+			return -1;
+		if ((r0 = reaches(&s[0], (double)n->ntick, t0, period)) < 0 ||
+		    (r1 = reaches(&s[1], (double)n->ntick, t0, period)) < 0)
+			return -1;
 		if (!r0 || !r1) {
-			if (ntick == 0) {
+			if (n->ntick == 0) {
 				/* Read to the end, to report bad input first. */
 				for (v = 0, rc = 0; v < 2 && rc == 0; v++)
 					while ((rc = next_frame(&s[v])) > 0)
 						;
 				if (rc == 0)
-					tool_error("the streams do not overlap in time (offset %+.0f us)", offset);
-				goto out;
+					tool_error("the streams do not overlap in time (offset %+.0f us)", s[1].shift);
+				return -1;
 			}
 			break;
 		}
@@ -831,42 +882,21 @@ main(int argc, char *argv[])
 		far0 = fabs(ctime_of(&s[0], a) - t) > s[0].period / 2;
 		far1 = fabs(ctime_of(&s[1], b) - t) > s[1].period / 2;
 		if (far0 && far1) {
-			/* Neither stream has a frame here: jump to the first
-			 * tick that could reach the next unused frame of
-			 * either, so that a long hole costs no time. */
-			double next = INFINITY, jump;
+			double jump = skip_hole(s, a, b, n->ntick, t0, period);
 
-			for (v = 0; v < 2; v++) {
-				long j = v == 0 ? a : b;
-
-				if ((rc = fill(&s[v], j + 1)) < 0)
-					goto out;
-				if (ctime_of(&s[v], j) < t && rc > 0)
-					j++;
-				if (ctime_of(&s[v], j) >= t)
-					next = fmin(next, ctime_of(&s[v], j) - s[v].period / 2);
-			}
-			jump = isfinite(next) ? ceil((next - t0) / period) : HUGE_VAL;
-			/* No further than the last tick. */
-			for (v = 0; v < 2; v++) {
-				if ((rc = reaches(&s[v], jump - 1, t0, period)) < 0)
-					goto out;
-				if (rc == 0)
-					jump = fmin(jump, floor((s[v].last_ct - t0) / period) + 1);
-			}
-			if (jump <= (double)ntick)
-				jump = (double)ntick + 1;
-			skipped += (long)jump - ntick;
-			skip_v[0] += (long)jump - ntick;
-			skip_v[1] += (long)jump - ntick;
+			if (jump < 0)
+				return -1;
+			n->skipped += (long)jump - n->ntick;
+			n->skip_v[0] += (long)jump - n->ntick;
+			n->skip_v[1] += (long)jump - n->ntick;
 			gap = 1;
-			ntick = (long)jump - 1;
+			n->ntick = (long)jump - 1;
 			continue;
 		}
 		if (far0 || far1) {
-			skipped++;
-			skip_v[0] += far0;
-			skip_v[1] += far1;
+			n->skipped++;
+			n->skip_v[0] += far0;
+			n->skip_v[1] += far1;
 			gap = 1;
 			continue;
 		}
@@ -875,7 +905,7 @@ main(int argc, char *argv[])
 			const sframe *l = labels0 || !labels1 ? fa : fb1;
 
 			/* A new segment after skipped ticks or a change of take. */
-			if (npair > 0 && (gap || fa->segment != last_seg[0] || fb1->segment != last_seg[1]))
+			if (n->npair > 0 && (gap || fa->segment != last_seg[0] || fb1->segment != last_seg[1]))
 				seg++;
 			gap = 0;
 			f.index = fa->index;
@@ -887,82 +917,124 @@ main(int argc, char *argv[])
 			f.phase = l->phase;
 			f.view[0] = fa->view;
 			f.view[1] = fb1->view;
-			if (fbuf_add(&ob, &f) < 0) {
+			if (fbuf_add(ob, &f) < 0) {
 				tool_syserror("cannot write a temporary file in %s", spool_dir());
-				goto out;
+				return -1;
 			}
 			last_seg[0] = fa->segment;
 			last_seg[1] = fb1->segment;
-			npair++;
+			n->npair++;
 		}
 		/* Never the same frame twice. */
 		ja++;
 		jb++;
 	}
-	/* The rest of the inputs is read too: bad input is still an error. */
 	for (v = 0; v < 2; v++) {
 		while ((rc = next_frame(&s[v])) > 0)
 			;
 		if (rc < 0)
-			goto out;
+			return -1;
 	}
+	return 0;
+}
 
-	if (set_meta_num(h, "sync.ticks", "%.0f", (double)ntick) < 0 ||
-	    set_meta_num(h, "sync.pairs", "%.0f", (double)npair) < 0 ||
-	    set_meta_num(h, "sync.skipped", "%.0f", (double)skipped) < 0 ||
-	    set_meta_num(h, "sync.skipped.0", "%.0f", (double)skip_v[0]) < 0 ||
-	    set_meta_num(h, "sync.skipped.1", "%.0f", (double)skip_v[1]) < 0) {
-		tool_error("out of memory");
-		goto out;
-	}
-	sensor[0] = sensor_of(s[0].in.h);
-	sensor[1] = sensor_of(s[1].in.h);
+/* The counts and the sensors of the views, into H.  Returns 0, or -1
+ * after a message. */
+static int
+finish_header(ksk_header *h, const stream *s, const counts *n)
+{
+	char key[32], vbuf[32];
+	int v;
+
+	if (set_meta_num(h, "sync.ticks", "%.0f", (double)n->ntick) < 0 ||
+	    set_meta_num(h, "sync.pairs", "%.0f", (double)n->npair) < 0 ||
+	    set_meta_num(h, "sync.skipped", "%.0f", (double)n->skipped) < 0 ||
+	    set_meta_num(h, "sync.skipped.0", "%.0f", (double)n->skip_v[0]) < 0 ||
+	    set_meta_num(h, "sync.skipped.1", "%.0f", (double)n->skip_v[1]) < 0)
+		goto nomem;
 	for (v = 0; v < 2; v++) {
-		char key[32];
+		long sensor = sensor_of(s[v].in.h);
 
-		if (sensor[v] < 0)
+		if (sensor < 0)
 			continue;
 		snprintf(key, sizeof key, "view.%d.sensor", v);
-		snprintf(vbuf, sizeof vbuf, "%ld", sensor[v]);
-		if (ksk_header_set_meta(h, key, vbuf) != KSK_OK) {
-			tool_error("out of memory");
-			goto out;
-		}
+		snprintf(vbuf, sizeof vbuf, "%ld", sensor);
+		if (ksk_header_set_meta(h, key, vbuf) != KSK_OK)
+			goto nomem;
 	}
+	return 0;
+nomem:
+	tool_error("out of memory");
+	return -1;
+}
+
+/* Writes the spooled pairs OB to O under header H; O is closed or
+ * discarded either way.  Returns 0, or -1 after a message. */
+static int
+write_pairs(struct fbuf *ob, tool_out *o, const ksk_header *h)
+{
+	static ksk_frame f;
+	static struct fbuf_frame fb;
+	ksk_writer *w;
+
 	if ((w = tool_writer_open(o, h, 0)) == NULL) {
 		tool_out_discard(o);	/* a failed open leaves O to us */
-		o = NULL;
-		goto out;
+		return -1;
 	}
 	ksk_frame_init(&f, ksk_writer_header(w));
-	for (size_t i = 0; i < ob.n; i++) {
-		if (fbuf_read(&ob, i, &fb) < 0) {
+	for (size_t i = 0; i < ob->n; i++) {
+		if (fbuf_read(ob, i, &fb) < 0) {
 			tool_syserror("cannot %s a temporary file in %s",
-				    *spool_write_failed() ? "write" : "read", spool_dir());
+			    *spool_write_failed() ? "write" : "read", spool_dir());
 			tool_writer_discard(w, o);
-			w = NULL;
-			o = NULL;
-			goto out;
+			return -1;
 		}
-		fbuf_get(&ob, &fb, &f);
+		fbuf_get(ob, &fb, &f);
 		if (tool_writer_put(w, o, &f) < 0) {
 			tool_writer_discard(w, o);
-			w = NULL;
-			o = NULL;
-			goto out;
+			return -1;
 		}
 	}
-	if (tool_writer_finish(w, o) < 0) {
-		w = NULL;
-		o = NULL;
+	return tool_writer_finish(w, o) < 0 ? -1 : 0;
+}
+
+int
+main(int argc, char *argv[])
+{
+	static stream s[2];
+	options op;
+	counts n;
+	struct fbuf ob;
+	tool_out *o = NULL;
+	ksk_header *h = NULL;
+	double offset, corr, period, t0;
+	int status = EXIT_DATA, v;
+
+	tool_init(argc, argv);
+	memset(&ob, 0, sizeof ob);
+	memset(&n, 0, sizeof n);
+	if (parse_options(argc, argv, &op) != 0)
+		return EXIT_USAGE;
+	if ((o = tool_out_open(op.outpath, 1, op.force)) == NULL)
+		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if (open_stream(&s[0], op.path[0], NULL) < 0 || open_stream(&s[1], op.path[1], s[0].in.h) < 0 ||
+	    prepare_inputs(s, &op, &offset, &corr) < 0)
+		goto out;
+	period = 1e6 / op.rate;
+	t0 = fmax(ctime_of(&s[0], 0), ctime_of(&s[1], 0));
+	if ((h = sync_header(s, &op, offset, corr, t0)) == NULL)
+		goto out;
+	if (fbuf_open(&ob, 2, ksk_header_joints(h), SIZE_MAX) < 0) {
+		tool_syserror("cannot create a temporary file in %s", spool_dir());
 		goto out;
 	}
-	w = NULL;
+	if (pair_ticks(s, t0, period, h, &ob, &n) < 0 || finish_header(h, s, &n) < 0)
+		goto out;
+	status = write_pairs(&ob, o, h) < 0 ? EXIT_DATA : EXIT_SUCCESS;
 	o = NULL;
-	if (!quiet)
+	if (status == EXIT_SUCCESS && !op.quiet)
 		tool_error("%ld ticks at %g Hz: %ld pairs, %ld skipped (view 0: %ld, view 1: %ld)",
-		    ntick, rate, npair, skipped, skip_v[0], skip_v[1]);
-	status = EXIT_SUCCESS;
+		    n.ntick, op.rate, n.npair, n.skipped, n.skip_v[0], n.skip_v[1]);
 out:
 	if (o != NULL)
 		tool_out_discard(o);
