@@ -62,7 +62,7 @@ int take_clock_next(struct take_clock *c, const ksk_frame *f, double max_gap, do
 double take_period(const ksk_header *h, double *steps, size_t n);
 
 /*
- * A whole take, its frames spooled to disk (an fbuf of spool.h: some 300
+ * A whole take, its frames spooled to disk (an fbuf of spool.h: some 310
  * bytes a frame with one view of the 15 NiTE joints, none in memory) and
  * its clock in memory: 9 bytes a frame, the time and the break flag that
  * every pass over the take wants at each step.
