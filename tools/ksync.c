@@ -11,6 +11,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "posemeta.h"
 #include "spool.h"
 #include "take.h"
 
@@ -593,43 +594,6 @@ merge_meta(ksk_header *h, const ksk_header *src, const ksk_header *base)
 	return 0;
 }
 
-/* The sensor a single-view stream came from: its "kcap.sensor", else N of
- * its only "sensor.N.pose" key, else -1. */
-static long
-sensor_of(const ksk_header *h)
-{
-	int i, n = ksk_header_meta_count(h), found = 0;
-	const char *ks = ksk_header_get_meta(h, "kcap.sensor");
-	long id = -1;
-
-	if (ks != NULL && parse_long(ks, &id) == 0 && id >= 0)
-		return id;
-	id = -1;
-	for (i = 0; i < n; i++) {
-		const char *k = ksk_header_meta_key(h, i);
-		char *end;
-		long v;
-
-		if (strncmp(k, "sensor.", 7) != 0 || k[7] < '0' || k[7] > '9')
-			continue;
-		v = strtol(k + 7, &end, 10);
-		if (strcmp(end, ".pose") != 0)
-			continue;
-		id = v;
-		found++;
-	}
-	return found == 1 ? id : -1;
-}
-
-static int
-set_meta_num(ksk_header *h, const char *key, const char *fmt, double v)
-{
-	char buf[64];
-
-	snprintf(buf, sizeof buf, fmt, v);
-	return ksk_header_set_meta(h, key, buf) == KSK_OK ? 0 : -1;
-}
-
 /* The tracked frame of S nearest to T from *J on (ties go later); -1 if
  * S has none left, -2 on error.  Frames before it are forgotten. */
 static long
@@ -789,12 +753,12 @@ sync_header(const stream *s, const options *op, double offset, double corr, doub
 	    ksk_header_fields(s[1].in.h) | KSK_F_TIME) != KSK_OK ||
 	    ksk_header_set_rate(h, op->rate) != KSK_OK ||
 	    merge_meta(h, s[1].in.h, s[0].in.h) < 0 ||
-	    set_meta_num(h, "sync.rate", "%g", op->rate) < 0 ||
-	    set_meta_num(h, "sync.period_us", "%.0f", 1e6 / op->rate) < 0 ||
-	    set_meta_num(h, "sync.start_us", "%.0f", t0) < 0 ||
-	    set_meta_num(h, "sync.offset_us", "%.0f", offset) < 0 ||
+	    meta_set_num(h, "sync.rate", "%g", op->rate) != KSK_OK ||
+	    meta_set_num(h, "sync.period_us", "%.0f", 1e6 / op->rate) != KSK_OK ||
+	    meta_set_num(h, "sync.start_us", "%.0f", t0) != KSK_OK ||
+	    meta_set_num(h, "sync.offset_us", "%.0f", offset) != KSK_OK ||
 	    ksk_header_set_meta(h, "sync.offset", op->estimate ? "estimated" : op->given ? "given" : "none") != KSK_OK ||
-	    (op->estimate && set_meta_num(h, "sync.correlation", "%.3f", corr) < 0)) {
+	    (op->estimate && meta_set_num(h, "sync.correlation", "%.3f", corr) != KSK_OK)) {
 		tool_error("out of memory");
 		if (h != NULL)
 			ksk_header_free(h);
@@ -946,14 +910,14 @@ finish_header(ksk_header *h, const stream *s, const counts *n)
 	char key[32], vbuf[32];
 	int v;
 
-	if (set_meta_num(h, "sync.ticks", "%.0f", (double)n->ntick) < 0 ||
-	    set_meta_num(h, "sync.pairs", "%.0f", (double)n->npair) < 0 ||
-	    set_meta_num(h, "sync.skipped", "%.0f", (double)n->skipped) < 0 ||
-	    set_meta_num(h, "sync.skipped.0", "%.0f", (double)n->skip_v[0]) < 0 ||
-	    set_meta_num(h, "sync.skipped.1", "%.0f", (double)n->skip_v[1]) < 0)
+	if (meta_set_num(h, "sync.ticks", "%.0f", (double)n->ntick) != KSK_OK ||
+	    meta_set_num(h, "sync.pairs", "%.0f", (double)n->npair) != KSK_OK ||
+	    meta_set_num(h, "sync.skipped", "%.0f", (double)n->skipped) != KSK_OK ||
+	    meta_set_num(h, "sync.skipped.0", "%.0f", (double)n->skip_v[0]) != KSK_OK ||
+	    meta_set_num(h, "sync.skipped.1", "%.0f", (double)n->skip_v[1]) != KSK_OK)
 		goto nomem;
 	for (v = 0; v < 2; v++) {
-		long sensor = sensor_of(s[v].in.h);
+		long sensor = pose_meta_sensor_of(s[v].in.h);
 
 		if (sensor < 0)
 			continue;

@@ -12,6 +12,7 @@
 #include "ksk.h"
 #include "common.h"
 #include "klabel.h"
+#include "stats.h"
 #include "take.h"
 
 #define MAX_FRAMES (1L << 21)
@@ -222,14 +223,6 @@ load(work *wk, tool_in *in)
 	return rc;
 }
 
-static int
-cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return x < y ? -1 : x > y;
-}
-
 /* The nominal period and the breaks of the take (take.h: a step over 1.5
  * periods breaks).  Reports and returns -1 when there is no period. */
 static int
@@ -341,7 +334,7 @@ percentile(const work *wk, const double *hh, double *tmp, double p)
 			tmp[n++] = hh[i];
 	if (n == 0)
 		return NAN;
-	qsort(tmp, (size_t)n, sizeof *tmp, cmp_double);
+	qsort(tmp, (size_t)n, sizeof *tmp, stats_cmp_double);
 	return tmp[(long)floor(p / 100 * (double)(n - 1) + 0.5)];
 }
 

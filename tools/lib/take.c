@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "common.h"
+#include "stats.h"
 #include "take.h"
 
 int
@@ -50,14 +51,6 @@ take_clock_next(struct take_clock *c, const ksk_frame *f, double max_gap, double
 	return brk;
 }
 
-static int
-cmp_step(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return x < y ? -1 : x > y;
-}
-
 double
 take_period(const ksk_header *h, double *steps, size_t n)
 {
@@ -70,7 +63,7 @@ take_period(const ksk_header *h, double *steps, size_t n)
 			steps[m++] = steps[i];
 	if (m == 0)
 		return 0;
-	qsort(steps, m, sizeof *steps, cmp_step);
+	qsort(steps, m, sizeof *steps, stats_cmp_double);
 	return steps[m / 2];
 }
 
