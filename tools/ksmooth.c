@@ -162,8 +162,18 @@ run(smoother *s, tool_in *in, ksk_writer *w, tool_out *o)
 	return 0;
 }
 
-int
-main(int argc, char *argv[])
+/* What the command line asks for. */
+typedef struct options {
+	const char *path, *outpath;
+	double max_gap;		/* µs; -1: 1.5 periods of the header's rate */
+	long width;
+	int median, force;
+} options;
+
+/* Reads the command line into OP.  Returns 0, or EXIT_USAGE after a
+ * message (--help, --version and bad options exit here). */
+static int
+parse_options(int argc, char *argv[], options *op)
 {
 	static const struct option longopts[] = {
 		{ "width",   required_argument, NULL, 'w' },
@@ -175,34 +185,27 @@ main(int argc, char *argv[])
 		{ "version", no_argument,       NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
-	smoother s;
-	tool_in in;
-	tool_out *o;
-	ksk_writer *w;
-	ksk_header *h;
-	const char *path = "-", *outpath = "-";
-	double max_gap = -1;
-	long width = 3;
-	int c, force = 0;
-	char val[32];
+	int c;
 
-	tool_init(argc, argv);
-	memset(&s, 0, sizeof s);
+	memset(op, 0, sizeof *op);
+	op->path = op->outpath = "-";
+	op->max_gap = -1;
+	op->width = 3;
 	while ((c = getopt_long(argc, argv, "w:mg:o:fhV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'w':
-			width = opt_long("width", optarg, 1, MAX_WIDTH);
-			if (width % 2 == 0) {
+			op->width = opt_long("width", optarg, 1, MAX_WIDTH);
+			if (op->width % 2 == 0) {
 				tool_error("invalid value '%s' for --width: must be odd", optarg);
 				return EXIT_USAGE;
 			}
 			break;
-		case 'm': s.median = 1; break;
-		case 'g': max_gap = opt_double("max-gap", optarg, 1, 1e12); break;
-		case 'o': outpath = optarg; break;
-		case 'f': force = 1; break;
+		case 'm': op->median = 1; break;
+		case 'g': op->max_gap = opt_double("max-gap", optarg, 1, 1e12); break;
+		case 'o': op->outpath = optarg; break;
+		case 'f': op->force = 1; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
+		case 'V': print_version(); exit(EXIT_SUCCESS);
 		default:  usage(stderr, EXIT_USAGE); break;
 		}
 	}
@@ -211,56 +214,85 @@ main(int argc, char *argv[])
 	if (argc > 1)
 		usage(stderr, EXIT_USAGE);
 	if (argc == 1)
-		path = argv[0];
+		op->path = argv[0];
+	return 0;
+}
 
-	if ((o = tool_out_open(outpath, 1, force)) == NULL)
+/* Sets S up for the stream with header H: the window, the clock and the
+ * maximal step.  Returns 0, or -1 after a message. */
+static int
+smoother_init(smoother *s, const options *op, const ksk_header *h)
+{
+	memset(s, 0, sizeof *s);
+	s->median = op->median;
+	s->half = (int)(op->width / 2);
+	s->width = (int)op->width;
+	s->njoints = ksk_header_joints(h);
+	s->nviews = ksk_header_views(h);
+	take_clock_init(&s->clk, h, 0);
+	if (op->max_gap > 0)
+		s->max_gap = op->max_gap;
+	else if (ksk_header_rate(h) > 0)
+		s->max_gap = 1.5e6 / ksk_header_rate(h);
+	s->ring = calloc((size_t)s->width, sizeof *s->ring);
+	s->buf = calloc(MAX_WIDTH, sizeof *s->buf);
+	if (s->ring == NULL || s->buf == NULL) {
+		tool_error("out of memory");
+		return -1;
+	}
+	return 0;
+}
+
+/* The output header: IN's with the "smooth" key.  NULL after a message. */
+static ksk_header *
+out_header(const ksk_header *in, const options *op)
+{
+	ksk_header *h = ksk_header_dup(in);
+	char val[32];
+
+	snprintf(val, sizeof val, "%s %ld", op->median ? "median" : "mean", op->width);
+	if (h == NULL || ksk_header_set_meta(h, "smooth", val) != KSK_OK) {
+		tool_error("out of memory");
+		if (h != NULL)
+			ksk_header_free(h);
+		return NULL;
+	}
+	return h;
+}
+
+int
+main(int argc, char *argv[])
+{
+	options op;
+	smoother s;
+	tool_in in;
+	tool_out *o;
+	ksk_writer *w;
+	ksk_header *h = NULL;
+	int status = EXIT_DATA;
+
+	tool_init(argc, argv);
+	memset(&s, 0, sizeof s);
+	if (parse_options(argc, argv, &op) != 0)
+		return EXIT_USAGE;
+	if ((o = tool_out_open(op.outpath, 1, op.force)) == NULL)
 		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-	if (tool_in_open(&in, path, KSK_KIND_SKELETON) < 0) {
+	if (tool_in_open(&in, op.path, KSK_KIND_SKELETON) < 0) {
 		tool_out_discard(o);
 		return EXIT_DATA;
 	}
-	s.half = (int)(width / 2);
-	s.width = (int)width;
-	s.njoints = ksk_header_joints(in.h);
-	s.nviews = ksk_header_views(in.h);
-	take_clock_init(&s.clk, in.h, 0);
-	if (max_gap > 0)
-		s.max_gap = max_gap;
-	else if (ksk_header_rate(in.h) > 0)
-		s.max_gap = 1.5e6 / ksk_header_rate(in.h);
-	s.ring = calloc((size_t)s.width, sizeof *s.ring);
-	s.buf = calloc(MAX_WIDTH, sizeof *s.buf);
-	h = ksk_header_dup(in.h);
-	if (s.ring == NULL || s.buf == NULL || h == NULL) {
-		tool_error("out of memory");
-		goto fail;
-	}
-	snprintf(val, sizeof val, "%s %ld", s.median ? "median" : "mean", width);
-	if (ksk_header_set_meta(h, "smooth", val) != KSK_OK) {
-		tool_error("out of memory");
-		goto fail;
-	}
-	if ((w = tool_writer_open(o, h, 0)) == NULL)
-		goto fail;	/* O is still ours to discard */
-	if (run(&s, &in, w, o) < 0) {
+	if (smoother_init(&s, &op, in.h) < 0 || (h = out_header(in.h, &op)) == NULL ||
+	    (w = tool_writer_open(o, h, 0)) == NULL) {
+		tool_out_discard(o);	/* a failed open leaves O to us */
+	} else if (run(&s, &in, w, o) < 0) {
 		tool_writer_discard(w, o);
-		goto fail_out;
+	} else if (tool_writer_finish(w, o) == 0) {
+		status = EXIT_SUCCESS;
 	}
-	if (tool_writer_finish(w, o) < 0)
-		goto fail_out;
 	if (h != NULL)
 		ksk_header_free(h);
 	tool_in_close(&in);
 	free(s.ring);
 	free(s.buf);
-	return EXIT_SUCCESS;
-fail:
-	tool_out_discard(o);
-fail_out:
-	if (h != NULL)
-		ksk_header_free(h);
-	tool_in_close(&in);
-	free(s.ring);
-	free(s.buf);
-	return EXIT_DATA;
+	return status;
 }
