@@ -373,11 +373,12 @@ select_kth(double *v, long n, long k)
 }
 
 /*
- * Heights of the joint in wk->pos above the floor, less its resting height: REST when
- * it is a number, else the P-th percentile of the joint's own heights
- * within REST_WIN ms either side of each frame, so that a foot that
- * rests higher for a while (a mocap floor that is not level, a marker
- * that slipped) is still at rest there.  TMP holds n + 1 doubles.
+ * Heights of the joint in wk->pos (load_joint()) above the floor, less
+ * its resting height: REST when it is a number, else the P-th percentile
+ * of the joint's own heights within REST_WIN ms either side of each
+ * frame, so that a foot that rests higher for a while (a mocap floor that
+ * is not level, a marker that slipped) is still at rest there.  TMP holds
+ * n + 1 doubles.
  */
 static void
 heights(work *wk, const params *pp, double rest, double *hh, double *tmp)
@@ -428,9 +429,9 @@ heights(work *wk, const params *pp, double rest, double *hh, double *tmp)
 	}
 }
 
-/* Horizontal speed of the joint in wk->pos in m/s: the central difference over SPAN
- * frames each side (fewer where a contiguous run ends); NaN where
- * untracked.  Where a frame period is longer than 1.5 times --speed-span
+/* Horizontal speed in m/s of the joint in wk->pos (load_joint()): the
+ * central difference over SPAN frames each side (fewer where a contiguous
+ * run ends); NaN where untracked.  Where a frame period is longer than 1.5 times --speed-span
  * (5 Hz), the central difference would span most of a swing: the slower
  * of the backward and the forward difference is taken instead, since a
  * foot that lands or lifts rests on one side of its frame (the faster,
