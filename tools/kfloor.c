@@ -3,7 +3,6 @@
 #include <config.h>
 
 #include <getopt.h>
-#include <stdarg.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -14,10 +13,10 @@
 #include "bodyup.h"
 #include "common.h"
 #include "geom.h"
+#include "joints.h"
+#include "posemeta.h"
 #include "spool.h"
 #include "kfloor/plane.h"
-
-#define RAD2DEG (180.0 / M_PI)
 
 static void
 usage(FILE *fp, int status)
@@ -154,6 +153,9 @@ static int
 take_open(struct take *t, const ksk_header *h, const struct opts *o, bodyup_joints *bj,
     int *have_bj)
 {
+	joint_roles jr;
+	const char *miss;
+
 	if (ksk_header_views(h) != 1) {
 		tool_header_error(t->path, "expected one view, got %d (combine the views with kalign first)",
 		    ksk_header_views(h));
@@ -163,12 +165,13 @@ take_open(struct take *t, const ksk_header *h, const struct opts *o, bodyup_join
 		tool_header_error(t->path, "stream is root-relative; kfloor needs camera or world space");
 		return -1;
 	}
-	t->lf = ksk_header_find_joint(h, "l_foot");
-	t->rf = ksk_header_find_joint(h, "r_foot");
-	if (t->lf < 0 || t->rf < 0) {
-		tool_header_error(t->path, "no joint '%s' in the joint set", t->lf < 0 ? "l_foot" : "r_foot");
+	joint_roles_find(&jr, h);
+	if ((miss = joint_roles_missing(&jr, JOINT_ROLES_FEET)) != NULL) {
+		tool_header_error(t->path, "no joint '%s' in the joint set", miss);
 		return -1;
 	}
+	t->lf = jr.j[KSK_J_L_FOOT];
+	t->rf = jr.j[KSK_J_R_FOOT];
 	*have_bj = bodyup_find(h, bj) == 0;
 	if (fbuf_open(&t->b, 1, ksk_header_joints(h), (size_t)o->max_frames) < 0 ||
 	    spool_open(&t->P.sp, sizeof(vec3)) < 0) {
@@ -178,6 +181,7 @@ take_open(struct take *t, const ksk_header *h, const struct opts *o, bodyup_join
 	return 0;
 }
 
+/* Frees what take_open() and floor_fit() made of T. */
 static void
 take_close(struct take *t)
 {
@@ -197,7 +201,7 @@ static int
 read_take(struct take *t, tool_in *in, const struct opts *o)
 {
 	vec3 sn = v3(0, 0, 0);
-	double sd = 0, sw = 0, sc = 0, rate = ksk_header_rate(in->h);
+	double sd = 0, sw = 0, rate = ksk_header_rate(in->h);
 	size_t ns = 0;
 	int floors = (ksk_header_fields(in->h) & KSK_F_FLOOR) != 0;
 	bodyup_joints bj;
@@ -235,7 +239,6 @@ read_take(struct take *t, tool_in *in, const struct opts *o)
 				sn = v3_add(sn, v3_scale(n, v->floor_conf / len));
 				sd += v->floor_conf * v->floor[3] / len;
 				sw += v->floor_conf;
-				sc += v->floor_conf;
 				ns++;
 			}
 		}
@@ -249,7 +252,7 @@ read_take(struct take *t, tool_in *in, const struct opts *o)
 
 		t->sensor.n = v3_scale(sn, 1 / len);
 		t->sensor.d = sd / len;
-		t->sensor_conf = sc / (double)ns;
+		t->sensor_conf = sw / (double)ns;
 		t->have_sensor = 1;
 	}
 	if (!(ksk_header_fields(in->h) & KSK_F_LABELS))
@@ -289,20 +292,14 @@ report(const struct take *t, const struct opts *o, const struct fit *ft)
 		tool_frame_error(path, -1, "plane doubtful: %s", ft->why);
 }
 
-/* Sets KEY to the printf of FMT in H, unless *RC already holds a failure:
- * the first one is kept, since two codes OR-ed together mean neither. */
-static void __attribute__((format(printf, 4, 5)))
-set_meta(ksk_header *h, int *rc, const char *key, const char *fmt, ...)
+/* Keeps in *RC the first failure of the header's settings: error codes
+ * OR-ed together mean neither (KSK_E_LIMIT | KSK_E_NOMEM is -1, "i/o
+ * error"). */
+static void
+keep_first(int *rc, int e)
 {
-	char buf[256];
-	va_list ap;
-
-	if (*rc != KSK_OK)
-		return;
-	va_start(ap, fmt);
-	vsnprintf(buf, sizeof buf, fmt, ap);
-	va_end(ap);
-	*rc = ksk_header_set_meta(h, key, buf);
+	if (*rc == KSK_OK)
+		*rc = e;
 }
 
 /* The output's header: IN's with the floor field, the floor.* metadata
@@ -313,7 +310,9 @@ floor_header(const ksk_header *in, const struct opts *o, const struct fit *ft)
 	const char *meth = ft->world ? "world" : ft->dynamic ? (o->ransac ? "ransac" : "dynamic") :
 	    ft->body ? "body" : "static";
 	quat qw = quat_between(ft->pl.n, v3(0, 1, 0));
+	int doubtful = ft->why[0] != '\0';
 	ksk_header *oh;
+	char buf[256];
 	int rc;
 
 	if (!(oh = ksk_header_dup(in))) {
@@ -321,27 +320,32 @@ floor_header(const ksk_header *in, const struct opts *o, const struct fit *ft)
 		return NULL;
 	}
 	rc = ksk_header_set_fields(oh, ksk_header_fields(oh) | KSK_F_FLOOR);
-	set_meta(oh, &rc, "floor.plane", "%.9f %.9f %.9f %.3f", ft->pl.n.x, ft->pl.n.y, ft->pl.n.z,
-	    ft->pl.d);
-	set_meta(oh, &rc, "floor.method", "%s", meth);
-	set_meta(oh, &rc, "floor.fallback", "%s", fallback_name[ft->fallback]);
-	set_meta(oh, &rc, "floor.contacts", "%s", ft->src);
-	set_meta(oh, &rc, "floor.confidence", "%.4f", ft->conf);
-	set_meta(oh, &rc, "floor.ratio", "%.4f", ft->ratio);
-	set_meta(oh, &rc, "floor.points", "%zu %zu", ft->npoints, ft->inliers);
+	snprintf(buf, sizeof buf, "%.9f %.9f %.9f %.3f", ft->pl.n.x, ft->pl.n.y, ft->pl.n.z, ft->pl.d);
+	keep_first(&rc, ksk_header_set_meta(oh, "floor.plane", buf));
+	keep_first(&rc, ksk_header_set_meta(oh, "floor.method", meth));
+	keep_first(&rc, ksk_header_set_meta(oh, "floor.fallback", fallback_name[ft->fallback]));
+	keep_first(&rc, ksk_header_set_meta(oh, "floor.contacts", ft->src));
+	keep_first(&rc, meta_set_num(oh, "floor.confidence", "%.4f", ft->conf));
+	keep_first(&rc, meta_set_num(oh, "floor.ratio", "%.4f", ft->ratio));
+	snprintf(buf, sizeof buf, "%zu %zu", ft->npoints, ft->inliers);
+	keep_first(&rc, ksk_header_set_meta(oh, "floor.points", buf));
 	if (isfinite(ft->angle_sd))
-		set_meta(oh, &rc, "floor.uncertainty", "%.3f %.1f", ft->angle_sd, ft->height_sd);
+		snprintf(buf, sizeof buf, "%.3f %.1f", ft->angle_sd, ft->height_sd);
 	else
-		set_meta(oh, &rc, "floor.uncertainty", "unknown");
-	set_meta(oh, &rc, "floor.verdict", "%s", ft->why[0] != '\0' ? "doubtful" : "good");
-	if (ft->why[0] != '\0')
-		set_meta(oh, &rc, "floor.doubt", "%s", ft->why);
+		snprintf(buf, sizeof buf, "unknown");
+	keep_first(&rc, ksk_header_set_meta(oh, "floor.uncertainty", buf));
+	keep_first(&rc, ksk_header_set_meta(oh, "floor.verdict", doubtful ? "doubtful" : "good"));
+	if (doubtful)
+		keep_first(&rc, ksk_header_set_meta(oh, "floor.doubt", ft->why));
 	if (isfinite(ft->body_angle))
-		set_meta(oh, &rc, "floor.body_angle", "%.2f", ft->body_angle);
-	set_meta(oh, &rc, "floor.pose", "%.9g %.9g %.9g %.9g 0 %.3f 0", qw.w, qw.x, qw.y, qw.z,
-	    ft->pl.d);
-	if (o->world && rc == KSK_OK)
-		rc = ksk_header_set_space(oh, KSK_SPACE_WORLD);
+		keep_first(&rc, meta_set_num(oh, "floor.body_angle", "%.2f", ft->body_angle));
+	/* Not pose_meta_set(): its "%.6f" translations would change the text
+	 * kfloor has always written (and its golden); "0 D 0" with D to a
+	 * micrometre is the same pose. */
+	snprintf(buf, sizeof buf, "%.9g %.9g %.9g %.9g 0 %.3f 0", qw.w, qw.x, qw.y, qw.z, ft->pl.d);
+	keep_first(&rc, ksk_header_set_meta(oh, "floor.pose", buf));
+	if (o->world)
+		keep_first(&rc, ksk_header_set_space(oh, KSK_SPACE_WORLD));
 	if (rc != KSK_OK) {
 		tool_error("cannot set the header: %s", ksk_strerror(rc));
 		ksk_header_free(oh);

@@ -14,9 +14,8 @@
 #include "geom.h"
 #include "rng.h"
 #include "spool.h"
+#include "stats.h"
 #include "plane.h"
-
-#define RAD2DEG (180.0 / M_PI)
 
 const char *const fallback_name[] = { "no", "collinear", "few", "ransac", "tilted", "small",
 	"sensor-tilted", "no-sensor" };
@@ -65,6 +64,67 @@ selected(const struct plane *sel, double tol, vec3 p)
 }
 
 /*
+ * Sums over the selected points, by pts_each(): their number and sum;
+ * their scatter about C (psum_scatter); their squared distances from PL
+ * (psum_dist).  A[][] is 8 x 8 for sym_eigen().
+ */
+struct psum {
+	size_t n;
+	vec3 s;
+	vec3 c;
+	double a[8][8];
+	const struct plane *pl;
+	double e;
+};
+
+static void
+psum_add(struct psum *ps, vec3 p)
+{
+	ps->s = v3_add(ps->s, p);
+	ps->n++;
+}
+
+static void
+psum_scatter(struct psum *ps, vec3 p)
+{
+	vec3 q = v3_sub(p, ps->c);
+	double u[3];
+	int r, l;
+
+	u[0] = q.x, u[1] = q.y, u[2] = q.z;
+	for (r = 0; r < 3; r++)
+		for (l = 0; l < 3; l++)
+			ps->a[r][l] += u[r] * u[l];
+}
+
+static void
+psum_dist(struct psum *ps, vec3 p)
+{
+	double h = v3_dot(ps->pl->n, p) + ps->pl->d;
+
+	ps->e += h * h;
+}
+
+/* Calls FN(PS, p) for every point p that SEL selects within TOL (see
+ * selected()), in order.  Returns 0, or -1 after a message. */
+static int
+pts_each(struct points *P, const struct plane *sel, double tol,
+    void (*fn)(struct psum *, vec3), struct psum *ps)
+{
+	size_t i;
+	long k, len;
+
+	for (i = 0; i < P->n; i += (size_t)len) {
+		if ((len = pts_chunk(P, i)) < 0)
+			return -1;
+		for (k = 0; k < len; k++)
+			if (selected(sel, tol, P->buf[k]))
+				fn(ps, P->buf[k]);
+	}
+	return 0;
+}
+
+/*
  * Least-squares plane through the selected points: the centroid and the
  * eigenvector of the smallest eigenvalue of the scatter matrix.  SV[]
  * gets the singular values of the centred points (square roots of the
@@ -76,49 +136,27 @@ static int
 ls_plane(struct points *P, const struct plane *sel, double tol, vec3 up,
     struct plane *pl, double sv[3], size_t *count)
 {
-	double a[8][8] = { { 0 } }, vec[8][8], val[8];
-	vec3 c = v3(0, 0, 0);
-	size_t i, m = 0;
-	long k, len;
+	struct psum ps;
+	double vec[8][8], val[8];
+	int k;
 
+	memset(&ps, 0, sizeof ps);
 	*count = 0;
-	for (i = 0; i < P->n; i += (size_t)len) {
-		if ((len = pts_chunk(P, i)) < 0)
-			return -1;
-		for (k = 0; k < len; k++)
-			if (selected(sel, tol, P->buf[k])) {
-				c = v3_add(c, P->buf[k]);
-				m++;
-			}
-	}
-	if (m == 0)
+	if (pts_each(P, sel, tol, psum_add, &ps) < 0)
+		return -1;
+	if (ps.n == 0)
 		return 0;
-	c = v3_scale(c, 1 / (double)m);
-	for (i = 0; i < P->n; i += (size_t)len) {
-		if ((len = pts_chunk(P, i)) < 0)
-			return -1;
-		for (k = 0; k < len; k++) {
-			vec3 q;
-			double u[3];
-			int r, l;
-
-			if (!selected(sel, tol, P->buf[k]))
-				continue;
-			q = v3_sub(P->buf[k], c);
-			u[0] = q.x, u[1] = q.y, u[2] = q.z;
-			for (r = 0; r < 3; r++)
-				for (l = 0; l < 3; l++)
-					a[r][l] += u[r] * u[l];
-		}
-	}
-	sym_eigen(3, a, val, vec);
+	ps.c = v3_scale(ps.s, 1 / (double)ps.n);
+	if (pts_each(P, sel, tol, psum_scatter, &ps) < 0)
+		return -1;
+	sym_eigen(3, ps.a, val, vec);
 	for (k = 0; k < 3; k++)
-		sv[k] = val[k] > 0 ? sqrt(val[k] / (double)m) : 0;
+		sv[k] = val[k] > 0 ? sqrt(val[k] / (double)ps.n) : 0;
 	pl->n = v3_unit(v3(vec[0][2], vec[1][2], vec[2][2]));
 	if (v3_dot(pl->n, up) < 0)
 		pl->n = v3_scale(pl->n, -1);
-	pl->d = -v3_dot(pl->n, c);
-	*count = m;
+	pl->d = -v3_dot(pl->n, ps.c);
+	*count = ps.n;
 	return 0;
 }
 
@@ -126,16 +164,13 @@ ls_plane(struct points *P, const struct plane *sel, double tol, vec3 up,
 static int
 count_near(struct points *P, vec3 n, double d, double tol, size_t *cnt)
 {
-	size_t i;
-	long k, len;
+	struct plane pl = { n, d };
+	struct psum ps;
 
-	*cnt = 0;
-	for (i = 0; i < P->n; i += (size_t)len) {
-		if ((len = pts_chunk(P, i)) < 0)
-			return -1;
-		for (k = 0; k < len; k++)
-			*cnt += fabs(v3_dot(n, P->buf[k]) + d) <= tol;
-	}
+	memset(&ps, 0, sizeof ps);
+	if (pts_each(P, &pl, tol, psum_add, &ps) < 0)
+		return -1;
+	*cnt = ps.n;
 	return 0;
 }
 
@@ -306,19 +341,11 @@ angle_deg(vec3 a, vec3 b)
 	return acos(fmin(1, fmax(-1, v3_dot(v3_unit(a), v3_unit(b))))) * RAD2DEG;
 }
 
-static int
-cmp_dbl(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return x < y ? -1 : x > y;
-}
-
 /* The median of the N values V (sorted in place). */
 static double
 median(double *v, size_t n)
 {
-	qsort(v, n, sizeof *v, cmp_dbl);
+	qsort(v, n, sizeof *v, stats_cmp_double);
 	return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
 }
 
@@ -359,7 +386,7 @@ blk_lows(struct points *P, struct blocks *B, vec3 up)
 			}
 			h[i - a] = v3_dot(up, p);
 		}
-		qsort(h, e - a, sizeof *h, cmp_dbl);
+		qsort(h, e - a, sizeof *h, stats_cmp_double);
 		B->b[k].low = h[(size_t)floor(0.1 * (double)(e - a - 1) + 0.5)];
 	}
 	free(h);
@@ -453,17 +480,12 @@ out:
 static int
 pts_centroid(struct points *P, vec3 *c)
 {
-	size_t i;
-	long k, len;
+	struct psum ps;
 
-	*c = v3(0, 0, 0);
-	for (i = 0; i < P->n; i += (size_t)len) {
-		if ((len = pts_chunk(P, i)) < 0)
-			return -1;
-		for (k = 0; k < len; k++)
-			*c = v3_add(*c, P->buf[k]);
-	}
-	*c = v3_scale(*c, 1 / (double)P->n);
+	memset(&ps, 0, sizeof ps);
+	if (pts_each(P, NULL, 0, psum_add, &ps) < 0)
+		return -1;
+	*c = v3_scale(ps.s, 1 / (double)P->n);
 	return 0;
 }
 
@@ -472,20 +494,13 @@ pts_centroid(struct points *P, vec3 *c)
 static int
 pts_rms(struct points *P, const struct plane *pl, double *rms)
 {
-	double e = 0;
-	size_t i;
-	long k, len;
+	struct psum ps;
 
-	for (i = 0; i < P->n; i += (size_t)len) {
-		if ((len = pts_chunk(P, i)) < 0)
-			return -1;
-		for (k = 0; k < len; k++) {
-			double h = v3_dot(pl->n, P->buf[k]) + pl->d;
-
-			e += h * h;
-		}
-	}
-	*rms = sqrt(e / (double)P->n);
+	memset(&ps, 0, sizeof ps);
+	ps.pl = pl;
+	if (pts_each(P, NULL, 0, psum_dist, &ps) < 0)
+		return -1;
+	*rms = sqrt(ps.e / (double)P->n);
 	return 0;
 }
 
