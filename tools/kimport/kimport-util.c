@@ -222,24 +222,3 @@ kimp_lines_next(kimp_lines *c, const char **s, size_t *len)
 	c->p = q;
 	return 1;
 }
-
-int
-kimp_parse(kimp_motion *m, int format, const char *data, size_t len, const kimp_opts *o)
-{
-	m->format = format;
-	switch (format) {
-	case KIMP_BVH:
-		return kimp_parse_bvh(m, data, len, o);
-	case KIMP_NTU:
-		return kimp_parse_ntu(m, data, len, o);
-	case KIMP_AZURE_JSON:
-		return kimp_parse_azure_json(m, data, len, o);
-	case KIMP_AZURE_CSV:
-		return kimp_parse_azure_csv(m, data, len, o);
-	case KIMP_CSV:
-		return kimp_parse_csv(m, data, len, o);
-	case KIMP_NPY:
-		return kimp_parse_npy(m, data, len, o);
-	}
-	return kimp_fail(m, 0, "unknown format");
-}
