@@ -28,8 +28,8 @@ static void
 usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-afz] [-t TYPE] [-u UNIT] [-r HZ] [-b ID] [-m FILE] [-j JOINT=NAME]\n"
-	    "       [--time-column NAME] [--time-unit UNIT] [--up AXIS] [--member NAME]\n"
-	    "       [-o FILE] [FILE]\n", progname);
+	    "       [--time-column NAME] [--time-unit UNIT] [--columns LIST] [--up AXIS]\n"
+	    "       [--member NAME] [--median-rate] [--trim-frozen] [-o FILE] [FILE]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Import motion as a 15-joint NiTE skeleton stream in millimetres.\n\n"
 		    "  -t, --type TYPE       bvh, ntu, azure-json, azure-csv, csv or npy (default: guessed)\n"
@@ -41,8 +41,11 @@ usage(FILE *fp, int status)
 		    "  -j, --joint J=NAME    map NiTE joint J to the source's NAME\n"
 		    "      --time-column NAME  CSV column of times ('-': none)\n"
 		    "      --time-unit UNIT  unit of that column: s, ms or us\n"
+		    "      --columns LIST    CSV without a header: the column names, comma-separated\n"
 		    "      --up AXIS         npy: the source's up axis, y (default) or z\n"
 		    "      --member NAME     npz: the array to import\n"
+		    "      --median-rate     nominal rate from the median interval, not the mean\n"
+		    "      --trim-frozen     drop a frozen pose at the end but its first frame\n"
 		    "  -o, --output FILE     write to FILE (default: standard output)\n"
 		    "  -z, --deflate         compress frame chunks\n"
 		    "  -f, --force           write binary data even to a terminal\n"
@@ -246,24 +249,91 @@ cmp_i64(const void *a, const void *b)
 	return (x > y) - (x < y);
 }
 
-/* The median interval between consecutive source frames of T, as a rate. */
+/*
+ * The nominal rate of T from its times: the mean interval between
+ * consecutive source frames (over each run of them, first to last time
+ * over frames - 1), or with MEDIAN the median one.  Jittered clocks (the
+ * Kinder-Gator CSV's intervals cluster at 32 and 36 ms) make the median
+ * one of the clusters, not the rate the take was recorded at.
+ */
 static double
-track_rate(const kimp_track *t)
+track_rate(const kimp_track *t, int median)
 {
 	int64_t *d, n = 0, i;
-	double r = 0;
+	double r = 0, sum = 0;
 
 	if (t->n < 2 || (d = malloc((size_t)t->n * sizeof *d)) == NULL)
 		return 0;
 	for (i = 1; i < t->n; i++)
-		if (t->f[i].src == t->f[i - 1].src + 1 && t->f[i].time_us > t->f[i - 1].time_us)
-			d[n++] = t->f[i].time_us - t->f[i - 1].time_us;
-	if (n > 0) {
+		if (t->f[i].src == t->f[i - 1].src + 1 && t->f[i].time_us > t->f[i - 1].time_us) {
+			d[n] = t->f[i].time_us - t->f[i - 1].time_us;
+			sum += (double)d[n++];
+		}
+	if (n > 0 && median) {
 		qsort(d, (size_t)n, sizeof *d, cmp_i64);
 		r = 1e6 / (double)d[n / 2];
+	} else if (n > 0) {
+		r = 1e6 * (double)n / sum;
 	}
 	free(d);
 	return r;
+}
+
+/*
+ * Frozen pose at the end of a take: the last frames in which no joint is
+ * more than FROZEN_MM from where it is in the last frame.  Real sensors
+ * jitter by more than that even on a still body, and mocap exports pad a
+ * take with a copy of one pose (the PFNN take's last 96 frames).  Counted
+ * when it lasts at least FROZEN_MIN frames and FROZEN_S seconds.
+ */
+#define FROZEN_MM 0.5
+#define FROZEN_MIN 10
+#define FROZEN_S 0.5
+
+/* The first frame of T's frozen tail, or T->n when there is none. */
+static int64_t
+frozen_tail(const kimp_track *t, double rate)
+{
+	const kimp_frame *last;
+	int64_t i;
+	int j, k;
+
+	if (t->n < 2)
+		return t->n;
+	last = &t->f[t->n - 1];
+	for (i = t->n - 1; i > 0; i--) {
+		const kimp_frame *f = &t->f[i - 1];
+		int still = f->src + 1 == t->f[i].src;
+
+		for (j = 0; j < KSK_NITE_JOINTS && still; j++)
+			for (k = 0; k < 3; k++)
+				if (fabsf(f->joint[j][k] - last->joint[j][k]) > FROZEN_MM)
+					still = 0;
+		if (!still)
+			break;
+	}
+	if (t->n - i < FROZEN_MIN || (rate > 0 && (double)(t->n - i) / rate < FROZEN_S))
+		return t->n;
+	return i;
+}
+
+/* Warns of T's frozen tail; with TRIM, drops it but its first frame. */
+static void
+check_frozen(kimp_track *t, double rate, int trim, const char *name)
+{
+	int64_t i = frozen_tail(t, rate), n = t->n - i;
+	double secs = (double)(t->f[t->n - 1].time_us - t->f[i].time_us) / 1e6;
+
+	if (n == 0 || i == t->n)
+		return;
+	if (trim) {
+		tool_warn("%s: frame %lld: the last %lld frames (%.3f s) are one frozen pose; "
+		    "dropped all but the first", name, (long long)t->f[i].src, (long long)n, secs);
+		t->n = i + 1;
+	} else {
+		tool_warn("%s: frame %lld: the last %lld frames (%.3f s) are one frozen pose; "
+		    "--trim-frozen drops them", name, (long long)t->f[i].src, (long long)n, secs);
+	}
 }
 
 /* A template with exactly one %d (flags and width allowed) and %% only. */
@@ -291,45 +361,24 @@ template_ok(const char *t)
 	return conv == 1;
 }
 
-/* Writes T to O (not yet committed); on failure O is discarded. */
+/* The command line. */
+typedef struct args {
+	const char *out, *in, *body;
+	int all, force, format, median_rate, trim_frozen;
+	unsigned flags;
+	kimp_opts opts;
+} args;
+
+/* The frames of T as a stream; O is left open for the caller to commit,
+ * or discarded on failure. */
 static int
-write_track(const kimp_motion *m, const kimp_track *t, int user,
-    const ksk_header *base, tool_out *o, unsigned flags)
+write_frames(const kimp_track *t, int user, ksk_writer *w, tool_out *o)
 {
-	ksk_header *h = ksk_header_dup(base);
-	ksk_writer *w;
 	ksk_frame fr;
-	char buf[64];
 	uint32_t seg = 0;
 	int64_t i;
 	int j;
 
-	if (h == NULL) {
-		tool_error("out of memory");
-		tool_out_discard(o);
-		return -1;
-	}
-	if (m->format == KIMP_NTU || m->format == KIMP_AZURE_JSON || m->format == KIMP_AZURE_CSV) {
-		snprintf(buf, sizeof buf, "%llu", (unsigned long long)t->id);
-		if (ksk_header_set_meta(h, "import.body", buf) < 0) {
-			tool_error("out of memory");
-			ksk_header_free(h);
-			tool_out_discard(o);
-			return -1;
-		}
-	}
-	if (ksk_header_rate(h) == 0) {
-		double r = track_rate(t);
-
-		if (r > 0 && r < 1e6)
-			ksk_header_set_rate(h, r);
-	}
-	w = tool_writer_open(o, h, flags);
-	ksk_header_free(h);
-	if (w == NULL) {
-		tool_out_discard(o);
-		return -1;
-	}
 	ksk_frame_init(&fr, ksk_writer_header(w));
 	for (i = 0; i < t->n; i++) {
 		const kimp_frame *f = &t->f[i];
@@ -360,10 +409,57 @@ write_track(const kimp_motion *m, const kimp_track *t, int user,
 	return 0;
 }
 
-int
-main(int argc, char *argv[])
+/* Writes T to O (not yet committed); on failure O is discarded. */
+static int
+write_track(const kimp_motion *m, const kimp_track *t, int user,
+    const ksk_header *base, tool_out *o, const args *a)
 {
-	enum { OPT_TIME_COLUMN = 256, OPT_TIME_UNIT, OPT_UP, OPT_MEMBER };
+	ksk_header *h = ksk_header_dup(base);
+	ksk_writer *w;
+	char buf[64];
+
+	if (h == NULL) {
+		tool_error("out of memory");
+		tool_out_discard(o);
+		return -1;
+	}
+	if (m->format == KIMP_NTU || m->format == KIMP_AZURE_JSON || m->format == KIMP_AZURE_CSV) {
+		snprintf(buf, sizeof buf, "%llu", (unsigned long long)t->id);
+		if (ksk_header_set_meta(h, "import.body", buf) < 0) {
+			tool_error("out of memory");
+			ksk_header_free(h);
+			tool_out_discard(o);
+			return -1;
+		}
+	}
+	if (ksk_header_rate(h) == 0) {
+		double r = track_rate(t, a->median_rate);
+
+		if (r > 0 && r < 1e6)
+			ksk_header_set_rate(h, r);
+	}
+	w = tool_writer_open(o, h, a->flags);
+	ksk_header_free(h);
+	if (w == NULL) {
+		tool_out_discard(o);
+		return -1;
+	}
+	return write_frames(t, user, w, o);
+}
+
+static void
+usage_error(const char *fmt, const char *arg)
+{
+	tool_error(fmt, arg);
+	exit(EXIT_USAGE);
+}
+
+/* Options into A; usage errors exit. */
+static void
+parse_args(int argc, char *argv[], args *a)
+{
+	enum { OPT_TIME_COLUMN = 256, OPT_TIME_UNIT, OPT_UP, OPT_MEMBER, OPT_COLUMNS,
+		OPT_MEDIAN_RATE, OPT_TRIM_FROZEN };
 	static const struct option longopts[] = {
 		{ "type", required_argument, NULL, 't' },
 		{ "unit", required_argument, NULL, 'u' },
@@ -374,8 +470,11 @@ main(int argc, char *argv[])
 		{ "joint", required_argument, NULL, 'j' },
 		{ "time-column", required_argument, NULL, OPT_TIME_COLUMN },
 		{ "time-unit", required_argument, NULL, OPT_TIME_UNIT },
+		{ "columns", required_argument, NULL, OPT_COLUMNS },
 		{ "up", required_argument, NULL, OPT_UP },
 		{ "member", required_argument, NULL, OPT_MEMBER },
+		{ "median-rate", no_argument, NULL, OPT_MEDIAN_RATE },
+		{ "trim-frozen", no_argument, NULL, OPT_TRIM_FROZEN },
 		{ "output", required_argument, NULL, 'o' },
 		{ "deflate", no_argument, NULL, 'z' },
 		{ "force", no_argument, NULL, 'f' },
@@ -383,78 +482,66 @@ main(int argc, char *argv[])
 		{ "version", no_argument, NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
-	const char *out = NULL, *in = "-", *body = NULL, *name;
-	int c, i, force = 0, all = 0, format = 0, status = EXIT_DATA, sel = -1;
-	unsigned flags = 0;
-	kimp_opts opts;
-	kimp_motion m;
-	ksk_header *h = NULL;
-	tool_out **outs = NULL;
-	char *data;
-	size_t len = 0;
+	kimp_opts *opts = &a->opts;
+	int c, i;
 
-	tool_init(argc, argv);
-	memset(&opts, 0, sizeof opts);
+	memset(a, 0, sizeof *a);
+	a->in = "-";
 	while ((c = getopt_long(argc, argv, "t:u:r:b:am:j:o:zfhV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 't':
 			for (i = 0; formats[i].name != NULL && strcmp(formats[i].name, optarg) != 0; i++)
 				;
-			if (formats[i].name == NULL) {
-				tool_error("invalid value '%s' for --type: not bvh, ntu, azure-json, azure-csv, csv or npy", optarg);
-				return EXIT_USAGE;
-			}
-			format = formats[i].format;
+			if (formats[i].name == NULL)
+				usage_error("invalid value '%s' for --type: not bvh, ntu, azure-json, azure-csv, csv or npy", optarg);
+			a->format = formats[i].format;
 			break;
-		case 'u': opts.unit = parse_unit(optarg); break;
-		case 'r': opts.rate = opt_double("rate", optarg, 1e-3, 1e6); break;
-		case 'b': body = optarg; break;
-		case 'a': all = 1; break;
-		case 'm': read_map(&opts.map, optarg); break;
+		case 'u': opts->unit = parse_unit(optarg); break;
+		case 'r': opts->rate = opt_double("rate", optarg, 1e-3, 1e6); break;
+		case 'b': a->body = optarg; break;
+		case 'a': a->all = 1; break;
+		case 'm': read_map(&opts->map, optarg); break;
 		case 'j':
-			if (set_joint(&opts.map, optarg, strlen(optarg)) < 0) {
-				tool_error("invalid value '%s' for --joint: expected NITE_JOINT=NAME", optarg);
-				return EXIT_USAGE;
-			}
+			if (set_joint(&opts->map, optarg, strlen(optarg)) < 0)
+				usage_error("invalid value '%s' for --joint: expected NITE_JOINT=NAME", optarg);
 			break;
 		case OPT_TIME_COLUMN:
-			if (strlen(optarg) > KSK_MAX_NAME) {
-				tool_error("invalid value '%s' for --time-column: too long", optarg);
-				return EXIT_USAGE;
-			}
-			strcpy(opts.time_column, optarg);
+			if (strlen(optarg) > KSK_MAX_NAME)
+				usage_error("invalid value '%s' for --time-column: too long", optarg);
+			strcpy(opts->time_column, optarg);
 			break;
 		case OPT_TIME_UNIT:
 			if (strcmp(optarg, "s") == 0)
-				opts.time_scale = 1e6;
+				opts->time_scale = 1e6;
 			else if (strcmp(optarg, "ms") == 0)
-				opts.time_scale = 1e3;
+				opts->time_scale = 1e3;
 			else if (strcmp(optarg, "us") == 0)
-				opts.time_scale = 1;
-			else {
-				tool_error("invalid value '%s' for --time-unit: not s, ms or us", optarg);
-				return EXIT_USAGE;
-			}
+				opts->time_scale = 1;
+			else
+				usage_error("invalid value '%s' for --time-unit: not s, ms or us", optarg);
+			break;
+		case OPT_COLUMNS:
+			if (strchr(optarg, ',') == NULL)
+				usage_error("invalid value '%s' for --columns: expected NAME,NAME,...", optarg);
+			opts->columns = optarg;
 			break;
 		case OPT_UP:
-			if (strcmp(optarg, "y") != 0 && strcmp(optarg, "z") != 0) {
-				tool_error("invalid value '%s' for --up: not y or z", optarg);
-				return EXIT_USAGE;
-			}
-			opts.up_axis = optarg[0];
+			if (strcmp(optarg, "y") != 0 && strcmp(optarg, "z") != 0)
+				usage_error("invalid value '%s' for --up: not y or z", optarg);
+			opts->up_axis = optarg[0];
 			break;
 		case OPT_MEMBER:
-			if (strlen(optarg) >= sizeof opts.member) {
-				tool_error("invalid value '%s' for --member: too long", optarg);
-				return EXIT_USAGE;
-			}
-			strcpy(opts.member, optarg);
+			if (strlen(optarg) >= sizeof opts->member)
+				usage_error("invalid value '%s' for --member: too long", optarg);
+			strcpy(opts->member, optarg);
 			break;
-		case 'o': out = optarg; break;
-		case 'z': flags |= KSK_WRITE_DEFLATE; break;
-		case 'f': force = 1; break;
+		case OPT_MEDIAN_RATE: a->median_rate = 1; break;
+		case OPT_TRIM_FROZEN: a->trim_frozen = 1; break;
+		case 'o': a->out = optarg; break;
+		case 'z': a->flags |= KSK_WRITE_DEFLATE; break;
+		case 'f': a->force = 1; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
+		case 'V': print_version(); exit(EXIT_SUCCESS);
 		default: usage(stderr, EXIT_USAGE); break;
 		}
 	}
@@ -463,119 +550,160 @@ main(int argc, char *argv[])
 	if (argc > 1)
 		usage(stderr, EXIT_USAGE);
 	if (argc == 1)
-		in = argv[0];
-	if (all && body != NULL) {
-		tool_error("--all-bodies and --body exclude each other");
-		return EXIT_USAGE;
-	}
-	if (all && (out == NULL || !template_ok(out))) {
-		tool_error("--all-bodies needs -o with one '%%d' for the body number");
-		return EXIT_USAGE;
-	}
-	name = tool_name(in);
-	if ((data = read_all(in, &len)) == NULL)
-		return EXIT_DATA;
-	if (format == 0)
-		format = guess_format(strcmp(in, "-") == 0 ? NULL : in, data, len);
-	kimp_motion_init(&m);
-	m.warn = warn_cb;
-	m.warn_arg = (void *)name;
-	if (kimp_parse(&m, format, data, len, &opts) < 0) {
-		if (m.err_line > 0)
-			tool_line_error(name, m.err_line, "%s", m.err);
-		else
-			tool_frame_error(name, -1, "%s", m.err);
-		goto done;
-	}
-	if (m.ntracks == 0 || m.t[0].n == 0) {
+		a->in = argv[0];
+	if (a->all && a->body != NULL)
+		usage_error("%s", "--all-bodies and --body exclude each other");
+	if (a->all && (a->out == NULL || !template_ok(a->out)))
+		usage_error("%s", "--all-bodies needs -o with one '%d' for the body number");
+}
+
+/* The track to import: the body BODY, else the one seen in the most
+ * frames (the first on a tie); -1 with a message when there is none. */
+static int
+select_track(const kimp_motion *m, const char *body, const char *name)
+{
+	int i, sel = 0;
+
+	if (m->ntracks == 0 || m->t[0].n == 0) {
 		tool_frame_error(name, -1, "no body in the input");
-		goto done;
+		return -1;
 	}
-	if (body != NULL) {
-		for (i = 0; i < m.ntracks && sel < 0; i++) {
-			char buf[32];
+	if (body == NULL) {
+		for (i = 1; i < m->ntracks; i++)
+			if (m->t[i].n > m->t[sel].n)
+				sel = i;
+		return sel;
+	}
+	for (i = 0; i < m->ntracks; i++) {
+		char buf[32];
 
-			snprintf(buf, sizeof buf, "%llu", (unsigned long long)m.t[i].id);
-			if (strcmp(buf, body) == 0)
-				sel = i;
-		}
-		if (sel < 0) {
-			tool_frame_error(name, -1, "no body with id '%s'", body);
-			goto done;
-		}
-	} else {
-		sel = 0;
-		for (i = 1; i < m.ntracks; i++)
-			if (m.t[i].n > m.t[sel].n)
-				sel = i;
+		snprintf(buf, sizeof buf, "%llu", (unsigned long long)m->t[i].id);
+		if (strcmp(buf, body) == 0)
+			return i;
 	}
-	if ((h = ksk_header_new(KSK_KIND_SKELETON)) == NULL ||
-	    ksk_header_set_nite_joints(h) < 0 || ksk_header_set_space(h, m.space) < 0 ||
+	tool_frame_error(name, -1, "no body with id '%s'", body);
+	return -1;
+}
+
+/* The header every output shares: joints, space, fields, rate, import.*. */
+static ksk_header *
+base_header(const kimp_motion *m, int format, const char *name)
+{
+	ksk_header *h = ksk_header_new(KSK_KIND_SKELETON);
+	const char *base = strrchr(name, '/');
+	char buf[64];
+
+	snprintf(buf, sizeof buf, "%.9g", m->unit);
+	if (h == NULL ||
+	    ksk_header_set_nite_joints(h) < 0 || ksk_header_set_space(h, m->space) < 0 ||
 	    ksk_header_set_fields(h, KSK_F_TIME | KSK_F_STATE | KSK_F_CONF) < 0 ||
-	    ksk_header_set_rate(h, m.rate > 0 && m.rate < 1e6 ? m.rate : 0) < 0 ||
-	    ksk_header_set_meta(h, "import.format", format_name(format)) < 0) {
+	    ksk_header_set_rate(h, m->rate > 0 && m->rate < 1e6 ? m->rate : 0) < 0 ||
+	    ksk_header_set_meta(h, "import.format", format_name(format)) < 0 ||
+	    ksk_header_set_meta(h, "import.unit_mm", buf) < 0 ||
+	    ksk_header_set_meta(h, "import.source", base ? base + 1 : name) < 0) {
 		tool_error("out of memory");
-		goto done;
+		ksk_header_free(h);
+		return NULL;
 	}
-	{
-		char buf[64];
-		const char *base = strrchr(name, '/');
+	return h;
+}
 
-		snprintf(buf, sizeof buf, "%.9g", m.unit);
-		if (ksk_header_set_meta(h, "import.unit_mm", buf) < 0 ||
-		    ksk_header_set_meta(h, "import.source", base ? base + 1 : name) < 0) {
-			tool_error("out of memory");
-			goto done;
-		}
-	}
-	if (!all) {
-		tool_out *o = tool_out_open(out, 1, force);
+/* The rate the frozen-tail test measures seconds with. */
+static double
+nominal_rate(const kimp_motion *m, const kimp_track *t, const args *a)
+{
+	return m->rate > 0 ? m->rate : track_rate(t, a->median_rate);
+}
 
-		if (o == NULL) {
-			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-			goto done;
-		}
-		if (write_track(&m, &m.t[sel], 1, h, o, flags) < 0)
-			goto done;
-		if (tool_out_commit(o) < 0)
-			goto done;
-		status = EXIT_SUCCESS;
-		goto done;
-	}
-	/* All bodies: every output is complete before any is renamed into place. */
-	if ((outs = calloc((size_t)m.ntracks, sizeof *outs)) == NULL) {
+/* Track SEL to one output. */
+static int
+write_one(kimp_motion *m, int sel, const ksk_header *h, const args *a, const char *name)
+{
+	tool_out *o;
+
+	check_frozen(&m->t[sel], nominal_rate(m, &m->t[sel], a), a->trim_frozen, name);
+	if ((o = tool_out_open(a->out, 1, a->force)) == NULL)
+		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if (write_track(m, &m->t[sel], 1, h, o, a) < 0 || tool_out_commit(o) < 0)
+		return EXIT_DATA;
+	return EXIT_SUCCESS;
+}
+
+/* Every body to its own output: all are complete before any is renamed
+ * into place. */
+static int
+write_all(kimp_motion *m, const ksk_header *h, const args *a, const char *name)
+{
+	tool_out **outs = calloc((size_t)m->ntracks, sizeof *outs);
+	int i, status = EXIT_DATA;
+
+	if (outs == NULL) {
 		tool_error("out of memory");
-		goto done;
+		return EXIT_DATA;
 	}
-	for (i = 0; i < m.ntracks; i++) {
+	for (i = 0; i < m->ntracks; i++) {
 		char path[4096];
 
-		if (snprintf(path, sizeof path, out, i + 1) >= (int)sizeof path) {
+		if (snprintf(path, sizeof path, a->out, i + 1) >= (int)sizeof path) {
 			tool_error("output name too long");
-			goto fail_all;
+			goto fail;
 		}
-		if ((outs[i] = tool_out_open(path, 1, force)) == NULL) {
+		check_frozen(&m->t[i], nominal_rate(m, &m->t[i], a), a->trim_frozen, name);
+		if ((outs[i] = tool_out_open(path, 1, a->force)) == NULL) {
 			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
-			goto fail_all;
+			goto fail;
 		}
-		if (write_track(&m, &m.t[i], i + 1, h, outs[i], flags) < 0) {
+		if (write_track(m, &m->t[i], i + 1, h, outs[i], a) < 0) {
 			outs[i] = NULL;
-			goto fail_all;
+			goto fail;
 		}
 	}
 	status = EXIT_SUCCESS;
-	for (i = 0; i < m.ntracks; i++) {
+	for (i = 0; i < m->ntracks; i++) {
 		if (tool_out_commit(outs[i]) < 0)
 			status = EXIT_DATA;
 		outs[i] = NULL;
 	}
-	goto done;
-fail_all:
-	for (i = 0; i < m.ntracks; i++)
+	free(outs);
+	return status;
+fail:
+	for (i = 0; i < m->ntracks; i++)
 		if (outs[i] != NULL)
 			tool_out_discard(outs[i]);
-done:
 	free(outs);
+	return status;
+}
+
+int
+main(int argc, char *argv[])
+{
+	int status = EXIT_DATA, sel, format;
+	const char *name;
+	ksk_header *h = NULL;
+	kimp_motion m;
+	char *data;
+	size_t len = 0;
+	args a;
+
+	tool_init(argc, argv);
+	parse_args(argc, argv, &a);
+	name = tool_name(a.in);
+	if ((data = read_all(a.in, &len)) == NULL)
+		return EXIT_DATA;
+	format = a.format != 0 ? a.format
+	    : guess_format(strcmp(a.in, "-") == 0 ? NULL : a.in, data, len);
+	kimp_motion_init(&m);
+	m.warn = warn_cb;
+	m.warn_arg = (void *)name;
+	if (kimp_parse(&m, format, data, len, &a.opts) < 0) {
+		if (m.err_line > 0)
+			tool_line_error(name, m.err_line, "%s", m.err);
+		else
+			tool_frame_error(name, -1, "%s", m.err);
+	} else if ((sel = select_track(&m, a.body, name)) >= 0 &&
+	    (h = base_header(&m, format, name)) != NULL) {
+		status = a.all ? write_all(&m, h, &a, name) : write_one(&m, sel, h, &a, name);
+	}
 	ksk_header_free(h);
 	kimp_motion_free(&m);
 	free(data);

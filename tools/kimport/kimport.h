@@ -50,6 +50,8 @@ typedef struct kimp_opts {
 	double rate;            /* Hz for sources without times; 0 = default */
 	double time_scale;      /* us per time-column unit; 0 = from the column name, else ms */
 	char time_column[KSK_MAX_NAME + 1];   /* CSV: "" = guess, "-" = none */
+	const char *columns;    /* CSV: comma-separated column names of a file
+	                         * without a header line; NULL = the file's own */
 	kimp_map map;
 	int up_axis;            /* npy: 'y' (default) or 'z', the source's up axis */
 	char member[256];       /* npz: the array to read; "" = the only one */
@@ -82,6 +84,7 @@ int kimp_parse_azure_csv(kimp_motion *m, const char *data, size_t len, const kim
 int kimp_parse_csv(kimp_motion *m, const char *data, size_t len, const kimp_opts *o);
 /* A NumPy .npy array (frames, joints, 3), or one member of a .npz (kimport-npy.c). */
 int kimp_parse_npy(kimp_motion *m, const char *data, size_t len, const kimp_opts *o);
+/* The parser of FORMAT (KIMP_*), the one entry point (kimport-parse.c). */
 int kimp_parse(kimp_motion *m, int format, const char *data, size_t len, const kimp_opts *o);
 
 /* Helpers shared by the parsers (kimport-util.c). */
