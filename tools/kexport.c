@@ -329,8 +329,54 @@ cmp_i64(const void *a, const void *b)
 	return (x > y) - (x < y);
 }
 
+/*
+ * How far the 15-joint BVH moves a joint.  Its skeleton has fixed bone
+ * lengths and rigid hubs (torso to neck and hips, neck to head and
+ * shoulders), so a source whose spine bends or whose clavicles move (a
+ * mocap rig imported by kimport) does not come back where it was: the
+ * largest distance between a joint of the input and the same joint of the
+ * BVH's forward kinematics is reported, so that the change is not silent.
+ */
+typedef struct moved {
+	double max;             /* mm */
+	int joint;              /* -1: no frame compared */
+	size_t frame;           /* 0-based frame of the stream */
+} moved;
+
+static void
+moved_add(moved *mv, const pose *p, size_t frame, const vec3 off[KSK_NITE_JOINTS],
+    const quat world[KSK_NITE_JOINTS])
+{
+	vec3 at[KSK_NITE_JOINTS];
+	int k;
+
+	if (!p->ok)
+		return;
+	for (k = 0; k < KSK_NITE_JOINTS; k++) {
+		int j = bvh_order[k], par = bvh_parent[j];
+		double d;
+
+		at[j] = par < 0 ? jp(p, j) : v3_add(at[par], quat_rotate(world[par], off[j]));
+		d = v3_dist(at[j], jp(p, j));
+		if (mv->joint < 0 || d > mv->max) {
+			mv->max = d;
+			mv->joint = j;
+			mv->frame = frame;
+		}
+	}
+}
+
+/* A warning when the BVH moved a joint by 1 mm or more. */
+static void
+moved_report(const moved *mv, const char *path)
+{
+	if (mv->joint >= 0 && mv->max >= 1)
+		tool_warn("%s: the 15-joint BVH moves joints by up to %.1f mm (%s, frame %zu)",
+		    tool_name(path), mv->max, nite_name[mv->joint], mv->frame);
+}
+
 static int
-export_bvh(tool_in *in, FILE *fp, int view, double unit)
+export_bvh(tool_in *in, FILE *fp, int view, double unit, moved *mv)
 {
 	pose *ps = NULL, *np;
 	size_t n = 0, cap = 0, i;
@@ -400,6 +446,7 @@ export_bvh(tool_in *in, FILE *fp, int view, double unit)
 		vec3 root = jp(&ps[i], KSK_J_TORSO);
 
 		solve(&ps[i], off, w, prev_root, prev_neck);
+		moved_add(mv, &ps[i], i, off, w);
 		prev_root = w[KSK_J_TORSO];
 		prev_neck = w[KSK_J_NECK];
 		fprintf(fp, "%.6f %.6f %.6f", root.x / unit + 0.0, root.y / unit + 0.0, root.z / unit + 0.0);
@@ -542,6 +589,7 @@ main(int argc, char *argv[])
 	double unit = 0;
 	tool_in in;
 	tool_out *o;
+	moved mv = { 0, -1, 0 };
 
 	tool_init(argc, argv);
 	while ((c = getopt_long(argc, argv, "t:u:w:co:hV", longopts, NULL)) != -1) {
@@ -623,7 +671,7 @@ main(int argc, char *argv[])
 		return EXIT_DATA;
 	}
 	if (type == T_BVH)
-		rc = export_bvh(&in, tool_out_fp(o), view, unit);
+		rc = export_bvh(&in, tool_out_fp(o), view, unit, &mv);
 	else if (type == T_NPY)
 		rc = export_npy(&in, tool_out_fp(o), view, unit, up_z);
 	else
@@ -633,5 +681,8 @@ main(int argc, char *argv[])
 		tool_out_discard(o);
 		return EXIT_DATA;
 	}
-	return tool_out_commit(o) < 0 ? EXIT_DATA : EXIT_SUCCESS;
+	if (tool_out_commit(o) < 0)
+		return EXIT_DATA;
+	moved_report(&mv, in_path);
+	return EXIT_SUCCESS;
 }
