@@ -27,7 +27,7 @@ tools_libcommon_la_SOURCES = tools/lib/common.c tools/lib/common.h tools/lib/geo
 LDADD = tools/libcommon.la libfmt/libksk.la $(LIBM)
 
 bin_PROGRAMS = bin/kinfo bin/kdump bin/kpack bin/kcat
-bin_kinfo_SOURCES = tools/kinfo.c
+bin_kinfo_SOURCES = tools/kinfo.c tools/kinfo/check.c tools/kinfo/check.h
 bin_kdump_SOURCES = tools/kdump.c
 bin_kpack_SOURCES = tools/kpack.c
 bin_kcat_SOURCES = tools/kcat.c

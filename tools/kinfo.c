@@ -15,13 +15,16 @@
 #include "ksk.h"
 #include "common.h"
 #include "dumpfmt.h"
+#include "kinfo/check.h"
 
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-H] [FILE...]\n", progname);
+	fprintf(fp, "usage: %s [-c | -H] [FILE...]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Describe KSK streams: header, frames, duration, rate, joints, history.\n\n"
+		    "  -c, --check        check that a skeleton take is plausible (frozen poses,\n"
+		    "                     jumps, bone lengths, floor, tracking, rate); exit 1 if not\n"
 		    "  -H, --header-only  describe the header only (do not read the frames)\n"
 		    "  -h, --help         display this help and exit\n"
 		    "  -V, --version      output version information and exit\n", fp);
@@ -197,72 +200,112 @@ print_history(const ksk_header *h)
 	}
 }
 
+/* The frames of IN into S and, with CHECK, into the check C. */
 static int
-info_one(const char *path, int header_only, int first)
+read_frames(tool_in *in, stats *s, kcheck *c)
+{
+	static ksk_frame f;
+	int rc;
+
+	while ((rc = tool_in_next(in, &f)) > 0) {
+		add_frame(s, in->h, &f);
+		if (c != NULL)
+			kcheck_frame(c, &f);
+	}
+	return rc;
+}
+
+static void
+count_tensors(tool_in *in, const char *path, int *rc)
+{
+	ksk_tensor t;
+	size_t params = 0;
+	int64_t n = 0;
+
+	while ((*rc = ksk_reader_next_tensor(in->r, &t)) > 0) {
+		n++;
+		params += ksk_tensor_size(&t);
+	}
+	if (*rc < 0)
+		tool_reader_error(path, in->r);
+	else
+		printf("tensors: %lld\nparameters: %zu\n", (long long)n, params);
+}
+
+/* 0, 1 when a check failed, or -1 on an error. */
+static int
+info_one(const char *path, int header_only, int check, int first)
 {
 	static stats s;
-	static ksk_frame f;
+	kcheck *c = NULL;
 	tool_in in;
-	int rc = 0;
+	int rc = 0, failed = 0;
 
 	if (tool_in_open(&in, path, 0) < 0)
 		return -1;
+	if (check && ksk_header_kind(in.h) != KSK_KIND_SKELETON) {
+		tool_header_error(path, "--check needs a skeleton stream");
+		tool_in_close(&in);
+		return -1;
+	}
+	if (check && (c = kcheck_new(in.h)) == NULL) {
+		tool_error("out of memory");
+		tool_in_close(&in);
+		return -1;
+	}
 	if (!first)
 		putchar('\n');
 	print_header(path, in.h);
 	if (!header_only) {
 		memset(&s, 0, sizeof(s));
 		if (ksk_header_kind(in.h) == KSK_KIND_MODEL) {
-			ksk_tensor t;
-			size_t params = 0;
-			int64_t n = 0;
-
-			while ((rc = ksk_reader_next_tensor(in.r, &t)) > 0) {
-				n++;
-				params += ksk_tensor_size(&t);
+			count_tensors(&in, path, &rc);
+		} else if ((rc = read_frames(&in, &s, c)) == 0) {
+			print_stats(&s, in.h);
+			if (c != NULL) {
+				fflush(stdout);
+				failed = kcheck_finish(c, path) > 0;
 			}
-			if (rc < 0)
-				tool_reader_error(path, in.r);
-			else
-				printf("tensors: %lld\nparameters: %zu\n", (long long)n, params);
-		} else {
-			while ((rc = tool_in_next(&in, &f)) > 0)
-				add_frame(&s, in.h, &f);
-			if (rc == 0)
-				print_stats(&s, in.h);
 		}
 	}
 	if (rc == 0)
 		print_history(in.h);
+	kcheck_free(c);
 	tool_in_close(&in);
-	return rc < 0 ? -1 : 0;
+	return rc < 0 ? -1 : failed;
 }
 
 int
 main(int argc, char *argv[])
 {
 	static const struct option longopts[] = {
+		{ "check", no_argument, NULL, 'c' },
 		{ "header-only", no_argument, NULL, 'H' },
 		{ "help", no_argument, NULL, 'h' },
 		{ "version", no_argument, NULL, 'V' },
 		{ NULL, 0, NULL, 0 }
 	};
-	int c, header_only = 0, status = EXIT_SUCCESS, i;
+	int c, header_only = 0, check = 0, status = EXIT_SUCCESS, i;
 
 	tool_init(argc, argv);
-	while ((c = getopt_long(argc, argv, "HhV", longopts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "cHhV", longopts, NULL)) != -1) {
 		switch (c) {
+		case 'c': check = 1; break;
 		case 'H': header_only = 1; break;
 		case 'h': usage(stdout, EXIT_SUCCESS); break;
 		case 'V': print_version(); return EXIT_SUCCESS;
 		default: usage(stderr, EXIT_USAGE);
 		}
 	}
-	if (optind == argc && info_one("-", header_only, 1) < 0)
+	if (check && header_only) {
+		tool_error("--check and --header-only exclude each other");
+		return EXIT_USAGE;
+	}
+	if (optind == argc && info_one("-", header_only, check, 1) != 0)
 		status = EXIT_DATA;
 	for (i = optind; i < argc; i++) {
 		fflush(stdout);
-		if (info_one(argv[i], header_only, i == optind) < 0)
+		if (info_one(argv[i], header_only, check, i == optind) != 0)
 			status = EXIT_DATA;
 	}
 	if (close_stdout() < 0)
