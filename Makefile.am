@@ -57,7 +57,7 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/bin:$(abs_top_builddir)/tests:'
 	KSKEL_SANITIZED='$(enable_sanitizers)'; \
 	export SAMPLES TOP_SRCDIR TOP_BUILDDIR CC CXX SHARED_DATA KSKEL_SANITIZED;
 TESTS = tests/header.test tests/manlint.test tests/ksk.test tests/bad.test \
-	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
+	tests/kinfo.test tests/kinfo-check.test tests/kdump.test tests/kpack.test tests/kcat.test \
 	tests/common.test tests/fuzz.test tests/limits.test tests/faults.test \
 	tests/manexamples.test
 EXTRA_DIST = $(TESTS) tests/lib.sh tests/kernels.sh tests/golden samples README.md HACKING.md \

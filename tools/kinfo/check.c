@@ -27,9 +27,10 @@
 #define FROZEN_MM 0.5
 #define FROZEN_MIN 10
 #define FROZEN_S 0.5
-/* A jump: a joint faster than JUMP_MM_PER_MS (15 m/s, above a kick's
- * foot) over more than JUMP_MM between consecutive frames. */
-#define JUMP_MM_PER_MS 15.0
+/* A jump: a joint faster than JUMP_MM_PER_MS (10 m/s: a punch's hand and
+ * a kick's foot in the mocap takes stay near 8) over more than JUMP_MM
+ * between consecutive frames. */
+#define JUMP_MM_PER_MS 10.0
 #define JUMP_MM 100.0
 /* A bone whose length's standard deviation exceeds BONE_SD of its mean. */
 #define BONE_SD 0.10
