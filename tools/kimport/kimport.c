@@ -29,7 +29,7 @@ usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-afz] [-t TYPE] [-u UNIT] [-r HZ] [-b ID] [-m FILE] [-j JOINT=NAME]\n"
 	    "       [--time-column NAME] [--time-unit UNIT] [--columns LIST] [--up AXIS]\n"
-	    "       [--member NAME] [--median-rate] [--trim-frozen] [-o FILE] [FILE]\n", progname);
+	    "       [--member NAME] [--rate-median] [--trim-frozen] [-o FILE] [FILE]\n", progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Import motion as a 15-joint NiTE skeleton stream in millimetres.\n\n"
 		    "  -t, --type TYPE       bvh, ntu, azure-json, azure-csv, csv or npy (default: guessed)\n"
@@ -44,7 +44,7 @@ usage(FILE *fp, int status)
 		    "      --columns LIST    CSV without a header: the column names, comma-separated\n"
 		    "      --up AXIS         npy: the source's up axis, y (default) or z\n"
 		    "      --member NAME     npz: the array to import\n"
-		    "      --median-rate     nominal rate from the median interval, not the mean\n"
+		    "      --rate-median     nominal rate from the median interval, not the mean\n"
 		    "      --trim-frozen     drop a frozen pose at the end but its first frame\n"
 		    "  -o, --output FILE     write to FILE (default: standard output)\n"
 		    "  -z, --deflate         compress frame chunks\n"
@@ -473,7 +473,7 @@ parse_args(int argc, char *argv[], args *a)
 		{ "columns", required_argument, NULL, OPT_COLUMNS },
 		{ "up", required_argument, NULL, OPT_UP },
 		{ "member", required_argument, NULL, OPT_MEMBER },
-		{ "median-rate", no_argument, NULL, OPT_MEDIAN_RATE },
+		{ "rate-median", no_argument, NULL, OPT_MEDIAN_RATE },
 		{ "trim-frozen", no_argument, NULL, OPT_TRIM_FROZEN },
 		{ "output", required_argument, NULL, 'o' },
 		{ "deflate", no_argument, NULL, 'z' },
