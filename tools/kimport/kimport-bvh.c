@@ -42,12 +42,6 @@ static const char *const bvh_alias[KSK_NITE_JOINTS][10] = {
 	[KSK_J_R_FOOT] = { "rfoot", "rightfoot", "footr", "rightankle", "ankler", NULL },
 };
 
-static const char *const nite_name[KSK_NITE_JOINTS] = {
-	"head", "neck", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow",
-	"l_hand", "r_hand", "torso", "l_hip", "r_hip", "l_knee", "r_knee",
-	"l_foot", "r_foot"
-};
-
 int
 kimp_parse_bvh(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 {
@@ -73,7 +67,7 @@ kimp_parse_bvh(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 			map[i] = bvh_find(&b, want);
 			if (map[i] < 0) {
 				kimp_fail(m, 0, "no joint '%s' (mapped to '%s') in the hierarchy",
-				    o->map.name[i], nite_name[i]);
+				    o->map.name[i], ksk_nite_joint_name(i));
 				goto out;
 			}
 			continue;
@@ -82,7 +76,7 @@ kimp_parse_bvh(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 			map[i] = bvh_find(&b, bvh_alias[i][k]);
 		if (map[i] < 0) {
 			kimp_fail(m, 0, "no joint for '%s' in the hierarchy; use --joint %s=NAME",
-			    nite_name[i], nite_name[i]);
+			    ksk_nite_joint_name(i), ksk_nite_joint_name(i));
 			goto out;
 		}
 	}

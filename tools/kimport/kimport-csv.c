@@ -46,12 +46,6 @@ static const char *const azure_alias[KSK_NITE_JOINTS][2] = {
 	[KSK_J_L_FOOT] = { "footleft" }, [KSK_J_R_FOOT] = { "footright" },
 };
 
-static const char *const nite_name[KSK_NITE_JOINTS] = {
-	"head", "neck", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow",
-	"l_hand", "r_hand", "torso", "l_hip", "r_hip", "l_knee", "r_knee",
-	"l_foot", "r_foot"
-};
-
 typedef struct row {
 	int n;
 	const char *s[MAX_COLUMNS];
@@ -122,6 +116,7 @@ column_kind(const char *norm, char *stem, size_t n)
  * confidence, of the time and of the body id (-1: none). */
 typedef struct layout {
 	int col[KSK_NITE_JOINTS][4], tcol, bcol, ncol;
+	int prefix;             /* --columns: rows may have more fields, ignored */
 	double tscale;          /* us per time unit */
 	char delim;
 } layout;
@@ -242,7 +237,7 @@ map_columns(kimp_motion *m, const row *hdr, long line, const kimp_opts *o, int a
 		for (k = 0; k < 3; k++)
 			if (L->col[i][k] < 0)
 				return kimp_fail(m, line, "no column for %s.%c; use --joint %s=NAME",
-				    nite_name[i], "xyz"[k], nite_name[i]);
+				    ksk_nite_joint_name(i), "xyz"[k], ksk_nite_joint_name(i));
 	L->tscale = time_scale(hdr, L->tcol, o, azure);
 	if (o != NULL && o->time_column[0] == '-')
 		L->tcol = -1;
@@ -286,7 +281,7 @@ read_joints(kimp_motion *m, const row *r, long line, const layout *L, double uni
 			int cc = L->col[i][k];
 
 			if (kimp_number(r->s[cc], r->len[cc], &v) < 0 || !(fabs(v * unit) < 1e9))
-				return kimp_fail(m, line, "%s.%c is not a number", nite_name[i], "xyz"[k]);
+				return kimp_fail(m, line, "%s.%c is not a number", ksk_nite_joint_name(i), "xyz"[k]);
 			if (azure && k < 2)
 				v = -v;
 			fr->joint[i][k] = (float)(v * unit);
@@ -296,7 +291,7 @@ read_joints(kimp_motion *m, const row *r, long line, const layout *L, double uni
 			int cc = L->col[i][3];
 
 			if (kimp_number(r->s[cc], r->len[cc], &v) < 0 || v < 0)
-				return kimp_fail(m, line, "%s confidence is not a number", nite_name[i]);
+				return kimp_fail(m, line, "%s confidence is not a number", ksk_nite_joint_name(i));
 			/* Azure: NONE 0, LOW 1, MEDIUM 2 (the highest the SDK
 			 * reports), HIGH 3; elsewhere a 0..1 value. */
 			fr->conf[i] = azure ? (float)(fmin(v, 2) / 2) : (float)fmin(v, 1);
@@ -315,7 +310,7 @@ read_row(kimp_motion *m, const row *r, long line, int64_t nrow, const layout *L,
 	kimp_track *t;
 	double v;
 
-	if (r->n != L->ncol)
+	if (L->prefix ? r->n < L->ncol : r->n != L->ncol)
 		return kimp_fail(m, line, "%d fields, expected %d", r->n, L->ncol);
 	if (L->bcol >= 0) {
 		if (kimp_number(r->s[L->bcol], r->len[L->bcol], &v) < 0 || v < 0 || v > 1e15 ||
@@ -383,6 +378,7 @@ parse(kimp_motion *m, const char *data, size_t len, const kimp_opts *o, int azur
 	}
 	if (map_columns(m, r, hline, o, azure, &L) < 0)
 		goto out;
+	L.prefix = o != NULL && o->columns != NULL;
 	if (azure)
 		unit = 1;
 	if (o != NULL && o->unit > 0)
@@ -392,7 +388,7 @@ parse(kimp_motion *m, const char *data, size_t len, const kimp_opts *o, int azur
 		if (blank(s, n))
 			continue;
 		split(s, n, L.delim, r);
-		if (unit <= 0 && r->n == L.ncol)
+		if (unit <= 0 && (L.prefix ? r->n >= L.ncol : r->n == L.ncol))
 			unit = row_unit(r, &L);
 		if (read_row(m, r, c.line, nrow, &L, unit, azure) < 0)
 			goto out;

@@ -12,12 +12,6 @@
 
 #include "kimport.h"
 
-static const char *const nite_names[KSK_NITE_JOINTS] = {
-	"head", "neck", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow",
-	"l_hand", "r_hand", "torso", "l_hip", "r_hip", "l_knee", "r_knee",
-	"l_foot", "r_foot"
-};
-
 void
 kimp_motion_init(kimp_motion *m)
 {
@@ -148,7 +142,7 @@ kimp_nite_index(const char *name)
 	int i;
 
 	for (i = 0; i < KSK_NITE_JOINTS; i++)
-		if (strcmp(name, nite_names[i]) == 0)
+		if (strcmp(name, ksk_nite_joint_name(i)) == 0)
 			return i;
 	return -1;
 }
