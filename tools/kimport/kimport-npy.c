@@ -299,33 +299,166 @@ npy_header(kimp_motion *m, const char *where, const unsigned char *p, size_t len
 	return 0;
 }
 
+/* One entry of a zip archive's central directory. */
+typedef struct zip_entry {
+	char name[KSK_MAX_NAME * 4 + 1];        /* "" when longer */
+	uint32_t namelen;
+	uint64_t usize, csize, off;             /* zip64 values where set */
+	uint32_t crc, method, flags;
+} zip_entry;
+
+/* The end of central directory record of D: its offset in *EOCD. */
+static int
+zip_eocd(kimp_motion *m, const unsigned char *d, size_t len, size_t *eocd)
+{
+	size_t e;
+
+	if (len < 22)
+		return kimp_fail(m, 0, "zip archive: truncated");
+	for (e = len - 22;; e--) {
+		if (memcmp(d + e, "PK\5\6", 4) == 0 && e + 22 + le16(d + e + 20) == len)
+			break;
+		if (e == 0 || len - e > 22 + 65535)
+			return kimp_fail(m, 0, "zip archive: no end of central directory");
+	}
+	*eocd = e;
+	return 0;
+}
+
+/* Central directory entry I (from 0) at *K, before CDEND, into Z; *K
+ * moves past it.  np.savez writes zip64 sizes in the local headers, the
+ * plain ones here, so these are the sizes to trust. */
+static int
+zip_entry_read(kimp_motion *m, const unsigned char *d, size_t *k, size_t cdend, uint32_t i,
+    zip_entry *z)
+{
+	const unsigned char *x, *p = d + *k;
+	uint32_t n, e, cm;
+
+	if (cdend - *k < 46 || memcmp(p, "PK\1\2", 4) != 0)
+		return kimp_fail(m, 0, "zip archive: bad central directory entry %lu",
+		    (unsigned long)i + 1);
+	n = le16(p + 28);
+	e = le16(p + 30);
+	cm = le16(p + 32);
+	if (cdend - *k - 46 < (size_t)n + e + cm)
+		return kimp_fail(m, 0, "zip archive: bad central directory entry %lu",
+		    (unsigned long)i + 1);
+	z->usize = le32(p + 24);
+	z->csize = le32(p + 20);
+	z->off = le32(p + 42);
+	z->crc = le32(p + 16);
+	z->method = le16(p + 10);
+	z->flags = le16(p + 8);
+	/* Zip64 extra field: the 64-bit values of the fields set to ~0, in order. */
+	for (x = p + 46 + n; x + 4 <= p + 46 + n + e;) {
+		uint32_t id = le16(x), sz = le16(x + 2);
+		const unsigned char *v = x + 4, *vend = x + 4 + sz;
+
+		if (vend > p + 46 + n + e)
+			break;
+		if (id == 1) {
+			if (z->usize == 0xffffffff && v + 8 <= vend)
+				z->usize = le64(v), v += 8;
+			if (z->csize == 0xffffffff && v + 8 <= vend)
+				z->csize = le64(v), v += 8;
+			if (z->off == 0xffffffff && v + 8 <= vend)
+				z->off = le64(v);
+		}
+		x = vend;
+	}
+	z->namelen = n;
+	if (n < sizeof z->name) {
+		memcpy(z->name, p + 46, n);
+		z->name[n] = '\0';
+	} else {
+		z->name[0] = '\0';
+	}
+	*k += 46 + (size_t)n + e + cm;
+	return 0;
+}
+
+/* Whether entry Z is the member NAME (or NAME.npy). */
+static int
+zip_entry_is(const zip_entry *z, const char *name)
+{
+	size_t want = strlen(name);
+
+	return z->namelen < sizeof z->name && (strcmp(z->name, name) == 0 ||
+	    (z->namelen == want + 4 && memcmp(z->name, name, want) == 0 &&
+	    strcmp(z->name + want, ".npy") == 0));
+}
+
+/* The bytes of member Z, whose local header must lie before the central
+ * directory at CD: *OUT points into D when stored, else to *BUF, inflated
+ * and allocated.  Sizes are checked before allocating, the CRC after. */
+static int
+zip_member_data(kimp_motion *m, const unsigned char *d, size_t cd, const zip_entry *z,
+    const unsigned char **out, size_t *olen, unsigned char **buf)
+{
+	size_t k;
+
+	if (z->flags & 1)
+		return kimp_fail(m, 0, "member '%s': encrypted", z->name);
+	if (z->method != 0 && z->method != 8)
+		return kimp_fail(m, 0, "member '%s': compression method %lu is not stored or deflate",
+		    z->name, (unsigned long)z->method);
+	if (z->usize > NPZ_MAX_MEMBER ||
+	    (z->method == 8 && z->usize > z->csize * NPZ_MAX_RATIO + 1024) ||
+	    (z->method == 0 && z->usize != z->csize))
+		return kimp_fail(m, 0, "member '%s': size %llu is impossible", z->name,
+		    (unsigned long long)z->usize);
+	if (z->off > cd || cd - z->off < 30 || memcmp(d + z->off, "PK\3\4", 4) != 0)
+		return kimp_fail(m, 0, "member '%s': bad local header", z->name);
+	k = (size_t)z->off + 30 + le16(d + z->off + 26) + le16(d + z->off + 28);
+	if (k > cd || cd - k < z->csize)
+		return kimp_fail(m, 0, "member '%s': data out of bounds", z->name);
+	if (z->method == 0) {
+		*out = d + k;
+	} else {
+		z_stream zs;
+		int rc;
+
+		if ((*buf = malloc(z->usize ? (size_t)z->usize : 1)) == NULL)
+			return kimp_fail(m, 0, "out of memory");
+		memset(&zs, 0, sizeof zs);
+		if (inflateInit2(&zs, -15) != Z_OK)
+			return kimp_fail(m, 0, "out of memory");
+		zs.next_in = (unsigned char *)(d + k);
+		zs.avail_in = (uInt)z->csize;
+		zs.next_out = *buf;
+		zs.avail_out = (uInt)z->usize;
+		rc = inflate(&zs, Z_FINISH);
+		inflateEnd(&zs);
+		if (rc != Z_STREAM_END || zs.total_out != z->usize)
+			return kimp_fail(m, 0, "member '%s': bad deflate data", z->name);
+		*out = *buf;
+	}
+	*olen = (size_t)z->usize;
+	if (crc32(0L, *out, (uInt)*olen) != z->crc)
+		return kimp_fail(m, 0, "member '%s': CRC mismatch", z->name);
+	return 0;
+}
+
 /*
  * The member of a zip archive named NAME (or NAME.npy), or the only
- * member if NAME is empty, found through the central directory (np.savez
- * writes zip64 sizes in the local headers, the plain ones there).  Its
- * bytes go to *OUT: a pointer into DATA when stored, else *BUF, allocated.
+ * member if NAME is empty, found through the central directory.  Its
+ * bytes go to *OUT: a pointer into DATA when stored, else *BUF, allocated;
+ * its name to MNAME.
  */
 static int
 npz_member(kimp_motion *m, const unsigned char *d, size_t len, const char *name,
     const unsigned char **out, size_t *olen, unsigned char **buf, char *mname, size_t mn)
 {
-	size_t eocd, cd, cdend, k;
+	size_t eocd = 0, cd, cdend, k, nl = 0;
 	uint32_t entries, i, npick = 0;
 	char names[160] = "";
-	size_t nl = 0;
-	uint64_t usize = 0, csize = 0, off = 0;
-	uint32_t crc = 0, method = 0, flags = 0;
+	zip_entry z, pick;
 	int found = 0;
 
 	*buf = NULL;
-	if (len < 22)
-		return kimp_fail(m, 0, "zip archive: truncated");
-	for (eocd = len - 22;; eocd--) {
-		if (memcmp(d + eocd, "PK\5\6", 4) == 0 && eocd + 22 + le16(d + eocd + 20) == len)
-			break;
-		if (eocd == 0 || len - eocd > 22 + 65535)
-			return kimp_fail(m, 0, "zip archive: no end of central directory");
-	}
+	if (zip_eocd(m, d, len, &eocd) < 0)
+		return -1;
 	entries = le16(d + eocd + 10);
 	cd = le32(d + eocd + 16);
 	cdend = cd + le32(d + eocd + 12);
@@ -334,71 +467,24 @@ npz_member(kimp_motion *m, const unsigned char *d, size_t len, const char *name,
 	if (cd > eocd || cdend > eocd || cdend < cd)
 		return kimp_fail(m, 0, "zip archive: central directory out of bounds");
 	for (k = cd, i = 0; i < entries; i++) {
-		uint32_t n, e, cm;
-		uint64_t us, cs, lo;
-		const unsigned char *x;
-		char nm[KSK_MAX_NAME * 4 + 1];
-		size_t want;
 		int match;
 
-		if (cdend - k < 46 || memcmp(d + k, "PK\1\2", 4) != 0)
-			return kimp_fail(m, 0, "zip archive: bad central directory entry %lu",
-			    (unsigned long)i + 1);
-		n = le16(d + k + 28);
-		e = le16(d + k + 30);
-		cm = le16(d + k + 32);
-		if (cdend - k - 46 < (size_t)n + e + cm)
-			return kimp_fail(m, 0, "zip archive: bad central directory entry %lu",
-			    (unsigned long)i + 1);
-		us = le32(d + k + 24);
-		cs = le32(d + k + 20);
-		lo = le32(d + k + 42);
-		/* Zip64 extra field: the 64-bit values of the fields set to ~0, in order. */
-		for (x = d + k + 46 + n; x + 4 <= d + k + 46 + n + e;) {
-			uint32_t id = le16(x), sz = le16(x + 2);
-			const unsigned char *v = x + 4, *vend = x + 4 + sz;
-
-			if (vend > d + k + 46 + n + e)
-				break;
-			if (id == 1) {
-				if (us == 0xffffffff && v + 8 <= vend)
-					us = le64(v), v += 8;
-				if (cs == 0xffffffff && v + 8 <= vend)
-					cs = le64(v), v += 8;
-				if (lo == 0xffffffff && v + 8 <= vend)
-					lo = le64(v);
-			}
-			x = vend;
-		}
-		if (n < sizeof nm) {
-			memcpy(nm, d + k + 46, n);
-			nm[n] = '\0';
-		} else {
-			nm[0] = '\0';
-		}
-		if (nl + n + 4 < sizeof names && n < sizeof nm)
-			nl += (size_t)snprintf(names + nl, sizeof names - nl, "%s'%s'", nl ? ", " : "", nm);
-		want = strlen(name);
+		if (zip_entry_read(m, d, &k, cdend, i, &z) < 0)
+			return -1;
+		if (nl + z.namelen + 4 < sizeof names && z.namelen < sizeof z.name)
+			nl += (size_t)snprintf(names + nl, sizeof names - nl, "%s'%s'", nl ? ", " : "",
+			    z.name);
 		if (name[0] == '\0') {
 			npick++;
 			match = 1;
 		} else {
-			match = n < sizeof nm && (strcmp(nm, name) == 0 || (n == want + 4 &&
-			    memcmp(nm, name, want) == 0 && strcmp(nm + want, ".npy") == 0));
+			match = zip_entry_is(&z, name);
 		}
-		if (match) {
-			if (!found) {
-				found = 1;
-				usize = us;
-				csize = cs;
-				off = lo;
-				crc = le32(d + k + 16);
-				method = le16(d + k + 10);
-				flags = le16(d + k + 8);
-				snprintf(mname, mn, "%s", nm);
-			}
+		if (match && !found) {
+			found = 1;
+			pick = z;
+			snprintf(mname, mn, "%s", z.name);
 		}
-		k += 46 + (size_t)n + e + cm;
 	}
 	if (entries == 0)
 		return kimp_fail(m, 0, "zip archive: no arrays");
@@ -407,45 +493,7 @@ npz_member(kimp_motion *m, const unsigned char *d, size_t len, const char *name,
 		    (unsigned long)entries, names, nl + 8 >= sizeof names ? ", ..." : "");
 	if (!found)
 		return kimp_fail(m, 0, "no array '%s' in the archive (%s)", name, names);
-	if (flags & 1)
-		return kimp_fail(m, 0, "member '%s': encrypted", mname);
-	if (method != 0 && method != 8)
-		return kimp_fail(m, 0, "member '%s': compression method %lu is not stored or deflate",
-		    mname, (unsigned long)method);
-	if (usize > NPZ_MAX_MEMBER || (method == 8 && usize > csize * NPZ_MAX_RATIO + 1024) ||
-	    (method == 0 && usize != csize))
-		return kimp_fail(m, 0, "member '%s': size %llu is impossible", mname,
-		    (unsigned long long)usize);
-	if (off > cd || cd - off < 30 || memcmp(d + off, "PK\3\4", 4) != 0)
-		return kimp_fail(m, 0, "member '%s': bad local header", mname);
-	k = (size_t)off + 30 + le16(d + off + 26) + le16(d + off + 28);
-	if (k > cd || cd - k < csize)
-		return kimp_fail(m, 0, "member '%s': data out of bounds", mname);
-	if (method == 0) {
-		*out = d + k;
-	} else {
-		z_stream z;
-		int rc;
-
-		if ((*buf = malloc(usize ? (size_t)usize : 1)) == NULL)
-			return kimp_fail(m, 0, "out of memory");
-		memset(&z, 0, sizeof z);
-		if (inflateInit2(&z, -15) != Z_OK)
-			return kimp_fail(m, 0, "out of memory");
-		z.next_in = (unsigned char *)(d + k);
-		z.avail_in = (uInt)csize;
-		z.next_out = *buf;
-		z.avail_out = (uInt)usize;
-		rc = inflate(&z, Z_FINISH);
-		inflateEnd(&z);
-		if (rc != Z_STREAM_END || z.total_out != usize)
-			return kimp_fail(m, 0, "member '%s': bad deflate data", mname);
-		*out = *buf;
-	}
-	*olen = (size_t)usize;
-	if (crc32(0L, *out, (uInt)*olen) != crc)
-		return kimp_fail(m, 0, "member '%s': CRC mismatch", mname);
-	return 0;
+	return zip_member_data(m, d, cd, &pick, out, olen, buf);
 }
 
 static double
@@ -472,51 +520,48 @@ value(const npy *a, uint64_t i)
 	}
 }
 
-int
-kimp_parse_npy(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
+/* The array of DATA: the .npy itself, or the --member of a .npz (its
+ * bytes in *BUF when inflated); its header checked and parsed into A, and
+ * the prefix of its messages in WHERE. */
+static int
+npy_array(kimp_motion *m, const unsigned char *d, size_t len, const kimp_opts *o, npy *a,
+    unsigned char **buf, char *where, size_t wn)
 {
-	const unsigned char *d = (const unsigned char *)data, *arr = d;
-	unsigned char *buf = NULL;
+	const unsigned char *arr = d;
 	size_t alen = len;
-	char where[KSK_MAX_NAME * 4 + 16] = "", mname[KSK_MAX_NAME * 4 + 1];
-	int map[KSK_NITE_JOINTS], j, k, rc = -1;
-	uint64_t nf, nj, f;
-	double unit = o->unit > 0 ? o->unit : 1000, rate = o->rate > 0 ? o->rate : 20;
-	kimp_track *t;
-	npy a;
+	char mname[KSK_MAX_NAME * 4 + 1];
 
-	m->space = KSK_SPACE_WORLD;
-	m->rate = rate;
-	m->unit = unit;
 	if (len >= 4 && (memcmp(d, "PK\3\4", 4) == 0 || memcmp(d, "PK\5\6", 4) == 0)) {
-		if (npz_member(m, d, len, o->member, &arr, &alen, &buf, mname, sizeof mname) < 0)
-			goto done;
-		snprintf(where, sizeof where, "member '%s': ", mname);
+		if (npz_member(m, d, len, o->member, &arr, &alen, buf, mname, sizeof mname) < 0)
+			return -1;
+		snprintf(where, wn, "member '%s': ", mname);
 	} else if (o->member[0] != '\0') {
-		kimp_fail(m, 0, "--member needs a .npz archive");
-		goto done;
+		return kimp_fail(m, 0, "--member needs a .npz archive");
 	}
-	if (npy_header(m, where, arr, alen, &a) < 0)
-		goto done;
-	if (a.object) {
-		kimp_fail(m, 0, "%sa pickled Python object (as in MDM's results.npy), not an "
+	if (npy_header(m, where, arr, alen, a) < 0)
+		return -1;
+	if (a->object)
+		return kimp_fail(m, 0, "%sa pickled Python object (as in MDM's results.npy), not an "
 		    "array of joint positions; see kimport(1) for the conversion", where);
-		goto done;
-	}
-	if (a.ndim != 3 || a.shape[2] != 3 || a.shape[1] == 0) {
+	if (a->ndim != 3 || a->shape[2] != 3 || a->shape[1] == 0) {
 		char sh[128];
 
-		shape_str(&a, sh, sizeof sh);
-		kimp_fail(m, 0, "%sheader: shape %s is not (frames, joints, 3)", where, sh);
-		goto done;
+		shape_str(a, sh, sizeof sh);
+		return kimp_fail(m, 0, "%sheader: shape %s is not (frames, joints, 3)", where, sh);
 	}
-	nf = a.shape[0];
-	nj = a.shape[1];
-	if (nj > NPY_MAX_JOINTS) {
-		kimp_fail(m, 0, "%sheader: %llu joints, more than %d", where,
-		    (unsigned long long)nj, NPY_MAX_JOINTS);
-		goto done;
-	}
+	if (a->shape[1] > NPY_MAX_JOINTS)
+		return kimp_fail(m, 0, "%sheader: %llu joints, more than %d", where,
+		    (unsigned long long)a->shape[1], NPY_MAX_JOINTS);
+	return 0;
+}
+
+/* The source joint of each NiTE joint, for arrays of NJ joints: --joint
+ * indexes, else SMPL's 22 or NiTE's own 15. */
+static int
+npy_joint_map(kimp_motion *m, const kimp_opts *o, uint64_t nj, int map[KSK_NITE_JOINTS])
+{
+	int j;
+
 	for (j = 0; j < KSK_NITE_JOINTS; j++) {
 		const char *s = o->map.name[j];
 		char *e;
@@ -524,77 +569,116 @@ kimp_parse_npy(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 
 		if (s[0] != '\0') {
 			v = strtol(s, &e, 10);
-			if (*e != '\0' || e == s || v < 0 || (uint64_t)v >= nj) {
-				kimp_fail(m, 0, "joint map: '%s' is not a joint index below %llu", s,
+			if (*e != '\0' || e == s || v < 0 || (uint64_t)v >= nj)
+				return kimp_fail(m, 0, "joint map: '%s' is not a joint index below %llu", s,
 				    (unsigned long long)nj);
-				goto done;
-			}
 			map[j] = (int)v;
 		} else if (nj == 22) {
 			map[j] = smpl22[j];
 		} else if (nj == KSK_NITE_JOINTS) {
 			map[j] = j;
 		} else {
-			kimp_fail(m, 0, "no built-in joint map for %llu joints; map every NiTE "
+			return kimp_fail(m, 0, "no built-in joint map for %llu joints; map every NiTE "
 			    "joint with --joint JOINT=INDEX", (unsigned long long)nj);
-			goto done;
 		}
 	}
-	if ((t = kimp_track_get(m, 0)) == NULL)
+	return 0;
+}
+
+/* Element (frame F, joint JJ, axis C) of A. */
+static double
+npy_at(const npy *a, uint64_t f, uint64_t jj, uint64_t c)
+{
+	uint64_t nf = a->shape[0], nj = a->shape[1];
+
+	return value(a, a->fortran ? f + nf * (jj + nj * c) : (f * nj + jj) * 3 + c);
+}
+
+/* Frame F of A: 1 when every value is finite, 0 when all are NaN (a frame
+ * without the body, what kexport writes for untracked frames), -1 (error
+ * set) for anything else. */
+static int
+npy_frame_state(kimp_motion *m, const npy *a, uint64_t f, const char *where)
+{
+	uint64_t nj = a->shape[1], nan = 0, i;
+
+	for (i = 0; i < nj * 3; i++) {
+		double v = npy_at(a, f, i / 3, i % 3);
+
+		if (isnan(v))
+			nan++;
+		else if (!isfinite(v))
+			break;
+	}
+	if (nan == nj * 3)
+		return 0;
+	if (i < nj * 3 || nan > 0)
+		return kimp_fail(m, 0, "%sframe %llu: a joint is not a finite number", where,
+		    (unsigned long long)f);
+	return 1;
+}
+
+/* The NiTE joints of frame F of A into FR, in mm, Y up. */
+static int
+npy_frame(kimp_motion *m, const npy *a, uint64_t f, const int map[KSK_NITE_JOINTS],
+    double unit, int up_axis, const char *where, kimp_frame *fr)
+{
+	int j, k;
+
+	for (j = 0; j < KSK_NITE_JOINTS; j++) {
+		double p[3];
+
+		for (k = 0; k < 3; k++)
+			p[k] = npy_at(a, f, (uint64_t)map[j], (uint64_t)k) * unit;
+		if (up_axis == 'z') {
+			/* Z up to Y up, right-handed: (x, y, z) -> (x, z, -y). */
+			double y = p[1];
+
+			p[1] = p[2];
+			p[2] = -y;
+		}
+		for (k = 0; k < 3; k++) {
+			if (!(fabs(p[k]) < 3.4e38))
+				return kimp_fail(m, 0, "%sframe %llu: a joint is out of range", where,
+				    (unsigned long long)f);
+			fr->joint[j][k] = (float)p[k];
+		}
+		fr->conf[j] = 1;
+	}
+	return 0;
+}
+
+int
+kimp_parse_npy(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
+{
+	unsigned char *buf = NULL;
+	char where[KSK_MAX_NAME * 4 + 16] = "";
+	int map[KSK_NITE_JOINTS], rc = -1, st;
+	uint64_t f;
+	double unit = o->unit > 0 ? o->unit : 1000, rate = o->rate > 0 ? o->rate : 20;
+	kimp_track *t;
+	npy a;
+
+	m->space = KSK_SPACE_WORLD;
+	m->rate = rate;
+	m->unit = unit;
+	if (npy_array(m, (const unsigned char *)data, len, o, &a, &buf, where, sizeof where) < 0 ||
+	    npy_joint_map(m, o, a.shape[1], map) < 0 || (t = kimp_track_get(m, 0)) == NULL)
 		goto done;
-	m->nsrc = (int64_t)nf;
-	for (f = 0; f < nf; f++) {
-		uint64_t nan = 0, i;
+	m->nsrc = (int64_t)a.shape[0];
+	for (f = 0; f < a.shape[0]; f++) {
 		kimp_frame *fr;
 
-		/* A frame of NaN only is a frame without the body (what kexport
-		 * writes for untracked frames); any other non-finite value is an error. */
-		for (i = 0; i < nj * 3; i++) {
-			uint64_t jj = i / 3, c = i % 3;
-			double v = value(&a, a.fortran ? f + nf * (jj + nj * c) : (f * nj + jj) * 3 + c);
-
-			if (isnan(v))
-				nan++;
-			else if (!isfinite(v))
-				break;
-		}
-		if (nan == nj * 3)
-			continue;
-		if (i < nj * 3 || nan > 0) {
-			kimp_fail(m, 0, "%sframe %llu: a joint is not a finite number", where,
-			    (unsigned long long)f);
+		if ((st = npy_frame_state(m, &a, f, where)) < 0)
 			goto done;
-		}
+		if (st == 0)
+			continue;
 		if ((fr = kimp_frame_add(m, t)) == NULL)
 			goto done;
 		fr->src = (int64_t)f;
 		fr->time_us = llround((double)f * 1e6 / rate);
-		for (j = 0; j < KSK_NITE_JOINTS; j++) {
-			double p[3];
-
-			for (k = 0; k < 3; k++) {
-				uint64_t jj = (uint64_t)map[j];
-
-				p[k] = value(&a, a.fortran ? f + nf * (jj + nj * (uint64_t)k)
-				    : (f * nj + jj) * 3 + (uint64_t)k) * unit;
-			}
-			if (o->up_axis == 'z') {
-				/* Z up to Y up, right-handed: (x, y, z) -> (x, z, -y). */
-				double y = p[1];
-
-				p[1] = p[2];
-				p[2] = -y;
-			}
-			for (k = 0; k < 3; k++) {
-				if (!(fabs(p[k]) < 3.4e38)) {
-					kimp_fail(m, 0, "%sframe %llu: a joint is out of range", where,
-					    (unsigned long long)f);
-					goto done;
-				}
-				fr->joint[j][k] = (float)p[k];
-			}
-			fr->conf[j] = 1;
-		}
+		if (npy_frame(m, &a, f, map, unit, o->up_axis, where, fr) < 0)
+			goto done;
 	}
 	rc = 0;
 done:
