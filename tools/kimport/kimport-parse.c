@@ -9,23 +9,23 @@
 
 #include "kimport.h"
 
+typedef int parser(kimp_motion *, const char *, size_t, const kimp_opts *);
+
+static parser *const parsers[] = {
+	[KIMP_BVH] = kimp_parse_bvh,
+	[KIMP_NTU] = kimp_parse_ntu,
+	[KIMP_AZURE_JSON] = kimp_parse_azure_json,
+	[KIMP_AZURE_CSV] = kimp_parse_azure_csv,
+	[KIMP_CSV] = kimp_parse_csv,
+	[KIMP_NPY] = kimp_parse_npy,
+};
+
 int
 kimp_parse(kimp_motion *m, int format, const char *data, size_t len, const kimp_opts *o)
 {
 	m->format = format;
-	switch (format) {
-	case KIMP_BVH:
-		return kimp_parse_bvh(m, data, len, o);
-	case KIMP_NTU:
-		return kimp_parse_ntu(m, data, len, o);
-	case KIMP_AZURE_JSON:
-		return kimp_parse_azure_json(m, data, len, o);
-	case KIMP_AZURE_CSV:
-		return kimp_parse_azure_csv(m, data, len, o);
-	case KIMP_CSV:
-		return kimp_parse_csv(m, data, len, o);
-	case KIMP_NPY:
-		return kimp_parse_npy(m, data, len, o);
-	}
-	return kimp_fail(m, 0, "unknown format");
+	if (format <= 0 || (size_t)format >= sizeof parsers / sizeof parsers[0] ||
+	    parsers[format] == NULL)
+		return kimp_fail(m, 0, "unknown format");
+	return parsers[format](m, data, len, o);
 }
