@@ -42,6 +42,50 @@ static const char *const bvh_alias[KSK_NITE_JOINTS][10] = {
 	[KSK_J_R_FOOT] = { "rfoot", "rightfoot", "footr", "rightankle", "ankler", NULL },
 };
 
+/* --all-joints: the hierarchy's joints as the stream's, and room for
+ * their positions in every frame. */
+static int
+all_joints_init(kimp_motion *m, const bvh *b)
+{
+	int i;
+
+	if (b->njoints > KSK_MAX_JOINTS)
+		return kimp_fail(m, 0, "%d joints in the hierarchy, more than %d for --all-joints",
+		    b->njoints, KSK_MAX_JOINTS);
+	m->jname = calloc((size_t)b->njoints, sizeof *m->jname);
+	m->jparent = calloc((size_t)b->njoints, sizeof *m->jparent);
+	m->all = calloc((size_t)(b->nframes > 0 ? b->nframes : 1) * (size_t)b->njoints,
+	    sizeof *m->all);
+	if (m->jname == NULL || m->jparent == NULL || m->all == NULL)
+		return kimp_fail(m, 0, "out of memory");
+	for (i = 0; i < b->njoints; i++) {
+		if (strlen(b->j[i].name) > KSK_MAX_NAME)
+			return kimp_fail(m, b->j[i].line, "joint name longer than %d bytes", KSK_MAX_NAME);
+		strcpy(m->jname[i], b->j[i].name);
+		m->jparent[i] = b->j[i].parent;
+	}
+	m->nj = b->njoints;
+	return 0;
+}
+
+/* Frame F's positions of every joint (POS, from bvh_pose) into m->all. */
+static int
+all_joints_frame(kimp_motion *m, const bvh *b, long f, double (*pos)[3])
+{
+	int i, k;
+
+	for (i = 0; i < m->nj; i++)
+		for (k = 0; k < 3; k++) {
+			double v = pos[i][k] * m->unit;
+
+			if (!(fabs(v) < 1e9))
+				return kimp_fail(m, 0, "frame %ld: joint '%s' is out of range", f,
+				    b->j[i].name);
+			m->all[(size_t)f * (size_t)m->nj + (size_t)i][k] = (float)v;
+		}
+	return 0;
+}
+
 int
 kimp_parse_bvh(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 {
@@ -58,7 +102,11 @@ kimp_parse_bvh(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 		kimp_fail(m, b.err_line, "%s", b.err);
 		goto out;
 	}
-	for (i = 0; i < KSK_NITE_JOINTS; i++) {
+	if (o != NULL && o->all_joints) {
+		if (all_joints_init(m, &b) < 0)
+			goto out;
+	}
+	for (i = 0; i < KSK_NITE_JOINTS && (o == NULL || !o->all_joints); i++) {
 		char want[KSK_MAX_NAME + 1];
 
 		map[i] = -1;
@@ -116,6 +164,11 @@ kimp_parse_bvh(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 		bvh_pose(&b, f, pos, rot);
 		fr->src = f;
 		fr->time_us = llround(f * b.frame_time * 1e6);
+		if (m->nj > 0) {
+			if (all_joints_frame(m, &b, f, pos) < 0)
+				goto out;
+			continue;
+		}
 		for (i = 0; i < KSK_NITE_JOINTS; i++) {
 			for (k = 0; k < 3; k++) {
 				double v = pos[map[i]][k] * m->unit;

@@ -26,8 +26,14 @@ kimp_motion_free(kimp_motion *m)
 	for (i = 0; i < m->ntracks; i++)
 		free(m->t[i].f);
 	free(m->t);
+	free(m->jname);
+	free(m->jparent);
+	free(m->all);
 	m->t = NULL;
-	m->ntracks = m->cap = 0;
+	m->jname = NULL;
+	m->jparent = NULL;
+	m->all = NULL;
+	m->ntracks = m->cap = m->nj = 0;
 }
 
 int

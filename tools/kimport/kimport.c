@@ -29,7 +29,8 @@ usage(FILE *fp, int status)
 {
 	fprintf(fp, "usage: %s [-afz] [-t TYPE] [-u UNIT] [-r HZ] [-b ID] [-m FILE] [-j JOINT=NAME]\n"
 	    "       [--time-column NAME] [--time-unit UNIT] [--columns LIST] [--up AXIS]\n"
-	    "       [--member NAME] [--rate-median] [--trim-frozen] [-o FILE] [FILE]\n", progname);
+	    "       [--member NAME] [--rate-median] [--trim-frozen] [--all-joints] [-o FILE] [FILE]\n",
+	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Import motion as a 15-joint NiTE skeleton stream in millimetres.\n\n"
 		    "  -t, --type TYPE       bvh, ntu, azure-json, azure-csv, csv or npy (default: guessed)\n"
@@ -46,6 +47,7 @@ usage(FILE *fp, int status)
 		    "      --member NAME     npz: the array to import\n"
 		    "      --rate-median     nominal rate from the median interval, not the mean\n"
 		    "      --trim-frozen     drop a frozen pose at the end but its first frame\n"
+		    "      --all-joints      BVH: keep every joint of the hierarchy, not the NiTE 15\n"
 		    "  -o, --output FILE     write to FILE (default: standard output)\n"
 		    "  -z, --deflate         compress frame chunks\n"
 		    "  -f, --force           write binary data even to a terminal\n"
@@ -290,24 +292,35 @@ track_rate(const kimp_track *t, int median)
 #define FROZEN_MIN 10
 #define FROZEN_S 0.5
 
+/* The joints of frame I of T (*NJ of them): the source's own with
+ * --all-joints, else the NiTE joints. */
+static const float (*
+frame_joints(const kimp_motion *m, const kimp_track *t, int64_t i, int *nj))[3]
+{
+	*nj = m->nj > 0 ? m->nj : KSK_NITE_JOINTS;
+	if (m->nj > 0)
+		return (const float (*)[3])&m->all[(size_t)t->f[i].src * (size_t)m->nj];
+	return (const float (*)[3])t->f[i].joint;
+}
+
 /* The first frame of T's frozen tail, or T->n when there is none. */
 static int64_t
-frozen_tail(const kimp_track *t, double rate)
+frozen_tail(const kimp_motion *m, const kimp_track *t, double rate)
 {
-	const kimp_frame *last;
+	const float (*last)[3];
 	int64_t i;
-	int j, k;
+	int j, k, nj;
 
 	if (t->n < 2)
 		return t->n;
-	last = &t->f[t->n - 1];
+	last = frame_joints(m, t, t->n - 1, &nj);
 	for (i = t->n - 1; i > 0; i--) {
-		const kimp_frame *f = &t->f[i - 1];
-		int still = f->src + 1 == t->f[i].src;
+		const float (*f)[3] = frame_joints(m, t, i - 1, &nj);
+		int still = t->f[i - 1].src + 1 == t->f[i].src;
 
-		for (j = 0; j < KSK_NITE_JOINTS && still; j++)
+		for (j = 0; j < nj && still; j++)
 			for (k = 0; k < 3; k++)
-				if (fabsf(f->joint[j][k] - last->joint[j][k]) > FROZEN_MM)
+				if (fabsf(f[j][k] - last[j][k]) > FROZEN_MM)
 					still = 0;
 		if (!still)
 			break;
@@ -319,9 +332,9 @@ frozen_tail(const kimp_track *t, double rate)
 
 /* Warns of T's frozen tail; with TRIM, drops it but its first frame. */
 static void
-check_frozen(kimp_track *t, double rate, int trim, const char *name)
+check_frozen(const kimp_motion *m, kimp_track *t, double rate, int trim, const char *name)
 {
-	int64_t i = frozen_tail(t, rate), n = t->n - i;
+	int64_t i = frozen_tail(m, t, rate), n = t->n - i;
 	double secs = (double)(t->f[t->n - 1].time_us - t->f[i].time_us) / 1e6;
 
 	if (n == 0 || i == t->n)
@@ -372,12 +385,12 @@ typedef struct args {
 /* The frames of T as a stream; O is left open for the caller to commit,
  * or discarded on failure. */
 static int
-write_frames(const kimp_track *t, int user, ksk_writer *w, tool_out *o)
+write_frames(const kimp_motion *m, const kimp_track *t, int user, ksk_writer *w, tool_out *o)
 {
 	ksk_frame fr;
 	uint32_t seg = 0;
 	int64_t i;
-	int j;
+	int j, nj;
 
 	ksk_frame_init(&fr, ksk_writer_header(w));
 	for (i = 0; i < t->n; i++) {
@@ -391,12 +404,23 @@ write_frames(const kimp_track *t, int user, ksk_writer *w, tool_out *o)
 		fr.segment = seg;
 		fr.view[0].state = KSK_STATE_TRACKED;
 		fr.view[0].user = (uint32_t)user;
-		for (j = 0; j < KSK_NITE_JOINTS; j++) {
-			memcpy(fr.view[0].joint[j], f->joint[j], sizeof f->joint[j]);
-			fr.view[0].conf[j] = f->conf[j];
-			sum += f->conf[j];
+		if (m->nj > 0) {
+			const float (*p)[3] = frame_joints(m, t, i, &nj);
+
+			for (j = 0; j < nj; j++) {
+				memcpy(fr.view[0].joint[j], p[j], sizeof p[j]);
+				fr.view[0].conf[j] = 1;
+			}
+			sum = nj;
+		} else {
+			for (j = 0; j < KSK_NITE_JOINTS; j++) {
+				memcpy(fr.view[0].joint[j], f->joint[j], sizeof f->joint[j]);
+				fr.view[0].conf[j] = f->conf[j];
+				sum += f->conf[j];
+			}
+			nj = KSK_NITE_JOINTS;
 		}
-		fr.view[0].avg_conf = (float)(sum / KSK_NITE_JOINTS);
+		fr.view[0].avg_conf = (float)(sum / nj);
 		if (tool_writer_put(w, o, &fr) < 0) {
 			tool_writer_discard(w, o);
 			return -1;
@@ -444,7 +468,7 @@ write_track(const kimp_motion *m, const kimp_track *t, int user,
 		tool_out_discard(o);
 		return -1;
 	}
-	return write_frames(t, user, w, o);
+	return write_frames(m, t, user, w, o);
 }
 
 static void
@@ -459,7 +483,7 @@ static void
 parse_args(int argc, char *argv[], args *a)
 {
 	enum { OPT_TIME_COLUMN = 256, OPT_TIME_UNIT, OPT_UP, OPT_MEMBER, OPT_COLUMNS,
-		OPT_MEDIAN_RATE, OPT_TRIM_FROZEN };
+		OPT_MEDIAN_RATE, OPT_TRIM_FROZEN, OPT_ALL_JOINTS };
 	static const struct option longopts[] = {
 		{ "type", required_argument, NULL, 't' },
 		{ "unit", required_argument, NULL, 'u' },
@@ -475,6 +499,7 @@ parse_args(int argc, char *argv[], args *a)
 		{ "member", required_argument, NULL, OPT_MEMBER },
 		{ "rate-median", no_argument, NULL, OPT_MEDIAN_RATE },
 		{ "trim-frozen", no_argument, NULL, OPT_TRIM_FROZEN },
+		{ "all-joints", no_argument, NULL, OPT_ALL_JOINTS },
 		{ "output", required_argument, NULL, 'o' },
 		{ "deflate", no_argument, NULL, 'z' },
 		{ "force", no_argument, NULL, 'f' },
@@ -537,6 +562,7 @@ parse_args(int argc, char *argv[], args *a)
 			break;
 		case OPT_MEDIAN_RATE: a->median_rate = 1; break;
 		case OPT_TRIM_FROZEN: a->trim_frozen = 1; break;
+		case OPT_ALL_JOINTS: opts->all_joints = 1; break;
 		case 'o': a->out = optarg; break;
 		case 'z': a->flags |= KSK_WRITE_DEFLATE; break;
 		case 'f': a->force = 1; break;
@@ -585,6 +611,24 @@ select_track(const kimp_motion *m, const char *body, const char *name)
 	return -1;
 }
 
+/* --all-joints: the source's joint set in H; -1 with a message when
+ * libksk refuses it (a repeated or empty name). */
+static int
+set_source_joints(ksk_header *h, const kimp_motion *m, const char *name)
+{
+	const char *names[KSK_MAX_JOINTS];
+	int i;
+
+	for (i = 0; i < m->nj; i++)
+		names[i] = m->jname[i];
+	if (ksk_header_set_joints(h, m->nj, names, m->jparent) < 0) {
+		tool_frame_error(name, -1, "the hierarchy's joints cannot be a stream's joint set "
+		    "(a repeated or empty name); import the NiTE joints without --all-joints");
+		return -1;
+	}
+	return 0;
+}
+
 /* The header every output shares: joints, space, fields, rate, import.*. */
 static ksk_header *
 base_header(const kimp_motion *m, int format, const char *name)
@@ -594,8 +638,12 @@ base_header(const kimp_motion *m, int format, const char *name)
 	char buf[64];
 
 	snprintf(buf, sizeof buf, "%.9g", m->unit);
+	if (h != NULL && m->nj > 0 && set_source_joints(h, m, name) < 0) {
+		ksk_header_free(h);
+		return NULL;
+	}
 	if (h == NULL ||
-	    ksk_header_set_nite_joints(h) < 0 || ksk_header_set_space(h, m->space) < 0 ||
+	    (m->nj == 0 && ksk_header_set_nite_joints(h) < 0) || ksk_header_set_space(h, m->space) < 0 ||
 	    ksk_header_set_fields(h, KSK_F_TIME | KSK_F_STATE | KSK_F_CONF) < 0 ||
 	    ksk_header_set_rate(h, m->rate > 0 && m->rate < 1e6 ? m->rate : 0) < 0 ||
 	    ksk_header_set_meta(h, "import.format", format_name(format)) < 0 ||
@@ -621,7 +669,7 @@ write_one(kimp_motion *m, int sel, const ksk_header *h, const args *a, const cha
 {
 	tool_out *o;
 
-	check_frozen(&m->t[sel], nominal_rate(m, &m->t[sel], a), a->trim_frozen, name);
+	check_frozen(m, &m->t[sel], nominal_rate(m, &m->t[sel], a), a->trim_frozen, name);
 	if ((o = tool_out_open(a->out, 1, a->force)) == NULL)
 		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 	if (write_track(m, &m->t[sel], 1, h, o, a) < 0 || tool_out_commit(o) < 0)
@@ -648,7 +696,7 @@ write_all(kimp_motion *m, const ksk_header *h, const args *a, const char *name)
 			tool_error("output name too long");
 			goto fail;
 		}
-		check_frozen(&m->t[i], nominal_rate(m, &m->t[i], a), a->trim_frozen, name);
+		check_frozen(m, &m->t[i], nominal_rate(m, &m->t[i], a), a->trim_frozen, name);
 		if ((outs[i] = tool_out_open(path, 1, a->force)) == NULL) {
 			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 			goto fail;
@@ -692,6 +740,11 @@ main(int argc, char *argv[])
 		return EXIT_DATA;
 	format = a.format != 0 ? a.format
 	    : guess_format(strcmp(a.in, "-") == 0 ? NULL : a.in, data, len);
+	if (a.opts.all_joints && format != KIMP_BVH) {
+		tool_error("--all-joints needs BVH input");
+		free(data);
+		return EXIT_USAGE;
+	}
 	kimp_motion_init(&m);
 	m.warn = warn_cb;
 	m.warn_arg = (void *)name;

@@ -55,6 +55,7 @@ typedef struct kimp_opts {
 	kimp_map map;
 	int up_axis;            /* npy: 'y' (default) or 'z', the source's up axis */
 	char member[256];       /* npz: the array to read; "" = the only one */
+	int all_joints;         /* BVH: every joint of the source, not the NiTE 15 */
 } kimp_opts;
 
 typedef struct kimp_motion {
@@ -65,6 +66,13 @@ typedef struct kimp_motion {
 	int64_t nsrc;           /* frames in the source */
 	int ntracks, cap;
 	kimp_track *t;
+	/* --all-joints (BVH, one track): the source's own joints, parents
+	 * first, and their positions (mm), NJ per source frame, in ALL; the
+	 * tracks' NiTE joints are then unused.  NJ is 0 otherwise. */
+	int nj;
+	char (*jname)[KSK_MAX_NAME + 1];
+	int *jparent;
+	float (*all)[3];
 	/* The error: line (0 if none applies) and message. */
 	long err_line;
 	char err[256];
