@@ -518,7 +518,8 @@ parse_args(int argc, char *argv[], args *a)
 			for (i = 0; formats[i].name != NULL && strcmp(formats[i].name, optarg) != 0; i++)
 				;
 			if (formats[i].name == NULL)
-				usage_error("invalid value '%s' for --type: not bvh, ntu, azure-json, azure-csv, csv or npy", optarg);
+				usage_error("invalid value '%s' for --type: "
+				    "not bvh, ntu, azure-json, azure-csv, csv or npy", optarg);
 			a->format = formats[i].format;
 			break;
 		case 'u': opts->unit = parse_unit(optarg); break;
