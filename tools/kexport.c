@@ -366,6 +366,20 @@ moved_add(moved *mv, const pose *p, size_t frame, const vec3 off[KSK_NITE_JOINTS
 	}
 }
 
+/*
+ * Whether to report it: for a stream kimport read from a BVH file, whose
+ * user expects the BVH back (import.format bvh).  Other streams (sensor
+ * takes, the simulator's) never had a rigid skeleton, and kexport(1) says
+ * that theirs comes back with median bones.
+ */
+static int
+moved_wanted(const ksk_header *h)
+{
+	const char *f = ksk_header_get_meta(h, "import.format");
+
+	return f != NULL && strcmp(f, "bvh") == 0;
+}
+
 /* A warning when the BVH moved a joint by 1 mm or more. */
 static void
 moved_report(const moved *mv, const char *path)
@@ -590,6 +604,7 @@ main(int argc, char *argv[])
 	tool_in in;
 	tool_out *o;
 	moved mv = { 0, -1, 0 };
+	int report = 0;
 
 	tool_init(argc, argv);
 	while ((c = getopt_long(argc, argv, "t:u:w:co:hV", longopts, NULL)) != -1) {
@@ -670,6 +685,7 @@ main(int argc, char *argv[])
 		tool_in_close(&in);
 		return EXIT_DATA;
 	}
+	report = moved_wanted(in.h);
 	if (type == T_BVH)
 		rc = export_bvh(&in, tool_out_fp(o), view, unit, &mv);
 	else if (type == T_NPY)
@@ -683,6 +699,7 @@ main(int argc, char *argv[])
 	}
 	if (tool_out_commit(o) < 0)
 		return EXIT_DATA;
-	moved_report(&mv, in_path);
+	if (report)
+		moved_report(&mv, in_path);
 	return EXIT_SUCCESS;
 }
