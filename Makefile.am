@@ -44,7 +44,7 @@ LDADD = tools/libcommon.la libfmt/libksk.la $(LIBM)
 NN_LIBS = $(BLAS_LIBS) $(DNNL_LIBS) $(PTHREAD_LIBS)
 
 bin_PROGRAMS = bin/kinfo bin/kdump bin/kpack bin/kcat
-bin_kinfo_SOURCES = tools/kinfo.c
+bin_kinfo_SOURCES = tools/kinfo.c tools/kinfo/check.c tools/kinfo/check.h
 bin_kdump_SOURCES = tools/kdump.c
 bin_kpack_SOURCES = tools/kpack.c
 bin_kcat_SOURCES = tools/kcat.c
@@ -75,7 +75,7 @@ AM_TESTS_ENVIRONMENT = PATH='$(abs_top_builddir)/bin:$(abs_top_builddir)/tests:'
 	KSKEL_SANITIZED='$(enable_sanitizers)'; \
 	export SAMPLES TOP_SRCDIR TOP_BUILDDIR CC CXX SHARED_DATA KSKEL_SANITIZED;
 TESTS = tests/header.test tests/shared-rules.test tests/manlint.test tests/ksk.test tests/bad.test \
-	tests/kinfo.test tests/kdump.test tests/kpack.test tests/kcat.test \
+	tests/kinfo.test tests/kinfo-check.test tests/kdump.test tests/kpack.test tests/kcat.test \
 	tests/common.test tests/fuzz.test tests/limits.test tests/faults.test \
 	tests/manexamples.test
 EXTRA_DIST = $(TESTS) tests/lib.sh tests/kernels.sh tests/golden samples README.md HACKING.md \

@@ -12,12 +12,6 @@
 
 #include "kimport.h"
 
-static const char *const nite_names[KSK_NITE_JOINTS] = {
-	"head", "neck", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow",
-	"l_hand", "r_hand", "torso", "l_hip", "r_hip", "l_knee", "r_knee",
-	"l_foot", "r_foot"
-};
-
 void
 kimp_motion_init(kimp_motion *m)
 {
@@ -32,8 +26,14 @@ kimp_motion_free(kimp_motion *m)
 	for (i = 0; i < m->ntracks; i++)
 		free(m->t[i].f);
 	free(m->t);
+	free(m->jname);
+	free(m->jparent);
+	free(m->all);
 	m->t = NULL;
-	m->ntracks = m->cap = 0;
+	m->jname = NULL;
+	m->jparent = NULL;
+	m->all = NULL;
+	m->ntracks = m->cap = m->nj = 0;
 }
 
 int
@@ -148,7 +148,7 @@ kimp_nite_index(const char *name)
 	int i;
 
 	for (i = 0; i < KSK_NITE_JOINTS; i++)
-		if (strcmp(name, nite_names[i]) == 0)
+		if (strcmp(name, ksk_nite_joint_name(i)) == 0)
 			return i;
 	return -1;
 }
@@ -221,25 +221,4 @@ kimp_lines_next(kimp_lines *c, const char **s, size_t *len)
 	}
 	c->p = q;
 	return 1;
-}
-
-int
-kimp_parse(kimp_motion *m, int format, const char *data, size_t len, const kimp_opts *o)
-{
-	m->format = format;
-	switch (format) {
-	case KIMP_BVH:
-		return kimp_parse_bvh(m, data, len, o);
-	case KIMP_NTU:
-		return kimp_parse_ntu(m, data, len, o);
-	case KIMP_AZURE_JSON:
-		return kimp_parse_azure_json(m, data, len, o);
-	case KIMP_AZURE_CSV:
-		return kimp_parse_azure_csv(m, data, len, o);
-	case KIMP_CSV:
-		return kimp_parse_csv(m, data, len, o);
-	case KIMP_NPY:
-		return kimp_parse_npy(m, data, len, o);
-	}
-	return kimp_fail(m, 0, "unknown format");
 }
