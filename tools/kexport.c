@@ -348,7 +348,7 @@ moved_add(moved *mv, const pose *p, size_t frame, const vec3 off[KSK_NITE_JOINTS
 	if (!p->ok)
 		return;
 	for (k = 0; k < KSK_NITE_JOINTS; k++) {
-		int j = bvh_order[k], par = bvh_parent[j];
+		int j = bvh_order[k], par = ksk_nite_joint_parent(j);
 		double d;
 
 		at[j] = par < 0 ? jp(p, j) : v3_add(at[par], quat_rotate(world[par], off[j]));
@@ -381,7 +381,7 @@ moved_report(const moved *mv, const char *path)
 {
 	if (mv->joint >= 0 && mv->max >= 1)
 		tool_warn("%s: the 15-joint BVH moves joints by up to %.1f mm (%s, frame %zu)",
-		    tool_name(path), mv->max, nite_name[mv->joint], mv->frame);
+		    tool_name(path), mv->max, ksk_nite_joint_name(mv->joint), mv->frame);
 }
 
 static int
