@@ -16,6 +16,7 @@
 #include "joints.h"
 #include "posemeta.h"
 #include "spool.h"
+#include "spool-error.h"
 #include "kfloor/plane.h"
 
 static void
@@ -175,8 +176,7 @@ take_open(struct take *t, const ksk_header *h, const struct opts *o, bodyup_join
 	*have_bj = bodyup_find(h, bj) == 0;
 	if (fbuf_open(&t->b, 1, ksk_header_joints(h), (size_t)o->max_frames) < 0 ||
 	    spool_open(&t->P.sp, sizeof(vec3)) < 0) {
-		tool_syserror("cannot create a temporary file in %s", spool_dir());
-		return -1;
+		return spool_error(SPOOL_CREATE);
 	}
 	return 0;
 }
@@ -224,7 +224,7 @@ read_take(struct take *t, tool_in *in, const struct opts *o)
 			return -1;
 		}
 		if (e < 0)
-			return kfloor_io_error(1);
+			return spool_error(SPOOL_WRITE);
 		if (blk_need(&t->blk, k) < 0)
 			return -1;
 		if (have_bj && v->state == KSK_STATE_TRACKED && bodyup_axis(&bj, &v->joint[0][0], &u)) {
@@ -339,11 +339,7 @@ floor_header(const ksk_header *in, const struct opts *o, const struct fit *ft)
 		keep_first(&rc, ksk_header_set_meta(oh, "floor.doubt", ft->why));
 	if (isfinite(ft->body_angle))
 		keep_first(&rc, meta_set_num(oh, "floor.body_angle", "%.2f", ft->body_angle));
-	/* Not pose_meta_set(): its "%.6f" translations would change the text
-	 * kfloor has always written (and its golden); "0 D 0" with D to a
-	 * micrometre is the same pose. */
-	snprintf(buf, sizeof buf, "%.9g %.9g %.9g %.9g 0 %.3f 0", qw.w, qw.x, qw.y, qw.z, ft->pl.d);
-	keep_first(&rc, ksk_header_set_meta(oh, "floor.pose", buf));
+	keep_first(&rc, pose_meta_set(oh, "floor.pose", qw, v3(0, ft->pl.d, 0)));
 	if (o->world)
 		keep_first(&rc, ksk_header_set_space(oh, KSK_SPACE_WORLD));
 	if (rc != KSK_OK) {
@@ -377,7 +373,7 @@ write_take(struct take *t, const struct opts *o, const struct fit *ft, const ksk
 		ksk_view *v = &f.view[0];
 
 		if (fbuf_read(&t->b, i, &t->fr) < 0) {
-			kfloor_io_error(0);
+			spool_error(SPOOL_READ);
 			goto fail;
 		}
 		fbuf_get(&t->b, &t->fr, &f);

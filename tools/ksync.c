@@ -13,6 +13,7 @@
 #include "common.h"
 #include "posemeta.h"
 #include "spool.h"
+#include "spool-error.h"
 #include "take.h"
 
 #define GRID_US 10000.0		/* step of the speed signals for --estimate-offset */
@@ -160,9 +161,7 @@ next_frame(stream *s)
 			struct fbuf_frame fb;
 
 			if (fbuf_read(&s->win, s->replay, &fb) < 0) {
-				tool_syserror("cannot %s a temporary file in %s",
-				    *spool_write_failed() ? "write" : "read", spool_dir());
-				return -1;
+				return spool_error(SPOOL_READ);
 			}
 			fbuf_get(&s->win, &fb, &s->fr);
 			s->replay++;
@@ -203,16 +202,14 @@ prefetch(stream *s, double window)
 	int nj = ksk_header_joints(s->in.h), rc, j;
 
 	if (fbuf_open(&s->win, 1, nj, SIZE_MAX) < 0) {
-		tool_syserror("cannot create a temporary file in %s", spool_dir());
-		return -1;
+		return spool_error(SPOOL_CREATE);
 	}
 	s->have_win = 1;
 	while ((rc = read_input(s, &s->fr)) > 0) {
 		const ksk_frame *f = &s->fr;
 
 		if (fbuf_add(&s->win, f) < 0) {
-			tool_syserror("cannot write a temporary file in %s", spool_dir());
-			return -1;
+			return spool_error(SPOOL_WRITE);
 		}
 		if (s->win.n == 1)
 			first = f->host_us;
@@ -882,8 +879,7 @@ pair_ticks(stream *s, double t0, double period, const ksk_header *h, struct fbuf
 			f.view[0] = fa->view;
 			f.view[1] = fb1->view;
 			if (fbuf_add(ob, &f) < 0) {
-				tool_syserror("cannot write a temporary file in %s", spool_dir());
-				return -1;
+				return spool_error(SPOOL_WRITE);
 			}
 			last_seg[0] = fa->segment;
 			last_seg[1] = fb1->segment;
@@ -948,8 +944,7 @@ write_pairs(struct fbuf *ob, tool_out *o, const ksk_header *h)
 	ksk_frame_init(&f, ksk_writer_header(w));
 	for (size_t i = 0; i < ob->n; i++) {
 		if (fbuf_read(ob, i, &fb) < 0) {
-			tool_syserror("cannot %s a temporary file in %s",
-			    *spool_write_failed() ? "write" : "read", spool_dir());
+			spool_error(SPOOL_READ);
 			tool_writer_discard(w, o);
 			return -1;
 		}
@@ -989,7 +984,7 @@ main(int argc, char *argv[])
 	if ((h = sync_header(s, &op, offset, corr, t0)) == NULL)
 		goto out;
 	if (fbuf_open(&ob, 2, ksk_header_joints(h), SIZE_MAX) < 0) {
-		tool_syserror("cannot create a temporary file in %s", spool_dir());
+		spool_error(SPOOL_CREATE);
 		goto out;
 	}
 	if (pair_ticks(s, t0, period, h, &ob, &n) < 0 || finish_header(h, s, &n) < 0)

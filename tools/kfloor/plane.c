@@ -14,25 +14,18 @@
 #include "geom.h"
 #include "rng.h"
 #include "spool.h"
+#include "spool-error.h"
 #include "stats.h"
 #include "plane.h"
 
 const char *const fallback_name[] = { "no", "collinear", "few", "ransac", "tilted", "small",
 	"sensor-tilted", "no-sensor" };
 
-int
-kfloor_io_error(int writing)
-{
-	tool_syserror("cannot %s a temporary file in %s",
-	    writing || *spool_write_failed() ? "write" : "read", spool_dir());
-	return -1;
-}
-
 static int
 pts_add(struct points *P, vec3 p)
 {
 	if (spool_put(&P->sp, P->n, &p) < 0)
-		return kfloor_io_error(1);
+		return spool_error(SPOOL_WRITE);
 	P->n++;
 	return 0;
 }
@@ -45,14 +38,14 @@ pts_chunk(struct points *P, size_t i)
 	size_t m = P->n - i < CHUNK ? P->n - i : CHUNK;
 
 	if (spool_getn(&P->sp, i, m, P->buf) < 0)
-		return kfloor_io_error(0);
+		return spool_error(SPOOL_READ);
 	return (long)m;
 }
 
 static int
 pts_get(struct points *P, size_t i, vec3 *p)
 {
-	return spool_get(&P->sp, i, p) < 0 ? kfloor_io_error(0) : 0;
+	return spool_get(&P->sp, i, p) < 0 ? spool_error(SPOOL_READ) : 0;
 }
 
 /* Whether P is selected: all points when SEL is NULL, else those within
@@ -579,7 +572,7 @@ contact_points(struct take *t, const struct opts *o, vec3 up, struct fit *ft)
 	ft->src = use_labels ? "labelled contacts" : "lower feet";
 	for (i = 0; i < t->b.n; i++) {
 		if (fbuf_read(&t->b, i, &t->fr) < 0)
-			return kfloor_io_error(0);
+			return spool_error(SPOOL_READ);
 		while (nset <= i / t->blk.len)
 			t->blk.b[nset++].first = P->n;
 		if (t->fr.view[0].state != KSK_STATE_TRACKED)

@@ -125,11 +125,6 @@ struct fit {
 	char why[256];		/* why the plane is doubtful; "": it is good */
 };
 
-/* Says that a temporary file (a spool) failed: "cannot write" when
- * WRITING or when a spooled write failed earlier (a later read fails for
- * it), else "cannot read", with errno's text.  Returns -1.  (kalign has a
- * copy of its own; one in tools/lib would serve both.) */
-int kfloor_io_error(int writing);
 /* Makes time block K exist; returns 0, or -1 after a message. */
 int blk_need(struct blocks *B, size_t k);
 /* Degrees between A and B. */

@@ -14,6 +14,7 @@
 #include "klabel.h"
 #include "stats.h"
 #include "take.h"
+#include "spool-error.h"
 
 #define MAX_FRAMES (1L << 21)
 /* Bytes a frame costs the reader, which the --max-frames message names
@@ -192,8 +193,7 @@ load(work *wk, tool_in *in)
 	wk->h = in->h;
 	wk->posjoint = -1;
 	if (take_open(&wk->tk, in->h, (size_t)max_frames) < 0) {
-		tool_syserror("cannot create a temporary file in %s", spool_dir());
-		return -1;
+		return spool_error(SPOOL_CREATE);
 	}
 	while ((rc = tool_in_next(in, &f)) > 0) {
 		if (grow_labels(wk, wk->n) < 0) {
@@ -208,8 +208,7 @@ load(work *wk, tool_in *in)
 			return -1;
 		}
 		if (rc == -2) {
-			tool_syserror("cannot write a temporary file in %s", spool_dir());
-			return -1;
+			return spool_error(SPOOL_WRITE);
 		}
 		if (rc < 0) {
 			tool_error("out of memory");

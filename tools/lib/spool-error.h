@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * spool-error.h - the one wording of a failed spool (spool.h), for the
- * tools that spool their input (ksync, kalign, kfloor):
+ * tools that spool their input (ksync, kalign, kfloor, klabel through
+ * take.c):
  *
  *	prog: cannot create a temporary file in DIR: strerror(errno)
  *	prog: cannot read a temporary file in DIR: strerror(errno)

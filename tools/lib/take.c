@@ -9,6 +9,7 @@
 #include "common.h"
 #include "stats.h"
 #include "take.h"
+#include "spool-error.h"
 
 int
 take_breaks(int new_segment, int timed, double dt, double max_gap)
@@ -148,9 +149,7 @@ int
 take_read(struct take *tk, size_t i, struct fbuf_frame *fr)
 {
 	if (fbuf_read(&tk->fb, i, fr) < 0) {
-		tool_syserror("cannot %s a temporary file in %s",
-		    *spool_write_failed() ? "write" : "read", spool_dir());
-		return -1;
+		return spool_error(SPOOL_READ);
 	}
 	return 0;
 }
