@@ -1258,6 +1258,7 @@ fail:
 int
 main(int argc, char *argv[])
 {
+	int ost;
 	struct opts o = {
 		.root = "torso", .method = M_DESCENT, .use_conf = 1, .step = 1,
 		.tol = 1e-9, .reject = 3, .iters = 1000, .max_frames = 10000000
@@ -1273,8 +1274,8 @@ main(int argc, char *argv[])
 
 	tool_init(argc, argv);
 	inpath = parse_args(argc, argv, &o);
-	if (!(out = tool_out_open(o.out, 1, o.force)))
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&out, o.out, 1, o.force)) != 0)
+		return ost;
 	if (tool_in_open(&in, inpath, KSK_KIND_SKELETON) < 0) {
 		tool_out_discard(out);
 		return EXIT_DATA;

@@ -352,6 +352,7 @@ write_variants(ksk_writer *w, tool_out *o, const ksk_header *oh,
 static int
 augment(const char *path, const char *outpath, int force, const struct opts *op)
 {
+	int ost;
 	tool_in in;
 	tool_out *o = NULL;
 	ksk_writer *w = NULL;
@@ -388,8 +389,8 @@ augment(const char *path, const char *outpath, int force, const struct opts *op)
 	}
 	if ((oh = out_header(in.h, op, t.runs, name)) == NULL)
 		goto out;
-	if ((o = tool_out_open(outpath, 1, force)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&o, outpath, 1, force)) != 0) {
+		status = ost;
 		goto out;
 	}
 	if ((w = tool_writer_open(o, oh, 0)) == NULL) {

@@ -64,6 +64,7 @@ same_layout(const ksk_header *a, const ksk_header *b, char *why, size_t len)
 int
 main(int argc, char *argv[])
 {
+	int ost;
 	static const struct option longopts[] = {
 		{ "force", no_argument, NULL, 'f' },
 		{ "output", required_argument, NULL, 'o' },
@@ -97,9 +98,8 @@ main(int argc, char *argv[])
 	}
 	files = optind < argc ? argv + optind : stdin_only;
 	n = optind < argc ? argc - optind : 1;
-	out = tool_out_open(outpath, 1, force);
-	if (out == NULL)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&out, outpath, 1, force)) != 0)
+		return ost;
 	for (i = 0; i < n && rc == 0; i++) {
 		tool_in in;
 		char why[160];

@@ -234,6 +234,7 @@ set_meta_fmt(ksk_header *h, const char *key, const char *fmt, ...)
 static int
 train(const topts *o, int argc, char **argv)
 {
+	int ost;
 	take *tk = NULL;
 	win *wn = NULL;
 	nn_model m;
@@ -398,8 +399,8 @@ train(const topts *o, int argc, char **argv)
 	    ksk_header_set_meta(m.h, "train.history", hist) < 0 ||
 	    ksk_header_set_meta(m.h, "loss.weights", CN_OUTPUT "=1\n") < 0)
 		goto nomem;
-	if ((out = tool_out_open(o->output, 1, o->force)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&out, o->output, 1, o->force)) != 0) {
+		status = ost;
 		goto done;
 	}
 	if ((w = tool_writer_open(out, m.h, 0)) == NULL) {
@@ -433,6 +434,7 @@ static int
 apply(const char *model, const char *path, const char *output,
     const char *probpath, int force)
 {
+	int ost;
 	cn_model cm;
 	take t;
 	float *prob = NULL;
@@ -470,8 +472,8 @@ apply(const char *model, const char *path, const char *output,
 			fprintf(fp, "%ld\t%" PRId64 "\t%.6f\t%.6f\n", k, t.index[k],
 			    prob[2 * k], prob[2 * k + 1]);
 	}
-	if ((out = tool_out_open(output, 1, force)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&out, output, 1, force)) != 0) {
+		status = ost;
 		goto done;
 	}
 	if ((w = tool_writer_open(out, h, 0)) == NULL) {

@@ -367,6 +367,7 @@ agreement(FILE *out, FILE *ag, const kjoin *j, double *m)
 int
 main(int argc, char *argv[])
 {
+	int ost;
 	struct cmdline cl;
 	ktab mt, st;
 	kjoin j;
@@ -417,12 +418,12 @@ main(int argc, char *argv[])
 		tool_error("out of memory");
 		goto out;
 	}
-	if ((o = tool_out_open(cl.output, 0, 0)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&o, cl.output, 0, 0)) != 0) {
+		status = ost;
 		goto out;
 	}
-	if (cl.agreement != NULL && (ao = tool_out_open(cl.agreement, 0, 0)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if (cl.agreement != NULL && (ost = tool_out_create(&ao, cl.agreement, 0, 0)) != 0) {
+		status = ost;
 		goto out;
 	}
 	correlate(tool_out_fp(o), &j, &cl, x, y, buf, w);

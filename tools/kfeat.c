@@ -48,21 +48,28 @@ usage(FILE *fp, int status)
 	exit(status);
 }
 
-static ksk_writer *
-open_output(const char *outpath, int force, const ksk_header *h, tool_out **o)
+/* The output stream of header H on OUTPATH into *W and *O: 0, or the exit
+ * status after a message. */
+static int
+open_output(const char *outpath, int force, const ksk_header *h, tool_out **o,
+    ksk_writer **w)
 {
-	ksk_writer *w;
+	int ost;
 
-	if ((*o = tool_out_open(outpath, 1, force)) == NULL)
-		return NULL;
-	if ((w = tool_writer_open(*o, h, 0)) == NULL)
+	*w = NULL;
+	if ((ost = tool_out_create(o, outpath, 1, force)) != 0)
+		return ost;
+	if ((*w = tool_writer_open(*o, h, 0)) == NULL) {
 		tool_out_discard(*o);
-	return w;
+		return EXIT_DATA;
+	}
+	return 0;
 }
 
 static int
 forward(const char *path, const char *outpath, int force, int phase_mode)
 {
+	int ost;
 	tool_in in;
 	tool_out *o = NULL;
 	ksk_writer *w = NULL;
@@ -129,8 +136,8 @@ forward(const char *path, const char *outpath, int force, int phase_mode)
 		tool_header_error(name, "cannot add channels: %s", ksk_strerror(r));
 		goto out;
 	}
-	if ((w = open_output(outpath, force, fh, &o)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = open_output(outpath, force, fh, &o, &w)) != 0) {
+		status = ost;
 		goto out;
 	}
 	ksk_frame_init(&g, fh);
@@ -206,6 +213,7 @@ seek_start(tool_in *st, const feat_layout *SL, uint32_t segment, feat_inv *s)
 static int
 inverse(const char *path, const char *outpath, int force, const struct inv_opts *opt)
 {
+	int ost;
 	tool_in in, st;
 	tool_out *o = NULL;
 	ksk_writer *w = NULL;
@@ -245,8 +253,8 @@ inverse(const char *path, const char *outpath, int force, const struct inv_opts 
 	if (opt->have_origin)
 		feat_inv_start(&s, v3(opt->origin[0], opt->origin[1], opt->origin[2]),
 		    opt->origin[3]);
-	if ((w = open_output(outpath, force, sh, &o)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = open_output(outpath, force, sh, &o, &w)) != 0) {
+		status = ost;
 		goto out;
 	}
 	ksk_frame_init(&g, sh);

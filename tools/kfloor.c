@@ -410,6 +410,7 @@ fail:
 int
 main(int argc, char *argv[])
 {
+	int ost;
 	static struct take t;	/* static: the points' chunk is 24 KiB */
 	struct opts o;
 	struct fit ft;
@@ -421,8 +422,8 @@ main(int argc, char *argv[])
 	tool_init(argc, argv);
 	t.path = parse_opts(argc, argv, &o);
 	t.bup = v3(0, 1, 0);
-	if (!(out = tool_out_open(o.out, 1, o.force)))
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&out, o.out, 1, o.force)) != 0)
+		return ost;
 	if (tool_in_open(&in, t.path, KSK_KIND_SKELETON) < 0) {
 		tool_out_discard(out);
 		return EXIT_DATA;

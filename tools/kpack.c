@@ -163,6 +163,7 @@ header_line(packer *p, char *line)
 static int
 start(packer *p, int force, unsigned flags, const char *outpath)
 {
+	int ost;
 	int parents[KSK_MAX_JOINTS], i;
 
 	if (p->h == NULL)
@@ -183,9 +184,8 @@ start(packer *p, int force, unsigned flags, const char *outpath)
 	p->values = calloc(ksk_header_channels(p->h) + 1, sizeof(float));
 	if (p->values == NULL)
 		return bad(p, "out of memory%s", "");
-	p->out = tool_out_open(outpath, 1, force);
-	if (p->out == NULL)
-		return -2;
+	if ((ost = tool_out_create(&p->out, outpath, 1, force)) != 0)
+		return ost == EXIT_USAGE ? -2 : -1;
 	p->w = tool_writer_open(p->out, p->h, flags);
 	if (p->w == NULL) {
 		tool_out_discard(p->out);
@@ -470,6 +470,6 @@ main(int argc, char *argv[])
 	free(p.values);
 	free(p.tensor);
 	if (rc == -2)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+		return EXIT_USAGE;
 	return rc == 0 ? EXIT_SUCCESS : EXIT_DATA;
 }

@@ -732,6 +732,7 @@ run_gnuplot(const char *script, size_t len, FILE *out, const char *name)
 int
 main(int argc, char *argv[])
 {
+	int ost;
 	struct cmdline cl;
 	ktab t, s;
 	tool_out *o = NULL;
@@ -777,8 +778,9 @@ main(int argc, char *argv[])
 	}
 	if (rc < 0)
 		goto out;
-	if ((o = tool_out_open(cl.output, !cl.script && cl.format == F_PNG, cl.force)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&o, cl.output, !cl.script && cl.format == F_PNG,
+	    cl.force)) != 0) {
+		status = ost;
 		goto out;
 	}
 	if (cl.script)

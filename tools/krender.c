@@ -909,9 +909,11 @@ output_open(output *ou, const opts *op)
 	memset(ou, 0, sizeof *ou);
 	ou->op = op;
 	if (op->type == O_SVG || op->type == O_PDF || op->type == O_Y4M) {
-		ou->o = tool_out_open(op->out, op->type == O_Y4M || op->type == O_PDF, op->force);
-		if (ou->o == NULL)
-			return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+		int ost = tool_out_create(&ou->o, op->out,
+		    op->type == O_Y4M || op->type == O_PDF, op->force);
+
+		if (ost != 0)
+			return ost;
 	}
 	if (op->type == O_SVG)
 		ou->surf = cairo_svg_surface_create_for_stream(write_fp, tool_out_fp(ou->o), w, h);

@@ -786,6 +786,7 @@ figures_section(FILE *out, const struct cmdline *cl)
 int
 main(int argc, char *argv[])
 {
+	int ost;
 	struct cmdline cl;
 	ktab *t = NULL, ct, at;
 	struct corr corr;
@@ -821,8 +822,8 @@ main(int argc, char *argv[])
 		goto out;
 	if (cl.agree != NULL && ktab_read_path(cl.agree, &at) < 0)
 		goto out;
-	if ((o = tool_out_open(cl.output, 0, 0)) == NULL) {
-		status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&o, cl.output, 0, 0)) != 0) {
+		status = ost;
 		goto out;
 	}
 	out = tool_out_fp(o);

@@ -626,10 +626,12 @@ rollouts_open(run *u, const cmdline *cm)
 	}
 	for (i = 0; i < cm->nseed; i++) {
 		rollout *r = &u->ro[i];
-		if ((r->out = tool_out_open(r->out_path, 1, u->force)) == NULL ||
+		int ost;
+
+		if ((ost = tool_out_create(&r->out, r->out_path, 1, u->force)) != 0 ||
 		    (r->feat_path != NULL &&
-		    (r->fout = tool_out_open(r->feat_path, 1, 1)) == NULL))
-			return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+		    (ost = tool_out_create(&r->fout, r->feat_path, 1, 1)) != 0))
+			return ost;
 	}
 	return EXIT_SUCCESS;
 }

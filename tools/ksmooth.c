@@ -263,6 +263,7 @@ out_header(const ksk_header *in, const options *op)
 int
 main(int argc, char *argv[])
 {
+	int ost;
 	options op;
 	smoother s;
 	tool_in in;
@@ -275,8 +276,8 @@ main(int argc, char *argv[])
 	memset(&s, 0, sizeof s);
 	if (parse_options(argc, argv, &op) != 0)
 		return EXIT_USAGE;
-	if ((o = tool_out_open(op.outpath, 1, op.force)) == NULL)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&o, op.outpath, 1, op.force)) != 0)
+		return ost;
 	if (tool_in_open(&in, op.path, KSK_KIND_SKELETON) < 0) {
 		tool_out_discard(o);
 		return EXIT_DATA;

@@ -960,6 +960,7 @@ write_pairs(struct fbuf *ob, tool_out *o, const ksk_header *h)
 int
 main(int argc, char *argv[])
 {
+	int ost;
 	static stream s[2];
 	options op;
 	counts n;
@@ -974,8 +975,8 @@ main(int argc, char *argv[])
 	memset(&n, 0, sizeof n);
 	if (parse_options(argc, argv, &op) != 0)
 		return EXIT_USAGE;
-	if ((o = tool_out_open(op.outpath, 1, op.force)) == NULL)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&o, op.outpath, 1, op.force)) != 0)
+		return ost;
 	if (open_stream(&s[0], op.path[0], NULL) < 0 || open_stream(&s[1], op.path[1], s[0].in.h) < 0 ||
 	    prepare_inputs(s, &op, &offset, &corr) < 0)
 		goto out;

@@ -749,6 +749,7 @@ flush_idle(sensor *sv, int n, double now)
 static int
 cap_outputs(sensor *sv, const cap_opts *o, const char *const outname[], int force)
 {
+	int ost;
 	int i;
 
 	for (i = 0; i < o->nsensors; i++) {
@@ -763,8 +764,8 @@ cap_outputs(sensor *sv, const cap_opts *o, const char *const outname[], int forc
 			tool_error("out of memory");
 			return EXIT_DATA;
 		}
-		if ((s->out = tool_out_open(outname[i], 1, force)) == NULL)
-			return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+		if ((ost = tool_out_create(&s->out, outname[i], 1, force)) != 0)
+			return ost;
 	}
 	return EXIT_SUCCESS;
 }

@@ -101,6 +101,7 @@ static int
 run_sim(const sim_opts *so, long nframes, int realtime,
     const char *const outname[], const char *truthname, int force)
 {
+	int ost;
 	struct timespec t0;
 	tool_out *out[KCAP_MAX_SENSORS] = { NULL, NULL }, *tout = NULL;
 	ksk_writer *w[KCAP_MAX_SENSORS] = { NULL, NULL }, *tw = NULL;
@@ -130,9 +131,9 @@ run_sim(const sim_opts *so, long nframes, int realtime,
 			ksk_header_free(h);
 			continue;
 		}
-		if ((*op = tool_out_open(i < 0 ? truthname : outname[i], 1, force)) == NULL) {
+		if ((ost = tool_out_create(op, i < 0 ? truthname : outname[i], 1, force)) != 0) {
+			status = ost;
 			ksk_header_free(h);
-			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
 			goto fail;
 		}
 		*wp = tool_writer_open(*op, h, 0);

@@ -668,11 +668,12 @@ nominal_rate(const kimp_motion *m, const kimp_track *t, const args *a)
 static int
 write_one(kimp_motion *m, int sel, const ksk_header *h, const args *a, const char *name)
 {
+	int ost;
 	tool_out *o;
 
 	check_frozen(m, &m->t[sel], nominal_rate(m, &m->t[sel], a), a->trim_frozen, name);
-	if ((o = tool_out_open(a->out, 1, a->force)) == NULL)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&o, a->out, 1, a->force)) != 0)
+		return ost;
 	if (write_track(m, &m->t[sel], 1, h, o, a) < 0 || tool_out_commit(o) < 0)
 		return EXIT_DATA;
 	return EXIT_SUCCESS;
@@ -683,6 +684,7 @@ write_one(kimp_motion *m, int sel, const ksk_header *h, const args *a, const cha
 static int
 write_all(kimp_motion *m, const ksk_header *h, const args *a, const char *name)
 {
+	int ost;
 	tool_out **outs = calloc((size_t)m->ntracks, sizeof *outs);
 	int i, status = EXIT_DATA;
 
@@ -698,8 +700,8 @@ write_all(kimp_motion *m, const ksk_header *h, const args *a, const char *name)
 			goto fail;
 		}
 		check_frozen(m, &m->t[i], nominal_rate(m, &m->t[i], a), a->trim_frozen, name);
-		if ((outs[i] = tool_out_open(path, 1, a->force)) == NULL) {
-			status = tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+		if ((ost = tool_out_create(&outs[i], path, 1, a->force)) != 0) {
+			status = ost;
 			goto fail;
 		}
 		if (write_track(m, &m->t[i], i + 1, h, outs[i], a) < 0) {

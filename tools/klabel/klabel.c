@@ -1422,6 +1422,7 @@ work_free(work *wk)
 int
 main(int argc, char *argv[])
 {
+	int ost;
 	options op;
 	findings fd = { { NAN, NAN }, { { 0, 0, 0, 0, NAN }, { 0, 0, 0, 0, NAN } }, { 1, 1 }, 0 };
 	work wk;
@@ -1436,8 +1437,8 @@ main(int argc, char *argv[])
 	memset(&lf, 0, sizeof lf);
 	if (parse_options(argc, argv, &op) != 0)
 		return EXIT_USAGE;
-	if ((o = tool_out_open(op.outpath, 1, op.force)) == NULL)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&o, op.outpath, 1, op.force)) != 0)
+		return ost;
 	if (op.lpath != NULL && read_labels(op.lpath, &lf) < 0)
 		goto out;
 	if (tool_in_open(&in, op.path, KSK_KIND_SKELETON) < 0)

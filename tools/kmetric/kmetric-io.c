@@ -397,10 +397,12 @@ km_rate_name(char *buf, size_t size, double hz)
 FILE *
 km_sink_open(km_sink *s, const char *path, int *refused)
 {
+	int ost;
+
 	memset(s, 0, sizeof(*s));
 	*refused = 0;
-	if ((s->o = tool_out_open(path, 0, 0)) == NULL) {
-		*refused = tool_out_refused();
+	if ((ost = tool_out_create(&s->o, path, 0, 0)) != 0) {
+		*refused = ost == EXIT_USAGE;
 		return NULL;
 	}
 	if (path != NULL && strcmp(path, "-") != 0)

@@ -431,6 +431,7 @@ apply_override(const cmdline *cl, nn_config *c)
 static int
 grid_search(cmdline *cl, const grid *g, const kt_data *d, const kt_data *vd)
 {
+	int ost;
 	result *res;
 	tool_out *out = NULL, *rout = NULL;
 	nn_config best;
@@ -441,8 +442,8 @@ grid_search(cmdline *cl, const grid *g, const kt_data *d, const kt_data *vd)
 
 	if (check_folds(cl, d) < 0)
 		return EXIT_DATA;
-	if ((out = tool_out_open(cl->output, 1, cl->force)) == NULL)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&out, cl->output, 1, cl->force)) != 0)
+		return ost;
 	if (cl->results != NULL && (rout = tool_out_open(cl->results, 0, 1)) == NULL) {
 		tool_out_discard(out);
 		return EXIT_DATA;
@@ -694,14 +695,15 @@ resume_check(cmdline *cl, const nn_model *m)
 static int
 train_plain(cmdline *cl, const kt_data *d, const kt_data *vd)
 {
+	int ost;
 	tool_out *out;
 	nn_model m;
 	kt_state st;
 	const int32_t *vw = NULL;
 	int ntw = d->nwin, nvw = 0, rc;
 
-	if ((out = tool_out_open(cl->output, 1, cl->force)) == NULL)
-		return tool_out_refused() ? EXIT_USAGE : EXIT_DATA;
+	if ((ost = tool_out_create(&out, cl->output, 1, cl->force)) != 0)
+		return ost;
 	tool_out_discard(out);
 	if (vd != NULL) {
 		vw = vd->win;

@@ -299,7 +299,6 @@ struct tool_out {
 
 static char *volatile temps[MAX_TEMPS];
 static int handlers_set;
-static int refused;
 
 static void
 remove_temps(void)
@@ -344,10 +343,23 @@ set_handlers(void)
 	}
 }
 
-int
-tool_out_refused(void)
+/* Whether tool_out_open() refuses PATH: binary data to a terminal. */
+static int
+refuses_terminal(const char *path, int binary, int force)
 {
-	return refused;
+	return (path == NULL || strcmp(path, "-") == 0) && binary && !force &&
+	    isatty(STDOUT_FILENO);
+}
+
+int
+tool_out_create(tool_out **o, const char *path, int binary, int force)
+{
+	if (refuses_terminal(path, binary, force)) {
+		*o = NULL;
+		tool_error("refusing to write binary data to a terminal; use -f to force");
+		return EXIT_USAGE;
+	}
+	return (*o = tool_out_open(path, binary, force)) != NULL ? 0 : EXIT_DATA;
 }
 
 tool_out *
@@ -357,13 +369,11 @@ tool_out_open(const char *path, int binary, int force)
 	struct stat st;
 	int fd, i;
 
-	refused = 0;
+	if (refuses_terminal(path, binary, force)) {
+		tool_error("refusing to write binary data to a terminal; use -f to force");
+		return NULL;
+	}
 	if (path == NULL || strcmp(path, "-") == 0) {
-		if (binary && !force && isatty(STDOUT_FILENO)) {
-			tool_error("refusing to write binary data to a terminal; use -f to force");
-			refused = 1;
-			return NULL;
-		}
 		o = calloc(1, sizeof(*o));
 		if (o == NULL) {
 			tool_error("out of memory");

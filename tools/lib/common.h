@@ -91,11 +91,12 @@ void tool_in_close(tool_in *in);
  * over it would replace it with a plain file.
  */
 typedef struct tool_out tool_out;
-/* BINARY nonzero: refuse a terminal unless FORCE.  NULL after a message
- * (the caller exits EXIT_USAGE for a terminal, EXIT_DATA otherwise;
- * tool_out_refused() tells which). */
+/* BINARY nonzero: refuse a terminal unless FORCE.  NULL after a message. */
 tool_out *tool_out_open(const char *path, int binary, int force);
-int tool_out_refused(void);
+/* tool_out_open() into *O for a tool that exits on failure: returns 0, or
+ * the exit status the failure calls for, after its message: EXIT_USAGE
+ * when binary data was refused to a terminal, EXIT_DATA otherwise. */
+int tool_out_create(tool_out **o, const char *path, int binary, int force);
 FILE *tool_out_fp(const tool_out *o);
 const char *tool_out_name(const tool_out *o);
 /* Flushes, checks for write errors, closes and renames into place.
