@@ -645,12 +645,8 @@ main(int argc, char *argv[])
 		default: usage(stderr, EXIT_USAGE); break;
 		}
 	}
-	argc -= optind;
-	argv += optind;
-	if (argc > 1)
+	if (tool_operand(argc, argv, &in_path) < 0)
 		usage(stderr, EXIT_USAGE);
-	if (argc == 1)
-		in_path = argv[0];
 	if (type == 0 && out != NULL) {
 		const char *ext = strrchr(out, '.');
 

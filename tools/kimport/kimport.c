@@ -572,12 +572,8 @@ parse_args(int argc, char *argv[], args *a)
 		default: usage(stderr, EXIT_USAGE); break;
 		}
 	}
-	argc -= optind;
-	argv += optind;
-	if (argc > 1)
+	if (tool_operand(argc, argv, &a->in) < 0)
 		usage(stderr, EXIT_USAGE);
-	if (argc == 1)
-		a->in = argv[0];
 	if (a->all && a->body != NULL)
 		usage_error("%s", "--all-bodies and --body exclude each other");
 	if (a->all && (a->out == NULL || !template_ok(a->out)))

@@ -1289,12 +1289,8 @@ parse_options(int argc, char *argv[], options *op)
 		default:  usage(stderr, EXIT_USAGE); break;
 		}
 	}
-	argc -= optind;
-	argv += optind;
-	if (argc > 1)
+	if (tool_operand(argc, argv, &op->path) < 0)
 		usage(stderr, EXIT_USAGE);
-	if (argc == 1)
-		op->path = argv[0];
 	if (op->lpath == NULL && !op->autoc) {
 		tool_error("nothing to do: give --labels FILE or --auto");
 		return EXIT_USAGE;

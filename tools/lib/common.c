@@ -791,3 +791,13 @@ tool_stderr_tty(void)
 {
 	return isatty(STDERR_FILENO);
 }
+
+int
+tool_operand(int argc, char *argv[], const char **path)
+{
+	if (argc - optind > 1)
+		return -1;
+	if (argc - optind == 1)
+		*path = argv[optind];
+	return 0;
+}

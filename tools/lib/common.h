@@ -125,6 +125,11 @@ void tool_writer_discard(ksk_writer *w, tool_out *o);
  * history appended to TO's own.  Returns KSK_OK or a KSK_E_* code. */
 int tool_copy_meta(ksk_header *to, const ksk_header *from, const char *const *skip);
 
+/* After getopt_long(): the one optional operand of a filter (its input
+ * file) into *PATH, which keeps its value when there is none.  Returns 0,
+ * or -1 when there is more than one (a usage error). */
+int tool_operand(int argc, char *argv[], const char **path);
+
 /* Flushes and closes stdout, reporting "write error" (for text tools). */
 int close_stdout(void);
 
