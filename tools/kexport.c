@@ -10,6 +10,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "stats.h"
 #include "geom.h"
 #include "joints.h"
 
@@ -58,20 +59,12 @@ usage(FILE *fp, int status)
 	exit(status);
 }
 
-static int
-cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return (x > y) - (x < y);
-}
-
 static double
 median(double *v, size_t n)
 {
 	if (n == 0)
 		return 0;
-	qsort(v, n, sizeof *v, cmp_double);
+	qsort(v, n, sizeof *v, stats_cmp_double);
 	return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
 }
 

@@ -320,28 +320,22 @@ contact_channels(const ksk_header *h, int ch[2])
 static int
 skel_from_layout(met_skel *s, const feat_layout *L)
 {
+	const char *names[KSK_MAX_JOINTS];
+	joint_roles r;
 	int j;
 
 	memset(s, 0, sizeof(*s));
 	s->njoints = L->njoints;
-	s->foot[0] = s->foot[1] = -1;
 	for (j = 0; j < L->njoints; j++) {
+		names[j] = L->joint[j];
 		if (L->parent[j] >= 0 && L->parent[j] < L->njoints) {
 			s->bone[s->nbones][0] = j;
 			s->bone[s->nbones][1] = L->parent[j];
 			s->nbones++;
 		}
-		if (strcmp(L->joint[j], "l_foot") == 0)
-			s->foot[0] = j;
-		if (strcmp(L->joint[j], "r_foot") == 0)
-			s->foot[1] = j;
 	}
-	s->root = L->root;
-	s->shoulder[0] = L->l_shoulder;
-	s->shoulder[1] = L->r_shoulder;
-	s->hip[0] = L->l_hip;
-	s->hip[1] = L->r_hip;
-	return s->foot[0] >= 0 && s->foot[1] >= 0 ? 0 : -1;
+	joint_roles_from_names(&r, L->njoints, names);
+	return met_skel_roles(s, &r);
 }
 
 static int
