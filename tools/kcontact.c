@@ -231,200 +231,285 @@ set_meta_fmt(ksk_header *h, const char *key, const char *fmt, ...)
 	return ksk_header_set_meta(h, key, buf);
 }
 
-static int
-train(const topts *o, int argc, char **argv)
-{
-	int ost;
-	take *tk = NULL;
-	win *wn = NULL;
+/* A training run: the takes, their labelled windows (one per labelled
+ * foot and frame), the input statistics and the model being trained. */
+typedef struct trainer {
+	const topts *o;
+	int ntakes;
+	take *tk;
+	win *wn;
+	long nw, nfr, pos[2], known[2];
+	double sum[CN_NFEAT], sq[CN_NFEAT], rate0, loss;
 	nn_model m;
 	nn_config c;
-	nn_adam adam = { o->lr, 0.9, 0.999, 1e-7, 1, 1 };
-	rng_state rng;
-	nn_real *tgt = NULL, *dy = NULL;
-	double sum[CN_NFEAT] = { 0 }, sq[CN_NFEAT] = { 0 }, loss = 0;
-	long nw = 0, nfr = 0, cap = 0, i, pos[2] = { 0 }, known[2] = { 0 };
-	int64_t step = 0;
-	int t, e, status = EXIT_DATA, q;
-	tool_out *out = NULL;
-	ksk_writer *w = NULL;
-	double rate0 = 0;
 	char hist[8192];
-	size_t hl = 0;
+} trainer;
 
-	memset(&m, 0, sizeof m);
-	hist[0] = '\0';
-	if ((tk = calloc((size_t)argc, sizeof *tk)) == NULL) {
+/* Reads the takes ARGV[0 .. ARGC - 1] into TR and lists their labelled
+ * windows; 0, or -1 after a message. */
+static int
+collect_windows(trainer *tr, int argc, char **argv)
+{
+	long cap = 0, i;
+	int t, f, q;
+
+	if ((tr->tk = calloc((size_t)argc, sizeof *tr->tk)) == NULL) {
 		tool_error("out of memory");
-		return EXIT_DATA;
+		return -1;
 	}
+	tr->ntakes = argc;
 	for (t = 0; t < argc; t++) {
-		if (take_read(&tk[t], argv[t], 0) < 0 || take_features(&tk[t], o->period_ms) < 0)
-			goto done;
-		if (rate0 == 0)
-			rate0 = ksk_header_rate(tk[t].h);
-		for (i = 0; i < tk[t].n; i++) {
-			int f;
+		take *tt = &tr->tk[t];
 
-			if (nw + 2 > cap) {
-				win *p = realloc(wn, (size_t)(cap = cap ? 2 * cap : 4096) * sizeof *wn);
+		if (take_read(tt, argv[t], 0) < 0 || take_features(tt, tr->o->period_ms) < 0)
+			return -1;
+		if (tr->rate0 == 0)
+			tr->rate0 = ksk_header_rate(tt->h);
+		for (i = 0; i < tt->n; i++) {
+			if (tr->nw + 2 > cap) {
+				win *p = realloc(tr->wn, (size_t)(cap = cap ? 2 * cap : 4096) *
+				    sizeof *tr->wn);
+
 				if (p == NULL) {
 					tool_error("out of memory");
-					goto done;
+					return -1;
 				}
-				wn = p;
+				tr->wn = p;
 			}
 			/* A window per labelled foot, the right one's mirrored:
 			 * one net for both feet, which treats them alike whatever
 			 * the training movements did with each. */
 			for (f = 0; f < 2; f++)
-				if (tk[t].label[i][f] != KSK_CONTACT_UNKNOWN) {
-					known[f]++;
-					pos[f] += tk[t].label[i][f] == KSK_CONTACT_YES;
-					wn[nw].take = t;
-					wn[nw].k = i;
-					wn[nw++].foot = f;
+				if (tt->label[i][f] != KSK_CONTACT_UNKNOWN) {
+					tr->known[f]++;
+					tr->pos[f] += tt->label[i][f] == KSK_CONTACT_YES;
+					tr->wn[tr->nw].take = t;
+					tr->wn[tr->nw].k = i;
+					tr->wn[tr->nw++].foot = f;
 				}
 			for (q = 0; q < CN_NFEAT; q++) {
-				double x = tk[t].d.x[(size_t)i * CN_NFEAT + q];
-				sum[q] += x;
-				sq[q] += x * x;
+				double x = tt->d.x[(size_t)i * CN_NFEAT + q];
+
+				tr->sum[q] += x;
+				tr->sq[q] += x * x;
 			}
-			nfr++;
+			tr->nfr++;
 		}
 	}
-	if (nw == 0) {
+	if (tr->nw == 0) {
 		tool_error("no labelled frames to train on (klabel labels takes)");
-		goto done;
+		return -1;
 	}
-	memset(&c, 0, sizeof c);
-	c.cell = o->cell;
-	c.act = NN_TANH;
-	c.layers = 1;
-	c.units = o->units;
-	c.dense_layers = 1;
-	c.dense_units = o->dense_units;
-	c.steps = 2 * o->half + 1;
-	c.nin = CN_NFEAT;
-	c.nout = 1;
-	if (nn_net_init(&m.net, &c, o->batch) < 0 || nn_net_adam_init(&m.net) < 0 ||
-	    (m.h = ksk_header_new(KSK_KIND_MODEL)) == NULL ||
-	    ksk_header_add_channel(m.h, CN_OUTPUT, "1") < 0 ||
-	    ksk_header_set_rate(m.h, rate0) < 0 ||
-	    nn_config_to_header(&c, m.h) < 0)
-		goto nomem;
-	m.in_src = calloc(CN_NFEAT, sizeof *m.in_src);
-	m.in_mean = malloc(CN_NFEAT * sizeof *m.in_mean);
-	m.in_std = malloc(CN_NFEAT * sizeof *m.in_std);
-	m.out_mean = calloc(1, sizeof *m.out_mean);
-	m.out_std = malloc(sizeof *m.out_std);
-	m.loss_w = malloc(sizeof *m.loss_w);
-	tgt = malloc((size_t)o->batch * sizeof *tgt);
-	dy = malloc((size_t)o->batch * sizeof *dy);
-	if (m.in_src == NULL || m.in_mean == NULL || m.in_std == NULL ||
-	    m.out_mean == NULL || m.out_std == NULL || m.loss_w == NULL ||
-	    tgt == NULL || dy == NULL)
-		goto nomem;
+	return 0;
+}
+
+/* The net of TR's options, its standardisation from the windows'
+ * statistics and its first weights; 0, or -1 out of memory. */
+static int
+make_model(trainer *tr, rng_state *rng)
+{
+	const topts *o = tr->o;
+	nn_model *m = &tr->m;
+	nn_config *c = &tr->c;
+	int q;
+
+	memset(c, 0, sizeof *c);
+	c->cell = o->cell;
+	c->act = NN_TANH;
+	c->layers = 1;
+	c->units = o->units;
+	c->dense_layers = 1;
+	c->dense_units = o->dense_units;
+	c->steps = 2 * o->half + 1;
+	c->nin = CN_NFEAT;
+	c->nout = 1;
+	if (nn_net_init(&m->net, c, o->batch) < 0 || nn_net_adam_init(&m->net) < 0 ||
+	    (m->h = ksk_header_new(KSK_KIND_MODEL)) == NULL ||
+	    ksk_header_add_channel(m->h, CN_OUTPUT, "1") < 0 ||
+	    ksk_header_set_rate(m->h, tr->rate0) < 0 ||
+	    nn_config_to_header(c, m->h) < 0)
+		return -1;
+	m->in_src = calloc(CN_NFEAT, sizeof *m->in_src);
+	m->in_mean = malloc(CN_NFEAT * sizeof *m->in_mean);
+	m->in_std = malloc(CN_NFEAT * sizeof *m->in_std);
+	m->out_mean = calloc(1, sizeof *m->out_mean);
+	m->out_std = malloc(sizeof *m->out_std);
+	m->loss_w = malloc(sizeof *m->loss_w);
+	if (m->in_src == NULL || m->in_mean == NULL || m->in_std == NULL ||
+	    m->out_mean == NULL || m->out_std == NULL || m->loss_w == NULL)
+		return -1;
 	/* over the mirrored windows too: the same for both feet */
 	for (q = 0; q < CN_NFEAT; q++) {
-		double mu = (sum[q] + sum[cn_mirror(q)]) / (2.0 * nfr);
-		double var = (sq[q] + sq[cn_mirror(q)]) / (2.0 * nfr) - mu * mu;
+		double mu = (tr->sum[q] + tr->sum[cn_mirror(q)]) / (2.0 * tr->nfr);
+		double var = (tr->sq[q] + tr->sq[cn_mirror(q)]) / (2.0 * tr->nfr) - mu * mu;
 		double sd = var > 0 ? sqrt(var) : 0;
-		m.in_mean[q] = (float)mu;
-		m.in_std[q] = sd > 1e-6 ? (float)sd : 1;
+
+		m->in_mean[q] = (float)mu;
+		m->in_std[q] = sd > 1e-6 ? (float)sd : 1;
 	}
-	m.out_std[0] = 1;
-	m.loss_w[0] = 1;
-	rng_seed(&rng, o->seed);
-	nn_net_init_weights(&m.net, &rng);
-	nn_no_masks(&m.net);
-	/* Binary cross-entropy on the logit: the engine's backward pass
-	 * takes any d loss / d y. */
+	m->out_std[0] = 1;
+	m->loss_w[0] = 1;
+	nn_net_init_weights(&m->net, rng);
+	nn_no_masks(&m->net);
+	return 0;
+}
+
+/* One batch of B windows from I: inputs into the net, targets into TGT. */
+static void
+load_batch(trainer *tr, long i, int b, nn_real *tgt)
+{
+	const topts *o = tr->o;
+	int s, k, q;
+
+	for (s = 0; s < tr->c.steps; s++)
+		for (k = 0; k < b; k++) {
+			const win *wk = &tr->wn[i + k];
+			const take *tt = &tr->tk[wk->take];
+			nn_real *row = nn_input_row(&tr->m.net, b, s, k);
+			const float *x = tt->d.x + (size_t)cn_window_frame(&tt->d,
+			    wk->k, s, o->half) * CN_NFEAT;
+
+			for (q = 0; q < CN_NFEAT; q++) {
+				int src = wk->foot ? cn_mirror(q) : q;
+
+				row[q] = (x[src] - tr->m.in_mean[q]) / tr->m.in_std[q];
+			}
+		}
+	for (k = 0; k < b; k++)
+		tgt[k] = tr->tk[tr->wn[i + k].take].label[tr->wn[i + k].k][tr->wn[i + k].foot] ==
+		    KSK_CONTACT_YES;
+}
+
+/* The epochs: shuffled windows in batches, binary cross-entropy on the
+ * logit (the engine's backward pass takes any d loss / d y); the loss of
+ * each epoch goes to TR's history.  0, or -1 out of memory. */
+static int
+train_epochs(trainer *tr, rng_state *rng)
+{
+	const topts *o = tr->o;
+	nn_adam adam = { o->lr, 0.9, 0.999, 1e-7, 1, 1 };
+	nn_real *tgt = malloc((size_t)o->batch * sizeof *tgt);
+	nn_real *dy = malloc((size_t)o->batch * sizeof *dy);
+	int64_t step = 0;
+	size_t hl = 0;
+	long i;
+	int e, k;
+
+	if (tgt == NULL || dy == NULL) {
+		free(tgt);
+		free(dy);
+		return -1;
+	}
+	tr->hist[0] = '\0';
 	for (e = 0; e < o->epochs; e++) {
 		double lsum = 0, lcnt = 0;
-		for (i = nw - 1; i > 0; i--) {
-			long j = (long)rng_below(&rng, (size_t)i + 1);
-			win tmp = wn[i];
-			wn[i] = wn[j];
-			wn[j] = tmp;
+
+		for (i = tr->nw - 1; i > 0; i--) {
+			long j = (long)rng_below(rng, (size_t)i + 1);
+			win tmp = tr->wn[i];
+
+			tr->wn[i] = tr->wn[j];
+			tr->wn[j] = tmp;
 		}
-		for (i = 0; i < nw; i += o->batch) {
-			int b = nw - i < o->batch ? (int)(nw - i) : o->batch, s, k;
+		for (i = 0; i < tr->nw; i += o->batch) {
+			int b = tr->nw - i < o->batch ? (int)(tr->nw - i) : o->batch;
 			const nn_real *y;
 
-			for (s = 0; s < c.steps; s++)
-				for (k = 0; k < b; k++) {
-					const take *tt = &tk[wn[i + k].take];
-					nn_real *row = nn_input_row(&m.net, b, s, k);
-					const float *x = tt->d.x + (size_t)cn_window_frame(&tt->d,
-					    wn[i + k].k, s, o->half) * CN_NFEAT;
-					for (q = 0; q < CN_NFEAT; q++) {
-						int src = wn[i + k].foot ? cn_mirror(q) : q;
-						row[q] = (x[src] - m.in_mean[q]) / m.in_std[q];
-					}
-				}
-			for (k = 0; k < b; k++)
-				tgt[k] = tk[wn[i + k].take].label[wn[i + k].k][wn[i + k].foot] ==
-				    KSK_CONTACT_YES;
-			y = nn_forward(&m.net, b);
+			load_batch(tr, i, b, tgt);
+			y = nn_forward(&tr->m.net, b);
 			for (k = 0; k < b; k++) {
 				double z = y[k], p = 1 / (1 + exp(-z));
 				/* log(1 + e^-|z|) form: finite for any z */
 				double l = (z > 0 ? z : 0) - z * tgt[k] + log1p(exp(-fabs(z)));
+
 				dy[k] = (nn_real)((p - tgt[k]) / b);
 				lsum += l;
 			}
 			lcnt += b;
-			nn_backward_adam(&m.net, b, dy, &adam, step++);
+			nn_backward_adam(&tr->m.net, b, dy, &adam, step++);
 		}
-		loss = lsum / lcnt;
-		if (hl < sizeof hist - 64)
-			hl += (size_t)snprintf(hist + hl, sizeof hist - hl, "%s%d %.6g",
-			    e ? "\n" : "", e + 1, loss);
+		tr->loss = lsum / lcnt;
+		if (hl < sizeof tr->hist - 64)
+			hl += (size_t)snprintf(tr->hist + hl, sizeof tr->hist - hl, "%s%d %.6g",
+			    e ? "\n" : "", e + 1, tr->loss);
 	}
-	if (ksk_header_set_meta(m.h, "model.task", CN_TASK) < 0 ||
-	    set_meta_fmt(m.h, "contact.half", "%d", o->half) < 0 ||
-	    set_meta_fmt(m.h, "contact.period_ms", "%.17g", o->period_ms) < 0 ||
-	    ksk_header_set_meta(m.h, "contact.features", CN_FEATURES) < 0 ||
-	    set_meta_fmt(m.h, "train.epochs", "%d", o->epochs) < 0 ||
-	    set_meta_fmt(m.h, "train.batch", "%d", o->batch) < 0 ||
-	    set_meta_fmt(m.h, "train.lr", "%.17g", o->lr) < 0 ||
-	    set_meta_fmt(m.h, "train.seed", "%" PRIu64, o->seed) < 0 ||
-	    set_meta_fmt(m.h, "train.takes", "%d", argc) < 0 ||
-	    set_meta_fmt(m.h, "train.windows", "%ld", nw) < 0 ||
-	    set_meta_fmt(m.h, "train.contact_fraction", "%.6f %.6f",
-	    known[0] ? (double)pos[0] / known[0] : 0,
-	    known[1] ? (double)pos[1] / known[1] : 0) < 0 ||
-	    set_meta_fmt(m.h, "train.loss", "%.9g", loss) < 0 ||
-	    ksk_header_set_meta(m.h, "train.history", hist) < 0 ||
-	    ksk_header_set_meta(m.h, "loss.weights", CN_OUTPUT "=1\n") < 0)
-		goto nomem;
-	if ((ost = tool_out_create(&out, o->output, 1, o->force)) != 0) {
-		status = ost;
-		goto done;
-	}
-	if ((w = tool_writer_open(out, m.h, 0)) == NULL) {
-		tool_out_discard(out);
-		goto done;
-	}
-	if (nn_model_write_tensors(&m, w, 0) != KSK_OK) {
-		tool_writer_error(tool_out_name(out), w);
-		tool_writer_discard(w, out);
-		goto done;
-	}
-	if (tool_writer_finish(w, out) == 0)
-		status = EXIT_SUCCESS;
-	goto done;
-nomem:
-	tool_error("out of memory");
-done:
-	for (t = 0; t < argc; t++)
-		take_free(&tk[t]);
-	free(tk);
-	free(wn);
 	free(tgt);
 	free(dy);
-	nn_model_free(&m);
+	return 0;
+}
+
+/* The model's contact.* and train.* metadata; 0, or -1 out of memory. */
+static int
+train_meta(trainer *tr, int argc)
+{
+	const topts *o = tr->o;
+	ksk_header *h = tr->m.h;
+
+	if (ksk_header_set_meta(h, "model.task", CN_TASK) < 0 ||
+	    set_meta_fmt(h, "contact.half", "%d", o->half) < 0 ||
+	    set_meta_fmt(h, "contact.period_ms", "%.17g", o->period_ms) < 0 ||
+	    ksk_header_set_meta(h, "contact.features", CN_FEATURES) < 0 ||
+	    set_meta_fmt(h, "train.epochs", "%d", o->epochs) < 0 ||
+	    set_meta_fmt(h, "train.batch", "%d", o->batch) < 0 ||
+	    set_meta_fmt(h, "train.lr", "%.17g", o->lr) < 0 ||
+	    set_meta_fmt(h, "train.seed", "%" PRIu64, o->seed) < 0 ||
+	    set_meta_fmt(h, "train.takes", "%d", argc) < 0 ||
+	    set_meta_fmt(h, "train.windows", "%ld", tr->nw) < 0 ||
+	    set_meta_fmt(h, "train.contact_fraction", "%.6f %.6f",
+	    tr->known[0] ? (double)tr->pos[0] / tr->known[0] : 0,
+	    tr->known[1] ? (double)tr->pos[1] / tr->known[1] : 0) < 0 ||
+	    set_meta_fmt(h, "train.loss", "%.9g", tr->loss) < 0 ||
+	    ksk_header_set_meta(h, "train.history", tr->hist) < 0)
+		return -1;
+	return 0;
+}
+
+/* Writes TR's model to its output; the exit status. */
+static int
+write_model(trainer *tr)
+{
+	tool_out *out;
+	ksk_writer *w;
+	int ost;
+
+	if ((ost = tool_out_create(&out, tr->o->output, 1, tr->o->force)) != 0)
+		return ost;
+	if ((w = tool_writer_open(out, tr->m.h, 0)) == NULL) {
+		tool_out_discard(out);
+		return EXIT_DATA;
+	}
+	if (nn_model_write_tensors(&tr->m, w, 0) != KSK_OK) {
+		tool_writer_error(tool_out_name(out), w);
+		tool_writer_discard(w, out);
+		return EXIT_DATA;
+	}
+	return tool_writer_finish(w, out) == 0 ? EXIT_SUCCESS : EXIT_DATA;
+}
+
+static int
+train(const topts *o, int argc, char **argv)
+{
+	static trainer tr;	/* static: the history is 8 KiB */
+	rng_state rng;
+	int t, status = EXIT_DATA;
+
+	memset(&tr, 0, sizeof tr);
+	tr.o = o;
+	if (collect_windows(&tr, argc, argv) < 0)
+		goto done;
+	rng_seed(&rng, o->seed);
+	if (make_model(&tr, &rng) < 0 || train_epochs(&tr, &rng) < 0 ||
+	    train_meta(&tr, argc) < 0) {
+		tool_error("out of memory");
+		goto done;
+	}
+	status = write_model(&tr);
+done:
+	for (t = 0; t < tr.ntakes; t++)
+		take_free(&tr.tk[t]);
+	free(tr.tk);
+	free(tr.wn);
+	nn_model_free(&tr.m);
 	return status;
 }
 
