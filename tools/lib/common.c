@@ -343,36 +343,15 @@ set_handlers(void)
 	}
 }
 
-/* Whether tool_out_open() refuses PATH: binary data to a terminal. */
-static int
-refuses_terminal(const char *path, int binary, int force)
-{
-	return (path == NULL || strcmp(path, "-") == 0) && binary && !force &&
-	    isatty(STDOUT_FILENO);
-}
-
-int
-tool_out_create(tool_out **o, const char *path, int binary, int force)
-{
-	if (refuses_terminal(path, binary, force)) {
-		*o = NULL;
-		tool_error("refusing to write binary data to a terminal; use -f to force");
-		return EXIT_USAGE;
-	}
-	return (*o = tool_out_open(path, binary, force)) != NULL ? 0 : EXIT_DATA;
-}
-
-tool_out *
-tool_out_open(const char *path, int binary, int force)
+/* PATH opened for writing (see tool_out_open()), the terminal check
+ * done; NULL after a message. */
+static tool_out *
+open_out(const char *path)
 {
 	tool_out *o;
 	struct stat st;
 	int fd, i;
 
-	if (refuses_terminal(path, binary, force)) {
-		tool_error("refusing to write binary data to a terminal; use -f to force");
-		return NULL;
-	}
 	if (path == NULL || strcmp(path, "-") == 0) {
 		o = calloc(1, sizeof(*o));
 		if (o == NULL) {
@@ -473,6 +452,27 @@ fail:
 		free(o);
 	}
 	return NULL;
+}
+
+int
+tool_out_create(tool_out **o, const char *path, int binary, int force)
+{
+	*o = NULL;
+	if ((path == NULL || strcmp(path, "-") == 0) && binary && !force &&
+	    isatty(STDOUT_FILENO)) {
+		tool_error("refusing to write binary data to a terminal; use -f to force");
+		return EXIT_USAGE;
+	}
+	return (*o = open_out(path)) != NULL ? 0 : EXIT_DATA;
+}
+
+tool_out *
+tool_out_open(const char *path, int binary, int force)
+{
+	tool_out *o;
+
+	tool_out_create(&o, path, binary, force);
+	return o;
 }
 
 FILE *

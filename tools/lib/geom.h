@@ -13,10 +13,9 @@
 
 #include <math.h>
 
-/* Degrees per radian and radians per degree, for messages and options in
- * degrees around geometry in radians. */
+/* Degrees per radian, for messages and options in degrees around
+ * geometry in radians. */
 #define RAD2DEG (180.0 / M_PI)
-#define DEG2RAD (M_PI / 180.0)
 
 typedef struct vec3 {
 	double x, y, z;

@@ -72,27 +72,10 @@ pose_meta_sensor_key(char *buf, size_t len, int sensor)
 	snprintf(buf, len, "sensor.%d.pose", sensor);
 }
 
-/* A whole decimal number >= 0 that fits a long, else -1. */
-static long
-parse_index(const char *s, const char **end)
-{
-	long v = 0;
-
-	if (*s < '0' || *s > '9')
-		return -1;
-	for (; *s >= '0' && *s <= '9'; s++) {
-		if (v > (__LONG_MAX__ - 9) / 10)
-			return -1;
-		v = v * 10 + (*s - '0');
-	}
-	*end = s;
-	return v;
-}
-
 long
 pose_meta_sensor_of(const ksk_header *h)
 {
-	const char *ks = ksk_header_get_meta(h, "kcap.sensor"), *end;
+	const char *ks = ksk_header_get_meta(h, "kcap.sensor");
 	int i, n = ksk_header_meta_count(h), found = 0;
 	long id = -1, v;
 
@@ -100,9 +83,12 @@ pose_meta_sensor_of(const ksk_header *h)
 		return v;
 	for (i = 0; i < n; i++) {
 		const char *k = ksk_header_meta_key(h, i);
+		char *end;
 
-		if (strncmp(k, "sensor.", 7) != 0 || (v = parse_index(k + 7, &end)) < 0 ||
-		    strcmp(end, ".pose") != 0)
+		if (strncmp(k, "sensor.", 7) != 0 || k[7] < '0' || k[7] > '9')
+			continue;
+		v = strtol(k + 7, &end, 10);
+		if (strcmp(end, ".pose") != 0)
 			continue;
 		id = v;
 		found++;
