@@ -13,6 +13,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "featmap.h"
 #include "pairing.h"
 #include "rng.h"
@@ -445,12 +446,9 @@ main(int argc, char *argv[])
 		{ "seed",           required_argument, NULL, 's' },
 		{ "noise-channels", required_argument, NULL, 'c' },
 		{ "scale-channels", required_argument, NULL, 'S' },
-		{ "output",         required_argument, NULL, 'o' },
-		{ "force",          no_argument,       NULL, 'f' },
+		TOOL_LONGOPT_OUTPUT, TOOL_LONGOPT_FORCE,
 		{ "max-memory",     required_argument, NULL, 'M' },
-		{ "help",           no_argument,       NULL, 'h' },
-		{ "version",        no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPTS_END
 	};
 	struct opts op = { 10, 2, 1, 0.9, 1.1, 50.0, "unit:mm", "unit:mm,unit:mm/ms" };
 	const char *outpath = NULL;
@@ -466,12 +464,8 @@ main(int argc, char *argv[])
 		case 's': op.seed = opt_long("seed", optarg, 0, LONG_MAX); break;
 		case 'c': check_list("noise-channels", optarg); op.noise_list = optarg; break;
 		case 'S': check_list("scale-channels", optarg); op.scale_list = optarg; break;
-		case 'o': outpath = optarg; break;
 		case 'M': max_bytes = (size_t)opt_long("max-memory", optarg, 1, 1L << 20) << 20; break;
-		case 'f': force = 1; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &outpath, &force, usage); break;
 		}
 	}
 	argc -= optind;

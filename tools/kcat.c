@@ -13,6 +13,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 
 static void
 usage(FILE *fp, int status)
@@ -66,13 +67,10 @@ main(int argc, char *argv[])
 {
 	int ost;
 	static const struct option longopts[] = {
-		{ "force", no_argument, NULL, 'f' },
-		{ "output", required_argument, NULL, 'o' },
+		TOOL_LONGOPT_FORCE, TOOL_LONGOPT_OUTPUT,
 		{ "segments", no_argument, NULL, 's' },
 		{ "deflate", no_argument, NULL, 'z' },
-		{ "help", no_argument, NULL, 'h' },
-		{ "version", no_argument, NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPTS_END
 	};
 	static char *stdin_only[] = { "-", NULL };
 	const char *outpath = NULL;
@@ -87,13 +85,9 @@ main(int argc, char *argv[])
 	tool_init(argc, argv);
 	while ((c = getopt_long(argc, argv, "fo:szhV", longopts, NULL)) != -1) {
 		switch (c) {
-		case 'f': force = 1; break;
-		case 'o': outpath = optarg; break;
 		case 's': segments = 1; break;
 		case 'z': flags |= KSK_WRITE_DEFLATE; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
-		default: usage(stderr, EXIT_USAGE);
+		default: tool_std_option(c, &outpath, &force, usage); break;
 		}
 	}
 	files = optind < argc ? argv + optind : stdin_only;

@@ -15,6 +15,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "dumpfmt.h"
 
 static void
@@ -168,10 +169,8 @@ main(int argc, char *argv[])
 {
 	static const struct option longopts[] = {
 		{ "header-only", no_argument, NULL, 'H' },
-		{ "output", required_argument, NULL, 'o' },
-		{ "help", no_argument, NULL, 'h' },
-		{ "version", no_argument, NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_OUTPUT,
+		TOOL_LONGOPTS_END
 	};
 	const char *outpath = NULL;
 	int c, header_only = 0, rc;
@@ -183,10 +182,7 @@ main(int argc, char *argv[])
 	while ((c = getopt_long(argc, argv, "Ho:hV", longopts, NULL)) != -1) {
 		switch (c) {
 		case 'H': header_only = 1; break;
-		case 'o': outpath = optarg; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
-		default: usage(stderr, EXIT_USAGE);
+		default: tool_std_option(c, &outpath, NULL, usage); break;
 		}
 	}
 	if (argc - optind > 1)

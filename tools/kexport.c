@@ -10,6 +10,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "stats.h"
 #include "geom.h"
 #include "joints.h"
@@ -581,10 +582,8 @@ main(int argc, char *argv[])
 		{ "view", required_argument, NULL, 'w' },
 		{ "conf", no_argument, NULL, 'c' },
 		{ "up", required_argument, NULL, 'U' },
-		{ "output", required_argument, NULL, 'o' },
-		{ "help", no_argument, NULL, 'h' },
-		{ "version", no_argument, NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_OUTPUT,
+		TOOL_LONGOPTS_END
 	};
 	const char *out = NULL, *in_path = "-";
 	int c, type = 0, view = 0, conf = 0, rc, up_z = 0;
@@ -632,10 +631,7 @@ main(int argc, char *argv[])
 			}
 			up_z = optarg[0] == 'z';
 			break;
-		case 'o': out = optarg; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &out, NULL, usage); break;
 		}
 	}
 	if (tool_operand(argc, argv, &in_path) < 0)

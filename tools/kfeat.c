@@ -10,6 +10,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "geom.h"
 #include "featmap.h"
 
@@ -331,11 +332,8 @@ main(int argc, char *argv[])
 		{ "yaw-blend",  required_argument, NULL, OPT_YAW_BLEND },
 		{ "pos-blend",  required_argument, NULL, OPT_POS_BLEND },
 		{ "root-blend", required_argument, NULL, OPT_ROOT_BLEND },
-		{ "output",     required_argument, NULL, 'o' },
-		{ "force",      no_argument,       NULL, 'f' },
-		{ "help",       no_argument,       NULL, 'h' },
-		{ "version",    no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_OUTPUT, TOOL_LONGOPT_FORCE,
+		TOOL_LONGOPTS_END
 	};
 	static const feat_blend def = FEAT_BLEND_DEFAULT;
 	struct inv_opts inv;
@@ -379,11 +377,7 @@ main(int argc, char *argv[])
 			inv.blend.root_abs = opt_double("root-blend", optarg, 0, 1);
 			inverse_only = 1;
 			break;
-		case 'o': outpath = optarg; break;
-		case 'f': force = 1; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &outpath, &force, usage); break;
 		}
 	}
 	argc -= optind;

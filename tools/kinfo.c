@@ -14,6 +14,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "dumpfmt.h"
 #include "kinfo/check.h"
 
@@ -281,9 +282,7 @@ main(int argc, char *argv[])
 	static const struct option longopts[] = {
 		{ "check", no_argument, NULL, 'c' },
 		{ "header-only", no_argument, NULL, 'H' },
-		{ "help", no_argument, NULL, 'h' },
-		{ "version", no_argument, NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPTS_END
 	};
 	int c, header_only = 0, check = 0, status = EXIT_SUCCESS, i;
 
@@ -292,9 +291,7 @@ main(int argc, char *argv[])
 		switch (c) {
 		case 'c': check = 1; break;
 		case 'H': header_only = 1; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
-		default: usage(stderr, EXIT_USAGE);
+		default: tool_std_option(c, NULL, NULL, usage); break;
 		}
 	}
 	if (check && header_only) {

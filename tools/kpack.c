@@ -17,6 +17,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "dumpfmt.h"
 
 static void
@@ -393,12 +394,9 @@ int
 main(int argc, char *argv[])
 {
 	static const struct option longopts[] = {
-		{ "force", no_argument, NULL, 'f' },
-		{ "output", required_argument, NULL, 'o' },
+		TOOL_LONGOPT_FORCE, TOOL_LONGOPT_OUTPUT,
 		{ "deflate", no_argument, NULL, 'z' },
-		{ "help", no_argument, NULL, 'h' },
-		{ "version", no_argument, NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPTS_END
 	};
 	const char *outpath = NULL;
 	int c, force = 0, rc = 0;
@@ -412,12 +410,8 @@ main(int argc, char *argv[])
 	tool_init(argc, argv);
 	while ((c = getopt_long(argc, argv, "fo:zhV", longopts, NULL)) != -1) {
 		switch (c) {
-		case 'f': force = 1; break;
-		case 'o': outpath = optarg; break;
 		case 'z': flags |= KSK_WRITE_DEFLATE; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
-		default: usage(stderr, EXIT_USAGE);
+		default: tool_std_option(c, &outpath, &force, usage); break;
 		}
 	}
 	if (argc - optind > 1)

@@ -9,6 +9,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "take.h"
 
 #define MAX_WIDTH 255
@@ -179,11 +180,8 @@ parse_options(int argc, char *argv[], options *op)
 		{ "width",   required_argument, NULL, 'w' },
 		{ "median",  no_argument,       NULL, 'm' },
 		{ "max-gap", required_argument, NULL, 'g' },
-		{ "output",  required_argument, NULL, 'o' },
-		{ "force",   no_argument,       NULL, 'f' },
-		{ "help",    no_argument,       NULL, 'h' },
-		{ "version", no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_OUTPUT, TOOL_LONGOPT_FORCE,
+		TOOL_LONGOPTS_END
 	};
 	int c;
 
@@ -202,11 +200,7 @@ parse_options(int argc, char *argv[], options *op)
 			break;
 		case 'm': op->median = 1; break;
 		case 'g': op->max_gap = opt_double("max-gap", optarg, 1, 1e12); break;
-		case 'o': op->outpath = optarg; break;
-		case 'f': op->force = 1; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); exit(EXIT_SUCCESS);
-		default:  usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &op->outpath, &op->force, usage); break;
 		}
 	}
 	if (tool_operand(argc, argv, &op->path) < 0)
