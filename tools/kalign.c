@@ -11,6 +11,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "geom.h"
 #include "posemeta.h"
 #include "spool.h"
@@ -1029,7 +1030,7 @@ parse_args(int argc, char *argv[], struct opts *o)
 		O_DROP, O_MAXF, O_STRICT };
 	static const struct option longopts[] = {
 		{ "method",        required_argument, NULL, 'm' },
-		{ "output",        required_argument, NULL, 'o' },
+		TOOL_LONGOPT_OUTPUT,
 		{ "report",        required_argument, NULL, O_REPORT },
 		{ "root",          required_argument, NULL, O_ROOT },
 		{ "step",          required_argument, NULL, O_STEP },
@@ -1041,10 +1042,8 @@ parse_args(int argc, char *argv[], struct opts *o)
 		{ "max-frames",    required_argument, NULL, O_MAXF },
 		{ "quiet",         no_argument,       NULL, 'q' },
 		{ "strict",        no_argument,       NULL, O_STRICT },
-		{ "force",         no_argument,       NULL, 'f' },
-		{ "help",          no_argument,       NULL, 'h' },
-		{ "version",       no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_FORCE,
+		TOOL_LONGOPTS_END
 	};
 	int c;
 
@@ -1060,7 +1059,6 @@ parse_args(int argc, char *argv[], struct opts *o)
 				usage(stderr, EXIT_USAGE);
 			}
 			break;
-		case 'o': o->out = optarg; break;
 		case O_REPORT: o->report = optarg; break;
 		case O_ROOT: o->root = optarg; break;
 		case O_STEP: o->step = opt_double("step", optarg, 1e-6, 2); break;
@@ -1072,10 +1070,7 @@ parse_args(int argc, char *argv[], struct opts *o)
 		case O_MAXF: o->max_frames = opt_long("max-frames", optarg, 1, 1000000000); break;
 		case 'q': o->quiet = 1; break;
 		case O_STRICT: o->strict = 1; break;
-		case 'f': o->force = 1; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); exit(EXIT_SUCCESS);
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &o->out, &o->force, usage); break;
 		}
 	}
 	if (argc - optind > 1) {

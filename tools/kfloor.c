@@ -12,6 +12,7 @@
 #include "ksk.h"
 #include "bodyup.h"
 #include "common.h"
+#include "options.h"
 #include "geom.h"
 #include "joints.h"
 #include "posemeta.h"
@@ -79,12 +80,10 @@ parse_opts(int argc, char *argv[], struct opts *o)
 		{ "bootstrap",         required_argument, NULL, O_BOOT },
 		{ "doubt-angle",       required_argument, NULL, O_DANGLE },
 		{ "doubt-height",      required_argument, NULL, O_DHEIGHT },
-		{ "output",            required_argument, NULL, 'o' },
+		TOOL_LONGOPT_OUTPUT,
 		{ "quiet",             no_argument,       NULL, 'q' },
-		{ "force",             no_argument,       NULL, 'f' },
-		{ "help",              no_argument,       NULL, 'h' },
-		{ "version",           no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_FORCE,
+		TOOL_LONGOPTS_END
 	};
 	static const struct opts defaults = {
 		.method = M_DYNAMIC, .contacts = C_AUTO, .ransac_tol = 20,
@@ -133,12 +132,8 @@ parse_opts(int argc, char *argv[], struct opts *o)
 		case O_BOOT: o->boot = opt_long("bootstrap", optarg, 0, 100000); break;
 		case O_DANGLE: o->doubt_angle = opt_double("doubt-angle", optarg, 0, 180); break;
 		case O_DHEIGHT: o->doubt_height = opt_double("doubt-height", optarg, 0, 1e5); break;
-		case 'o': o->out = optarg; break;
 		case 'q': o->quiet = 1; break;
-		case 'f': o->force = 1; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); exit(EXIT_SUCCESS);
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &o->out, &o->force, usage); break;
 		}
 	}
 	if (argc - optind > 1) {

@@ -11,6 +11,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "posemeta.h"
 #include "spool.h"
 #include "spool-error.h"
@@ -650,11 +651,8 @@ parse_options(int argc, char *argv[], options *op)
 		{ "max-offset",      required_argument, NULL, 'm' },
 		{ "window",          required_argument, NULL, 'w' },
 		{ "quiet",           no_argument,       NULL, 'q' },
-		{ "output",          required_argument, NULL, 'o' },
-		{ "force",           no_argument,       NULL, 'f' },
-		{ "help",            no_argument,       NULL, 'h' },
-		{ "version",         no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_OUTPUT, TOOL_LONGOPT_FORCE,
+		TOOL_LONGOPTS_END
 	};
 	int c;
 
@@ -670,11 +668,7 @@ parse_options(int argc, char *argv[], options *op)
 		case 'm': op->max_offset = opt_double("max-offset", optarg, 1, 1e15); break;
 		case 'w': op->window = opt_double("window", optarg, 1, 1e6); break;
 		case 'q': op->quiet = 1; break;
-		case 'o': op->outpath = optarg; break;
-		case 'f': op->force = 1; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); exit(EXIT_SUCCESS);
-		default:  usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &op->outpath, &op->force, usage); break;
 		}
 	}
 	argc -= optind;

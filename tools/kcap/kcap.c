@@ -12,6 +12,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "kcap.h"
 
 static void
@@ -327,11 +328,8 @@ main(int argc, char *argv[])
 		{ "reset",        required_argument, NULL, O_RESET },
 		{ "seconds",      required_argument, NULL, O_SECONDS },
 		{ "frames",       required_argument, NULL, O_FRAMES },
-		{ "output",       required_argument, NULL, 'o' },
-		{ "force",        no_argument,       NULL, 'f' },
-		{ "help",         no_argument,       NULL, 'h' },
-		{ "version",      no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_OUTPUT, TOOL_LONGOPT_FORCE,
+		TOOL_LONGOPTS_END
 	};
 	args a;
 	int c, rc;
@@ -370,10 +368,7 @@ main(int argc, char *argv[])
 			}
 			a.outname[a.nout++] = optarg;
 			break;
-		case 'f': a.force = 1; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, NULL, &a.force, usage); break;
 		}
 	}
 	if (optind < argc) {

@@ -12,6 +12,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "kimport.h"
 
 #define MAX_INPUT ((size_t)1 << 31)
@@ -500,12 +501,10 @@ parse_args(int argc, char *argv[], args *a)
 		{ "rate-median", no_argument, NULL, OPT_MEDIAN_RATE },
 		{ "trim-frozen", no_argument, NULL, OPT_TRIM_FROZEN },
 		{ "all-joints", no_argument, NULL, OPT_ALL_JOINTS },
-		{ "output", required_argument, NULL, 'o' },
+		TOOL_LONGOPT_OUTPUT,
 		{ "deflate", no_argument, NULL, 'z' },
-		{ "force", no_argument, NULL, 'f' },
-		{ "help", no_argument, NULL, 'h' },
-		{ "version", no_argument, NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_FORCE,
+		TOOL_LONGOPTS_END
 	};
 	kimp_opts *opts = &a->opts;
 	int c, i;
@@ -564,12 +563,8 @@ parse_args(int argc, char *argv[], args *a)
 		case OPT_MEDIAN_RATE: a->median_rate = 1; break;
 		case OPT_TRIM_FROZEN: a->trim_frozen = 1; break;
 		case OPT_ALL_JOINTS: opts->all_joints = 1; break;
-		case 'o': a->out = optarg; break;
 		case 'z': a->flags |= KSK_WRITE_DEFLATE; break;
-		case 'f': a->force = 1; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); exit(EXIT_SUCCESS);
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &a->out, &a->force, usage); break;
 		}
 	}
 	if (tool_operand(argc, argv, &a->in) < 0)

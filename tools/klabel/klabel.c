@@ -11,6 +11,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "klabel.h"
 #include "stats.h"
 #include "take.h"
@@ -1242,12 +1243,9 @@ parse_options(int argc, char *argv[], options *op)
 		{ "rest-window", required_argument, NULL, O_RWIN },
 		{ "fixed",      no_argument,       NULL, O_FIXED },
 		{ "compare",    required_argument, NULL, 'c' },
-		{ "output",     required_argument, NULL, 'o' },
-		{ "force",      no_argument,       NULL, 'f' },
+		TOOL_LONGOPT_OUTPUT, TOOL_LONGOPT_FORCE,
 		{ "max-frames", required_argument, NULL, O_MAXF },
-		{ "help",       no_argument,       NULL, 'h' },
-		{ "version",    no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPTS_END
 	};
 	params *pp = &op->pp;
 	int c;
@@ -1281,12 +1279,8 @@ parse_options(int argc, char *argv[], options *op)
 		case O_RWIN: pp->rest_win = opt_num("rest-window", 0, 1e7); break;
 		case O_FIXED: pp->fixed = 1; break;
 		case 'c': op->refpath = optarg; break;
-		case 'o': op->outpath = optarg; break;
-		case 'f': op->force = 1; break;
 		case O_MAXF: max_frames = opt_long("max-frames", optarg, 1, MAX_FRAMES); break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); exit(EXIT_SUCCESS);
-		default:  usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &op->outpath, &op->force, usage); break;
 		}
 	}
 	if (tool_operand(argc, argv, &op->path) < 0)
