@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "common.h"
+#include "options.h"
 #include "kcorr-table.h"
 #include "stats.h"
 
@@ -83,10 +84,8 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 		{ "exact",        required_argument, NULL, 'e' },
 		{ "permutations", required_argument, NULL, 'n' },
 		{ "seed",         required_argument, NULL, 'S' },
-		{ "output",       required_argument, NULL, 'o' },
-		{ "help",         no_argument,       NULL, 'h' },
-		{ "version",      no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_OUTPUT,
+		TOOL_LONGOPTS_END
 	};
 	int c;
 
@@ -120,10 +119,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 		case 'e': cl->exact = opt_long("exact", optarg, 0, STATS_EXACT_LIMIT); break;
 		case 'n': cl->perms = opt_long("permutations", optarg, 0, 100000000); break;
 		case 'S': cl->seed = (unsigned long)opt_long("seed", optarg, 0, LONG_MAX); break;
-		case 'o': cl->output = optarg; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); exit(EXIT_SUCCESS);
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &cl->output, NULL, usage); break;
 		}
 	}
 	if (cl->scores == NULL) {

@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "common.h"
+#include "options.h"
 #include "kcorr-table.h"
 #include "stats.h"
 
@@ -110,11 +111,8 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 		{ "yrange",  required_argument, NULL, 'Y' },
 		{ "logy",    no_argument,       NULL, 'L' },
 		{ "size",    required_argument, NULL, 'W' },
-		{ "force",   no_argument,       NULL, 'f' },
-		{ "output",  required_argument, NULL, 'o' },
-		{ "help",    no_argument,       NULL, 'h' },
-		{ "version", no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_FORCE, TOOL_LONGOPT_OUTPUT,
+		TOOL_LONGOPTS_END
 	};
 	int c, fmt = -1;
 	long k;
@@ -176,11 +174,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 			if (*end != '\0' || cl->height < 16 || cl->height > 10000)
 				bad_value("size", optarg, "expected WxH, 16 to 10000 pixels");
 			break;
-		case 'f': cl->force = 1; break;
-		case 'o': cl->output = optarg; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); exit(EXIT_SUCCESS);
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &cl->output, &cl->force, usage); break;
 		}
 	}
 	if (argc - optind > 1) {

@@ -16,6 +16,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "joints.h"
 #include "krender/avatar.h"
 
@@ -1064,12 +1065,9 @@ main(int argc, char *argv[])
 		{ "frame", required_argument, NULL, 'n' },
 		{ "caption", no_argument, NULL, 'c' },
 		{ "body", no_argument, NULL, 'b' },
-		{ "output", required_argument, NULL, 'o' },
-		{ "force", no_argument, NULL, 'f' },
+		TOOL_LONGOPT_OUTPUT, TOOL_LONGOPT_FORCE,
 		{ "max-frames", required_argument, NULL, 'M' },
-		{ "help", no_argument, NULL, 'h' },
-		{ "version", no_argument, NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPTS_END
 	};
 	opts op = { NULL, 0, 0, 0, 0, 0, -1 };
 	int c, status = EXIT_DATA, i, native;
@@ -1116,12 +1114,8 @@ main(int argc, char *argv[])
 		case 'n': op.only = opt_long("frame", optarg, 0, 1L << 30); break;
 		case 'c': sc.caption = 1; break;
 		case 'b': sc.body = 1; break;
-		case 'o': op.out = optarg; break;
-		case 'f': op.force = 1; break;
 		case 'M': max_frames = opt_long("max-frames", optarg, 1, 100000000L); break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &op.out, &op.force, usage); break;
 		}
 	}
 	argc -= optind;

@@ -11,6 +11,7 @@
 #include <strings.h>
 
 #include "common.h"
+#include "options.h"
 #include "kcorr-table.h"
 
 #define MAX_FIGURES 64
@@ -70,10 +71,8 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 		{ "metrics-heading", required_argument, NULL, 'M' },
 		{ "correlations-heading", required_argument, NULL, 'K' },
 		{ "precision",    required_argument, NULL, 'p' },
-		{ "output",       required_argument, NULL, 'o' },
-		{ "help",         no_argument,       NULL, 'h' },
-		{ "version",      no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_OUTPUT,
+		TOOL_LONGOPTS_END
 	};
 	static char *stdin_only[] = { "-" };
 	int c, nstdin = 0;
@@ -125,10 +124,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 		case 'M': cl->metrics_heading = optarg; break;
 		case 'K': cl->corr_heading = optarg; break;
 		case 'p': cl->precision = opt_long("precision", optarg, 1, 15); break;
-		case 'o': cl->output = optarg; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); exit(EXIT_SUCCESS);
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &cl->output, NULL, usage); break;
 		}
 	}
 	cl->tables = argv + optind;

@@ -10,6 +10,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "options.h"
 #include "kmetric.h"
 
 static void
@@ -102,7 +103,7 @@ static const struct option longopts[] = {
 	{ "truth",        required_argument, NULL, 't' },
 	{ "long",         no_argument,       NULL, 'l' },
 	{ "ref",          required_argument, NULL, 'r' },
-	{ "output",       required_argument, NULL, 'o' },
+	TOOL_LONGOPT_OUTPUT,
 	{ "name",         required_argument, NULL, 'n' },
 	{ "window",       required_argument, NULL, 'w' },
 	{ "rate",         required_argument, NULL, O_RATE },
@@ -126,9 +127,7 @@ static const struct option longopts[] = {
 	{ "band",         required_argument, NULL, O_BAND },
 	{ "band-mm2",     required_argument, NULL, O_BAND_MM2 },
 	{ "contact-model", required_argument, NULL, O_CONTACT_MODEL },
-	{ "help",         no_argument,       NULL, 'h' },
-	{ "version",      no_argument,       NULL, 'V' },
-	{ NULL, 0, NULL, 0 }
+	TOOL_LONGOPTS_END
 };
 
 /* The weight rules' sources on the command line, read after the options
@@ -178,7 +177,6 @@ parse_options(km_opts *o, weight_args *wa, int argc, char *argv[])
 			}
 			o->refs[o->nrefs++] = optarg;
 			break;
-		case 'o': o->output = optarg; break;
 		case 'n': o->name = optarg; break;
 		case 'w': o->nwindows = parse_list("window", optarg, o->windows, KM_MAX_WINDOWS); break;
 		case O_RATE: o->rate = opt_double("rate", optarg, 1e-3, 1e6); break;
@@ -218,9 +216,7 @@ parse_options(km_opts *o, weight_args *wa, int argc, char *argv[])
 		case O_BAND: o->band = opt_double("band", optarg, 0, 1e6); break;
 		case O_BAND_MM2: o->band_mm2 = opt_double("band-mm2", optarg, 0, 1e12); break;
 		case O_CONTACT_MODEL: o->contact_model = optarg; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); exit(EXIT_SUCCESS);
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &o->output, NULL, usage); break;
 		}
 	}
 	return optind;
