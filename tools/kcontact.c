@@ -12,6 +12,7 @@
 #include "ksk.h"
 #include "blas.h"
 #include "common.h"
+#include "options.h"
 #include "contact.h"
 #include "metrics.h"
 #include "nn.h"
@@ -607,7 +608,7 @@ main(int argc, char *argv[])
 {
 	enum { O_LR = 256, O_CELL, O_UNITS, O_DENSE, O_HALF, O_PERIOD, O_PROB };
 	static const struct option longopts[] = {
-		{ "output",      required_argument, NULL, 'o' },
+		TOOL_LONGOPT_OUTPUT,
 		{ "model",       required_argument, NULL, 'm' },
 		{ "prob",        required_argument, NULL, O_PROB },
 		{ "epochs",      required_argument, NULL, 'e' },
@@ -619,10 +620,8 @@ main(int argc, char *argv[])
 		{ "dense-units", required_argument, NULL, O_DENSE },
 		{ "half",        required_argument, NULL, O_HALF },
 		{ "period-ms",   required_argument, NULL, O_PERIOD },
-		{ "force",       no_argument,       NULL, 'f' },
-		{ "help",        no_argument,       NULL, 'h' },
-		{ "version",     no_argument,       NULL, 'V' },
-		{ NULL, 0, NULL, 0 }
+		TOOL_LONGOPT_FORCE,
+		TOOL_LONGOPTS_END
 	};
 	topts o = { NULL, 0, 20, 64, NN_GRU, 16, 16, 4, 0.003, 100.0 / 3, 1 };
 	const char *cmd, *model = NULL, *prob = NULL;
@@ -653,7 +652,6 @@ main(int argc, char *argv[])
 	argv++;
 	while ((c = getopt_long(argc, argv, "o:m:e:b:s:fhV", longopts, NULL)) != -1) {
 		switch (c) {
-		case 'o': o.output = optarg; break;
 		case 'm': model = optarg; break;
 		case O_PROB: prob = optarg; break;
 		case 'e': o.epochs = (int)opt_long("epochs", optarg, 1, 100000); trained_opt = 1; break;
@@ -672,10 +670,7 @@ main(int argc, char *argv[])
 		case O_DENSE: o.dense_units = (int)opt_long("dense-units", optarg, 1, 1024); trained_opt = 1; break;
 		case O_HALF: o.half = (int)opt_long("half", optarg, 0, CN_MAX_HALF); trained_opt = 1; break;
 		case O_PERIOD: o.period_ms = opt_double("period-ms", optarg, 1, 1e4); trained_opt = 1; break;
-		case 'f': o.force = 1; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return EXIT_SUCCESS;
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &o.output, &o.force, usage); break;
 		}
 	}
 	argc -= optind;

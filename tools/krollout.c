@@ -12,6 +12,7 @@
 
 #include "blas.h"
 #include "common.h"
+#include "options.h"
 #include "featmap.h"
 #include "krollout/push.h"
 #include "nn.h"
@@ -501,15 +502,11 @@ static const struct option longopts[] = {
 	{ "keep-seed", no_argument, NULL, 'k' },
 	{ "threads", required_argument, NULL, 'j' },
 	{ "bf16", no_argument, NULL, OPT_BF16 },
-	{ "force", no_argument, NULL, 'f' },
-	{ "output", required_argument, NULL, 'o' },
-	{ "help", no_argument, NULL, 'h' },
-	{ "version", no_argument, NULL, 'V' },
-	{ NULL, 0, NULL, 0 }
+	TOOL_LONGOPT_FORCE, TOOL_LONGOPT_OUTPUT,
+	TOOL_LONGOPTS_END
 };
 
-/* Options to U and CM.  The first operand's index comes back, 0 when
- * --version has been printed. */
+/* Options to U and CM.  The first operand's index comes back. */
 static int
 parse_options(run *u, cmdline *cm, int argc, char *argv[])
 {
@@ -552,15 +549,12 @@ parse_options(run *u, cmdline *cm, int argc, char *argv[])
 			if (push_parse_axis(&u->pu, optarg) < 0)
 				usage_error("invalid value '%s' for --push-axis: not x, y, z, -x, -y or -z", optarg);
 			break;
-		case 'f': u->force = 1; break;
 		case 'o':
 			if (cm->nouts == MAX_SEEDS)
 				usage_error("at most %d -o outputs", MAX_SEEDS);
 			cm->outs[cm->nouts++] = optarg;
 			break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return 0;
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, NULL, &u->force, usage); break;
 		}
 	}
 	return optind;
@@ -678,8 +672,7 @@ main(int argc, char *argv[])
 	u.pu = (push){ 0, 0, 100, PUSH_OFFSET, NULL, 0, 1, -1, 0 };
 	cm.seconds = 60;
 	cm.threads = 1;
-	if ((first = parse_options(&u, &cm, argc, argv)) == 0)
-		return EXIT_SUCCESS;
+	first = parse_options(&u, &cm, argc, argv);
 	take_operands(&u, &cm, argc - first, argv + first);
 	blas_set_threads(cm.threads);
 	if (cm.bf16 && blas_set_bf16(1) < 0) {

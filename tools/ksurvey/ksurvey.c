@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 
 #include "common.h"
+#include "options.h"
 #include "ksurvey.h"
 
 static void
@@ -223,7 +224,7 @@ cmd_export(int argc, char *argv[])
 {
 	static const struct option longopts[] = {
 		{ "table",  required_argument, NULL, 't' },
-		{ "output", required_argument, NULL, 'o' },
+		TOOL_LONGOPT_OUTPUT,
 		{ NULL, 0, NULL, 0 }
 	};
 	const char *table = "scores", *output = NULL;
@@ -235,8 +236,7 @@ cmd_export(int argc, char *argv[])
 	while ((c = getopt_long(argc, argv, "+t:o:", longopts, NULL)) != -1)
 		switch (c) {
 		case 't': table = optarg; break;
-		case 'o': output = optarg; break;
-		default: usage(stderr, EXIT_USAGE);
+		default: tool_std_option(c, &output, NULL, usage); break;
 		}
 	if (optind != argc - 1)
 		usage(stderr, EXIT_USAGE);

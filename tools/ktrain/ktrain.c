@@ -13,6 +13,7 @@
 
 #include "blas.h"
 #include "common.h"
+#include "options.h"
 #include "ktrain.h"
 #include "nn.h"
 #include "nn-model.h"
@@ -863,15 +864,12 @@ static const struct option longopts[] = {
 	{ "merge", no_argument, NULL, OPT_MERGE },
 	{ "override-dropout", optional_argument, NULL, OPT_OVERRIDE },
 	{ "max-memory", required_argument, NULL, OPT_MAXMEM },
-	{ "force", no_argument, NULL, 'f' },
-	{ "output", required_argument, NULL, 'o' },
-	{ "help", no_argument, NULL, 'h' },
-	{ "version", no_argument, NULL, 'V' },
-	{ NULL, 0, NULL, 0 }
+	TOOL_LONGOPT_FORCE, TOOL_LONGOPT_OUTPUT,
+	TOOL_LONGOPTS_END
 };
 
 /* Reads the options into CL (defaults set, cl->o.weights room for ARGC);
- * returns the index of the first operand, or 0 after --version. */
+ * returns the index of the first operand. */
 static int
 parse_options(cmdline *cl, int argc, char *argv[])
 {
@@ -937,11 +935,7 @@ parse_options(cmdline *cl, int argc, char *argv[])
 				usage_error("invalid value '%s' for --override-dropout: "
 				    "expected D,R with both in [0, 1)%s", optarg, "");
 			break;
-		case 'f': cl->force = 1; break;
-		case 'o': cl->output = optarg; break;
-		case 'h': usage(stdout, EXIT_SUCCESS); break;
-		case 'V': print_version(); return 0;
-		default: usage(stderr, EXIT_USAGE); break;
+		default: tool_std_option(c, &cl->output, &cl->force, usage); break;
 		}
 	}
 	return optind;
@@ -1029,10 +1023,7 @@ main(int argc, char *argv[])
 		tool_error("out of memory");
 		return EXIT_DATA;
 	}
-	if ((first = parse_options(&cl, argc, argv)) == 0) {
-		free(cl.o.weights);
-		return EXIT_SUCCESS;
-	}
+	first = parse_options(&cl, argc, argv);
 	argc -= first;
 	argv += first;
 	cl.net.steps = cl.steps;
