@@ -172,7 +172,7 @@ main(int argc, char *argv[])
 		TOOL_LONGOPT_OUTPUT,
 		TOOL_LONGOPTS_END
 	};
-	const char *outpath = NULL;
+	const char *outpath = NULL, *path = "-";
 	int c, header_only = 0, rc;
 	tool_in in;
 	tool_out *out;
@@ -185,9 +185,9 @@ main(int argc, char *argv[])
 		default: tool_std_option(c, &outpath, NULL, usage); break;
 		}
 	}
-	if (argc - optind > 1)
+	if (tool_operand(argc, argv, &path) < 0)
 		usage(stderr, EXIT_USAGE);
-	if (tool_in_open(&in, optind < argc ? argv[optind] : "-", 0) < 0)
+	if (tool_in_open(&in, path, 0) < 0)
 		return EXIT_DATA;
 	out = tool_out_open(outpath, 0, 0);
 	if (out == NULL) {

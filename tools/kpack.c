@@ -414,10 +414,10 @@ main(int argc, char *argv[])
 		default: tool_std_option(c, &outpath, &force, usage); break;
 		}
 	}
-	if (argc - optind > 1)
-		usage(stderr, EXIT_USAGE);
 	memset(&p, 0, sizeof(p));
-	p.file = optind < argc ? argv[optind] : "-";
+	p.file = "-";
+	if (tool_operand(argc, argv, &p.file) < 0)
+		usage(stderr, EXIT_USAGE);
 	fp = tool_fopen_in(p.file);
 	if (fp == NULL)
 		return EXIT_DATA;
