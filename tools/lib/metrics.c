@@ -70,16 +70,8 @@ met_skel_from_header(met_skel *s, const ksk_header *h)
 double
 met_mse(int n, const float *pred, const float *truth)
 {
-	double s = 0;
-	int i;
-
-	if (n <= 0)
-		return NAN;
-	for (i = 0; i < n; i++) {
-		double d = (double)pred[i] - truth[i];
-		s += d * d;
-	}
-	return s / n;
+	/* A weight of 1.0 multiplies exactly: the same sums as unweighted. */
+	return met_wmse(n, pred, truth, NULL);
 }
 
 double
@@ -144,8 +136,10 @@ met_lle(const met_skel *s, const float (*p)[3], const double *ref)
 	return sum / s->nbones;
 }
 
-double
-met_joint_mse(int njoints, const float (*a)[3], const float (*b)[3])
+/* The mean over the joints of their distance (SQUARED: of its square);
+ * NaN for no joints. */
+static double
+joint_mean(int njoints, const float (*a)[3], const float (*b)[3], int squared)
 {
 	double sum = 0;
 	int j;
@@ -153,21 +147,20 @@ met_joint_mse(int njoints, const float (*a)[3], const float (*b)[3])
 	if (njoints <= 0)
 		return NAN;
 	for (j = 0; j < njoints; j++)
-		sum += dist2(a[j], b[j]);
+		sum += squared ? dist2(a[j], b[j]) : sqrt(dist2(a[j], b[j]));
 	return sum / njoints;
+}
+
+double
+met_joint_mse(int njoints, const float (*a)[3], const float (*b)[3])
+{
+	return joint_mean(njoints, a, b, 1);
 }
 
 double
 met_mpjpe(int njoints, const float (*a)[3], const float (*b)[3])
 {
-	double sum = 0;
-	int j;
-
-	if (njoints <= 0)
-		return NAN;
-	for (j = 0; j < njoints; j++)
-		sum += sqrt(dist2(a[j], b[j]));
-	return sum / njoints;
+	return joint_mean(njoints, a, b, 0);
 }
 
 double
