@@ -55,7 +55,7 @@ dist_man5_MANS = man/ksk.5
 dist_man7_MANS = man/kskel.7
 
 check_PROGRAMS = tests/mkbad tests/ksk-check tests/fuzz/replay-reader tests/shared-rules-check
-tests_shared_rules_check_SOURCES = tests/shared-rules-check.c
+tests_shared_rules_check_SOURCES = tests/shared-rules-check.c tests/tap.h
 tests_mkbad_SOURCES = tests/mkbad.c
 tests_mkbad_LDADD = $(LDADD) $(ZLIB_LIBS)
 tests_mkbad_CFLAGS = $(AM_CFLAGS) $(ZLIB_CFLAGS)

@@ -13,17 +13,13 @@
 #include "ksk.h"
 #include "bme.h"
 #include "metrics.h"
+#include "tap.h"
 
-static int ntest;
-static int nfail;
-
+/* One TAP line per check (tap.h); DESC is printed as it is. */
 static void
 check(int cond, const char *desc)
 {
-	ntest++;
-	if (!cond)
-		nfail++;
-	printf("%sok %d - %s\n", cond ? "" : "not ", ntest, desc);
+	verdict(cond, "%s", desc);
 }
 
 static void
@@ -373,6 +369,6 @@ main(void)
 	test_direct();
 	test_bme();
 	test_bme_small();
-	printf("1..%d\n", ntest);
+	printf("1..%d\n", tap_count);
 	return 0;
 }

@@ -13,16 +13,13 @@
 #include "ksk.h"
 #include "joints.h"
 #include "posemeta.h"
+#include "tap.h"
 
-static int ntest, nfail;
-
+/* One TAP line per check (tap.h); DESC is printed as it is. */
 static void
 check(int cond, const char *desc)
 {
-	ntest++;
-	if (!cond)
-		nfail++;
-	printf("%sok %d - %s\n", cond ? "" : "not ", ntest, desc);
+	verdict(cond, "%s", desc);
 }
 
 static void
@@ -126,6 +123,6 @@ main(void)
 	nite_table();
 	roles();
 	poses();
-	printf("1..%d\n", ntest);
-	return nfail != 0;
+	printf("1..%d\n", tap_count);
+	return tap_failed;
 }
