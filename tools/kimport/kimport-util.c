@@ -3,13 +3,13 @@
 #include <config.h>
 
 #include <ctype.h>
-#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "common.h"
 #include "kimport.h"
 
 void
@@ -156,21 +156,11 @@ kimp_nite_index(const char *name)
 int
 kimp_number(const char *s, size_t len, double *out)
 {
-	char buf[80], *e;
-
 	while (len > 0 && (*s == ' ' || *s == '\t'))
 		s++, len--;
 	while (len > 0 && (s[len - 1] == ' ' || s[len - 1] == '\t'))
 		len--;
-	if (len == 0 || len >= sizeof buf)
-		return -1;
-	memcpy(buf, s, len);
-	buf[len] = '\0';
-	errno = 0;
-	*out = strtod(buf, &e);
-	if (*e != '\0' || errno == ERANGE || !isfinite(*out))
-		return -1;
-	return 0;
+	return parse_double_span(s, len, out);
 }
 
 double

@@ -3,7 +3,6 @@
 #include <config.h>
 
 #include <ctype.h>
-#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -12,6 +11,7 @@
 #include <strings.h>
 
 #include "bvh.h"
+#include "common.h"
 
 typedef struct lexer {
 	const char *p, *end;
@@ -78,20 +78,12 @@ is(const lexer *x, const char *word)
 	return x->len == n && strncasecmp(x->tok, word, n) == 0;
 }
 
+/* A BVH number is a token of at most 63 characters (a longer one is refused
+ * as it always was, though parse_double_span() would take up to 79). */
 static int
 number(const char *s, size_t len, double *out)
 {
-	char buf[64], *e;
-
-	if (len == 0 || len >= sizeof buf)
-		return -1;
-	memcpy(buf, s, len);
-	buf[len] = '\0';
-	errno = 0;
-	*out = strtod(buf, &e);
-	if (*e != '\0' || errno == ERANGE || !isfinite(*out))
-		return -1;
-	return 0;
+	return len < 64 ? parse_double_span(s, len, out) : -1;
 }
 
 static const char *

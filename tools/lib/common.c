@@ -728,6 +728,18 @@ parse_double(const char *s, double *out)
 }
 
 int
+parse_double_span(const char *s, size_t len, double *out)
+{
+	char buf[PARSE_SPAN_MAX + 1];
+
+	if (len == 0 || len > PARSE_SPAN_MAX)
+		return -1;
+	memcpy(buf, s, len);
+	buf[len] = '\0';
+	return parse_double(buf, out);
+}
+
+int
 parse_long(const char *s, long *out)
 {
 	char *end;

@@ -142,6 +142,10 @@ long opt_long(const char *name, const char *arg, long min, long max);
 /* Strict parsers for data: the whole string must be a finite number. */
 int parse_double(const char *s, double *out);
 int parse_long(const char *s, long *out);
+/* parse_double() of the LEN bytes at S (a token in a larger buffer), which
+ * must be 1 to PARSE_SPAN_MAX bytes long. */
+#define PARSE_SPAN_MAX 79
+int parse_double_span(const char *s, size_t len, double *out);
 
 /* Wall-clock seconds from CLOCK_MONOTONIC. */
 double tool_now(void);
