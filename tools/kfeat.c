@@ -66,6 +66,18 @@ open_output(const char *outpath, int force, const ksk_header *h, tool_out **o,
 	return 0;
 }
 
+/* Ends the output W on O after the frame loop: R 0 (every frame written)
+ * finishes it, anything else discards it.  Returns the exit status. */
+static int
+close_output(int r, ksk_writer *w, tool_out *o)
+{
+	if (r != 0) {
+		tool_writer_discard(w, o);
+		return EXIT_DATA;
+	}
+	return tool_writer_finish(w, o) == 0 ? EXIT_SUCCESS : EXIT_DATA;
+}
+
 static int
 forward(const char *path, const char *outpath, int force, int phase_mode)
 {
@@ -159,15 +171,8 @@ forward(const char *path, const char *outpath, int force, int phase_mode)
 			break;
 		n++;
 	}
-	if (r == 0) {
-		if (tool_writer_finish(w, o) == 0)
-			status = EXIT_SUCCESS;
-	} else
-		tool_writer_discard(w, o);
-	w = NULL;
-out:
-	if (w != NULL)
-		tool_writer_discard(w, o);
+	status = close_output(r, w, o);
+out:	/* every jump here comes before the output is opened */
 	free(v);
 	ksk_header_free(fh);
 	tool_in_close(&in);
@@ -279,15 +284,8 @@ inverse(const char *path, const char *outpath, int force, const struct inv_opts 
 		}
 		n++;
 	}
-	if (r == 0) {
-		if (tool_writer_finish(w, o) == 0)
-			status = EXIT_SUCCESS;
-	} else
-		tool_writer_discard(w, o);
-	w = NULL;
-out:
-	if (w != NULL)
-		tool_writer_discard(w, o);
+	status = close_output(r, w, o);
+out:	/* every jump here comes before the output is opened */
 	ksk_header_free(sh);
 	if (have_st)
 		tool_in_close(&st);
