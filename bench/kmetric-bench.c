@@ -26,16 +26,20 @@
 #include "ksk.h"
 #include "bme.h"
 #include "metrics.h"
+#include "rng.h"
 
-static uint32_t rng = 88172645u;
-
+/* Uniform in [0, 1) from the suite's one generator (rng.h). */
 static double
 urand(void)
 {
-	rng ^= rng << 13;
-	rng ^= rng >> 17;
-	rng ^= rng << 5;
-	return rng / 4294967296.0;
+	static rng_state r;
+	static int seeded;
+
+	if (!seeded) {
+		rng_seed(&r, 88172645);
+		seeded = 1;
+	}
+	return rng_uniform(&r);
 }
 
 static double

@@ -20,6 +20,7 @@ exe=$b/kmetric-bench
 [ -r "$b/config.h" ] || { echo "kmetric-bench.sh: no config.h in '$b'; run configure there" >&2; exit 1; }
 ${CC:-cc} -std=gnu99 -O2 -I"$b" -I"$src/libfmt" -I"$src/tools/lib" -o "$exe" \
     "$src/bench/kmetric-bench.c" "$src/tools/lib/metrics.c" "$src/tools/lib/bme.c" \
+    "$src/tools/lib/joints.c" "$src/tools/lib/rng.c" \
     "$src"/libfmt/*.c -lz -lm || exit 1
 echo "# $(uname -m), $(grep -c ^processor /proc/cpuinfo 2>/dev/null || echo '?') cpus, $(date -u +%Y-%m-%d)"
 echo "# 30 fps: 18000 reference frames, 1800 pose queries, 300 window queries"

@@ -13,6 +13,7 @@
 #include "ksk.h"
 #include "bme.h"
 #include "metrics.h"
+#include "rng.h"
 #include "tap.h"
 
 /* One TAP line per check (tap.h); DESC is printed as it is. */
@@ -266,15 +267,18 @@ test_direct(void)
 	near(r.accuracy, 1, 0, "direct: contacts all right");
 }
 
-static uint32_t rng = 2463534242u;
-
+/* Uniform in [0, 1) from the suite's one generator (rng.h). */
 static double
 urand(void)
 {
-	rng ^= rng << 13;
-	rng ^= rng >> 17;
-	rng ^= rng << 5;
-	return rng / 4294967296.0;
+	static rng_state r;
+	static int seeded;
+
+	if (!seeded) {
+		rng_seed(&r, 2463534242);
+		seeded = 1;
+	}
+	return rng_uniform(&r);
 }
 
 static void
