@@ -323,7 +323,7 @@ check_errors(const ksk_header *sk)
 	pose(&f, v3(0, 1000, 0), 0, NULL, 0, 0);
 	f.view[0].joint[KSK_J_L_KNEE][1] = NAN;
 	r = feat_forward(&s, &f, v);
-	check(r == FEAT_E_VALUE && !s.started, "errors: a NaN joint is refused, state kept",
+	check(r == FEAT_E_VALUE && !s.prev.started, "errors: a NaN joint is refused, state kept",
 	    "r %d", r);
 }
 
@@ -547,7 +547,7 @@ check_blends(const ksk_header *sk)
 		feat_inverse(&iv, v, 100000, 0, &g);
 		tor = v3_from_f(g.view[0].joint[KSK_J_TORSO]);
 		hd = v3_sub(v3_from_f(g.view[0].joint[KSK_J_HEAD]), tor);
-		yaw = iv.yaw;
+		yaw = iv.prev.yaw;
 		want_x[i] = i == 1 ? 0 : i == 0 ? 100 * sin(0.1) : 50 * sin(0.05);
 		want_hx[i] = i == 1 ? 0 : i == 0 ? 100 : 50;
 		if (fabs(yaw - want_yaw[i]) > 1e-6 || fabs(tor.x - want_x[i]) > 1e-3 ||

@@ -415,6 +415,36 @@ contact_value(int c)
 	return c == KSK_CONTACT_YES ? 1.0f : c == KSK_CONTACT_NO ? 0.0f : 0.5f;
 }
 
+/* Whether a frame at T of SEGMENT after the one P keeps starts a segment
+ * (1) or continues it (0, *DT its step in ms, else 0); -1 when it does not
+ * come after P in time. */
+static int
+track_step(const feat_track *p, uint32_t segment, int64_t t, double *dt)
+{
+	*dt = 0;
+	if (!p->started || segment != p->segment)
+		return 1;
+	if (t <= p->t_us)
+		return -1;
+	*dt = ((double)t - (double)p->t_us) / 1000.0;
+	return 0;
+}
+
+/* Keeps a frame that was mapped in P, for the next one. */
+static void
+track_keep(feat_track *p, uint32_t segment, int64_t t, double yaw, vec3 root,
+    double yaw0, vec3 root0, const double rel[KSK_MAX_JOINTS][3])
+{
+	p->started = 1;
+	p->segment = segment;
+	p->t_us = t;
+	p->yaw = yaw;
+	p->root = root;
+	p->yaw0 = yaw0;
+	p->root0 = root0;
+	memcpy(p->rel, rel, sizeof p->rel);
+}
+
 int
 feat_forward(feat_fwd *s, const ksk_frame *f, float *v)
 {
@@ -422,16 +452,16 @@ feat_forward(feat_fwd *s, const ksk_frame *f, float *v)
 	vec3 p[KSK_MAX_JOINTS], root, d;
 	double yaw, dt = 0, rel[KSK_MAX_JOINTS][3];
 	int64_t t = feat_fwd_time(s, f);
-	int j, k, r, start = !s->started || f->segment != s->segment;
+	feat_track *pv = &s->prev;
+	double yaw0;
+	vec3 root0;
+	int j, k, r, start;
 
 	if ((r = load_joints(L, f, s->level, p)) != FEAT_OK ||
 	    (r = orient(L, p, &yaw)) != FEAT_OK)
 		return r;
-	if (!start) {
-		if (t <= s->t_us)
-			return FEAT_E_TIME;
-		dt = ((double)t - (double)s->t_us) / 1000.0;
-	}
+	if ((start = track_step(pv, f->segment, t, &dt)) < 0)
+		return FEAT_E_TIME;
 	root = p[L->root];
 	for (j = 0; j < L->njoints; j++) {
 		d = yaw_rotate(-yaw, v3_sub(p[j], root));
@@ -441,24 +471,26 @@ feat_forward(feat_fwd *s, const ksk_frame *f, float *v)
 		for (k = 0; k < 3; k++) {
 			v[L->pos + 3 * j + k] = (float)rel[j][k];
 			v[L->vel + 3 * j + k] = start ? 0.0f :
-			    (float)((rel[j][k] - s->rel[j][k]) / dt);
+			    (float)((rel[j][k] - pv->rel[j][k]) / dt);
 		}
 	}
 	if (start) {
-		s->yaw0 = yaw;
-		s->root0 = root;
+		yaw0 = yaw;
+		root0 = root;
 		v[L->yaw_rate] = 0.0f;
 		for (k = 0; k < 3; k++)
 			v[L->trans_rate + k] = 0.0f;
 	} else {
-		v[L->yaw_rate] = (float)(-wrap(yaw - s->yaw) / dt);
-		d = yaw_rotate(-yaw, v3_sub(root, s->root));
+		yaw0 = pv->yaw0;
+		root0 = pv->root0;
+		v[L->yaw_rate] = (float)(-wrap(yaw - pv->yaw) / dt);
+		d = yaw_rotate(-yaw, v3_sub(root, pv->root));
 		v[L->trans_rate + 0] = (float)(d.x / dt);
 		v[L->trans_rate + 1] = (float)(d.y / dt);
 		v[L->trans_rate + 2] = (float)(d.z / dt);
 	}
-	v[L->yaw] = (float)(-wrap(yaw - s->yaw0));
-	d = yaw_rotate(-s->yaw0, v3_sub(root, s->root0));
+	v[L->yaw] = (float)(-wrap(yaw - yaw0));
+	d = yaw_rotate(-yaw0, v3_sub(root, root0));
 	v[L->trans + 0] = (float)d.x;
 	v[L->trans + 1] = (float)d.y;
 	v[L->trans + 2] = (float)d.z;
@@ -475,13 +507,7 @@ feat_forward(feat_fwd *s, const ksk_frame *f, float *v)
 	for (j = 0; j < L->nchannels; j++)
 		if (!isfinite(v[j]))
 			return FEAT_E_VALUE;
-
-	s->started = 1;
-	s->segment = f->segment;
-	s->t_us = t;
-	s->yaw = yaw;
-	s->root = root;
-	memcpy(s->rel, rel, sizeof rel);
+	track_keep(pv, f->segment, t, yaw, root, yaw0, root0, rel);
 	return FEAT_OK;
 }
 
@@ -511,7 +537,7 @@ feat_inv_start(feat_inv *s, vec3 root0, double yaw0)
 {
 	s->origin = root0;
 	s->origin_yaw = wrap(yaw0);
-	s->started = 0;
+	s->prev.started = 0;
 }
 
 int
@@ -540,30 +566,27 @@ feat_inverse(feat_inv *s, const float *v, int64_t t_us, uint32_t segment,
     ksk_frame *out)
 {
 	const feat_layout *L = s->L;
-	int start = !s->started || segment != s->segment;
+	feat_track *pv = &s->prev;
 	double dt = 0, yaw, yaw0, rel[KSK_MAX_JOINTS][3], w;
 	vec3 root, root0, d, world[KSK_MAX_JOINTS];
-	int i, j, k;
+	int i, j, k, start;
 
 	for (i = 0; i < L->contact; i++)
 		if (!isfinite(v[i]))
 			return FEAT_E_VALUE;
-	if (!start) {
-		if (t_us <= s->t_us)
-			return FEAT_E_TIME;
-		dt = ((double)t_us - (double)s->t_us) / 1000.0;
-	}
+	if ((start = track_step(pv, segment, t_us, &dt)) < 0)
+		return FEAT_E_TIME;
 	if (start) {
 		yaw0 = s->origin_yaw;
 		root0 = s->origin;
 	} else {
-		yaw0 = s->yaw0;
-		root0 = s->root0;
+		yaw0 = pv->yaw0;
+		root0 = pv->root0;
 	}
 	/* Yaw: absolute from A0 blended with previous + rate dt. */
 	yaw = wrap(yaw0 - v[L->yaw]);
 	if (!start) {
-		double rel_yaw = s->yaw - v[L->yaw_rate] * dt;
+		double rel_yaw = pv->yaw - v[L->yaw_rate] * dt;
 
 		yaw = wrap(rel_yaw + s->b.yaw_abs * wrap(yaw - rel_yaw));
 	}
@@ -573,7 +596,7 @@ feat_inverse(feat_inv *s, const float *v, int64_t t_us, uint32_t segment,
 	if (!start) {
 		d = yaw_rotate(yaw, v3(v[L->trans_rate] * dt,
 		    v[L->trans_rate + 1] * dt, v[L->trans_rate + 2] * dt));
-		d = v3_add(s->root, d);
+		d = v3_add(pv->root, d);
 		w = s->b.root_abs;
 		root = v3_add(v3_scale(root, w), v3_scale(d, 1.0 - w));
 	}
@@ -584,7 +607,7 @@ feat_inverse(feat_inv *s, const float *v, int64_t t_us, uint32_t segment,
 			rel[j][k] = v[L->pos + 3 * j + k];
 			if (w < 1.0)
 				rel[j][k] = w * rel[j][k] + (1.0 - w) *
-				    (s->rel[j][k] + v[L->vel + 3 * j + k] * dt);
+				    (pv->rel[j][k] + v[L->vel + 3 * j + k] * dt);
 		}
 		world[j] = v3_add(root, yaw_rotate(yaw, v3(rel[j][0], rel[j][1], rel[j][2])));
 		if (!(fabs(world[j].x) < 1e30 && fabs(world[j].y) < 1e30 &&
@@ -612,13 +635,6 @@ feat_inverse(feat_inv *s, const float *v, int64_t t_us, uint32_t segment,
 	} else
 		out->phase = NAN;
 
-	s->started = 1;
-	s->segment = segment;
-	s->t_us = t_us;
-	s->yaw = yaw;
-	s->yaw0 = yaw0;
-	s->root = root;
-	s->root0 = root0;
-	memcpy(s->rel, rel, sizeof rel);
+	track_keep(pv, segment, t_us, yaw, root, yaw0, root0, rel);
 	return FEAT_OK;
 }

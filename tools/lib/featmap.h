@@ -150,6 +150,21 @@ int feat_layout_from_header(feat_layout *L, const ksk_header *h,
 ksk_header *feat_skeleton_header(const feat_layout *L, double rate);
 
 /*
+ * What both maps keep of the frame before, for velocities and A0: whether
+ * a segment has begun, its id, the frame's time, root yaw and position,
+ * the segment's first frame's (A0's) yaw and root, and the root-relative
+ * joints.
+ */
+typedef struct feat_track {
+	int started;
+	uint32_t segment;
+	int64_t t_us;
+	double yaw, yaw0;
+	vec3 root, root0;
+	double rel[KSK_MAX_JOINTS][3];
+} feat_track;
+
+/*
  * Forward map: skeleton frames -> feature frames.
  */
 typedef struct feat_fwd {
@@ -157,12 +172,7 @@ typedef struct feat_fwd {
 	int level;		/* rotate each frame's floor normal onto +Y */
 	int have_time;		/* the stream carries device_us */
 	double us_per_index;	/* otherwise time = index * this */
-	int started;
-	uint32_t segment;
-	int64_t t_us;
-	double yaw, yaw0;
-	vec3 root, root0;
-	double rel[KSK_MAX_JOINTS][3];
+	feat_track prev;
 } feat_fwd;
 
 /* Prepares S for frames of skeleton header SKEL with layout L (which must
@@ -207,12 +217,7 @@ typedef struct feat_inv {
 	feat_blend b;
 	vec3 origin;		/* A0's root for the next segment */
 	double origin_yaw;
-	int started;
-	uint32_t segment;
-	int64_t t_us;
-	double yaw, yaw0;
-	vec3 root, root0;
-	double rel[KSK_MAX_JOINTS][3];
+	feat_track prev;
 } feat_inv;
 
 /* Prepares S with layout L (which must outlive S) and blend B (NULL:
