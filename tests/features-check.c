@@ -158,6 +158,16 @@ check_layout(const ksk_header *sk)
 	ksk_header_free(fh);
 }
 
+/* The forward map of SK's frames (sincos phase) in *L and *S, and a frame
+ * *F of SK for pose() to fill. */
+static void
+fwd_start(const ksk_header *sk, feat_layout *L, feat_fwd *s, ksk_frame *f)
+{
+	feat_layout_init(L, sk, FEAT_PHASE_SINCOS, NULL);
+	feat_fwd_init(s, L, sk);
+	ksk_frame_init(f, sk);
+}
+
 static void
 check_still(const ksk_header *sk)
 {
@@ -167,9 +177,7 @@ check_still(const ksk_header *sk)
 	float v[3][102];
 	int i, j, k, ok = 1;
 
-	feat_layout_init(&L, sk, FEAT_PHASE_SINCOS, NULL);
-	feat_fwd_init(&s, &L, sk);
-	ksk_frame_init(&f, sk);
+	fwd_start(sk, &L, &s, &f);
 	for (i = 0; i < 3; i++) {
 		pose(&f, v3(500, 1000, 2000), 0, NULL, 1000000 + 33333 * i, 0);
 		f.contact[0] = KSK_CONTACT_YES;
@@ -204,9 +212,7 @@ check_turn(const ksk_header *sk)
 	double w = 0.001, yaw = 0;	/* rad/ms, a left turn seen from above */
 	int i, j, ok = 1;
 
-	feat_layout_init(&L, sk, FEAT_PHASE_SINCOS, NULL);
-	feat_fwd_init(&s, &L, sk);
-	ksk_frame_init(&f, sk);
+	fwd_start(sk, &L, &s, &f);
 	for (i = 0; i <= 10; i++) {
 		yaw = 0.3 + w * 200.0 * i;
 		pose(&f, v3(-300, 1000, 1500), yaw, NULL, 200000 * (int64_t)i, 7);
@@ -244,9 +250,7 @@ check_translation(const ksk_header *sk)
 	float v[102];
 	int i;
 
-	feat_layout_init(&L, sk, FEAT_PHASE_SINCOS, NULL);
-	feat_fwd_init(&s, &L, sk);
-	ksk_frame_init(&f, sk);
+	fwd_start(sk, &L, &s, &f);
 	/* Facing +X (yaw pi/2), walking at (1, 0, 2) mm/ms in the world. */
 	for (i = 0; i <= 5; i++) {
 		double t = 40.0 * i;
@@ -277,9 +281,7 @@ check_segments(const ksk_header *sk)
 	float v[102];
 	int r;
 
-	feat_layout_init(&L, sk, FEAT_PHASE_SINCOS, NULL);
-	feat_fwd_init(&s, &L, sk);
-	ksk_frame_init(&f, sk);
+	fwd_start(sk, &L, &s, &f);
 	pose(&f, v3(0, 1000, 0), 0, NULL, 0, 1);
 	feat_forward(&s, &f, v);
 	pose(&f, v3(100, 1000, 0), 0.5, NULL, 100000, 1);
@@ -312,9 +314,7 @@ check_errors(const ksk_header *sk)
 	float v[102];
 	int j, r;
 
-	feat_layout_init(&L, sk, FEAT_PHASE_SINCOS, NULL);
-	feat_fwd_init(&s, &L, sk);
-	ksk_frame_init(&f, sk);
+	fwd_start(sk, &L, &s, &f);
 	pose(&f, v3(0, 1000, 0), 0, NULL, 0, 0);
 	for (j = 0; j < 15; j++)
 		f.view[0].joint[j][0] = 0;
@@ -395,9 +395,7 @@ check_roundtrip(const ksk_header *sk)
 	int i, j, k;
 	char what[128];
 
-	feat_layout_init(&L, sk, FEAT_PHASE_SINCOS, NULL);
-	feat_fwd_init(&s, &L, sk);
-	ksk_frame_init(&f, sk);
+	fwd_start(sk, &L, &s, &f);
 	for (i = 0; i < N; i++) {
 		double t = i * 33.3;
 
