@@ -146,9 +146,7 @@ main(void)
 		verdict(blas_set_bf16(1) < 0, "without bf16 instructions "
 		    "blas_set_bf16(1) refuses: %s", why);
 	}
-	free(A);
-	free(B);
-	free(C0);
+	operands_free();
 	free(c1);
 	free(c2);
 	return tap_failed;

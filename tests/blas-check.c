@@ -116,9 +116,7 @@ main(int argc, char *argv[])
 		verdict(memcmp(c1, c2, out * sizeof *c1) == 0, "%s: the same "
 		    "bits inside a parallel part", p->what);
 	}
-	free(A);
-	free(B);
-	free(C0);
+	operands_free();
 	free(c1);
 	free(c2);
 	return tap_failed;

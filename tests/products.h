@@ -31,6 +31,15 @@ fill(float *x, size_t n, unsigned seed)
 		x[i] = (float)(rand() / (RAND_MAX + 1.0) * 2 - 1);
 }
 
+/* Frees the operands A, B and C0 (each test allocates them for its shapes). */
+static void
+operands_free(void)
+{
+	free(A);
+	free(B);
+	free(C0);
+}
+
 /* C = op(A) op(B) + beta C, with C = C0 copied in beforehand by the
  * caller. */
 static void
