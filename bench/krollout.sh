@@ -19,12 +19,9 @@ PATH=$build/bin:$PATH
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/krollout-bench.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT
 cd "$tmp" || exit 1
-# Debian's python3-torch lives in /usr/bin/python3's path, which a pyenv
-# or venv python3 earlier in PATH does not see.
-torch=no
-for py in ${PYTHON:-} /usr/bin/python3 python3; do
-	if "$py" -c 'import torch' 2>/dev/null; then torch=yes; break; fi
-done
+. "$top/tests/kernels.sh"
+. "$top/bench/lib.sh"
+bench_torch
 # A 40 s take at 5 fps: stepping in place, one 2 s cycle.
 awk -v N=200 'BEGIN {
 	split("head neck l_shoulder r_shoulder l_elbow r_elbow l_hand r_hand torso l_hip r_hip l_knee r_knee l_foot r_foot", J, " ")
@@ -48,18 +45,17 @@ awk -v N=200 'BEGIN {
 # ktrain's own kernel fix picks it (never AVX-512 kernels on a CPU
 # without AVX-512), or FAST=SET, another one it executes: AVX2 kernels on
 # an AVX-512 CPU stand for an AVX2-only one.
-. "$top/tests/kernels.sh"
 fast=$(bench_kernels) || exit 2
-echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
+bench_cpu
 echo "fast environment: ${fast:-no} kernels; OPENBLAS_* unset in both"
 printf 'env\tnet\tkrollout steps/s\tpytorch windows/s\tratio\n'
 for env in default fast; do
-	if [ $env = fast ]; then set -- env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE ${fast:+OPENBLAS_CORETYPE=$fast} OMP_WAIT_POLICY=passive
-	else set -- env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE; fi
+	# The two environments: see bench_env in bench/lib.sh.
+	set -- $(bench_env $env "$fast")
 	old=$IFS; IFS=,
 	for net in ${NETS:-lstm 1024 512,lstm 512 256,lstm 128 64,gru 512 256,rnn 512 256}; do
 		IFS=$old
-		c=${net%% *}; rest=${net#* }; H=${rest% *}; D=${rest#* }
+		bench_net "$net"
 		[ -f "net-$c-$H.ksm" ] || ktrain --cell "$c" --units "$H" --dense-units "$D" -e 1 \
 			-o "net-$c-$H.ksm" take.ksf 2>/dev/null || { echo "ktrain failed"; continue; }
 		case $H in 1024) n=300 ;; 512) n=1000 ;; *) n=5000 ;; esac

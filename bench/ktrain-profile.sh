@@ -31,6 +31,7 @@ awk 'BEGIN { OFS = "\t"; print "#ksk\t1.0\tfeature"; print "#rate\t5"
 		for (c = 0; c < 100; c++) l = l "\t" sin(0.3 * i + c); print l } }' |
 	kpack -o data.ksf || exit 1
 . "$top/tests/kernels.sh"
+. "$top/bench/lib.sh"
 fast=$(bench_kernels) || exit 2
 set -- ${NET:-lstm 1024 512}
 j=${THREADS:-2}
@@ -47,7 +48,7 @@ perf record -q -F 999 -D "$skip" -o perf.data -- \
 	--cell "$1" --units "$2" --dense-units "$3" -e 4 --patience 100 --dropout 0 \
 	--recurrent-dropout 0 --log log.tsv -o /dev/null -f data.ksf 2>/dev/null || exit 1
 sps=$(awk -F'\t' 'NR > 2 { s += $NF; n++ } END { printf "%.1f", n * 395 / s }' log.tsv)
-echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
+bench_cpu
 echo "net: $1 $2/$3, -j $j, ${fast:-default} kernels, $sps samples/s while profiled"
 perf report -i perf.data --no-children --sort sym --stdio 2>/dev/null |
 awk '/^#/ || NF < 3 { next }

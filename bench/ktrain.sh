@@ -28,12 +28,9 @@ cc -O2 $(pkg-config --cflags openblas) "$top/bench/ktrain-sgemm.c" \
 # differ from the "fast" ones only where that is not the fastest set.
 printf 'char *openblas_get_corename(void);\nint puts(const char *);\nint main(void) { puts(openblas_get_corename()); return 0; }\n' >corename.c &&
 	cc corename.c $(pkg-config --libs openblas) -o corename || exit 1
-# Debian's python3-torch lives in /usr/bin/python3's path, which a pyenv
-# or venv python3 earlier in PATH does not see.
-torch=no
-for py in ${PYTHON:-} /usr/bin/python3 python3; do
-	if "$py" -c 'import torch' 2>/dev/null; then torch=yes; break; fi
-done
+. "$top/tests/kernels.sh"
+. "$top/bench/lib.sh"
+bench_torch
 # 100 channels, 400 frames of one segment: 395 windows, 13 batches.
 awk 'BEGIN { OFS = "\t"; print "#ksk\t1.0\tfeature"; print "#rate\t5"
 	for (c = 0; c < 100; c++) print "#channel\tf" c ".x\t1"
@@ -55,9 +52,8 @@ median() {
 # ktrain's own kernel fix picks it (never AVX-512 kernels on a CPU
 # without AVX-512), or FAST=SET, another one it executes: AVX2 kernels on
 # an AVX-512 CPU stand for an AVX2-only one.
-. "$top/tests/kernels.sh"
 fast=$(bench_kernels) || exit 2
-echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
+bench_cpu
 echo "fast environment: ${fast:-no} kernels; OPENBLAS_* unset in both"
 # The machine's practical FMA peak: one 2048^3 sgemm on the fast kernels.
 for t in 2 1; do
@@ -66,16 +62,12 @@ done
 echo "openblas picks by itself: $(env -u OPENBLAS_CORETYPE ./corename) kernels"
 printf 'env\tnet\tktrain samples/s\tGFLOP/s\tsgemm GFLOP/s\t%% of sgemm\tpytorch samples/s\tratio\n'
 for env in default fast; do
-	# default: a fresh machine's environment, without the OPENBLAS_*
-	# variables some sites set (ktrain then picks OpenBLAS' fast kernels
-	# by itself, PyTorch runs what OpenBLAS picks); fast: both told to use
-	# the fastest set this CPU executes.
-	if [ $env = fast ]; then set -- env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE ${fast:+OPENBLAS_CORETYPE=$fast} OMP_WAIT_POLICY=passive
-	else set -- env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE; fi
+	# The two environments: see bench_env in bench/lib.sh.
+	set -- $(bench_env $env "$fast")
 	old=$IFS; IFS=,
 	for net in ${NETS:-lstm 1024 512,lstm 512 256,lstm 128 64,gru 512 256,rnn 512 256}; do
 		IFS=$old
-		c=${net%% *}; rest=${net#* }; H=${rest% *}; D=${rest#* }
+		bench_net "$net"
 		case $H in 1024) e=3 ;; 512) e=4 ;; *) e=10 ;; esac
 		case $H in 1024) nb=6 ;; 512) nb=15 ;; *) nb=60 ;; esac
 		: >ks.txt; : >pt.txt; : >sg.txt
