@@ -41,19 +41,13 @@ awk -v N=200 'BEGIN {
 		}
 		print line
 	} }' | kpack -o take.ksk && kfeat take.ksk -o take.ksf || exit 1
-# The "fast" environment: the fastest kernel set this CPU executes, as
-# ktrain's own kernel fix picks it (never AVX-512 kernels on a CPU
-# without AVX-512), or FAST=SET, another one it executes: AVX2 kernels on
-# an AVX-512 CPU stand for an AVX2-only one.
-fast=$(bench_kernels) || exit 2
-bench_cpu
-echo "fast environment: ${fast:-no} kernels; OPENBLAS_* unset in both"
+bench_fast
 printf 'env\tnet\tkrollout steps/s\tpytorch windows/s\tratio\n'
 for env in default fast; do
 	# The two environments: see bench_env in bench/lib.sh.
 	set -- $(bench_env $env "$fast")
 	old=$IFS; IFS=,
-	for net in ${NETS:-lstm 1024 512,lstm 512 256,lstm 128 64,gru 512 256,rnn 512 256}; do
+	for net in $(bench_nets); do
 		IFS=$old
 		bench_net "$net"
 		[ -f "net-$c-$H.ksm" ] || ktrain --cell "$c" --units "$H" --dense-units "$D" -e 1 \

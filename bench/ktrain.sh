@@ -48,13 +48,7 @@ flops() {
 median() {
 	sort -n "$1" | awk '{ v[NR] = $1 } END { printf "%.1f", NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'
 }
-# The "fast" environment: the fastest kernel set this CPU executes, as
-# ktrain's own kernel fix picks it (never AVX-512 kernels on a CPU
-# without AVX-512), or FAST=SET, another one it executes: AVX2 kernels on
-# an AVX-512 CPU stand for an AVX2-only one.
-fast=$(bench_kernels) || exit 2
-bench_cpu
-echo "fast environment: ${fast:-no} kernels; OPENBLAS_* unset in both"
+bench_fast
 # The machine's practical FMA peak: one 2048^3 sgemm on the fast kernels.
 for t in 2 1; do
 	echo "sgemm 2048^3, $t thread(s), ${fast:-default} kernels: $(env -u OPENBLAS_L2_SIZE ${fast:+OPENBLAS_CORETYPE=$fast} OPENBLAS_NUM_THREADS=$t ./sgemm peak 2048) GFLOP/s"
@@ -65,7 +59,7 @@ for env in default fast; do
 	# The two environments: see bench_env in bench/lib.sh.
 	set -- $(bench_env $env "$fast")
 	old=$IFS; IFS=,
-	for net in ${NETS:-lstm 1024 512,lstm 512 256,lstm 128 64,gru 512 256,rnn 512 256}; do
+	for net in $(bench_nets); do
 		IFS=$old
 		bench_net "$net"
 		case $H in 1024) e=3 ;; 512) e=4 ;; *) e=10 ;; esac

@@ -5,6 +5,10 @@
 #   bench_torch         torch=yes and py a python3 that imports torch, or
 #                       torch=no
 #   bench_cpu           the "cpu: MODEL, N cpus, load L" line
+#   bench_fast          fast=the fast kernel set (exits 2 on a bad FAST),
+#                       then the cpu line and the fast environment's
+#   bench_nets          the nets of the rows: $NETS, else the five,
+#                       'cell units dense-units' each, comma-separated
 #   bench_env ENV FAST  the env(1) words of a row's environment, for
 #                       set -- $(bench_env "$env" "$fast")
 #   bench_net NET       c, H and D of NET, 'cell units dense-units'
@@ -20,6 +24,20 @@ bench_torch() {
 
 bench_cpu() {
 	echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cpus, load $(cut -d' ' -f1 /proc/loadavg)"
+}
+
+# The "fast" environment: the fastest kernel set this CPU executes, as
+# ktrain's own kernel fix picks it (never AVX-512 kernels on a CPU
+# without AVX-512), or FAST=SET, another one it executes: AVX2 kernels on
+# an AVX-512 CPU stand for an AVX2-only one.
+bench_fast() {
+	fast=$(bench_kernels) || exit 2
+	bench_cpu
+	echo "fast environment: ${fast:-no} kernels; OPENBLAS_* unset in both"
+}
+
+bench_nets() {
+	echo "${NETS:-lstm 1024 512,lstm 512 256,lstm 128 64,gru 512 256,rnn 512 256}"
 }
 
 # default: a fresh machine's environment, without the OPENBLAS_* variables
