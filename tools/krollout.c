@@ -227,6 +227,8 @@ put_step(nn_model *m, int b, int t, int w, const float *v)
 
 /* Most seeds in one batch: each holds two open outputs. */
 #define MAX_SEEDS 256
+/* The most frames one rollout generates, by --steps or --seconds. */
+#define MAX_STEPS 100000000L
 
 /*
  * One rollout of a batch: its seed, the inverse map that rebuilds its
@@ -529,7 +531,7 @@ parse_options(run *u, cmdline *cm, int argc, char *argv[])
 			break;
 		case 'O': u->offset = opt_long("offset", optarg, 0, 1000000000L); break;
 		case 't': cm->seconds = opt_double("seconds", optarg, 0, 1e7); u->steps = -1; break;
-		case 'n': u->steps = opt_long("steps", optarg, 0, 100000000L); break;
+		case 'n': u->steps = opt_long("steps", optarg, 0, MAX_STEPS); break;
 		case OPT_YAW: u->blend.yaw_abs = opt_double("yaw-abs", optarg, 0, 1); break;
 		case OPT_POS: u->blend.pos_abs = opt_double("pos-abs", optarg, 0, 1); break;
 		case OPT_ROOT: u->blend.root_abs = opt_double("root-abs", optarg, 0, 1); break;
@@ -650,8 +652,18 @@ rollout_all(run *u, double seconds)
 		tool_error("invalid value '%s' for --push-joint: %s", u->pu.joint, why);
 		return EXIT_USAGE;
 	}
-	if (u->steps < 0)
-		u->steps = (long)floor(seconds * u->rate + 0.5);
+	if (u->steps < 0) {
+		/* --steps' own bound: the model's rate (up to 1e6 Hz) times
+		 * --seconds would otherwise set any trip count. */
+		double n = floor(seconds * u->rate + 0.5);
+
+		if (n > (double)MAX_STEPS) {
+			tool_header_error(u->model_path, "%g s at the model's %g Hz is more "
+			    "than %ld frames", seconds, u->rate, MAX_STEPS);
+			return EXIT_DATA;
+		}
+		u->steps = (long)n;
+	}
 	if (make_headers(u) < 0)
 		return EXIT_DATA;
 	for (i = 0; i < u->n; i++)
