@@ -622,20 +622,23 @@ bad:
  * optimiser options not given are taken from the checkpoint, so that
  * `ktrain --resume FILE` alone goes on as the run began.  Only --epochs
  * and --patience may differ: they say how much longer to train.
- * 0, or -1 after a message.
+ * 0, or after a message the exit status: EXIT_USAGE for an option that
+ * differs, EXIT_DATA for a checkpoint value out of its option's range.
  */
 static int
 resume_check(cmdline *cl, const nn_model *m)
 {
 	const nn_config *c = &m->net.c;
-	struct { int code; const char *opt, *meta; double *v; } t[] = {
-		{ OPT_LR, "lr", "train.lr", &cl->o.adam.lr },
-		{ OPT_DRATE, "decay-rate", "train.decay_rate", &cl->o.adam.decay_rate },
-		{ OPT_DSTEPS, "decay-steps", "train.decay_steps", &cl->o.adam.decay_steps },
-		{ OPT_BETA1, "beta1", "train.beta1", &cl->o.adam.beta1 },
-		{ OPT_BETA2, "beta2", "train.beta2", &cl->o.adam.beta2 },
-		{ OPT_EPS, "epsilon", "train.epsilon", &cl->o.adam.eps },
-		{ OPT_MINDELTA, "min-delta", "train.min_delta", &cl->o.min_delta },
+	/* The checkpoint's values are held to the options' own ranges
+	 * (parse_args), which a hand-made or damaged file would pass by. */
+	struct { int code; const char *opt, *meta; double *v, lo, hi; } t[] = {
+		{ OPT_LR, "lr", "train.lr", &cl->o.adam.lr, 0, 1e3 },
+		{ OPT_DRATE, "decay-rate", "train.decay_rate", &cl->o.adam.decay_rate, 1e-9, 1 },
+		{ OPT_DSTEPS, "decay-steps", "train.decay_steps", &cl->o.adam.decay_steps, 1, 1e15 },
+		{ OPT_BETA1, "beta1", "train.beta1", &cl->o.adam.beta1, 0, 0.999999999 },
+		{ OPT_BETA2, "beta2", "train.beta2", &cl->o.adam.beta2, 0, 0.999999999 },
+		{ OPT_EPS, "epsilon", "train.epsilon", &cl->o.adam.eps, 1e-30, 1 },
+		{ OPT_MINDELTA, "min-delta", "train.min_delta", &cl->o.min_delta, 0, 1e30 },
 	};
 	struct { int code; const char *opt; double given, ckpt; } n[] = {
 		{ OPT_CELL, "cell", cl->net.cell, c->cell },
@@ -656,7 +659,7 @@ resume_check(cmdline *cl, const nn_model *m)
 		if (cl->given[n[i].code] && fabs(n[i].given - n[i].ckpt) > 1e-12) {
 			tool_header_error(cl->resume, "--%s differs from the checkpoint's "
 			    "net; resume without it or start afresh", n[i].opt);
-			return -1;
+			return EXIT_USAGE;
 		}
 	for (i = 0; i < sizeof t / sizeof t[0]; i++) {
 		if ((v = ksk_header_get_meta(m->h, t[i].meta)) == NULL)
@@ -664,12 +667,17 @@ resume_check(cmdline *cl, const nn_model *m)
 		x = strtod(v, &end);
 		if (end == v)
 			continue;
+		if (!(x >= t[i].lo && x <= t[i].hi)) {
+			tool_header_error(cl->resume, "'%s' is %.40s, not within %g to %g",
+			    t[i].meta, v, t[i].lo, t[i].hi);
+			return EXIT_DATA;
+		}
 		if (!cl->given[t[i].code])
 			*t[i].v = x;
 		else if (*t[i].v != x) {
 			tool_header_error(cl->resume, "--%s %.17g differs from the "
 			    "checkpoint's %.17g", t[i].opt, *t[i].v, x);
-			return -1;
+			return EXIT_USAGE;
 		}
 	}
 	/* the batch sized the checkpoint's buffers when it was read */
@@ -677,16 +685,21 @@ resume_check(cmdline *cl, const nn_model *m)
 	    strtol(v, &end, 10) != cl->o.batch && end != v) {
 		tool_header_error(cl->resume, "--batch %d differs from the "
 		    "checkpoint's %s; resume with --batch %s", cl->o.batch, v, v);
-		return -1;
+		return EXIT_USAGE;
 	}
 	if ((v = ksk_header_get_meta(m->h, "train.seed")) != NULL &&
 	    (x = strtod(v, &end), end != v)) {
+		if (!(x >= 0 && x <= 0x7fffffffL && x == floor(x))) {
+			tool_header_error(cl->resume, "'train.seed' is %.40s, not an "
+			    "integer within 0 to %ld", v, 0x7fffffffL);
+			return EXIT_DATA;
+		}
 		if (!cl->given['s'])
 			cl->o.seed = (uint64_t)x;
 		else if ((double)cl->o.seed != x) {
 			tool_header_error(cl->resume, "--seed %llu differs from the "
 			    "checkpoint's %s", (unsigned long long)cl->o.seed, v);
-			return -1;
+			return EXIT_USAGE;
 		}
 	}
 	return 0;
@@ -741,10 +754,10 @@ train_plain(cmdline *cl, const kt_data *d, const kt_data *vd)
 			kt_state_free(&st);
 			return EXIT_DATA;
 		}
-		if (resume_check(cl, &m) < 0) {
+		if ((ost = resume_check(cl, &m)) != 0) {
 			nn_model_free(&m);
 			kt_state_free(&st);
-			return EXIT_USAGE;
+			return ost;
 		}
 	} else if (kt_model_new(&m, &st, &cl->o, cl->net, d, d->win, ntw) < 0)
 		return EXIT_DATA;
