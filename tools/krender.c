@@ -201,7 +201,7 @@ times_from_rate(stream *s)
 	int64_t i;
 
 	for (i = 0; i < s->n; i++)
-		s->f[i].t = (double)(s->f[i].index - s->f[0].index) / r;
+		s->f[i].t = ((double)s->f[i].index - (double)s->f[0].index) / r;
 	for (i = 1; i < s->n; i++)
 		if (s->f[i].t <= s->f[i - 1].t)
 			s->f[i].t = s->f[i - 1].t + 1 / r;

@@ -176,7 +176,7 @@ jumps_add(kcheck *c, vcheck *v, const ksk_view *w, const ksk_frame *f)
 	int j;
 
 	if (!(ms > 0))
-		ms = period_us(c) / 1e3 * (double)(f->index - v->prev_index);
+		ms = period_us(c) / 1e3 * ((double)f->index - (double)v->prev_index);
 	if (!(ms > 0))
 		return;
 	for (j = 0; j < c->joints; j++) {
@@ -251,8 +251,14 @@ clock_add(kcheck *c, const ksk_frame *f)
 	if (c->have_t && f->segment == c->last_segment) {
 		double d = (double)(f->device_us - c->last_t);
 
-		if (f->index > c->last_index + 1)
-			c->missing += f->index - c->last_index - 1;
+		/* Any two indices may follow each other: the gap is taken
+		 * unsigned (exact) and the sum saturates, so neither overflows. */
+		if (f->index > c->last_index) {
+			uint64_t gap = (uint64_t)f->index - (uint64_t)c->last_index - 1;
+
+			c->missing = gap > (uint64_t)(INT64_MAX - c->missing) ? INT64_MAX :
+			    c->missing + (int64_t)gap;
+		}
 		if (d > 0) {
 			double p = period_us(c);
 
@@ -277,7 +283,7 @@ void
 kcheck_frame(kcheck *c, const ksk_frame *f)
 {
 	int contiguous = c->have_t && f->segment == c->last_segment &&
-	    f->index == c->last_index + 1;
+	    f->index > c->last_index && (uint64_t)f->index - (uint64_t)c->last_index == 1;
 	int i;
 
 	clock_add(c, f);

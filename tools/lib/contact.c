@@ -72,7 +72,7 @@ velocity(const cn_motion *m, long k, int j, long lo, long hi, int stride,
 	v[0] = v[1] = 0;
 	if (a == b)
 		return;
-	dt = (double)(m->index[b] - m->index[a]) / m->rate * 1000;
+	dt = ((double)m->index[b] - (double)m->index[a]) / m->rate * 1000;	/* any indices */
 	if (!(dt > 0))
 		dt = (double)(b - a) / m->rate * 1000;
 	v[0] = hypot((double)pb[0] - pa[0], (double)pb[2] - pa[2]) / dt;
