@@ -3,8 +3,11 @@
  * fuzz-model - libFuzzer harness for the model loader that krollout,
  * ktrain --resume and kmetric use (nn_model_read() in tools/lib/nn.c): any
  * bytes, read as a model; a model that loads runs one forward pass.  Built
- * by `make fuzz` with -fsanitize=fuzzer, and by `make check` with
- * tests/fuzz/replay.c (tests/fuzz/replay-model).
+ * by `make fuzz` with -fsanitize=fuzzer and the structure-aware mutator
+ * below (KSK_FUZZ_MUTATOR), and by `make check` with tests/fuzz/replay.c
+ * (tests/fuzz/replay-model), which replays tests/fuzz/corpus/model: small
+ * valid models of each cell type (ktrain's, with and without Adam's
+ * moments) and what the fuzzer kept from them.
  */
 #include <config.h>
 
@@ -47,3 +50,297 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	fclose(fp);
 	return 0;
 }
+
+#ifdef KSK_FUZZ_MUTATOR
+/*
+ * The structure-aware mutator (make fuzz only: libFuzzer calls it instead
+ * of its own byte mutations).  Random bytes almost never make a model the
+ * reader takes as far as its numeric checks, so three times in four it
+ * changes one thing of a model while keeping the stream valid: a tensor
+ * value (to a value at or just past a bound the reader states, a special
+ * value, a scaled or bit-flipped one), a whole tensor filled with one such
+ * value, a configuration value in the header's metadata, the header's
+ * rate, or a tensor chunk dropped or repeated; then it recomputes every
+ * CRC, so that what it finds replays through the checked build as it is.
+ */
+#include <math.h>
+#include <string.h>
+#include <zlib.h>
+
+size_t LLVMFuzzerMutate(uint8_t *data, size_t size, size_t max_size);
+size_t LLVMFuzzerCustomMutator(uint8_t *data, size_t size, size_t max_size,
+    unsigned int seed);
+
+#define MAX_CHUNKS 64
+
+static uint32_t mrng;
+
+static uint32_t
+mrand(void)
+{
+	mrng ^= mrng << 13;
+	mrng ^= mrng >> 17;
+	mrng ^= mrng << 5;
+	return mrng;
+}
+
+static uint32_t
+get32(const uint8_t *p)
+{
+	return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
+	    (uint32_t)p[3] << 24;
+}
+
+static void
+put32(uint8_t *p, uint32_t v)
+{
+	p[0] = (uint8_t)v;
+	p[1] = (uint8_t)(v >> 8);
+	p[2] = (uint8_t)(v >> 16);
+	p[3] = (uint8_t)(v >> 24);
+}
+
+static void
+putf(uint8_t *p, float f)
+{
+	uint32_t v;
+
+	memcpy(&v, &f, 4);
+	put32(p, v);
+}
+
+static float
+getf(const uint8_t *p)
+{
+	uint32_t v = get32(p);
+	float f;
+
+	memcpy(&f, &v, 4);
+	return f;
+}
+
+/* Values at the reader's bounds (nn.h: NN_MAX_WEIGHT, NN_MIN_STD,
+ * NN_MAX_STD, NN_MAX_LOSS_W; layout indices) and just past them. */
+static float
+interesting(float old)
+{
+	static const float v[] = { 0.0f, -0.0f, 1.0f, -1.0f, 2.0f, 0.5f,
+	    NN_MAX_WEIGHT, -NN_MAX_WEIGHT, 10001.0f, -10001.0f, 3.4e38f, -3.4e38f,
+	    NN_MIN_STD, 9.9e-10f, 1e-45f, NN_MAX_STD, 1.0001e7f, -1e7f,
+	    NN_MAX_LOSS_W, 1.0001e6f, 1e-3f, 88.0f, -87.0f, 1e3f, 4095.0f, 4096.0f,
+	    0.999f, 1.5f, 1e30f };
+	uint32_t bits;
+
+	switch (mrand() % 6) {
+	case 0:
+		return NAN;
+	case 1:
+		return (mrand() & 1) ? INFINITY : -INFINITY;
+	case 2:
+		return old * powf(10.0f, (float)(int)(mrand() % 9) - 2.0f);
+	case 3:
+		memcpy(&bits, &old, 4);
+		bits ^= 1u << (mrand() % 32);
+		memcpy(&old, &bits, 4);
+		return old;
+	default:
+		return v[mrand() % (sizeof v / sizeof v[0])];
+	}
+}
+
+/* Configuration values to try in a model.* metadata entry. */
+static const char *const meta_vals[] = { "0", "1", "2", "3", "-1", "64", "65",
+    "8192", "8193", "4096", "4097", "0.5", "0.999", "1", "1e308", "nan", "inf",
+    "-0", "1.0000001", "2147483648", "lstm", "gru", "rnn", "simplernn", "tanh",
+    "relu", "sigmoid", "linear", "" };
+
+/* Offsets of the chunks of a stream of SIZE bytes; their count, 0 when
+ * DATA is not a stream. */
+static int
+chunks(const uint8_t *data, size_t size, size_t *off)
+{
+	size_t o = 20;
+	int n = 0;
+
+	if (size < 20 || memcmp(data, "\x89KSK", 4) != 0)
+		return 0;
+	while (o + 12 <= size && n < MAX_CHUNKS) {
+		uint32_t len = get32(data + o + 4);
+
+		if (len > size - o - 12)
+			break;
+		off[n++] = o;
+		o += 12 + (size_t)len;
+	}
+	return n;
+}
+
+static void
+fix_crcs(uint8_t *data, size_t size)
+{
+	size_t off[MAX_CHUNKS];
+	int n = chunks(data, size, off), i;
+
+	if (size >= 20)
+		put32(data + 16, (uint32_t)crc32(0, data, 16));
+	for (i = 0; i < n; i++) {
+		uint32_t len = get32(data + off[i] + 4);
+
+		put32(data + off[i] + 8 + len,
+		    (uint32_t)crc32(0, data + off[i], 8 + len));
+	}
+}
+
+/* The values of the tensor chunk at O: their offset and count, or 0. */
+static size_t
+tensor_values(const uint8_t *data, size_t o, size_t *count)
+{
+	uint32_t len = get32(data + o + 4);
+	size_t p = o + 8, end = p + len, nd, k;
+
+	if (p >= end)
+		return 0;
+	p += 1 + (size_t)data[p];
+	if (p >= end)
+		return 0;
+	nd = data[p++];
+	for (k = 0; k < nd && p + 4 <= end; k++)
+		p += 4;
+	if (k < nd || p >= end)
+		return 0;
+	*count = (end - p) / 4;
+	return *count > 0 ? p : 0;
+}
+
+/* Replaces a model.* metadata value, or the rate, of the header at O;
+ * the new size, or 0 when there was nothing to change. */
+static size_t
+mutate_header(uint8_t *data, size_t size, size_t max_size, size_t o)
+{
+	uint32_t len = get32(data + o + 4);
+	size_t p = o + 8, end = p + len, k, n, at[KSK_MAX_META], vlen[KSK_MAX_META];
+	size_t nm = 0, keylen, pick, nl, ol;
+	const char *nv;
+
+	if (len < 24)
+		return 0;
+	if (mrand() % 8 == 0) {
+		static const double rates[] = { 0, 1e-3, 9e-4, 1e6, 1e6 + 1, 30, 5,
+		    -1, 1e300 };
+		double r = rates[mrand() % (sizeof rates / sizeof rates[0])];
+
+		memcpy(data + p + 16, &r, 8);	/* little-endian hosts only */
+		return size;
+	}
+	p += 24;
+	if (p >= end)
+		return 0;
+	p += 1 + (size_t)data[p];		/* units */
+	if (p + 4 > end)
+		return 0;
+	n = get32(data + p);
+	p += 4;
+	for (k = 0; k < n && p < end; k++)	/* joints */
+		p += 1 + (size_t)data[p] + 4;
+	if (p + 4 > end)
+		return 0;
+	n = get32(data + p);
+	p += 4;
+	for (k = 0; k < n && p < end; k++) {	/* channels */
+		p += 1 + (size_t)data[p];
+		if (p < end)
+			p += 1 + (size_t)data[p];
+	}
+	if (p + 4 > end)
+		return 0;
+	n = get32(data + p);
+	p += 4;
+	for (k = 0; k < n && p < end && nm < KSK_MAX_META; k++) {
+		keylen = data[p];
+		if (p + 1 + keylen + 4 > end)
+			return 0;
+		ol = get32(data + p + 1 + keylen);
+		if (keylen > 6 && memcmp(data + p + 1, "model.", 6) == 0) {
+			at[nm] = p + 1 + keylen;
+			vlen[nm++] = ol;
+		}
+		p += 1 + keylen + 4 + ol;
+	}
+	if (nm == 0 || p > end)
+		return 0;
+	pick = mrand() % nm;
+	nv = meta_vals[mrand() % (sizeof meta_vals / sizeof meta_vals[0])];
+	nl = strlen(nv);
+	ol = vlen[pick];
+	if (size - ol + nl > max_size)
+		return 0;
+	memmove(data + at[pick] + 4 + nl, data + at[pick] + 4 + ol,
+	    size - (at[pick] + 4 + ol));
+	memcpy(data + at[pick] + 4, nv, nl);
+	put32(data + at[pick], (uint32_t)nl);
+	put32(data + o + 4, (uint32_t)(len - ol + nl));
+	return size - ol + nl;
+}
+
+size_t
+LLVMFuzzerCustomMutator(uint8_t *data, size_t size, size_t max_size,
+    unsigned int seed)
+{
+	size_t off[MAX_CHUNKS], tn[MAX_CHUNKS], out = 0;
+	int n, nt = 0, i, hdr = -1;
+
+	mrng = seed ? seed : 1;
+	n = chunks(data, size, off);
+	for (i = 0; i < n; i++) {
+		if (memcmp(data + off[i], "ktns", 4) == 0)
+			tn[nt++] = (size_t)i;
+		else if (memcmp(data + off[i], "khdr", 4) == 0)
+			hdr = i;
+	}
+	if (nt == 0 || mrand() % 4 == 0)
+		return LLVMFuzzerMutate(data, size, max_size);
+	switch (mrand() % 8) {
+	case 0:	/* a configuration value or the rate */
+		if (hdr >= 0)
+			out = mutate_header(data, size, max_size, off[hdr]);
+		break;
+	case 1: {	/* a tensor chunk dropped or repeated */
+		size_t o = off[tn[mrand() % nt]], clen = 12 + get32(data + o + 4);
+
+		if (mrand() & 1) {
+			memmove(data + o, data + o + clen, size - o - clen);
+			out = size - clen;
+		} else if (size + clen <= max_size) {
+			memmove(data + o + clen, data + o, size - o);
+			out = size + clen;
+		}
+		break;
+	}
+	case 2: {	/* a whole tensor of one value */
+		size_t cnt, p = tensor_values(data, off[tn[mrand() % nt]], &cnt), k;
+		float v = interesting(1.0f);
+
+		if (p != 0) {
+			for (k = 0; k < cnt; k++)
+				putf(data + p + 4 * k, v);
+			out = size;
+		}
+		break;
+	}
+	default: {	/* one value */
+		size_t cnt, p = tensor_values(data, off[tn[mrand() % nt]], &cnt);
+
+		if (p != 0) {
+			p += 4 * (mrand() % cnt);
+			putf(data + p, interesting(getf(data + p)));
+			out = size;
+		}
+		break;
+	}
+	}
+	if (out == 0)
+		return LLVMFuzzerMutate(data, size, max_size);
+	fix_crcs(data, out);
+	return out;
+}
+#endif
