@@ -488,9 +488,21 @@ speeds(work *wk, const params *pp, int swing, double *vv)
  * 100 mm), and lands at a tenth of it; the options are the floors, and
  * a slow take (the simulator's steps, 1.1 m/s) keeps them as they are.
  * --fixed keeps the options whatever the gait.
+ *
+ * That quarter is the ankle's speed at an instant, reached for about
+ * ROLL_MS of the roll.  Where a frame period (PERIOD, µs) is longer, a
+ * frame's speed is the mean over a whole period on its slower side
+ * (speeds()), of which the roll fills at most ROLL_MS, so the raised
+ * 'off' speed shrinks by ROLL_MS / PERIOD.  Unscaled, at 5 Hz a 4 m/s
+ * gait (a take that runs) would pass a foot that moved 200 mm on its
+ * slower side, one that had lifted early in the period: the PFNN take's
+ * slow turning steps were counted as stances.  At 20 Hz and above
+ * nothing changes.
  */
+#define ROLL_MS 50.0
+
 static void
-adapt(const params *pp, double gait, struct thresholds *th)
+adapt(const params *pp, double gait, double period, struct thresholds *th)
 {
 	th->h_on = pp->h_on;
 	th->h_off = pp->h_off;
@@ -500,7 +512,7 @@ adapt(const params *pp, double gait, struct thresholds *th)
 	if (pp->fixed || !isfinite(gait))
 		return;
 	th->v_on = fmax(th->v_on, 0.10 * gait);
-	th->v_off = fmax(th->v_off, 0.25 * gait);
+	th->v_off = fmax(th->v_off, 0.25 * gait * fmin(1, ROLL_MS * 1000 / period));
 	th->h_off = fmax(th->h_off, fmin(100, 30 * gait));
 }
 
@@ -564,7 +576,7 @@ detect(work *wk, const params *pp, int foot, const int *jt, int nj, double rest,
 			return -1;
 		heights(wk, pp, q == 0 ? rest : NAN, hh, tmp);
 		speeds(wk, pp, 0, vv);
-		adapt(pp, gait, &t);
+		adapt(pp, gait, wk->tk.period, &t);
 		hysteresis(wk, hh, vv, &t, lab);
 		if (q == 0)
 			*th = t;
