@@ -337,38 +337,70 @@ percentile(const work *wk, const double *hh, double *tmp, double p)
 	return tmp[(long)floor(p / 100 * (double)(n - 1) + 0.5)];
 }
 
-/* The K-th smallest of the N values V (reordered): Hoare's selection. */
-static double
-select_kth(double *v, long n, long k)
+/* Frames in SPAN ms at the take's period, at most N (a tiny period
+ * cannot make a count that overflows or outruns the take). */
+static long
+frames_in(const work *wk, double span, long n)
 {
-	long lo = 0, hi = n - 1;
+	double f = floor(span * 1000 / wk->tk.period + 0.5);
+
+	return !(f < (double)n) ? n : f < 0 ? 0 : (long)f;
+}
+
+/*
+ * A multiset of the M sorted values SORTED (duplicates allowed), as
+ * counts per slot in a Fenwick tree, so that adding, removing and the
+ * K-th smallest cost O(log M) each: the local resting height of every
+ * frame costs O(n log n) whatever the window, where selecting in each
+ * window cost n (2w + 1), 2 * 10^10 for a crafted take of 200000 frames
+ * at 50 kHz (tests/klabel-hostile.test).
+ */
+typedef struct multiset {
+	const double *sorted;
+	int32_t *cnt;		/* [m + 1], 1-based */
+	long m, top;		/* top: the highest power of 2 <= m */
+	long n;			/* values held */
+} multiset;
+
+/* The slot of V, which must be one of the sorted values: the first. */
+static long
+ms_slot(const multiset *ms, double v)
+{
+	long lo = 0, hi = ms->m - 1;
 
 	while (lo < hi) {
-		double piv = v[(lo + hi) / 2];
-		long i = lo, j = hi;
+		long mid = lo + (hi - lo) / 2;
 
-		while (i <= j) {
-			while (v[i] < piv)
-				i++;
-			while (v[j] > piv)
-				j--;
-			if (i <= j) {
-				double t = v[i];
-
-				v[i] = v[j];
-				v[j] = t;
-				i++;
-				j--;
-			}
-		}
-		if (k <= j)
-			hi = j;
-		else if (k >= i)
-			lo = i;
+		if (ms->sorted[mid] < v)
+			lo = mid + 1;
 		else
-			break;
+			hi = mid;
 	}
-	return v[k];
+	return lo;
+}
+
+static void
+ms_add(multiset *ms, double v, int d)
+{
+	long i;
+
+	for (i = ms_slot(ms, v) + 1; i <= ms->m; i += i & -i)
+		ms->cnt[i] += d;
+	ms->n += d;
+}
+
+/* The slot of the K-th smallest value held (0-based, K < n). */
+static long
+ms_kth(const multiset *ms, long k)
+{
+	long pos = 0, step;
+
+	for (step = ms->top; step > 0; step >>= 1)
+		if (pos + step <= ms->m && ms->cnt[pos + step] <= k) {
+			pos += step;
+			k -= ms->cnt[pos];
+		}
+	return pos;
 }
 
 /*
@@ -377,12 +409,15 @@ select_kth(double *v, long n, long k)
  * of the joint's own heights within REST_WIN ms either side of each
  * frame, so that a foot that rests higher for a while (a mocap floor that
  * is not level, a marker that slipped) is still at rest there.  TMP holds
- * n + 1 doubles.
+ * n + 1 doubles.  Returns 0, or -1 after a message (out of memory).
  */
-static void
+static int
 heights(work *wk, const params *pp, double rest, double *hh, double *tmp)
 {
-	long i, w = (long)floor(pp->rest_win * 1000 / wk->tk.period + 0.5);
+	long i, w = frames_in(wk, pp->rest_win, wk->n);
+	multiset ms;
+	int32_t *at;
+	long m = 0;
 
 	for (i = 0; i < wk->n; i++) {
 		const double *pl = wk->plane[i];
@@ -395,37 +430,58 @@ heights(work *wk, const params *pp, double rest, double *hh, double *tmp)
 	if (!isnan(rest)) {
 		for (i = 0; i < wk->n; i++)
 			hh[i] -= rest;
-		return;
+		return 0;
 	}
-	{
-		double *loc = tmp, *win = NULL;
-		long m;
+	/* One rest for the take without a window, or with one as long. */
+	if (pp->rest_win <= 0 || w < 1 || 2 * w + 1 >= wk->n) {
+		double r = percentile(wk, hh, tmp, pp->rest_pct);
 
-		/* One rest for the take without a window (or the memory for
-		 * one). */
-		if (pp->rest_win <= 0 || w < 1 || 2 * w + 1 >= wk->n ||
-		    (win = malloc((size_t)(2 * w + 2) * sizeof *win)) == NULL) {
-			double r = percentile(wk, hh, tmp, pp->rest_pct);
-
-			for (i = 0; i < wk->n; i++)
-				hh[i] -= r;
-			return;
-		}
-		for (i = 0; i < wk->n; i++) {
-			long a = i - w < 0 ? 0 : i - w, b = i + w >= wk->n ? wk->n - 1 : i + w, k;
-
-			loc[i] = NAN;
-			if (isnan(hh[i]))
-				continue;
-			for (m = 0, k = a; k <= b; k++)
-				if (!isnan(hh[k]))
-					win[m++] = hh[k];
-			loc[i] = select_kth(win, m, (long)floor(pp->rest_pct / 100 * (double)(m - 1) + 0.5));
-		}
-		free(win);
 		for (i = 0; i < wk->n; i++)
-			hh[i] -= loc[i];
+			hh[i] -= r;
+		return 0;
 	}
+	/* TMP: the known heights, sorted; AT: the slot of each frame's
+	 * rest. */
+	for (i = 0; i < wk->n; i++)
+		if (!isnan(hh[i]))
+			tmp[m++] = hh[i];
+	if (m == 0)
+		return 0;	/* every height NaN already */
+	qsort(tmp, (size_t)m, sizeof *tmp, stats_cmp_double);
+	memset(&ms, 0, sizeof ms);
+	ms.sorted = tmp;
+	ms.m = m;
+	for (ms.top = 1; ms.top * 2 <= m; ms.top *= 2)
+		;
+	ms.cnt = calloc((size_t)m + 1, sizeof *ms.cnt);
+	at = malloc((size_t)wk->n * sizeof *at);
+	if (ms.cnt == NULL || at == NULL) {
+		free(ms.cnt);
+		free(at);
+		tool_error("out of memory");
+		return -1;
+	}
+	/* The window [i - w, i + w], cut at the ends, slides one frame a
+	 * step: the same k-th smallest of its known heights as selecting
+	 * in it, and so the same rest. */
+	for (i = 0; i <= w; i++)
+		if (!isnan(hh[i]))
+			ms_add(&ms, hh[i], 1);
+	for (i = 0; i < wk->n; i++) {
+		if (i > 0 && i + w < wk->n && !isnan(hh[i + w]))
+			ms_add(&ms, hh[i + w], 1);
+		if (i - w - 1 >= 0 && !isnan(hh[i - w - 1]))
+			ms_add(&ms, hh[i - w - 1], -1);
+		at[i] = -1;
+		if (!isnan(hh[i]))
+			at[i] = (int32_t)ms_kth(&ms, (long)floor(pp->rest_pct / 100 * (double)(ms.n - 1) + 0.5));
+	}
+	for (i = 0; i < wk->n; i++)
+		if (at[i] >= 0)
+			hh[i] -= tmp[at[i]];
+	free(ms.cnt);
+	free(at);
+	return 0;
 }
 
 /* Horizontal speed in m/s of the joint in wk->pos (load_joint()): the
@@ -438,22 +494,27 @@ heights(work *wk, const params *pp, double rest, double *hh, double *tmp)
 static void
 speeds(work *wk, const params *pp, int swing, double *vv)
 {
-	long i, span = (long)floor(pp->span * 1000 / wk->tk.period + 0.5);
+	long i, span = frames_in(wk, pp->span, wk->n), run = 0;
 
 	if (span < 1)
 		span = 1;
+	/* The last frame of the run of contiguous tracked frames from each
+	 * frame on, in VV until its speed replaces it; RUN, the first up to
+	 * it: O(n) whatever the span. */
+	for (i = wk->n - 1; i >= 0; i--)
+		vv[i] = (double)(i + 1 < wk->n && !wk->tk.brk[i + 1] && wk->ok[i + 1] ? (long)vv[i + 1] : i);
 	for (i = 0; i < wk->n; i++) {
-		long a = i, b = i;
+		long a, b = (long)vv[i];
 		double d[3], dn;
 		int k;
 
+		if (i == 0 || wk->tk.brk[i] || !wk->ok[i - 1])
+			run = i;
+		a = i - span > run ? i - span : run;
+		b = i + span < b ? i + span : b;
 		vv[i] = NAN;
 		if (!wk->ok[i])
 			continue;
-		while (a > 0 && i - a < span && !wk->tk.brk[a] && wk->ok[a - 1])
-			a--;
-		while (b + 1 < wk->n && b - i < span && !wk->tk.brk[b + 1] && wk->ok[b + 1])
-			b++;
 		if (a == b)
 			continue;
 		{
@@ -574,7 +635,8 @@ detect(work *wk, const params *pp, int foot, const int *jt, int nj, double rest,
 
 		if (load_joint(wk, pp->view, jt[q]) < 0)
 			return -1;
-		heights(wk, pp, q == 0 ? rest : NAN, hh, tmp);
+		if (heights(wk, pp, q == 0 ? rest : NAN, hh, tmp) < 0)
+			return -1;
 		speeds(wk, pp, 0, vv);
 		adapt(pp, gait, wk->tk.period, &t);
 		hysteresis(wk, hh, vv, &t, lab);
@@ -675,7 +737,8 @@ auto_contacts(work *wk, const params *pp, const char *name, double rest_out[2],
 		if (isnan(rest_out[foot])) {
 			if (load_joint(wk, pp->view, jt[0]) < 0)
 				goto out;
-			heights(wk, pp, 0, hh, tmp);
+			if (heights(wk, pp, 0, hh, tmp) < 0)
+				goto out;
 			rest_out[foot] = percentile(wk, hh, tmp, pp->rest_pct);
 			if (isnan(rest_out[foot])) {
 				tool_error("%s: no tracked frame in view %d", name, pp->view);
