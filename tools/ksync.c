@@ -15,9 +15,8 @@
 #include "spool.h"
 #include "spool-error.h"
 #include "take.h"
+#include "ksync-offset.h"
 
-#define GRID_US 10000.0		/* step of the speed signals for --estimate-offset */
-#define MAX_GRID (1L << 21)	/* 5.8 hours of both windows together */
 #define MAX_WINDOW (1L << 20)	/* frames of one input in the estimation window */
 #define MAX_AHEAD (1L << 16)	/* tracked frames of one input held at a time */
 
@@ -30,12 +29,10 @@ typedef struct sframe {
 	ksk_view view;
 } sframe;
 
-/* What the estimation window keeps of a tracked frame. */
-typedef struct wcand {
-	int64_t host_us;
-	uint32_t segment;
-	double dist;		/* summed joint displacement since the last tracked frame */
-} wcand;
+/* The estimation window keeps each tracked frame's time and segment
+ * (offset_frame) and its joints' motion (offset_joint, ksync-offset.h). */
+typedef offset_frame wcand;
+typedef offset_joint wjoint;
 
 /*
  * One input, read as the ticks need it.  Its tracked frames lo .. ncand-1
@@ -55,6 +52,9 @@ typedef struct stream {
 	size_t replay;		/* next window frame to replay */
 	wcand *wc;		/* the window's tracked frames */
 	long nwc, capwc;
+	wjoint *wj;		/* their joints: nj per tracked frame */
+	long capwj;
+	int nj;
 	double *wd;		/* the window's frame steps */
 	long nwd, capwd;
 	sframe *ring;
@@ -197,7 +197,7 @@ grow(void *p, long *cap, long need, size_t size)
 static int
 prefetch(stream *s, double window)
 {
-	float prev[KSK_MAX_JOINTS][3];
+	float prev[KSK_MAX_JOINTS][3], prevc[KSK_MAX_JOINTS];
 	int64_t first = 0, prev_host = 0;
 	int nj = ksk_header_joints(s->in.h), rc, j;
 
@@ -230,24 +230,35 @@ prefetch(stream *s, double window)
 		prev_host = f->host_us;
 		if (f->view[0].state == KSK_STATE_TRACKED) {
 			wcand *c;
+			wjoint *w;
 
 			if (s->nwc == s->capwc && !(s->wc = grow(s->wc, &s->capwc, s->nwc + 1, sizeof *s->wc))) {
 				tool_error("out of memory");
 				return -1;
 			}
+			if ((s->nwc + 1) * nj > s->capwj &&
+			    !(s->wj = grow(s->wj, &s->capwj, (s->nwc + 1) * nj, sizeof *s->wj))) {
+				tool_error("out of memory");
+				return -1;
+			}
+			s->nj = nj;
 			c = &s->wc[s->nwc];
+			w = &s->wj[s->nwc * nj];
 			c->host_us = f->host_us;
 			c->segment = f->segment;
-			c->dist = 0;
 			for (j = 0; j < nj; j++) {
+				w[j].dist = 0;
+				w[j].conf = 0;
 				if (s->nwc > 0) {
 					double dx = f->view[0].joint[j][0] - prev[j][0];
 					double dy = f->view[0].joint[j][1] - prev[j][1];
 					double dz = f->view[0].joint[j][2] - prev[j][2];
 
-					c->dist += sqrt(dx * dx + dy * dy + dz * dz);
+					w[j].dist = (float)sqrt(dx * dx + dy * dy + dz * dz);
+					w[j].conf = fminf(prevc[j], f->view[0].conf[j]);
 				}
 				memcpy(prev[j], f->view[0].joint[j], sizeof prev[j]);
+				prevc[j] = f->view[0].conf[j];
 			}
 			s->nwc++;
 		}
@@ -351,214 +362,40 @@ reaches(stream *s, double m, double t0, double period)
 }
 
 /*
- * The summed joint speed of S's window (mm/µs, which no rotation between
- * the cameras changes) on a grid of GRID_US from time T0 (S's own clock),
- * NG samples, mean removed; OUT[k] = 0 where no pair of consecutive
- * tracked frames spans the grid point.
- */
-static void
-speed_signal(const stream *s, double t0, long ng, double *out)
-{
-	long c, k = 0;
-	double sum = 0, prev_t = 0, prev_v = 0;
-	long nvalid = 0;
-	int have_prev = 0;
-
-	for (k = 0; k < ng; k++)
-		out[k] = NAN;
-	k = 0;
-	for (c = 1; c < s->nwc; c++) {
-		const wcand *a = &s->wc[c - 1], *b = &s->wc[c];
-		double dt = (double)(b->host_us - a->host_us), v, t;
-
-		/* Consecutive tracked frames, a little more tolerant of
-		 * dropped ones than take.h's 1.5 periods. */
-		if (take_breaks(a->segment != b->segment, 1, dt, 2.5 * s->period)) {
-			have_prev = 0;
-			continue;
-		}
-		v = b->dist;
-		v /= dt;
-		t = ((double)a->host_us + (double)b->host_us) / 2;
-		if (!isfinite(v)) {
-			have_prev = 0;
-			continue;
-		}
-		if (have_prev) {
-			/* Linear interpolation between the speed samples. */
-			long k0 = (long)ceil((prev_t - t0) / GRID_US);
-			long k1 = (long)floor((t - t0) / GRID_US);
-
-			if (k0 < 0)
-				k0 = 0;
-			for (k = k0; k <= k1 && k < ng; k++) {
-				double tk = t0 + (double)k * GRID_US;
-
-				out[k] = prev_v + (v - prev_v) * (tk - prev_t) / (t - prev_t);
-			}
-		}
-		prev_t = t;
-		prev_v = v;
-		have_prev = 1;
-	}
-	for (k = 0; k < ng; k++)
-		if (!isnan(out[k])) {
-			sum += out[k];
-			nvalid++;
-		}
-	for (k = 0; k < ng; k++)
-		out[k] = isnan(out[k]) ? 0 : out[k] - sum / (double)(nvalid ? nvalid : 1);
-}
-/*
- * In-place iterative radix-2 FFT of N (a power of 2) complex values
- * RE, IM; INV: inverse, unscaled.
- */
-static void
-fft(double *re, double *im, long n, int inv)
-{
-	long i, j, k, len;
-
-	for (i = 1, j = 0; i < n; i++) {
-		long bit = n >> 1;
-
-		for (; j & bit; bit >>= 1)
-			j ^= bit;
-		j ^= bit;
-		if (i < j) {
-			double t = re[i]; re[i] = re[j]; re[j] = t;
-			t = im[i]; im[i] = im[j]; im[j] = t;
-		}
-	}
-	for (len = 2; len <= n; len <<= 1) {
-		double ang = 2 * M_PI / (double)len * (inv ? 1 : -1);
-		double wr = cos(ang), wi = sin(ang);
-
-		for (i = 0; i < n; i += len) {
-			double cr = 1, ci = 0;
-
-			for (k = 0; k < len / 2; k++) {
-				long a = i + k, b = i + k + len / 2;
-				double xr = re[b] * cr - im[b] * ci;
-				double xi = re[b] * ci + im[b] * cr;
-				double t;
-
-				re[b] = re[a] - xr;
-				im[b] = im[a] - xi;
-				re[a] += xr;
-				im[a] += xi;
-				t = cr * wr - ci * wi;
-				ci = cr * wi + ci * wr;
-				cr = t;
-			}
-		}
-	}
-}
-
-/*
- * Estimates the offset to add to stream 1's host times from the windows: the lag that
- * maximises the cross-correlation of the two speed signals (divided by
- * their whole energies), over lags where the signals overlap by at least
- * half the shorter one, refined to a fraction of the grid by a parabola
- * through the peak.
+ * Estimates the offset to add to stream 1's host times from the windows
+ * (ksync-offset.c): the lag that best lines up each joint's speed in the
+ * two inputs, with its uncertainty and correlation.
  */
 static int
-estimate_offset(stream *s, double max_offset, double *offset, double *corr)
+estimate_offset(stream *s, double max_offset, offset_result *res)
 {
-	double a0 = (double)s[0].wc[0].host_us;
-	double b0 = (double)s[1].wc[0].host_us;
-	double da = (double)s[0].wc[s[0].nwc - 1].host_us - a0;
-	double db = (double)s[1].wc[s[1].nwc - 1].host_us - b0;
-	long na = (long)(da / GRID_US) + 1, nb = (long)(db / GRID_US) + 1, n = 1, L, best = 0;
-	double *xr, *xi, *yr, *yi, *px, *py, bestr = -2, bestc = 0, rm = 0, rp = 0, ex, ey;
-	long minover;
-	int found = 0;
+	offset_track t[2];
+	int v, rc;
 
-	if (na + nb > MAX_GRID) {
-		tool_error("estimation windows too long for --estimate-offset (%.0f s; lower --window)", (da + db) / 1e6);
+	for (v = 0; v < 2; v++) {
+		t[v].fr = s[v].wc;
+		t[v].jt = s[v].wj;
+		t[v].n = s[v].nwc;
+		t[v].nj = s[v].nj;
+		t[v].period = s[v].period;
+	}
+	rc = offset_estimate(t, max_offset, res);
+	if (rc == OFFSET_TOO_LONG) {
+		tool_error("estimation windows too long for --estimate-offset (%.0f s; lower --window)",
+		    ((double)(s[0].wc[s[0].nwc - 1].host_us - s[0].wc[0].host_us) +
+		    (double)(s[1].wc[s[1].nwc - 1].host_us - s[1].wc[0].host_us)) / 1e6);
 		return -1;
 	}
-	while (n < na + nb)
-		n <<= 1;
-	xr = calloc((size_t)n, sizeof *xr);
-	xi = calloc((size_t)n, sizeof *xi);
-	yr = calloc((size_t)n, sizeof *yr);
-	yi = calloc((size_t)n, sizeof *yi);
-	px = calloc((size_t)n + 1, sizeof *px);
-	py = calloc((size_t)n + 1, sizeof *py);
-	if (xr == NULL || xi == NULL || yr == NULL || yi == NULL || px == NULL || py == NULL) {
-		tool_error("out of memory");
-		free(xr); free(xi); free(yr); free(yi); free(px); free(py);
-		return -1;
-	}
-	speed_signal(&s[0], a0, na, xr);
-	speed_signal(&s[1], b0, nb, yr);
-	for (long k = 0; k < n; k++) {
-		px[k + 1] = px[k] + xr[k] * xr[k];
-		py[k + 1] = py[k] + yr[k] * yr[k];
-	}
-	ex = px[na];
-	ey = py[nb];
-	fft(xr, xi, n, 0);
-	fft(yr, yi, n, 0);
-	for (long k = 0; k < n; k++) {
-		/* X conj(Y): c[L] = sum_m x[m + L] y[m]. */
-		double r = xr[k] * yr[k] + xi[k] * yi[k];
-		double i = xi[k] * yr[k] - xr[k] * yi[k];
-
-		xr[k] = r;
-		xi[k] = i;
-	}
-	fft(xr, xi, n, 1);
-	minover = (na < nb ? na : nb) / 2;
-	if (minover < 2)
-		minover = 2;
-	/* xi now holds r(L) for L = -(nb-1) .. na-1 at index L mod n. */
-	for (L = -(nb - 1); L <= na - 1; L++) {
-		long m0 = L < 0 ? -L : 0, m1 = nb < na - L ? nb : na - L;
-		double sx, sy, r;
-
-		if (m1 - m0 < minover)
-			continue;
-		if (max_offset > 0 && fabs(a0 - b0 + (double)L * GRID_US) > max_offset)
-			continue;
-		/* The score divides by the whole signals' energies, so that of
-		 * two equally good matches (a periodic motion) the one with the
-		 * larger overlap wins; the correlation reported divides by the
-		 * energies over the overlap. */
-		r = ex > 0 && ey > 0 ? xr[(L % n + n) % n] / (double)n / sqrt(ex * ey) : 0;
-		xi[(L % n + n) % n] = r;
-		if (r > bestr) {
-			sx = px[m1 + L] - px[m0 + L];
-			sy = py[m1] - py[m0];
-			bestr = r;
-			best = L;
-			found = 1;
-			bestc = sx > 0 && sy > 0 ? xr[(L % n + n) % n] / (double)n / sqrt(sx * sy) : 0;
-		}
-	}
-	if (!found) {
+	if (rc == OFFSET_NO_LAG) {
 		tool_frame_error(tool_name(s[1].path), -1, "no offset to try against %s: "
 		    "the streams overlap too little%s", tool_name(s[0].path),
 		    max_offset > 0 ? " within --max-offset" : "");
-		free(xr); free(xi); free(yr); free(yi); free(px); free(py);
 		return -1;
 	}
-	{
-		long lm = best - 1, lp = best + 1;
-		double frac = 0;
-
-		if (lm >= -(nb - 1) && lp <= na - 1) {
-			rm = xi[(lm % n + n) % n];
-			rp = xi[(lp % n + n) % n];
-			if (rm - 2 * bestr + rp < 0)
-				frac = 0.5 * (rm - rp) / (rm - 2 * bestr + rp);
-			if (frac > 0.5 || frac < -0.5)
-				frac = 0;
-		}
-		*offset = a0 - b0 + ((double)best + frac) * GRID_US;
+	if (rc != OFFSET_OK) {
+		tool_error("out of memory");
+		return -1;
 	}
-	*corr = bestc;
-	free(xr); free(xi); free(yr); free(yi); free(px); free(py);
 	return 0;
 }
 
@@ -699,12 +536,13 @@ parse_options(int argc, char *argv[], options *op)
  * and the offset: OP's, or estimated into *OFFSET and *CORR.  Returns 0,
  * or -1 after a message. */
 static int
-prepare_inputs(stream *s, const options *op, double *offset, double *corr)
+prepare_inputs(stream *s, const options *op, double *offset, offset_result *est)
 {
 	int v, rc;
 
 	*offset = op->offset;
-	*corr = 0;
+	memset(est, 0, sizeof *est);
+	est->uncertainty = NAN;
 	s[1].shift = *offset;
 	for (v = 0; v < 2; v++) {
 		if ((op->estimate || ksk_header_rate(s[v].in.h) <= 0) && prefetch(&s[v], op->window * 1e6) < 0)
@@ -720,18 +558,24 @@ prepare_inputs(stream *s, const options *op, double *offset, double *corr)
 			return -1;
 	}
 	if (op->estimate) {
-		if (estimate_offset(s, op->max_offset, offset, corr) < 0)
+		if (estimate_offset(s, op->max_offset, est) < 0)
 			return -1;
-		if (!op->quiet)
-			tool_error("estimated offset %+.0f us (correlation %.3f)", *offset, *corr);
+		*offset = est->offset;
+		if (!op->quiet && isfinite(est->uncertainty))
+			tool_error("estimated offset %+.0f us (uncertainty %.0f us, correlation %.3f)",
+			    *offset, est->uncertainty, est->corr);
+		else if (!op->quiet)
+			tool_error("estimated offset %+.0f us (correlation %.3f)", *offset, est->corr);
 		s[1].shift = *offset;
 		if (fill(&s[0], 0) < 0 || fill(&s[1], 0) < 0)
 			return -1;
 	}
 	for (v = 0; v < 2; v++) {
 		free(s[v].wc);
+		free(s[v].wj);
 		free(s[v].wd);
 		s[v].wc = NULL;
+		s[v].wj = NULL;
 		s[v].wd = NULL;
 	}
 	return 0;
@@ -740,7 +584,7 @@ prepare_inputs(stream *s, const options *op, double *offset, double *corr)
 /* The output header, less the counts that only the end of the inputs
  * tells: stream 0's, two views, the sync.* keys.  NULL after a message. */
 static ksk_header *
-sync_header(const stream *s, const options *op, double offset, double corr, double t0)
+sync_header(const stream *s, const options *op, double offset, const offset_result *est, double t0)
 {
 	ksk_header *h = ksk_header_dup(s[0].in.h);
 
@@ -755,7 +599,9 @@ sync_header(const stream *s, const options *op, double offset, double corr, doub
 	    meta_set_num(h, "sync.start_us", "%.0f", t0) != KSK_OK ||
 	    meta_set_num(h, "sync.offset_us", "%.0f", offset) != KSK_OK ||
 	    ksk_header_set_meta(h, "sync.offset", op->estimate ? "estimated" : op->given ? "given" : "none") != KSK_OK ||
-	    (op->estimate && meta_set_num(h, "sync.correlation", "%.3f", corr) != KSK_OK)) {
+	    (op->estimate && meta_set_num(h, "sync.correlation", "%.3f", est->corr) != KSK_OK) ||
+	    (op->estimate && isfinite(est->uncertainty) &&
+	    meta_set_num(h, "sync.offset_uncertainty_us", "%.0f", est->uncertainty) != KSK_OK)) {
 		tool_error("out of memory");
 		if (h != NULL)
 			ksk_header_free(h);
@@ -967,7 +813,8 @@ main(int argc, char *argv[])
 	struct fbuf ob;
 	tool_out *o = NULL;
 	ksk_header *h = NULL;
-	double offset, corr, period, t0;
+	double offset, period, t0;
+	offset_result est;
 	int status = EXIT_DATA, v;
 
 	tool_init(argc, argv);
@@ -978,11 +825,11 @@ main(int argc, char *argv[])
 	if ((ost = tool_out_create(&o, op.outpath, 1, op.force)) != 0)
 		return ost;
 	if (open_stream(&s[0], op.path[0], NULL) < 0 || open_stream(&s[1], op.path[1], s[0].in.h) < 0 ||
-	    prepare_inputs(s, &op, &offset, &corr) < 0)
+	    prepare_inputs(s, &op, &offset, &est) < 0)
 		goto out;
 	period = 1e6 / op.rate;
 	t0 = fmax(ctime_of(&s[0], 0), ctime_of(&s[1], 0));
-	if ((h = sync_header(s, &op, offset, corr, t0)) == NULL)
+	if ((h = sync_header(s, &op, offset, &est, t0)) == NULL)
 		goto out;
 	if (fbuf_open(&ob, 2, ksk_header_joints(h), SIZE_MAX) < 0) {
 		spool_error(SPOOL_CREATE);
@@ -1007,6 +854,7 @@ out:
 		if (s[v].have_win)
 			fbuf_free(&s[v].win);
 		free(s[v].wc);
+		free(s[v].wj);
 		free(s[v].wd);
 		free(s[v].ring);
 	}

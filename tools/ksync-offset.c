@@ -1,0 +1,430 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * ksync-offset.c - the clock offset between two views from their joint speeds
+ *
+ * Each joint's speed is the same whichever camera sees it (a rigid motion
+ * between the cameras changes positions, not distances travelled), so
+ * each joint gives one pair of signals to line up; depth noise, inferred
+ * (occluded) joints and a side view disturb some joints much more than
+ * others, so every joint is correlated on its own, weighted by its
+ * confidence, and the correlations are averaged with those weights.
+ *
+ * The speeds are resampled onto a common grid by a Gaussian kernel of one
+ * frame period (the slower input's).  A narrower kernel, or linear
+ * interpolation, averages two noisy frames between the frames and none at
+ * them, so the resampled noise, and with it the correlation, swings with
+ * the fraction of a frame by which the grids are shifted: that bias alone
+ * moved the estimate by a whole frame on a real three-camera take.  With
+ * sigma = one period the kernel's summed weight and summed squared weight
+ * are the same, within 1e-4, at every fraction of a frame.
+ *
+ * For weights w = wa(m + L) wb(m), every sum a weighted correlation needs
+ * (sum w, w a, w b, w a^2, w b^2, w a b) is a cross-correlation of two
+ * per-input sequences, so all lags cost six FFTs per input and joint.
+ */
+#include <config.h>
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ksync-offset.h"
+#include "take.h"
+
+/* In-place iterative radix-2 FFT of N (a power of 2) complex values
+ * RE, IM; INV: inverse, unscaled. */
+static void
+fft(double *re, double *im, long n, int inv)
+{
+	long i, j, k, len;
+
+	for (i = 1, j = 0; i < n; i++) {
+		long bit = n >> 1;
+
+		for (; j & bit; bit >>= 1)
+			j ^= bit;
+		j ^= bit;
+		if (i < j) {
+			double t = re[i]; re[i] = re[j]; re[j] = t;
+			t = im[i]; im[i] = im[j]; im[j] = t;
+		}
+	}
+	for (len = 2; len <= n; len <<= 1) {
+		double ang = 2 * M_PI / (double)len * (inv ? 1 : -1);
+		double wr = cos(ang), wi = sin(ang);
+
+		for (i = 0; i < n; i += len) {
+			double cr = 1, ci = 0;
+
+			for (k = 0; k < len / 2; k++) {
+				long a = i + k, b = i + k + len / 2;
+				double xr = re[b] * cr - im[b] * ci;
+				double xi = re[b] * ci + im[b] * cr;
+				double t;
+
+				re[b] = re[a] - xr;
+				im[b] = im[a] - xi;
+				re[a] += xr;
+				im[a] += xi;
+				t = cr * wr - ci * wi;
+				ci = cr * wi + ci * wr;
+				cr = t;
+			}
+		}
+	}
+}
+
+/*
+ * Joint J's speed in T, resampled at T0 + k GRID for k < NG by a Gaussian
+ * kernel of SIGMA µs: weight W[k] (the kernel-weighted confidence of the
+ * speed samples near it) and value X[k] (their weighted mean, less the
+ * weighted mean over the window).  Speeds are taken between consecutive
+ * tracked frames only (take.h's breaks, a little more tolerant of dropped
+ * frames).  Returns the summed weight.
+ */
+static double
+smooth_speed(const offset_track *t, int j, double t0, long ng, double sigma, double *w, double *x)
+{
+	double reach = 4 * sigma, sw = 0, sx = 0;
+	long c, k;
+
+	for (k = 0; k < ng; k++)
+		w[k] = x[k] = 0;
+	for (c = 1; c < t->n; c++) {
+		const offset_frame *a = &t->fr[c - 1], *b = &t->fr[c];
+		const offset_joint *q = &t->jt[c * t->nj + j];
+		double dt = (double)(b->host_us - a->host_us), v, tm, cf = q->conf;
+		long k0, k1;
+
+		if (take_breaks(a->segment != b->segment, 1, dt, 2.5 * t->period) || !(cf > 0))
+			continue;
+		v = (double)q->dist / dt;
+		if (!isfinite(v))
+			continue;
+		tm = ((double)a->host_us + (double)b->host_us) / 2;
+		k0 = (long)ceil((tm - reach - t0) / OFFSET_GRID_US);
+		k1 = (long)floor((tm + reach - t0) / OFFSET_GRID_US);
+		if (k0 < 0)
+			k0 = 0;
+		for (k = k0; k <= k1 && k < ng; k++) {
+			double u = (t0 + (double)k * OFFSET_GRID_US - tm) / sigma;
+			double g = cf * exp(-0.5 * u * u);
+
+			w[k] += g;
+			x[k] += g * v;
+		}
+	}
+	for (k = 0; k < ng; k++)
+		if (w[k] > 1e-9) {
+			x[k] /= w[k];
+			sw += w[k];
+			sx += w[k] * x[k];
+		} else
+			w[k] = x[k] = 0;
+	for (k = 0; k < ng && sw > 0; k++)
+		if (w[k] > 0)
+			x[k] -= sx / sw;
+	return sw;
+}
+
+/* Work space for the correlations of one joint. */
+struct corr_ws {
+	long n;			/* FFT size */
+	double *br[3], *bi[3];	/* spectra of wb, wb b, wb b^2 */
+	double *or[3], *oi[3];	/* sums, two real sequences per complex one */
+	double *tr, *ti;	/* one spectrum of the first input */
+	double *w, *x;		/* one input's resampled speed */
+};
+
+static void
+ws_free(struct corr_ws *ws)
+{
+	for (int i = 0; i < 3; i++) {
+		free(ws->br[i]); free(ws->bi[i]);
+		free(ws->or[i]); free(ws->oi[i]);
+	}
+	free(ws->tr); free(ws->ti); free(ws->w); free(ws->x);
+}
+
+static int
+ws_alloc(struct corr_ws *ws, long n)
+{
+	int ok = 1;
+
+	memset(ws, 0, sizeof *ws);
+	ws->n = n;
+	for (int i = 0; i < 3; i++) {
+		ok &= (ws->br[i] = calloc((size_t)n, sizeof(double))) != NULL;
+		ok &= (ws->bi[i] = calloc((size_t)n, sizeof(double))) != NULL;
+		ok &= (ws->or[i] = calloc((size_t)n, sizeof(double))) != NULL;
+		ok &= (ws->oi[i] = calloc((size_t)n, sizeof(double))) != NULL;
+	}
+	ok &= (ws->tr = calloc((size_t)n, sizeof(double))) != NULL;
+	ok &= (ws->ti = calloc((size_t)n, sizeof(double))) != NULL;
+	ok &= (ws->w = calloc((size_t)n, sizeof(double))) != NULL;
+	ok &= (ws->x = calloc((size_t)n, sizeof(double))) != NULL;
+	if (!ok)
+		ws_free(ws);
+	return ok ? 0 : -1;
+}
+
+/* Loads W x^P (P = 0, 1, 2) of the first NG points into RE, IM = 0, and
+ * transforms it. */
+static void
+load_spectrum(const struct corr_ws *ws, long ng, int p, double *re, double *im)
+{
+	for (long k = 0; k < ws->n; k++) {
+		double v = k < ng ? ws->w[k] : 0;
+
+		if (k < ng && p >= 1)
+			v *= ws->x[k];
+		if (k < ng && p == 2)
+			v *= ws->x[k];
+		re[k] = v;
+		im[k] = 0;
+	}
+	fft(re, im, ws->n, 0);
+}
+
+/* O += A conj(B), or with I, O += i A conj(B): the inverse transform of
+ * O then holds the cross-correlation of two real sequences in its real
+ * part and that of two more in its imaginary part. */
+static void
+acc(long n, double *or, double *oi, const double *ar, const double *ai, const double *br, const double *bi, int i)
+{
+	for (long k = 0; k < n; k++) {
+		double pr = ar[k] * br[k] + ai[k] * bi[k], pi = ai[k] * br[k] - ar[k] * bi[k];
+
+		if (i) {
+			or[k] -= pi;
+			oi[k] += pr;
+		} else {
+			or[k] += pr;
+			oi[k] += pi;
+		}
+	}
+}
+
+/* The geometry of the lags: L from -(NB - 1) to NA - 1, index L + NB - 1. */
+struct lags {
+	long na, nb, nl, n;
+	double a0, b0;
+	unsigned char *ok;	/* the lag may be chosen */
+};
+
+/*
+ * Joint J's weighted correlation at every lag into NUM (weight times
+ * correlation) and DEN (weight); both zero where the joint has no weight
+ * or no variance.  Returns 0, or 1 if the joint has no weight in one of
+ * the inputs.
+ */
+static int
+joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma, struct corr_ws *ws,
+    double *num, double *den)
+{
+	long n = lg->n, l;
+	int i;
+
+	for (i = 0; i < 3; i++)
+		for (long k = 0; k < n; k++)
+			ws->or[i][k] = ws->oi[i][k] = 0;
+	if (!(smooth_speed(&t[1], j, lg->b0, lg->nb, sigma, ws->w, ws->x) > 0))
+		return 1;
+	for (i = 0; i < 3; i++)
+		load_spectrum(ws, lg->nb, i, ws->br[i], ws->bi[i]);
+	if (!(smooth_speed(&t[0], j, lg->a0, lg->na, sigma, ws->w, ws->x) > 0))
+		return 1;
+	/* The real and imaginary parts of or[0]: sum w, sum w a; of or[1]:
+	 * sum w b, sum w a^2; of or[2]: sum w b^2, sum w a b. */
+	load_spectrum(ws, lg->na, 0, ws->tr, ws->ti);
+	acc(n, ws->or[0], ws->oi[0], ws->tr, ws->ti, ws->br[0], ws->bi[0], 0);
+	acc(n, ws->or[1], ws->oi[1], ws->tr, ws->ti, ws->br[1], ws->bi[1], 0);
+	acc(n, ws->or[2], ws->oi[2], ws->tr, ws->ti, ws->br[2], ws->bi[2], 0);
+	load_spectrum(ws, lg->na, 1, ws->tr, ws->ti);
+	acc(n, ws->or[0], ws->oi[0], ws->tr, ws->ti, ws->br[0], ws->bi[0], 1);
+	acc(n, ws->or[2], ws->oi[2], ws->tr, ws->ti, ws->br[1], ws->bi[1], 1);
+	load_spectrum(ws, lg->na, 2, ws->tr, ws->ti);
+	acc(n, ws->or[1], ws->oi[1], ws->tr, ws->ti, ws->br[0], ws->bi[0], 1);
+	for (i = 0; i < 3; i++)
+		fft(ws->or[i], ws->oi[i], n, 1);
+	for (l = 0; l < lg->nl; l++) {
+		long L = l - (lg->nb - 1), at = (L % n + n) % n;
+		double sw = ws->or[0][at] / (double)n, sa = ws->oi[0][at] / (double)n;
+		double sb = ws->or[1][at] / (double)n, saa = ws->oi[1][at] / (double)n;
+		double sbb = ws->or[2][at] / (double)n, sab = ws->oi[2][at] / (double)n;
+		double va, vb, cv;
+
+		num[l] = den[l] = 0;
+		if (!lg->ok[l] || !(sw > 1e-6))
+			continue;
+		va = saa - sa * sa / sw;
+		vb = sbb - sb * sb / sw;
+		cv = sab - sa * sb / sw;
+		/* Rounding in the FFT: no variance below 1e-9 of the sums. */
+		if (!(va > 1e-9 * fabs(saa)) || !(vb > 1e-9 * fabs(sbb)))
+			continue;
+		num[l] = cv / sqrt(va * vb) * sw;
+		den[l] = sw;
+	}
+	return 0;
+}
+
+/* The mean correlation at lag index L: (NUM - XN) / (DEN - XD). */
+static double
+rat(const double *num, const double *den, const double *xn, const double *xd, long l)
+{
+	double d = den[l] - (xd ? xd[l] : 0);
+
+	return d > 0 ? (num[l] - (xn ? xn[l] : 0)) / d : 0;
+}
+
+/* Lag index L refined by a parabola through its neighbours, in grid
+ * steps from lag 0 of the index. */
+static double
+refine(const struct lags *lg, const double *num, const double *den, const double *xn, const double *xd, long l)
+{
+	double frac = 0;
+
+	if (l > 0 && l + 1 < lg->nl && lg->ok[l - 1] && lg->ok[l + 1]) {
+		double rm = rat(num, den, xn, xd, l - 1), r0 = rat(num, den, xn, xd, l);
+		double rp = rat(num, den, xn, xd, l + 1);
+
+		if (rm - 2 * r0 + rp < 0)
+			frac = 0.5 * (rm - rp) / (rm - 2 * r0 + rp);
+		if (frac > 0.5 || frac < -0.5)
+			frac = 0;
+	}
+	return (double)l + frac;
+}
+
+/* The lag index from L uphill on the mean correlation without the joint
+ * XN, XD, among the lags that may be chosen. */
+static long
+climb(const struct lags *lg, const double *num, const double *den, const double *xn, const double *xd, long l)
+{
+	for (;;) {
+		double r = rat(num, den, xn, xd, l);
+
+		if (l > 0 && lg->ok[l - 1] && rat(num, den, xn, xd, l - 1) > r)
+			l--;
+		else if (l + 1 < lg->nl && lg->ok[l + 1] && rat(num, den, xn, xd, l + 1) > r)
+			l++;
+		else
+			return l;
+	}
+}
+
+int
+offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
+{
+	struct lags lg;
+	struct corr_ws ws;
+	double *num = NULL, *den = NULL, *jn = NULL, *jd = NULL, *theta = NULL;
+	double sigma = fmax(t[0].period, t[1].period), da, db, maxden = 0, bestscore = -HUGE_VAL;
+	long minover, l, best = -1;
+	int j, nj = t[0].nj, rc = OFFSET_NOMEM, used = 0;
+
+	memset(&lg, 0, sizeof lg);
+	lg.a0 = (double)t[0].fr[0].host_us;
+	lg.b0 = (double)t[1].fr[0].host_us;
+	da = (double)t[0].fr[t[0].n - 1].host_us - lg.a0;
+	db = (double)t[1].fr[t[1].n - 1].host_us - lg.b0;
+	if (da / OFFSET_GRID_US + db / OFFSET_GRID_US + 2 > (double)OFFSET_MAX_GRID)
+		return OFFSET_TOO_LONG;
+	lg.na = (long)(da / OFFSET_GRID_US) + 1;
+	lg.nb = (long)(db / OFFSET_GRID_US) + 1;
+	lg.nl = lg.na + lg.nb - 1;
+	for (lg.n = 1; lg.n < lg.na + lg.nb; lg.n <<= 1)
+		;
+	if (ws_alloc(&ws, lg.n) < 0)
+		return OFFSET_NOMEM;
+	lg.ok = calloc((size_t)lg.nl, 1);
+	num = calloc((size_t)lg.nl, sizeof *num);
+	den = calloc((size_t)lg.nl, sizeof *den);
+	jn = calloc((size_t)lg.nl, sizeof *jn);
+	jd = calloc((size_t)lg.nl, sizeof *jd);
+	theta = calloc((size_t)nj + 1, sizeof *theta);
+	if (lg.ok == NULL || num == NULL || den == NULL || jn == NULL || jd == NULL || theta == NULL)
+		goto out;
+	/* Lags at which the windows overlap by half the shorter one, within
+	 * MAX_OFFSET. */
+	minover = (lg.na < lg.nb ? lg.na : lg.nb) / 2;
+	if (minover < 2)
+		minover = 2;
+	for (l = 0; l < lg.nl; l++) {
+		long L = l - (lg.nb - 1), m0 = L < 0 ? -L : 0, m1 = lg.nb < lg.na - L ? lg.nb : lg.na - L;
+
+		lg.ok[l] = m1 - m0 >= minover &&
+		    !(max_offset > 0 && fabs(lg.a0 - lg.b0 + (double)L * OFFSET_GRID_US) > max_offset);
+		if (lg.ok[l])
+			best = l;
+	}
+	if (best < 0) {
+		rc = OFFSET_NO_LAG;
+		goto out;
+	}
+	for (j = 0; j < nj; j++) {
+		if (joint_corr(t, j, &lg, sigma, &ws, jn, jd) != 0)
+			continue;
+		used++;
+		for (l = 0; l < lg.nl; l++) {
+			num[l] += jn[l];
+			den[l] += jd[l];
+		}
+	}
+	for (l = 0; l < lg.nl; l++)
+		maxden = fmax(maxden, den[l]);
+	/*
+	 * The peak: of the local maxima of the mean correlation, the one
+	 * with the largest correlation times overlap (weighted sum over the
+	 * largest weight), so that of two equally good matches of a periodic
+	 * motion the one with the larger overlap wins.  The overlap only
+	 * chooses between peaks and does not move one: it is largest where
+	 * the windows' starts line up, and would pull every estimate there.
+	 */
+	for (l = 0; l < lg.nl; l++) {
+		double rr = rat(num, den, NULL, NULL, l), score;
+
+		if (!lg.ok[l])
+			continue;
+		if (l > 0 && lg.ok[l - 1] && rat(num, den, NULL, NULL, l - 1) > rr)
+			continue;
+		if (l + 1 < lg.nl && lg.ok[l + 1] && rat(num, den, NULL, NULL, l + 1) >= rr)
+			continue;
+		score = maxden > 0 ? num[l] / maxden : 0;
+		if (score > bestscore) {
+			bestscore = score;
+			best = l;
+		}
+	}
+	r->offset = lg.a0 - lg.b0 + (refine(&lg, num, den, NULL, NULL, best) - (double)(lg.nb - 1)) * OFFSET_GRID_US;
+	r->corr = rat(num, den, NULL, NULL, best);
+	r->joints = used;
+	r->uncertainty = NAN;
+	/*
+	 * The uncertainty: a jackknife over the joints.  Each joint left out
+	 * in turn moves the peak (followed uphill from the chosen one); the
+	 * spread of those peaks, times (K - 1) / sqrt(K), is the standard
+	 * error that the disagreement between the joints implies.
+	 */
+	if (used >= 2) {
+		double mean = 0, ss = 0;
+		int k = 0;
+
+		for (j = 0; j < nj; j++) {
+			if (joint_corr(t, j, &lg, sigma, &ws, jn, jd) != 0)
+				continue;
+			theta[k++] = refine(&lg, num, den, jn, jd, climb(&lg, num, den, jn, jd, best)) * OFFSET_GRID_US;
+		}
+		for (j = 0; j < k; j++)
+			mean += theta[j] / k;
+		for (j = 0; j < k; j++)
+			ss += (theta[j] - mean) * (theta[j] - mean);
+		r->uncertainty = sqrt((double)(k - 1) / k * ss);
+	}
+	rc = OFFSET_OK;
+out:
+	ws_free(&ws);
+	free(lg.ok); free(num); free(den); free(jn); free(jd); free(theta);
+	return rc;
+}
