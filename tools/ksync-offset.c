@@ -78,12 +78,14 @@ fft(double *re, double *im, long n, int inv)
  * Joint J's speed in T, resampled at T0 + k GRID for k < NG by a Gaussian
  * kernel of SIGMA µs: weight W[k] (the kernel-weighted confidence of the
  * speed samples near it) and value X[k] (their weighted mean, less the
- * weighted mean over the window).  Speeds are taken between consecutive
+ * weighted mean over the window), zero from HOLE[0] to HOLE[1] - 1 when
+ * HOLE is not NULL.  Speeds are taken between consecutive
  * tracked frames only (take.h's breaks, a little more tolerant of dropped
  * frames).  Returns the summed weight.
  */
 static double
-smooth_speed(const offset_track *t, int j, double t0, long ng, double sigma, double *w, double *x)
+smooth_speed(const offset_track *t, int j, double t0, long ng, double sigma, const long *hole,
+    double *w, double *x)
 {
 	double reach = 4 * sigma, sw = 0, sx = 0;
 	long c, k;
@@ -115,7 +117,7 @@ smooth_speed(const offset_track *t, int j, double t0, long ng, double sigma, dou
 		}
 	}
 	for (k = 0; k < ng; k++)
-		if (w[k] > 1e-9) {
+		if (w[k] > 1e-9 && !(hole && k >= hole[0] && k < hole[1])) {
 			x[k] /= w[k];
 			sw += w[k];
 			sx += w[k] * x[k];
@@ -215,12 +217,14 @@ struct lags {
 /*
  * Joint J's weighted correlation at every lag into NUM (weight times
  * correlation) and DEN (weight); both zero where the joint has no weight
- * or no variance.  Returns 0, or 1 if the joint has no weight in one of
+ * or no variance.  HOLE, if not NULL, holds grid points of the first input
+ * (HOLE[0] to HOLE[1] - 1) and of the second (HOLE[2] to HOLE[3] - 1) to
+ * leave out.  Returns 0, or 1 if the joint has no weight in one of
  * the inputs.
  */
 static int
-joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma, struct corr_ws *ws,
-    double *num, double *den)
+joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma, const long *hole,
+    struct corr_ws *ws, double *num, double *den)
 {
 	long n = lg->n, l;
 	int i;
@@ -228,11 +232,11 @@ joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma, 
 	for (i = 0; i < 3; i++)
 		for (long k = 0; k < n; k++)
 			ws->or[i][k] = ws->oi[i][k] = 0;
-	if (!(smooth_speed(&t[1], j, lg->b0, lg->nb, sigma, ws->w, ws->x) > 0))
+	if (!(smooth_speed(&t[1], j, lg->b0, lg->nb, sigma, hole ? hole + 2 : NULL, ws->w, ws->x) > 0))
 		return 1;
 	for (i = 0; i < 3; i++)
 		load_spectrum(ws, lg->nb, i, ws->br[i], ws->bi[i]);
-	if (!(smooth_speed(&t[0], j, lg->a0, lg->na, sigma, ws->w, ws->x) > 0))
+	if (!(smooth_speed(&t[0], j, lg->a0, lg->na, sigma, hole, ws->w, ws->x) > 0))
 		return 1;
 	/* The real and imaginary parts of or[0]: sum w, sum w a; of or[1]:
 	 * sum w b, sum w a^2; of or[2]: sum w b^2, sum w a b. */
@@ -314,6 +318,68 @@ climb(const struct lags *lg, const double *num, const double *den, const double 
 	}
 }
 
+#define JK_BLOCKS 8	/* blocks of the time jackknife */
+
+/* The jackknife variance of the K values THETA. */
+static double
+jk_var(const double *theta, int k)
+{
+	double mean = 0, ss = 0;
+
+	if (k < 2)
+		return 0;
+	for (int i = 0; i < k; i++)
+		mean += theta[i] / k;
+	for (int i = 0; i < k; i++)
+		ss += (theta[i] - mean) * (theta[i] - mean);
+	return (double)(k - 1) / k * ss;
+}
+
+/* The time jackknife's variance (grid steps squared) into *VAR, the peak
+ * at lag index BEST; NUM and DEN are work space.  Returns an OFFSET_*
+ * code. */
+static int
+time_jackknife(const offset_track t[2], const struct lags *lg, double sigma, long best,
+    struct corr_ws *ws, double *num, double *den, double *var)
+{
+	double *tn = calloc((size_t)lg->nl, sizeof *tn), *td = calloc((size_t)lg->nl, sizeof *td);
+	double theta[JK_BLOCKS];
+	long L = best - (lg->nb - 1), m0 = L < 0 ? -L : 0, m1 = lg->nb < lg->na - L ? lg->nb : lg->na - L;
+	int b, k = 0, j;
+
+	*var = 0;
+	if (tn == NULL || td == NULL) {
+		free(tn);
+		free(td);
+		return OFFSET_NOMEM;
+	}
+	for (b = 0; b < JK_BLOCKS && m1 - m0 >= 2 * JK_BLOCKS; b++) {
+		/* Block B of the overlap at the chosen lag: second input's
+		 * points s .. e - 1, the first's s + L .. e + L - 1. */
+		long s0 = m0 + (m1 - m0) * b / JK_BLOCKS, e0 = m0 + (m1 - m0) * (b + 1) / JK_BLOCKS;
+		long hole[4] = { s0 + L, e0 + L, s0, e0 };
+		int used = 0;
+
+		memset(tn, 0, (size_t)lg->nl * sizeof *tn);
+		memset(td, 0, (size_t)lg->nl * sizeof *td);
+		for (j = 0; j < t[0].nj; j++) {
+			if (joint_corr(t, j, lg, sigma, hole, ws, num, den) != 0)
+				continue;
+			used++;
+			for (long l = 0; l < lg->nl; l++) {
+				tn[l] += num[l];
+				td[l] += den[l];
+			}
+		}
+		if (used > 0)
+			theta[k++] = refine(lg, tn, td, NULL, NULL, climb(lg, tn, td, NULL, NULL, best));
+	}
+	*var = jk_var(theta, k);
+	free(tn);
+	free(td);
+	return OFFSET_OK;
+}
+
 int
 offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 {
@@ -343,7 +409,7 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 	den = calloc((size_t)lg.nl, sizeof *den);
 	jn = calloc((size_t)lg.nl, sizeof *jn);
 	jd = calloc((size_t)lg.nl, sizeof *jd);
-	theta = calloc((size_t)nj + 1, sizeof *theta);
+	theta = calloc((size_t)nj + JK_BLOCKS, sizeof *theta);
 	if (lg.ok == NULL || num == NULL || den == NULL || jn == NULL || jd == NULL || theta == NULL)
 		goto out;
 	/* Lags at which the windows overlap by half the shorter one, within
@@ -364,7 +430,7 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 		goto out;
 	}
 	for (j = 0; j < nj; j++) {
-		if (joint_corr(t, j, &lg, sigma, &ws, jn, jd) != 0)
+		if (joint_corr(t, j, &lg, sigma, NULL, &ws, jn, jd) != 0)
 			continue;
 		used++;
 		for (l = 0; l < lg.nl; l++) {
@@ -402,25 +468,31 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 	r->joints = used;
 	r->uncertainty = NAN;
 	/*
-	 * The uncertainty: a jackknife over the joints.  Each joint left out
-	 * in turn moves the peak (followed uphill from the chosen one); the
-	 * spread of those peaks, times (K - 1) / sqrt(K), is the standard
-	 * error that the disagreement between the joints implies.
+	 * The uncertainty, from two jackknifes: over the joints (each left
+	 * out in turn), for the disagreement between them, and over
+	 * JK_BLOCKS blocks of the overlap (each left out of both inputs in
+	 * turn), for the noise of the motion over time.  Each one left out
+	 * moves the peak (followed uphill from the chosen one); the spread of
+	 * those peaks gives a standard error, and the two are added as
+	 * variances: the joints' noise is not independent (one body, one
+	 * depth error), so neither alone is enough.
 	 */
-	if (used >= 2) {
-		double mean = 0, ss = 0;
+	{
+		double vj = 0, vt = 0;
 		int k = 0;
 
-		for (j = 0; j < nj; j++) {
-			if (joint_corr(t, j, &lg, sigma, &ws, jn, jd) != 0)
-				continue;
-			theta[k++] = refine(&lg, num, den, jn, jd, climb(&lg, num, den, jn, jd, best)) * OFFSET_GRID_US;
+		if (used >= 2) {
+			for (j = 0; j < nj; j++) {
+				if (joint_corr(t, j, &lg, sigma, NULL, &ws, jn, jd) != 0)
+					continue;
+				theta[k++] = refine(&lg, num, den, jn, jd, climb(&lg, num, den, jn, jd, best));
+			}
+			vj = jk_var(theta, k);
 		}
-		for (j = 0; j < k; j++)
-			mean += theta[j] / k;
-		for (j = 0; j < k; j++)
-			ss += (theta[j] - mean) * (theta[j] - mean);
-		r->uncertainty = sqrt((double)(k - 1) / k * ss);
+		if ((rc = time_jackknife(t, &lg, sigma, best, &ws, jn, jd, &vt)) != OFFSET_OK)
+			goto out;
+		if (used >= 1 && (used >= 2 || vt > 0))
+			r->uncertainty = sqrt(vj + vt) * OFFSET_GRID_US;
 	}
 	rc = OFFSET_OK;
 out:
