@@ -10,7 +10,7 @@
  * confidence, and the correlations are averaged with those weights.
  *
  * The speeds are resampled onto a common grid by a Gaussian kernel of one
- * frame period (the slower input's).  A narrower kernel, or linear
+ * frame period (the slower input's median step between tracked frames).  A narrower kernel, or linear
  * interpolation, averages two noisy frames between the frames and none at
  * them, so the resampled noise, and with it the correlation, swings with
  * the fraction of a frame by which the grids are shifted: that bias alone
@@ -81,10 +81,10 @@ fft(double *re, double *im, long n, int inv)
  * weighted mean over the window), zero from HOLE[0] to HOLE[1] - 1 when
  * HOLE is not NULL.  Speeds are taken between consecutive
  * tracked frames only (take.h's breaks, a little more tolerant of dropped
- * frames).  Returns the summed weight.
+ * frames, at STEP µs a frame).  Returns the summed weight.
  */
 static double
-smooth_speed(const offset_track *t, int j, double t0, long ng, double sigma, const long *hole,
+smooth_speed(const offset_track *t, double step, int j, double t0, long ng, double sigma, const long *hole,
     double *w, double *x)
 {
 	double reach = 4 * sigma, sw = 0, sx = 0;
@@ -98,7 +98,7 @@ smooth_speed(const offset_track *t, int j, double t0, long ng, double sigma, con
 		double dt = (double)(b->host_us - a->host_us), v, tm, cf = q->conf;
 		long k0, k1;
 
-		if (take_breaks(a->segment != b->segment, 1, dt, 2.5 * t->period) || !(cf > 0))
+		if (take_breaks(a->segment != b->segment, 1, dt, 2.5 * step) || !(cf > 0))
 			continue;
 		v = (double)q->dist / dt;
 		if (!isfinite(v))
@@ -211,6 +211,7 @@ acc(long n, double *or, double *oi, const double *ar, const double *ai, const do
 struct lags {
 	long na, nb, nl, n;
 	double a0, b0;
+	double step[2];		/* median step between tracked frames, µs */
 	unsigned char *ok;	/* the lag may be chosen */
 };
 
@@ -232,11 +233,11 @@ joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma, 
 	for (i = 0; i < 3; i++)
 		for (long k = 0; k < n; k++)
 			ws->or[i][k] = ws->oi[i][k] = 0;
-	if (!(smooth_speed(&t[1], j, lg->b0, lg->nb, sigma, hole ? hole + 2 : NULL, ws->w, ws->x) > 0))
+	if (!(smooth_speed(&t[1], lg->step[1], j, lg->b0, lg->nb, sigma, hole ? hole + 2 : NULL, ws->w, ws->x) > 0))
 		return 1;
 	for (i = 0; i < 3; i++)
 		load_spectrum(ws, lg->nb, i, ws->br[i], ws->bi[i]);
-	if (!(smooth_speed(&t[0], j, lg->a0, lg->na, sigma, hole, ws->w, ws->x) > 0))
+	if (!(smooth_speed(&t[0], lg->step[0], j, lg->a0, lg->na, sigma, hole, ws->w, ws->x) > 0))
 		return 1;
 	/* The real and imaginary parts of or[0]: sum w, sum w a; of or[1]:
 	 * sum w b, sum w a^2; of or[2]: sum w b^2, sum w a b. */
@@ -318,6 +319,35 @@ climb(const struct lags *lg, const double *num, const double *den, const double 
 	}
 }
 
+static int
+cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+
+	return (x > y) - (x < y);
+}
+
+/* The median of T's positive steps between tracked frames (0 if none),
+ * or -1 when out of memory. */
+static double
+median_step(const offset_track *t)
+{
+	double *d = malloc((size_t)(t->n > 1 ? t->n : 1) * sizeof *d), m = 0;
+	long c, k = 0;
+
+	if (d == NULL)
+		return -1;
+	for (c = 1; c < t->n; c++)
+		if (t->fr[c].host_us > t->fr[c - 1].host_us)
+			d[k++] = (double)(t->fr[c].host_us - t->fr[c - 1].host_us);
+	if (k > 0) {
+		qsort(d, (size_t)k, sizeof *d, cmp_double);
+		m = k % 2 ? d[k / 2] : (d[k / 2 - 1] + d[k / 2]) / 2;
+	}
+	free(d);
+	return m;
+}
+
 #define JK_BLOCKS 8	/* blocks of the time jackknife */
 
 /* The jackknife variance of the K values THETA. */
@@ -386,7 +416,7 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 	struct lags lg;
 	struct corr_ws ws;
 	double *num = NULL, *den = NULL, *jn = NULL, *jd = NULL, *theta = NULL;
-	double sigma = fmax(t[0].period, t[1].period), da, db, maxden = 0, bestscore = -HUGE_VAL;
+	double sigma, da, db, maxden = 0, bestscore = -HUGE_VAL;
 	long minover, l, best = -1;
 	int j, nj = t[0].nj, rc = OFFSET_NOMEM, used = 0;
 
@@ -402,6 +432,11 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 	lg.nl = lg.na + lg.nb - 1;
 	for (lg.n = 1; lg.n < lg.na + lg.nb; lg.n <<= 1)
 		;
+	/* The kernel follows the frames as they came, whatever the headers
+	 * say; never narrower than the grid. */
+	if ((lg.step[0] = median_step(&t[0])) < 0 || (lg.step[1] = median_step(&t[1])) < 0)
+		return OFFSET_NOMEM;
+	sigma = fmax(OFFSET_GRID_US, fmax(lg.step[0], lg.step[1]));
 	if (ws_alloc(&ws, lg.n) < 0)
 		return OFFSET_NOMEM;
 	lg.ok = calloc((size_t)lg.nl, 1);

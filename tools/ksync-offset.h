@@ -27,7 +27,6 @@ typedef struct offset_track {
 	const offset_joint *jt;
 	long n;
 	int nj;
-	double period;		/* µs */
 } offset_track;
 
 typedef struct offset_result {

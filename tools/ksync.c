@@ -377,7 +377,6 @@ estimate_offset(stream *s, double max_offset, offset_result *res)
 		t[v].jt = s[v].wj;
 		t[v].n = s[v].nwc;
 		t[v].nj = s[v].nj;
-		t[v].period = s[v].period;
 	}
 	rc = offset_estimate(t, max_offset, res);
 	if (rc == OFFSET_TOO_LONG) {
