@@ -16,7 +16,8 @@
  * the fraction of a frame by which the grids are shifted: that bias alone
  * moved the estimate by a whole frame on a real three-camera take.  With
  * sigma = one period the kernel's summed weight and summed squared weight
- * are the same, within 1e-4, at every fraction of a frame.
+ * vary with that fraction by about 1e-4 of their mean (2 exp(-pi^2)).
+ * The overlap chooses between peaks but does not move one.
  *
  * For weights w = wa(m + L) wb(m), every sum a weighted correlation needs
  * (sum w, w a, w b, w a^2, w b^2, w a b) is a cross-correlation of two
