@@ -79,13 +79,12 @@ fft(double *re, double *im, long n, int inv)
  * Joint J's speed in T, resampled at T0 + k GRID for k < NG by a Gaussian
  * kernel of SIGMA µs: weight W[k] (the kernel-weighted confidence of the
  * speed samples near it) and value X[k] (their weighted mean, less the
- * weighted mean over the window), zero from HOLE[0] to HOLE[1] - 1 when
- * HOLE is not NULL.  Speeds are taken between consecutive
+ * weighted mean over the window).  Speeds are taken between consecutive
  * tracked frames only (take.h's breaks, a little more tolerant of dropped
  * frames, at STEP µs a frame).  Returns the summed weight.
  */
 static double
-smooth_speed(const offset_track *t, double step, int j, double t0, long ng, double sigma, const long *hole,
+smooth_speed(const offset_track *t, double step, int j, double t0, long ng, double sigma,
     double *w, double *x)
 {
 	double reach = 4 * sigma, sw = 0, sx = 0;
@@ -118,7 +117,7 @@ smooth_speed(const offset_track *t, double step, int j, double t0, long ng, doub
 		}
 	}
 	for (k = 0; k < ng; k++)
-		if (w[k] > 1e-9 && !(hole && k >= hole[0] && k < hole[1])) {
+		if (w[k] > 1e-9) {
 			x[k] /= w[k];
 			sw += w[k];
 			sx += w[k] * x[k];
@@ -219,13 +218,11 @@ struct lags {
 /*
  * Joint J's weighted correlation at every lag into NUM (weight times
  * correlation) and DEN (weight); both zero where the joint has no weight
- * or no variance.  HOLE, if not NULL, holds grid points of the first input
- * (HOLE[0] to HOLE[1] - 1) and of the second (HOLE[2] to HOLE[3] - 1) to
- * leave out.  Returns 0, or 1 if the joint has no weight in one of
+ * or no variance.  Returns 0, or 1 if the joint has no weight in one of
  * the inputs.
  */
 static int
-joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma, const long *hole,
+joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma,
     struct corr_ws *ws, double *num, double *den)
 {
 	long n = lg->n, l;
@@ -234,11 +231,11 @@ joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma, 
 	for (i = 0; i < 3; i++)
 		for (long k = 0; k < n; k++)
 			ws->or[i][k] = ws->oi[i][k] = 0;
-	if (!(smooth_speed(&t[1], lg->step[1], j, lg->b0, lg->nb, sigma, hole ? hole + 2 : NULL, ws->w, ws->x) > 0))
+	if (!(smooth_speed(&t[1], lg->step[1], j, lg->b0, lg->nb, sigma, ws->w, ws->x) > 0))
 		return 1;
 	for (i = 0; i < 3; i++)
 		load_spectrum(ws, lg->nb, i, ws->br[i], ws->bi[i]);
-	if (!(smooth_speed(&t[0], lg->step[0], j, lg->a0, lg->na, sigma, hole, ws->w, ws->x) > 0))
+	if (!(smooth_speed(&t[0], lg->step[0], j, lg->a0, lg->na, sigma, ws->w, ws->x) > 0))
 		return 1;
 	/* The real and imaginary parts of or[0]: sum w, sum w a; of or[1]:
 	 * sum w b, sum w a^2; of or[2]: sum w b^2, sum w a b. */
@@ -366,49 +363,118 @@ jk_var(const double *theta, int k)
 	return (double)(k - 1) / k * ss;
 }
 
-/* The time jackknife's variance (grid steps squared) into *VAR, the peak
- * at lag index BEST; NUM and DEN are work space.  Returns an OFFSET_*
- * code. */
+#define JK_BAND 10	/* grid steps each side of the peak that it may move to */
+
+/* A weighted correlation from its six sums, times the weight, into *NUM
+ * and the weight into *DEN (both 0 without weight or variance). */
+static void
+corr_of(const double *q, double *num, double *den)
+{
+	double sw = q[0], va, vb, cv;
+
+	if (!(sw > 1e-6))
+		return;
+	va = q[3] - q[1] * q[1] / sw;
+	vb = q[4] - q[2] * q[2] / sw;
+	cv = q[5] - q[1] * q[2] / sw;
+	if (!(va > 1e-9 * fabs(q[3])) || !(vb > 1e-9 * fabs(q[4])))
+		return;
+	*num += cv / sqrt(va * vb) * sw;
+	*den += sw;
+}
+
+/*
+ * The time jackknife's variance (grid steps squared) into *VAR, the peak
+ * at lag index BEST.  The overlap at BEST is cut into JK_BLOCKS blocks;
+ * each pair of points of a lag belongs to the block of its midpoint, and
+ * each block is left out in turn.
+ * Only the lags within JK_BAND of BEST are summed, directly, so that the
+ * jackknife costs about one pass over the overlap per joint, not one set
+ * of FFTs per block.  Returns an OFFSET_* code.
+ */
 static int
 time_jackknife(const offset_track t[2], const struct lags *lg, double sigma, long best,
-    struct corr_ws *ws, double *num, double *den, double *var)
+    struct corr_ws *ws, double *var)
 {
-	double *tn = calloc((size_t)lg->nl, sizeof *tn), *td = calloc((size_t)lg->nl, sizeof *td);
-	double theta[JK_BLOCKS];
+	long lo = best - JK_BAND > 0 ? best - JK_BAND : 0;
+	long hi = best + JK_BAND < lg->nl - 1 ? best + JK_BAND : lg->nl - 1, nb = hi - lo + 1;
 	long L = best - (lg->nb - 1), m0 = L < 0 ? -L : 0, m1 = lg->nb < lg->na - L ? lg->nb : lg->na - L;
-	int b, k = 0, j;
+	double *sums = calloc((size_t)(JK_BLOCKS * nb * 6), sizeof *sums);
+	double *bn = calloc((size_t)(JK_BLOCKS * nb), sizeof *bn), *bd = calloc((size_t)(JK_BLOCKS * nb), sizeof *bd);
+	double *tn = calloc((size_t)lg->nl, sizeof *tn), *td = calloc((size_t)lg->nl, sizeof *td);
+	unsigned char *ok = malloc((size_t)lg->nl);
+	double theta[JK_BLOCKS];
+	struct lags band = *lg;
+	int b, k = 0, j, rc = OFFSET_NOMEM;
 
 	*var = 0;
-	if (tn == NULL || td == NULL) {
-		free(tn);
-		free(td);
-		return OFFSET_NOMEM;
-	}
-	for (b = 0; b < JK_BLOCKS && m1 - m0 >= 2 * JK_BLOCKS; b++) {
-		/* Block B of the overlap at the chosen lag: second input's
-		 * points s .. e - 1, the first's s + L .. e + L - 1. */
-		long s0 = m0 + (m1 - m0) * b / JK_BLOCKS, e0 = m0 + (m1 - m0) * (b + 1) / JK_BLOCKS;
-		long hole[4] = { s0 + L, e0 + L, s0, e0 };
-		int used = 0;
+	if (sums == NULL || bn == NULL || bd == NULL || tn == NULL || td == NULL || ok == NULL)
+		goto out;
+	rc = OFFSET_OK;
+	if (m1 - m0 < 2 * JK_BLOCKS)
+		goto out;
+	for (long l = 0; l < lg->nl; l++)
+		ok[l] = lg->ok[l] && l >= lo && l <= hi;
+	band.ok = ok;
+	for (j = 0; j < t[0].nj; j++) {
+		double *wa = ws->w, *xa = ws->x, *wb = ws->tr, *xb = ws->ti;
+		double tot[6];
 
-		memset(tn, 0, (size_t)lg->nl * sizeof *tn);
-		memset(td, 0, (size_t)lg->nl * sizeof *td);
-		for (j = 0; j < t[0].nj; j++) {
-			if (joint_corr(t, j, lg, sigma, hole, ws, num, den) != 0)
+		if (!(smooth_speed(&t[0], lg->step[0], j, lg->a0, lg->na, sigma, wa, xa) > 0) ||
+		    !(smooth_speed(&t[1], lg->step[1], j, lg->b0, lg->nb, sigma, wb, xb) > 0))
+			continue;
+		memset(sums, 0, (size_t)(JK_BLOCKS * nb * 6) * sizeof *sums);
+		for (long l = lo; l <= hi; l++) {
+			long Ll = l - (lg->nb - 1), p0 = Ll < 0 ? -Ll : 0;
+			long p1 = lg->nb < lg->na - Ll ? lg->nb : lg->na - Ll;
+
+			if (!ok[l])
 				continue;
-			used++;
-			for (long l = 0; l < lg->nl; l++) {
-				tn[l] += num[l];
-				td[l] += den[l];
+			for (long m = p0; m < p1; m++) {
+				double w = wa[m + Ll] * wb[m], a = xa[m + Ll], bv = xb[m], *q;
+				/* The block of the pair's midpoint, the same
+				 * whichever input comes first. */
+				long blk = (long)floor(((double)(m - m0) + (double)(Ll - L) / 2) * JK_BLOCKS / (double)(m1 - m0));
+
+				if (w == 0)
+					continue;
+				blk = blk < 0 ? 0 : blk >= JK_BLOCKS ? JK_BLOCKS - 1 : blk;
+				q = &sums[(blk * nb + (l - lo)) * 6];
+				q[0] += w;
+				q[1] += w * a;
+				q[2] += w * bv;
+				q[3] += w * a * a;
+				q[4] += w * bv * bv;
+				q[5] += w * a * bv;
 			}
 		}
-		if (used > 0)
-			theta[k++] = refine(lg, tn, td, NULL, NULL, climb(lg, tn, td, NULL, NULL, best));
+		for (long l = lo; l <= hi; l++) {
+			for (int i = 0; i < 6; i++) {
+				tot[i] = 0;
+				for (b = 0; b < JK_BLOCKS; b++)
+					tot[i] += sums[(b * nb + (l - lo)) * 6 + i];
+			}
+			for (b = 0; b < JK_BLOCKS; b++) {
+				double q[6];
+
+				for (int i = 0; i < 6; i++)
+					q[i] = tot[i] - sums[(b * nb + (l - lo)) * 6 + i];
+				corr_of(q, &bn[b * nb + (l - lo)], &bd[b * nb + (l - lo)]);
+			}
+		}
+	}
+	for (b = 0; b < JK_BLOCKS; b++) {
+		for (long l = lo; l <= hi; l++) {
+			tn[l] = bn[b * nb + (l - lo)];
+			td[l] = bd[b * nb + (l - lo)];
+		}
+		if (td[best] > 0)
+			theta[k++] = refine(&band, tn, td, NULL, NULL, climb(&band, tn, td, NULL, NULL, best));
 	}
 	*var = jk_var(theta, k);
-	free(tn);
-	free(td);
-	return OFFSET_OK;
+out:
+	free(sums); free(bn); free(bd); free(tn); free(td); free(ok);
+	return rc;
 }
 
 int
@@ -466,7 +532,7 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 		goto out;
 	}
 	for (j = 0; j < nj; j++) {
-		if (joint_corr(t, j, &lg, sigma, NULL, &ws, jn, jd) != 0)
+		if (joint_corr(t, j, &lg, sigma, &ws, jn, jd) != 0)
 			continue;
 		used++;
 		for (l = 0; l < lg.nl; l++) {
@@ -519,13 +585,13 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 
 		if (used >= 2) {
 			for (j = 0; j < nj; j++) {
-				if (joint_corr(t, j, &lg, sigma, NULL, &ws, jn, jd) != 0)
+				if (joint_corr(t, j, &lg, sigma, &ws, jn, jd) != 0)
 					continue;
 				theta[k++] = refine(&lg, num, den, jn, jd, climb(&lg, num, den, jn, jd, best));
 			}
 			vj = jk_var(theta, k);
 		}
-		if ((rc = time_jackknife(t, &lg, sigma, best, &ws, jn, jd, &vt)) != OFFSET_OK)
+		if ((rc = time_jackknife(t, &lg, sigma, best, &ws, &vt)) != OFFSET_OK)
 			goto out;
 		if (used >= 1 && (used >= 2 || vt > 0))
 			r->uncertainty = sqrt(vj + vt) * OFFSET_GRID_US;
