@@ -207,6 +207,26 @@ acc(long n, double *or, double *oi, const double *ar, const double *ai, const do
 	}
 }
 
+/* A weighted correlation from its six sums Q (sum w, w a, w b, w a^2,
+ * w b^2, w a b), times the weight, added to *NUM and the weight to *DEN;
+ * nothing without weight or variance (no variance below 1e-9 of the
+ * sums: rounding in the FFT). */
+static void
+corr_of(const double *q, double *num, double *den)
+{
+	double sw = q[0], va, vb, cv;
+
+	if (!(sw > 1e-6))
+		return;
+	va = q[3] - q[1] * q[1] / sw;
+	vb = q[4] - q[2] * q[2] / sw;
+	cv = q[5] - q[1] * q[2] / sw;
+	if (!(va > 1e-9 * fabs(q[3])) || !(vb > 1e-9 * fabs(q[4])))
+		return;
+	*num += cv / sqrt(va * vb) * sw;
+	*den += sw;
+}
+
 /* The geometry of the lags: L from -(NB - 1) to NA - 1, index L + NB - 1. */
 struct lags {
 	long na, nb, nl, n;
@@ -252,22 +272,16 @@ joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma,
 		fft(ws->or[i], ws->oi[i], n, 1);
 	for (l = 0; l < lg->nl; l++) {
 		long L = l - (lg->nb - 1), at = (L % n + n) % n;
-		double sw = ws->or[0][at] / (double)n, sa = ws->oi[0][at] / (double)n;
-		double sb = ws->or[1][at] / (double)n, saa = ws->oi[1][at] / (double)n;
-		double sbb = ws->or[2][at] / (double)n, sab = ws->oi[2][at] / (double)n;
-		double va, vb, cv;
+		/* sum w, w a, w b, w a^2, w b^2, w a b */
+		double q[6] = {
+			ws->or[0][at] / (double)n, ws->oi[0][at] / (double)n,
+			ws->or[1][at] / (double)n, ws->oi[1][at] / (double)n,
+			ws->or[2][at] / (double)n, ws->oi[2][at] / (double)n
+		};
 
 		num[l] = den[l] = 0;
-		if (!lg->ok[l] || !(sw > 1e-6))
-			continue;
-		va = saa - sa * sa / sw;
-		vb = sbb - sb * sb / sw;
-		cv = sab - sa * sb / sw;
-		/* Rounding in the FFT: no variance below 1e-9 of the sums. */
-		if (!(va > 1e-9 * fabs(saa)) || !(vb > 1e-9 * fabs(sbb)))
-			continue;
-		num[l] = cv / sqrt(va * vb) * sw;
-		den[l] = sw;
+		if (lg->ok[l])
+			corr_of(q, &num[l], &den[l]);
 	}
 	return 0;
 }
@@ -364,24 +378,6 @@ jk_var(const double *theta, int k)
 }
 
 #define JK_BAND 10	/* grid steps each side of the peak that it may move to */
-
-/* A weighted correlation from its six sums, times the weight, into *NUM
- * and the weight into *DEN (both 0 without weight or variance). */
-static void
-corr_of(const double *q, double *num, double *den)
-{
-	double sw = q[0], va, vb, cv;
-
-	if (!(sw > 1e-6))
-		return;
-	va = q[3] - q[1] * q[1] / sw;
-	vb = q[4] - q[2] * q[2] / sw;
-	cv = q[5] - q[1] * q[2] / sw;
-	if (!(va > 1e-9 * fabs(q[3])) || !(vb > 1e-9 * fabs(q[4])))
-		return;
-	*num += cv / sqrt(va * vb) * sw;
-	*den += sw;
-}
 
 /*
  * The time jackknife's variance (grid steps squared) into *VAR, the peak
