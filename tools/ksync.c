@@ -15,7 +15,7 @@
 #include "spool.h"
 #include "spool-error.h"
 #include "take.h"
-#include "ksync-offset.h"
+#include "ksync/offset.h"
 
 #define MAX_WINDOW (1L << 20)	/* frames of one input in the estimation window */
 #define MAX_AHEAD (1L << 16)	/* tracked frames of one input held at a time */
@@ -30,7 +30,7 @@ typedef struct sframe {
 } sframe;
 
 /* The estimation window keeps each tracked frame's time and segment
- * (offset_frame) and its joints' motion (offset_joint, ksync-offset.h). */
+ * (offset_frame) and its joints' motion (offset_joint, ksync/offset.h). */
 typedef offset_frame wcand;
 typedef offset_joint wjoint;
 
@@ -363,7 +363,7 @@ reaches(stream *s, double m, double t0, double period)
 
 /*
  * Estimates the offset to add to stream 1's host times from the windows
- * (ksync-offset.c): the lag that best lines up each joint's speed in the
+ * (ksync/offset.c): the lag that best lines up each joint's speed in the
  * two inputs, with its uncertainty and correlation.
  */
 static int

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* ksync-offset.h - the clock offset between two views from their joint speeds */
+/* ksync/offset.h - ksync -e: the clock offset of two views from joint speeds */
 #ifndef KSYNC_OFFSET_H
 #define KSYNC_OFFSET_H
 

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * ksync-offset.c - the clock offset between two views from their joint speeds
+ * ksync/offset.c - ksync -e: the clock offset of two views from joint speeds
  *
  * Each joint's speed is the same whichever camera sees it (a rigid motion
  * between the cameras changes positions, not distances travelled), so
@@ -10,14 +10,15 @@
  * confidence, and the correlations are averaged with those weights.
  *
  * The speeds are resampled onto a common grid by a Gaussian kernel of one
- * frame period (the slower input's median step between tracked frames).  A narrower kernel, or linear
- * interpolation, averages two noisy frames between the frames and none at
+ * frame period (the slower input's median step between tracked frames).
+ * A narrower kernel, or linear interpolation, averages two noisy frames between the frames and none at
  * them, so the resampled noise, and with it the correlation, swings with
  * the fraction of a frame by which the grids are shifted: that bias alone
  * moved the estimate by a whole frame on a real three-camera take.  With
  * sigma = one period the kernel's summed weight and summed squared weight
  * vary with that fraction by about 1e-4 of their mean (2 exp(-pi^2)).
- * The overlap chooses between peaks but does not move one.
+ * The overlap of the windows chooses between peaks but does not move one.
+ * The uncertainty comes from jackknifes over the joints and over time.
  *
  * For weights w = wa(m + L) wb(m), every sum a weighted correlation needs
  * (sum w, w a, w b, w a^2, w b^2, w a b) is a cross-correlation of two
@@ -29,7 +30,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "ksync-offset.h"
+#include "offset.h"
 #include "take.h"
 
 /* In-place iterative radix-2 FFT of N (a power of 2) complex values
