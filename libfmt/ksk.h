@@ -82,7 +82,7 @@ const char *ksk_strerror(int err);
  * Limits.  A reader checks every count and length against these before
  * it allocates anything; a writer refuses headers or frames beyond them.
  */
-#define KSK_MAX_JOINTS 32
+#define KSK_MAX_JOINTS 64
 #define KSK_MAX_VIEWS 4
 #define KSK_MAX_CHANNELS 4096
 #define KSK_MAX_NAME 63              /* bytes of a joint, channel or key name */

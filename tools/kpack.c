@@ -126,8 +126,12 @@ header_line(packer *p, char *line)
 			return bad(p, "unknown fields '%s'", f[1]);
 		rc = ksk_header_set_fields(p->h, fl);
 	} else if (strcmp(f[0], "#joint") == 0 && n == 3) {
-		if (p->nj == KSK_MAX_JOINTS)
-			return bad(p, "more than 32 joints%s", "");
+		if (p->nj == KSK_MAX_JOINTS) {
+			char n[16];
+
+			snprintf(n, sizeof n, "%d", KSK_MAX_JOINTS);
+			return bad(p, "more than %s joints", n);
+		}
 		if (strlen(f[1]) > KSK_MAX_NAME || strlen(f[2]) > KSK_MAX_NAME)
 			return bad(p, "joint name too long%s", "");
 		strcpy(p->jbuf[p->nj], f[1]);

@@ -25,7 +25,7 @@ __all__ = ['Skeleton', 'Feature', 'Model', 'KskError', 'read', 'read_skeleton',
            'read_feature', 'read_model', 'write', 'write_skeleton', 'write_feature',
            'library_version']
 
-MAX_JOINTS = 32
+MAX_JOINTS = 64
 MAX_VIEWS = 4
 MAX_DIMS = 4
 KIND_SKELETON, KIND_FEATURE, KIND_MODEL = 1, 2, 3
