@@ -42,21 +42,38 @@ static const char *const bvh_alias[KSK_NITE_JOINTS][10] = {
 	[KSK_J_R_FOOT] = { "rfoot", "rightfoot", "footr", "rightankle", "ankler", NULL },
 };
 
-/* --all-joints: the hierarchy's joints as the stream's, and room for
- * their positions in every frame. */
+/* Whether NAME is one of the first N joint names of M. */
 static int
-all_joints_init(kimp_motion *m, const bvh *b)
+name_taken(const kimp_motion *m, int n, const char *name)
 {
 	int i;
 
-	if (b->njoints > KSK_MAX_JOINTS)
-		return kimp_fail(m, 0, "%d joints in the hierarchy, more than %d for --all-joints",
-		    b->njoints, KSK_MAX_JOINTS);
-	m->jname = calloc((size_t)b->njoints, sizeof *m->jname);
-	m->jparent = calloc((size_t)b->njoints, sizeof *m->jparent);
-	m->all = calloc((size_t)(b->nframes > 0 ? b->nframes : 1) * (size_t)b->njoints,
-	    sizeof *m->all);
-	if (m->jname == NULL || m->jparent == NULL || m->all == NULL)
+	for (i = 0; i < n; i++)
+		if (strcmp(m->jname[i], name) == 0)
+			return 1;
+	return 0;
+}
+
+/*
+ * --all-joints: the hierarchy's joints as the stream's, then its end
+ * sites (named after their joint: "Head_End", "Head_End2" for a second
+ * one), and room for their positions in every frame.  The end sites are
+ * kept because a leaf joint's rotation shows only in them: without them
+ * kexport could not put them back.
+ */
+static int
+all_joints_init(kimp_motion *m, const bvh *b)
+{
+	int n = b->njoints + b->nsites, i;
+
+	if (n > KSK_MAX_JOINTS)
+		return kimp_fail(m, 0, "%d joints and end sites in the hierarchy, more than %d for "
+		    "--all-joints", n, KSK_MAX_JOINTS);
+	m->jname = calloc((size_t)n, sizeof *m->jname);
+	m->jparent = calloc((size_t)n, sizeof *m->jparent);
+	m->jbvh = calloc((size_t)n, sizeof *m->jbvh);
+	m->all = calloc((size_t)(b->nframes > 0 ? b->nframes : 1) * (size_t)n, sizeof *m->all);
+	if (m->jname == NULL || m->jparent == NULL || m->jbvh == NULL || m->all == NULL)
 		return kimp_fail(m, 0, "out of memory");
 	for (i = 0; i < b->njoints; i++) {
 		if (strlen(b->j[i].name) > KSK_MAX_NAME)
@@ -64,25 +81,73 @@ all_joints_init(kimp_motion *m, const bvh *b)
 		strcpy(m->jname[i], b->j[i].name);
 		m->jparent[i] = b->j[i].parent;
 	}
-	m->nj = b->njoints;
+	for (i = 0; i < b->nsites; i++) {
+		int self = b->njoints + i, k;
+
+		for (k = 1;; k++) {
+			char suffix[16];
+			int keep;
+
+			snprintf(suffix, sizeof suffix, k == 1 ? "_End" : "_End%d", k);
+			keep = KSK_MAX_NAME - (int)strlen(suffix);
+			snprintf(m->jname[self], sizeof m->jname[self], "%.*s%s", keep,
+			    b->j[b->site[i].parent].name, suffix);
+			if (!name_taken(m, self, m->jname[self]))
+				break;
+		}
+		m->jparent[self] = b->site[i].parent;
+	}
+	m->nj = n;
 	return 0;
 }
 
-/* Frame F's positions of every joint (POS, from bvh_pose) into m->all. */
+/* Each stream joint's metadata value (bvh.joint.N): its OFFSET in mm
+ * (M's unit applied) and channels, for kexport's BVH of the stream. */
+static void
+all_joints_meta(kimp_motion *m, const bvh *b)
+{
+	static const char *const chname[] = { "Xposition", "Yposition", "Zposition",
+		"Xrotation", "Yrotation", "Zrotation" };
+	int i, c;
+
+	for (i = 0; i < m->nj; i++) {
+		char *v = m->jbvh[i];
+		size_t n = sizeof m->jbvh[i], len;
+		const double *off = i < b->njoints ? b->j[i].offset : b->site[i - b->njoints].offset;
+
+		snprintf(v, n, "%s %.9g %.9g %.9g", i < b->njoints ? "JOINT" : "End",
+		    off[0] * m->unit + 0.0, off[1] * m->unit + 0.0, off[2] * m->unit + 0.0);
+		for (c = 0; i < b->njoints && c < b->j[i].nch; c++) {
+			len = strlen(v);
+			snprintf(v + len, n - len, " %s", chname[b->j[i].ch[c]]);
+		}
+	}
+}
+
+/* Frame F's positions of every joint and end site (POS and ROT, from
+ * bvh_pose) into m->all. */
 static int
-all_joints_frame(kimp_motion *m, const bvh *b, long f, double (*pos)[3])
+all_joints_frame(kimp_motion *m, const bvh *b, long f, double (*pos)[3], double (*rot)[3][3])
 {
 	int i, k;
 
-	for (i = 0; i < m->nj; i++)
+	for (i = 0; i < m->nj; i++) {
+		double p[3];
+
+		if (i < b->njoints)
+			memcpy(p, pos[i], sizeof p);
+		else
+			bvh_site_pos(b, i - b->njoints, (const double (*)[3])pos,
+			    (const double (*)[3][3])rot, p);
 		for (k = 0; k < 3; k++) {
-			double v = pos[i][k] * m->unit;
+			double v = p[k] * m->unit;
 
 			if (!(fabs(v) < 1e9))
 				return kimp_fail(m, 0, "frame %ld: joint '%s' is out of range", f,
-				    b->j[i].name);
+				    m->jname[i]);
 			m->all[(size_t)f * (size_t)m->nj + (size_t)i][k] = (float)v;
 		}
+	}
 	return 0;
 }
 
@@ -156,6 +221,8 @@ kimp_parse_bvh(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 	} else if (m->unit <= 0) {
 		m->unit = 10;
 	}
+	if (m->nj > 0)
+		all_joints_meta(m, &b);
 	for (f = 0; f < b.nframes; f++) {
 		kimp_frame *fr = kimp_frame_add(m, t);
 
@@ -165,7 +232,7 @@ kimp_parse_bvh(kimp_motion *m, const char *data, size_t len, const kimp_opts *o)
 		fr->src = f;
 		fr->time_us = llround(f * b.frame_time * 1e6);
 		if (m->nj > 0) {
-			if (all_joints_frame(m, &b, f, pos) < 0)
+			if (all_joints_frame(m, &b, f, pos, rot) < 0)
 				goto out;
 			continue;
 		}

@@ -29,10 +29,12 @@ kimp_motion_free(kimp_motion *m)
 	free(m->jname);
 	free(m->jparent);
 	free(m->all);
+	free(m->jbvh);
 	m->t = NULL;
 	m->jname = NULL;
 	m->jparent = NULL;
 	m->all = NULL;
+	m->jbvh = NULL;
 	m->ntracks = m->cap = m->nj = 0;
 }
 

@@ -623,6 +623,15 @@ set_source_joints(ksk_header *h, const kimp_motion *m, const char *name)
 		    "(a repeated or empty name); import the NiTE joints without --all-joints");
 		return -1;
 	}
+	for (i = 0; i < m->nj && m->jbvh != NULL; i++) {
+		char key[32];
+
+		snprintf(key, sizeof key, "bvh.joint.%d", i);
+		if (ksk_header_set_meta(h, key, m->jbvh[i]) < 0) {
+			tool_error("out of memory");
+			return -1;
+		}
+	}
 	return 0;
 }
 

@@ -58,6 +58,8 @@ typedef struct kimp_opts {
 	int all_joints;         /* BVH: every joint of the source, not the NiTE 15 */
 } kimp_opts;
 
+#define KIMP_BVH_META 192
+
 typedef struct kimp_motion {
 	int format;             /* KIMP_* */
 	int space;              /* KSK_SPACE_* */
@@ -73,6 +75,9 @@ typedef struct kimp_motion {
 	char (*jname)[KSK_MAX_NAME + 1];
 	int *jparent;
 	float (*all)[3];
+	/* and each one's place in the hierarchy, metadata bvh.joint.N of
+	 * kimport(1): "JOINT x y z CHANNELS..." or "End x y z" (mm). */
+	char (*jbvh)[KIMP_BVH_META];
 	/* The error: line (0 if none applies) and message. */
 	long err_line;
 	char err[256];

@@ -201,13 +201,18 @@ parse_joint(bvh *b, lexer *x, int parent, int depth)
 			if (parse_joint(b, x, self, depth + 1) < 0)
 				return -1;
 		} else if (is(x, "End")) {
-			double off[3];
+			bvh_site *st;
 
+			if (b->nsites >= BVH_MAX_JOINTS)
+				return fail(b, x->tokline, "more than %d end sites", BVH_MAX_JOINTS);
+			st = &b->site[b->nsites++];
+			st->parent = self;
+			st->line = x->tokline;
 			if (!next(x) || !is(x, "Site"))
 				return fail(b, x->tokline, "expected 'Site' after 'End'");
 			if (!next(x) || !is(x, "{"))
 				return fail(b, x->tokline, "expected '{' after 'End Site'");
-			if (parse_offset(b, x, off) < 0)
+			if (parse_offset(b, x, st->offset) < 0)
 				return -1;
 			if (!next(x) || !is(x, "}"))
 				return fail(b, x->tokline, "expected '}' after End Site OFFSET");
@@ -299,6 +304,7 @@ void
 bvh_free(bvh *b)
 {
 	free(b->j);
+	free(b->site);
 	free(b->data);
 	bvh_init(b);
 }
@@ -309,7 +315,8 @@ bvh_parse(bvh *b, const char *data, size_t len)
 	lexer x = { data, data + len, 1, NULL, 0, 1 };
 
 	b->j = calloc(BVH_MAX_JOINTS, sizeof *b->j);
-	if (b->j == NULL)
+	b->site = calloc(BVH_MAX_JOINTS, sizeof *b->site);
+	if (b->j == NULL || b->site == NULL)
 		return fail(b, 0, "out of memory");
 	if (!next(&x))
 		return fail(b, 1, "empty file");
@@ -399,4 +406,16 @@ bvh_pose(const bvh *b, long frame, double (*pos)[3], double (*rot)[3][3])
 			mat_mul(rot[i], pr, r);
 		}
 	}
+}
+
+void
+bvh_site_pos(const bvh *b, int s, const double (*pos)[3], const double (*rot)[3][3], double out[3])
+{
+	const bvh_site *st = &b->site[s];
+	const double (*r)[3] = rot[st->parent];
+	int k;
+
+	for (k = 0; k < 3; k++)
+		out[k] = pos[st->parent][k] + r[k][0] * st->offset[0] + r[k][1] * st->offset[1] +
+		    r[k][2] * st->offset[2];
 }

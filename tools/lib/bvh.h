@@ -28,9 +28,18 @@ typedef struct bvh_joint {
 	long line;              /* where it is declared */
 } bvh_joint;
 
+/* An End Site: a point at OFFSET in its joint's frame, no channels. */
+typedef struct bvh_site {
+	int parent;             /* the joint it ends */
+	double offset[3];
+	long line;
+} bvh_site;
+
 typedef struct bvh {
 	int njoints;
 	bvh_joint *j;           /* parents come before children; end sites are not joints */
+	int nsites;
+	bvh_site *site;         /* in file order */
 	int nch;                /* channels per frame */
 	long nframes;           /* frames read */
 	long declared;          /* the "Frames:" count */
@@ -56,5 +65,8 @@ int bvh_find(const bvh *b, const char *normalized_name);
  * ROT is scratch space of njoints matrices.
  */
 void bvh_pose(const bvh *b, long frame, double (*pos)[3], double (*rot)[3][3]);
+/* Where end site S is, from bvh_pose()'s POS and ROT of the same frame. */
+void bvh_site_pos(const bvh *b, int s, const double (*pos)[3], const double (*rot)[3][3],
+    double out[3]);
 
 #endif
