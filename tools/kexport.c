@@ -13,6 +13,7 @@
 #include "stats.h"
 #include "geom.h"
 #include "joints.h"
+#include "kexport/skel.h"
 
 enum { T_BVH = 1, T_CSV, T_TSV, T_NPY };
 
@@ -388,8 +389,11 @@ export_bvh(tool_in *in, FILE *fp, int view, double unit, moved *mv)
 	ksk_frame f;
 	int rc, j, k;
 
+	if (skel_wanted(in->h))
+		return skel_export_bvh(in, fp, view, unit);
 	if (!has_nite(in->h)) {
-		tool_header_error(in->path, "BVH export needs the 15 NiTE joints");
+		tool_header_error(in->path, "BVH export needs the 15 NiTE joints or a hierarchy "
+		    "(kimport --all-joints)");
 		return -1;
 	}
 	ksk_frame_init(&f, in->h);

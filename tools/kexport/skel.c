@@ -1,0 +1,437 @@
+/* SPDX-License-Identifier: MIT */
+/* skel.c - BVH of a stream's own hierarchy, rotations from positions */
+#include <config.h>
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "skel.h"
+#include "geom.h"
+
+enum { XPOS, YPOS, ZPOS, XROT, YROT, ZROT };
+
+static const char *const chname[] = { "Xposition", "Yposition", "Zposition",
+	"Xrotation", "Yrotation", "Zrotation" };
+
+typedef struct sjoint {
+	int end;                /* an End Site: no channels, no children */
+	vec3 off;               /* mm, in the parent's frame */
+	int nch, ch[6];         /* channels written, in order */
+	int rot[3];             /* the rotation axes (0..2) in order */
+} sjoint;
+
+typedef struct skel {
+	int nj, root;
+	int parent[KSK_MAX_JOINTS];
+	int order[KSK_MAX_JOINTS];      /* parents first */
+	sjoint j[KSK_MAX_JOINTS];
+} skel;
+
+int
+skel_wanted(const ksk_header *h)
+{
+	return ksk_header_get_meta(h, "bvh.joint.0") != NULL;
+}
+
+/* One bvh.joint.N value: "JOINT x y z CHANNELS..." or "End x y z". */
+static int
+parse_joint(const char *path, int n, const char *v, sjoint *j)
+{
+	char buf[256], *tok, *save = NULL, *e;
+	double o[3];
+	int k, c, seen = 0, nrot = 0;
+
+	if (strlen(v) >= sizeof buf) {
+		tool_header_error(path, "bvh.joint.%d: value too long", n);
+		return -1;
+	}
+	strcpy(buf, v);
+	tok = strtok_r(buf, " ", &save);
+	if (tok == NULL || (strcmp(tok, "JOINT") != 0 && strcmp(tok, "End") != 0)) {
+		tool_header_error(path, "bvh.joint.%d: not 'JOINT x y z CHANNELS...' or 'End x y z'", n);
+		return -1;
+	}
+	j->end = strcmp(tok, "End") == 0;
+	for (k = 0; k < 3; k++) {
+		tok = strtok_r(NULL, " ", &save);
+		o[k] = tok != NULL ? strtod(tok, &e) : 0;
+		if (tok == NULL || *e != '\0' || !(fabs(o[k]) < 1e9)) {
+			tool_header_error(path, "bvh.joint.%d: bad offset", n);
+			return -1;
+		}
+	}
+	j->off = v3(o[0], o[1], o[2]);
+	j->nch = 0;
+	while ((tok = strtok_r(NULL, " ", &save)) != NULL) {
+		for (c = 0; c < 6 && strcmp(tok, chname[c]) != 0; c++)
+			;
+		if (c == 6 || j->end || (seen & 1 << c)) {
+			tool_header_error(path, "bvh.joint.%d: bad channel '%.20s'", n, tok);
+			return -1;
+		}
+		seen |= 1 << c;
+		j->ch[j->nch++] = c;
+		if (c >= XROT)
+			j->rot[nrot++] = c - XROT;
+	}
+	/*
+	 * A rotation needs three distinct axes: a joint with fewer keeps its
+	 * position channels and gets Zrotation Xrotation Yrotation.
+	 */
+	if (!j->end && nrot != 3) {
+		static const int zxy[3] = { 2, 0, 1 };
+
+		for (k = c = 0; k < j->nch; k++)
+			if (j->ch[k] <= ZPOS)
+				j->ch[c++] = j->ch[k];
+		for (k = 0; k < 3; k++) {
+			j->rot[k] = zxy[k];
+			j->ch[c++] = XROT + zxy[k];
+		}
+		j->nch = c;
+	}
+	return 0;
+}
+
+static int
+preorder(skel *s, int j, int *n, int depth, const char *path)
+{
+	int k;
+
+	if (depth > KSK_MAX_JOINTS)
+		return -1;      /* not reached: libksk's parents form a forest */
+	s->order[(*n)++] = j;
+	for (k = 0; k < s->nj; k++)
+		if (s->parent[k] == j) {
+			if (s->j[j].end) {
+				tool_header_error(path, "bvh.joint.%d: an end site with a child", j);
+				return -1;
+			}
+			if (preorder(s, k, n, depth + 1, path) < 0)
+				return -1;
+		}
+	return 0;
+}
+
+/* The hierarchy from H's joints and metadata; -1 after a message. */
+static int
+skel_read(skel *s, const ksk_header *h, const char *path)
+{
+	int i, k, n = 0;
+
+	s->nj = ksk_header_joints(h);
+	s->root = -1;
+	for (i = 0; i < s->nj; i++) {
+		char key[32];
+		const char *v;
+
+		snprintf(key, sizeof key, "bvh.joint.%d", i);
+		if ((v = ksk_header_get_meta(h, key)) == NULL) {
+			tool_header_error(path, "no %s for joint '%s'", key, ksk_header_joint_name(h, i));
+			return -1;
+		}
+		if (parse_joint(path, i, v, &s->j[i]) < 0)
+			return -1;
+		s->parent[i] = ksk_header_joint_parent(h, i);
+		if (s->parent[i] < 0) {
+			if (s->root >= 0 || s->j[i].end) {
+				tool_header_error(path, "BVH export needs one root joint");
+				return -1;
+			}
+			s->root = i;
+		}
+	}
+	if (s->root < 0) {
+		tool_header_error(path, "BVH export needs one root joint");
+		return -1;
+	}
+	/* Depth first from the root, children in index order: the order in
+	 * which put_joint() writes the joints, so that of a motion line. */
+	if (preorder(s, s->root, &n, 0, path) < 0)
+		return -1;
+	/* The root gets all three positions, so the body can travel. */
+	{
+		sjoint *r = &s->j[s->root];
+		int ch[6], c = 0;
+
+		for (k = 0; k < 3; k++)
+			ch[c++] = k;
+		for (k = 0; k < r->nch; k++)
+			if (r->ch[k] >= XROT)
+				ch[c++] = r->ch[k];
+		memcpy(r->ch, ch, sizeof ch);
+		r->nch = c;
+	}
+	return 0;
+}
+
+static void
+indent(FILE *fp, int depth)
+{
+	while (depth-- > 0)
+		fputc('\t', fp);
+}
+
+static void
+put_joint(FILE *fp, const skel *s, const ksk_header *h, int j, double unit, int depth)
+{
+	const sjoint *jt = &s->j[j];
+	int c, k;
+
+	indent(fp, depth);
+	if (jt->end)
+		fputs("End Site\n", fp);
+	else
+		fprintf(fp, "%s %s\n", depth == 0 ? "ROOT" : "JOINT", ksk_header_joint_name(h, j));
+	indent(fp, depth);
+	fputs("{\n", fp);
+	indent(fp, depth + 1);
+	fprintf(fp, "OFFSET %.6f %.6f %.6f\n", jt->off.x / unit + 0.0, jt->off.y / unit + 0.0,
+	    jt->off.z / unit + 0.0);
+	if (!jt->end) {
+		indent(fp, depth + 1);
+		fprintf(fp, "CHANNELS %d", jt->nch);
+		for (c = 0; c < jt->nch; c++)
+			fprintf(fp, " %s", chname[jt->ch[c]]);
+		fputc('\n', fp);
+	}
+	for (k = 0; k < s->nj; k++)
+		if (s->parent[k] == j)
+			put_joint(fp, s, h, k, unit, depth + 1);
+	indent(fp, depth);
+	fputs("}\n", fp);
+}
+
+/* The matrix of a rotation by DEG degrees about axis A (0..2). */
+static void
+axis_matrix(double m[3][3], int a, double deg)
+{
+	double r = deg * (M_PI / 180), c = cos(r), sn = sin(r);
+	int b = (a + 1) % 3, d = (a + 2) % 3;
+
+	memset(m, 0, 9 * sizeof(double));
+	m[a][a] = 1;
+	m[b][b] = c;
+	m[b][d] = -sn;
+	m[d][b] = sn;
+	m[d][d] = c;
+}
+
+/*
+ * Euler angles (degrees) of M = R_i(a) R_j(b) R_k(c) for distinct axes
+ * i, j, k: with s = +1 for a cyclic order (XYZ, YZX, ZXY), else -1,
+ * M[i][k] = s sin b, and a, c come from the row and column of M[i][k].
+ */
+static void
+euler(const double m[3][3], const int ax[3], double out[3])
+{
+	int i = ax[0], j = ax[1], k = ax[2];
+	double s = (j == (i + 1) % 3) ? 1 : -1, sb = fmax(-1, fmin(1, s * m[i][k]));
+
+	out[1] = asin(sb);
+	if (fabs(sb) < 0.9999999) {
+		out[0] = atan2(-s * m[j][k], m[k][k]);
+		out[2] = atan2(-s * m[i][j], m[i][i]);
+	} else {
+		out[0] = atan2(s * m[k][j], m[j][j]);
+		out[2] = 0;
+	}
+	for (i = 0; i < 3; i++)
+		out[i] *= 180 / M_PI;
+}
+
+static void
+mat_mul(double a[3][3], const double b[3][3], const double c[3][3])
+{
+	int i, k;
+
+	for (i = 0; i < 3; i++)
+		for (k = 0; k < 3; k++)
+			a[i][k] = b[i][0] * c[0][k] + b[i][1] * c[1][k] + b[i][2] * c[2][k];
+}
+
+static vec3
+mat_apply(const double m[3][3], vec3 v)
+{
+	return v3(m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z,
+	    m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
+	    m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z);
+}
+
+/*
+ * The world rotation of joint J: the one that carries its children's
+ * OFFSETs onto the children seen (Horn), where they span a plane; where
+ * they lie on one line (a limb bone), the parent's rotation and then the
+ * shortest arc onto the bone seen, since a twist about the bone moves no
+ * point; where no child is away from the joint, the parent's.
+ */
+static quat
+fit(const skel *s, int j, const vec3 *p, quat parent)
+{
+	vec3 a[KSK_MAX_JOINTS], b[KSK_MAX_JOINTS];
+	int n = 0, k, planar = 0;
+
+	for (k = 0; k < s->nj && n < KSK_MAX_JOINTS; k++)
+		if (s->parent[k] == j && v3_norm(s->j[k].off) > 1e-6) {
+			a[n] = v3_sub(p[k], p[j]);
+			b[n] = s->j[k].off;
+			n++;
+		}
+	for (k = 1; k < n && !planar; k++)
+		if (v3_norm(v3_cross(v3_unit(b[0]), v3_unit(b[k]))) > 1e-3)
+			planar = 1;
+	if (planar)
+		return quat_normalize(horn_rotation(n, a, b, NULL));
+	if (n == 0)
+		return parent;
+	{
+		vec3 local = quat_rotate(quat_conj(parent), a[0]);
+
+		if (v3_norm(local) < 1e-9)
+			return parent;
+		return quat_normalize(quat_mul(parent, quat_between(b[0], local)));
+	}
+}
+
+/*
+ * How far the BVH's own forward kinematics (of the values as written)
+ * puts a joint from where the stream has it.
+ */
+typedef struct moved {
+	double max;
+	int joint;
+	size_t frame;
+} moved;
+
+static void
+write_frame(FILE *fp, const skel *s, const vec3 *p, quat *w, double unit, moved *mv, size_t fi)
+{
+	double rm[KSK_MAX_JOINTS][3][3];
+	vec3 fk[KSK_MAX_JOINTS];
+	int oi, c, first = 1;
+
+	for (oi = 0; oi < s->nj; oi++) {
+		int j = s->order[oi], par = s->parent[j];
+		const sjoint *jt = &s->j[j];
+		double lm[3][3], e[3], t[3], tmp[3][3], d;
+		quat local;
+		vec3 tv = jt->off;
+		int r = 0;
+
+		if (jt->end) {
+			fk[j] = v3_add(fk[par], mat_apply(rm[par], jt->off));
+		} else {
+			w[j] = fit(s, j, p, par < 0 ? quat_identity() : w[par]);
+			local = par < 0 ? w[j] : quat_mul(quat_conj(w[par]), w[j]);
+			quat_to_matrix(quat_normalize(local), lm);
+			euler(lm, jt->rot, e);
+			if (par < 0) {
+				tv = p[j];
+			} else {
+				/* the joint's place in its parent's frame */
+				tv = quat_rotate(quat_conj(w[par]), v3_sub(p[j], p[par]));
+			}
+			t[0] = tv.x;
+			t[1] = tv.y;
+			t[2] = tv.z;
+			/* FK as a reader will do it, from the numbers written. */
+			{
+				vec3 tr = jt->off;
+				double rr[3][3] = { { 1, 0, 0 }, { 0, 1, 0 }, { 0, 0, 1 } }, am[3][3];
+
+				for (c = 0; c < jt->nch; c++) {
+					char num[64];
+					double v;
+
+					if (jt->ch[c] <= ZPOS)
+						snprintf(num, sizeof num, "%.6f", t[jt->ch[c]] / unit + 0.0);
+					else
+						snprintf(num, sizeof num, "%.6f", e[r++] + 0.0);
+					fprintf(fp, first ? "%s" : " %s", num);
+					first = 0;
+					v = strtod(num, NULL);
+					if (jt->ch[c] == XPOS)
+						tr.x = v * unit;
+					else if (jt->ch[c] == YPOS)
+						tr.y = v * unit;
+					else if (jt->ch[c] == ZPOS)
+						tr.z = v * unit;
+					else {
+						axis_matrix(am, jt->ch[c] - XROT, v);
+						mat_mul(tmp, rr, am);
+						memcpy(rr, tmp, sizeof rr);
+					}
+				}
+				if (par < 0) {
+					fk[j] = tr;
+					memcpy(rm[j], rr, sizeof rr);
+				} else {
+					fk[j] = v3_add(fk[par], mat_apply(rm[par], tr));
+					mat_mul(rm[j], rm[par], rr);
+				}
+			}
+		}
+		d = v3_dist(fk[j], p[j]);
+		if (mv->joint < 0 || d > mv->max) {
+			mv->max = d;
+			mv->joint = j;
+			mv->frame = fi;
+		}
+	}
+	fputc('\n', fp);
+}
+
+int
+skel_export_bvh(tool_in *in, FILE *fp, int view, double unit)
+{
+	static skel s;
+	const ksk_header *h = in->h;
+	float *v = NULL, *nv;
+	size_t n = 0, cap = 0, per, i;
+	double frame_time;
+	quat w[KSK_MAX_JOINTS];
+	moved mv = { 0, -1, 0 };
+	ksk_frame f;
+	int rc, j;
+
+	if (skel_read(&s, h, in->path) < 0)
+		return -1;
+	per = (size_t)s.nj * 3;
+	ksk_frame_init(&f, h);
+	while ((rc = tool_in_next(in, &f)) == 1) {
+		if (n == cap) {
+			cap = cap ? cap * 2 : 1024;
+			if (cap > SIZE_MAX / sizeof *v / per || (nv = realloc(v, cap * per * sizeof *v)) == NULL) {
+				tool_error("out of memory");
+				free(v);
+				return -1;
+			}
+			v = nv;
+		}
+		memcpy(v + n * per, f.view[view].joint, per * sizeof *v);
+		n++;
+	}
+	if (rc < 0) {
+		free(v);
+		return -1;
+	}
+	frame_time = ksk_header_rate(h) > 0 ? 1 / ksk_header_rate(h) : 1.0 / 30;
+	fputs("HIERARCHY\n", fp);
+	put_joint(fp, &s, h, s.root, unit, 0);
+	fprintf(fp, "MOTION\nFrames: %zu\nFrame Time: %.10f\n", n, frame_time);
+	for (i = 0; i < n; i++) {
+		vec3 p[KSK_MAX_JOINTS];
+
+		for (j = 0; j < s.nj; j++)
+			p[j] = v3_from_f(v + i * per + (size_t)j * 3);
+		write_frame(fp, &s, p, w, unit, &mv, i);
+	}
+	free(v);
+	if (mv.joint >= 0 && mv.max >= 1)
+		tool_warn("%s: the BVH moves joints by up to %.1f mm (%s, frame %zu)",
+		    tool_name(in->path), mv.max, ksk_header_joint_name(h, mv.joint), mv.frame);
+	return 0;
+}

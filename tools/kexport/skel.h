@@ -1,0 +1,22 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * skel.h - kexport's BVH of a stream that carries its own hierarchy: the
+ * joints and end sites kimport --all-joints keeps, with each one's OFFSET
+ * and channels in the metadata bvh.joint.N (kimport(1)).  The rotations
+ * are computed from the joint positions of each frame.
+ */
+#ifndef KSKEL_KEXPORT_SKEL_H
+#define KSKEL_KEXPORT_SKEL_H
+
+#include <stdio.h>
+
+#include "ksk.h"
+#include "common.h"
+
+/* Nonzero when H describes its hierarchy (bvh.joint.0 is there). */
+int skel_wanted(const ksk_header *h);
+/* Writes the BVH of IN's view VIEW to FP in UNIT mm per BVH unit; 0, or
+ * -1 after a message.  Warns when the BVH moves a joint by 1 mm or more. */
+int skel_export_bvh(tool_in *in, FILE *fp, int view, double unit);
+
+#endif
