@@ -261,38 +261,57 @@ mat_apply(const double m[3][3], vec3 v)
 	    m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z);
 }
 
+/* Whether joint J has a position channel (its place is then free). */
+static int
+has_position(const sjoint *j)
+{
+	int c;
+
+	for (c = 0; c < j->nch; c++)
+		if (j->ch[c] <= ZPOS)
+			return 1;
+	return 0;
+}
+
 /*
  * The world rotation of joint J: the one that carries its children's
  * OFFSETs onto the children seen (Horn), where they span a plane; where
  * they lie on one line (a limb bone), the parent's rotation and then the
  * shortest arc onto the bone seen, since a twist about the bone moves no
- * point; where no child is away from the joint, the parent's.
+ * point; where no child is away from the joint, the parent's.  A child
+ * with position channels goes wherever its channels say, so it weighs a
+ * millionth of one without: it settles only what the others leave open
+ * (all of it on a rig whose every joint has them, as Bandai-Namco's).
  */
 static quat
 fit(const skel *s, int j, const vec3 *p, quat parent)
 {
 	vec3 a[KSK_MAX_JOINTS], b[KSK_MAX_JOINTS];
-	int n = 0, k, planar = 0;
+	double w[KSK_MAX_JOINTS];
+	int n = 0, k, planar = 0, best = 0;
 
 	for (k = 0; k < s->nj && n < KSK_MAX_JOINTS; k++)
 		if (s->parent[k] == j && v3_norm(s->j[k].off) > 1e-6) {
 			a[n] = v3_sub(p[k], p[j]);
 			b[n] = s->j[k].off;
+			w[n] = has_position(&s->j[k]) ? 1e-6 : 1;
+			if (w[n] > w[best])
+				best = n;
 			n++;
 		}
 	for (k = 1; k < n && !planar; k++)
 		if (v3_norm(v3_cross(v3_unit(b[0]), v3_unit(b[k]))) > 1e-3)
 			planar = 1;
 	if (planar)
-		return quat_normalize(horn_rotation(n, a, b, NULL));
+		return quat_normalize(horn_rotation(n, a, b, w));
 	if (n == 0)
 		return parent;
 	{
-		vec3 local = quat_rotate(quat_conj(parent), a[0]);
+		vec3 local = quat_rotate(quat_conj(parent), a[best]);
 
 		if (v3_norm(local) < 1e-9)
 			return parent;
-		return quat_normalize(quat_mul(parent, quat_between(b[0], local)));
+		return quat_normalize(quat_mul(parent, quat_between(b[best], local)));
 	}
 }
 
