@@ -42,6 +42,21 @@ cn_stride(double rate, double period_ms)
 	return s < 1.5 ? 1 : s > 1000 ? 1000 : (int)lround(s);
 }
 
+int
+cn_rate_check(const char *path, double rate, double period_ms)
+{
+	double got = cn_stride(rate, period_ms) * 1000 / rate;
+
+	/* 30 Hz, 60 Hz and 120 Hz all make 33.3 ms exactly, 100 Hz 30 ms;
+	 * 5 Hz makes 200 ms, six times what a 30 Hz model learnt from */
+	if (fabs(got / period_ms - 1) <= CN_PERIOD_TOL)
+		return 0;
+	tool_header_error(path, "at %.4g Hz the window's samples are %.4g ms apart, "
+	    "not the classifier's %.4g ms (kcontact train --period-ms %.4g makes one "
+	    "for this rate)", rate, got, period_ms, got);
+	return -1;
+}
+
 void
 cn_data_free(cn_data *d)
 {
@@ -58,20 +73,31 @@ joint(const cn_motion *m, long k, int j)
 	return m->pose + ((size_t)k * m->nj + (size_t)j) * 3;
 }
 
-/* The velocity of joint J at frame K: central over STRIDE frames, clamped
- * to [LO, HI]; mm/ms.  V[0] horizontal speed, V[1] vertical velocity. */
+/* The velocity of joint J at frame K: from STRIDE frames before K to K
+ * (from K to STRIDE frames after at the start of [LO, HI], clamped to
+ * it); mm/ms.  V[0] horizontal speed, V[1] vertical velocity.  Backward,
+ * not central: the window's samples then hold every step's displacement
+ * once, and a foot that lands at K is still from K on, where a central
+ * difference would blur its landing over the samples each side (200 ms
+ * at 5 Hz). */
 static void
 velocity(const cn_motion *m, long k, int j, long lo, long hi, int stride,
     double v[2])
 {
 	long a = k - stride < lo ? lo : k - stride;
-	long b = k + stride > hi ? hi : k + stride;
+	long b = k;
 	const float *pa = joint(m, a, j), *pb = joint(m, b, j);
 	double dt;
 
 	v[0] = v[1] = 0;
-	if (a == b)
-		return;
+	if (a == b) {
+		a = k;
+		b = k + stride > hi ? hi : k + stride;
+		if (a == b)
+			return;
+		pa = joint(m, a, j);
+		pb = joint(m, b, j);
+	}
 	dt = (double)(m->index[b] - m->index[a]) / m->rate * 1000;
 	if (!(dt > 0))
 		dt = (double)(b - a) / m->rate * 1000;
@@ -87,10 +113,13 @@ cmp_float(const void *a, const void *b)
 	return (x > y) - (x < y);
 }
 
-/* The ground level of each segment run: the median of the lower foot's
- * height.  The lower foot stands on the floor in most frames of any
- * movement that is not mostly in the air, and the median, unlike the
- * minimum, ignores sensor noise and a few frames through the floor. */
+/* The ground level of each segment run: the lower quartile of the lower
+ * foot's height.  The lower foot stands on the floor in at least half the
+ * frames of any movement that is not mostly in the air, running included
+ * (its flight phases, no foot down, take up to half of a stride), so the
+ * quartile is a height of a planted foot, while the median of a run
+ * falls in the air and makes every foot look lower than it is; unlike the
+ * minimum, it ignores sensor noise and a few frames through the floor. */
 static int
 ground_levels(cn_data *d, const cn_motion *m, const cn_joints *j)
 {
@@ -111,7 +140,7 @@ ground_levels(cn_data *d, const cn_motion *m, const cn_joints *j)
 				h[q] = 0;
 		}
 		qsort(h, (size_t)len, sizeof *h, cmp_float);
-		g = len % 2 ? h[len / 2] : (h[len / 2 - 1] + h[len / 2]) / 2;
+		g = h[(len - 1) / 4];
 		for (q = k; q <= d->hi[k]; q++)
 			d->ground[q] = g;
 	}

@@ -23,7 +23,8 @@
  * stepping on the spot, which a classifier trained on one kind of
  * movement would learn and then misjudge on the other.
  *
- * The ground is the median over the segment of the lower foot's height:
+ * The ground is the lower quartile over the segment of the lower foot's
+ * height (a running take's median falls in its flight phases):
  * where a foot joint stands when the foot is flat depends on the
  * skeleton (NiTE's ankle 60-70 mm above the floor, an optical ankle
  * 80-120 mm, kfloor -w's floor runs through the planted joints), so the
@@ -39,7 +40,11 @@
  * (the edge frame repeated), so a window never crosses a change of
  * segment.  STRIDE is the rate times the model's sample period (33.3 ms
  * by default: one frame at 30 Hz, four at 120 Hz), rounded, at least 1,
- * so a model trained at 30 Hz sees the same time span at any rate.
+ * so a model trained at 30 Hz sees the same time span at any rate of
+ * 30 Hz or more.  A rate whose frames cannot make that span (5 Hz for a
+ * 33.3 ms model) is refused (cn_rate_check): a model trained on 33 ms
+ * speeds and windows misjudges 200 ms ones.  A model for 5 Hz takes is
+ * trained with a 200 ms period, on 5 Hz takes or faster ones.
  *
  * One net serves both feet: it reads the window as seen from one foot
  * (features 0-4 that foot's, 5-9 the other's), the right foot's window
@@ -103,6 +108,14 @@ typedef struct cn_data {
 /* Frames between samples of a window at RATE for a sample period of
  * PERIOD_MS. */
 int cn_stride(double rate, double period_ms);
+/* How far the time between a window's samples at a rate may be from the
+ * model's period, as a fraction of it: within it the features mean what
+ * they meant in training (a 30 Hz model on 60, 100 or 120 Hz takes),
+ * beyond it they do not (on a 5 Hz take, each frame 200 ms apart). */
+#define CN_PERIOD_TOL 0.25
+/* 0 when takes at RATE give the samples of PERIOD_MS within
+ * CN_PERIOD_TOL, else -1 after a header message about PATH. */
+int cn_rate_check(const char *path, double rate, double period_ms);
 /* Computes the features of M.  0, or -1 out of memory (D is then empty).
  * A feature that is not finite (a joint that is not, or too large for its
  * speed to be a float) makes it -2,
