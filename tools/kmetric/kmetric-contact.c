@@ -34,6 +34,10 @@ km_contact_apply(const km_opts *o, km_take *t)
 		return -1;
 	if (cn_model_load(&cm, o->contact_model, 256) < 0)
 		return -1;
+	if (cn_rate_check(t->path, rate, cm.period_ms) < 0) {
+		cn_model_free(&cm);
+		return -1;
+	}
 	m.n = t->n;
 	m.nj = t->nj;
 	m.pose = t->pose;
