@@ -11,8 +11,13 @@ is in contact when its ankle or its toe joint is both low and slow:
   low   within 40 mm of that joint's own standing level, the 2nd
         percentile of its height over the take (where the joint sits
         when the foot is flat on the floor: ankles and toes differ)
-  slow  horizontal speed below 0.4 m/s, a central difference over the
-        frames within 33 ms each side (at least one)
+  slow  horizontal speed below 0.4 m/s towards the frame before or the
+        frame after (at least one frame, 33 ms or less, away), so that a
+        foot is slow from the frame it lands on to the frame it leaves
+        from: a central difference would add the flight before a
+        touchdown to the frame of the touchdown (the Bandai run's right
+        foot, at its lowest from frame 9 on and 0.29 m/s to frame 10,
+        had 0.51 m/s over frames 8 to 10)
 
 then a median filter over the frames within 67 ms each side removes
 one-frame flickers.  These are the usual height-and-speed rules of
@@ -127,10 +132,12 @@ def main():
             p = pos[:, ji]
             h = p[:, 1]
             low = h < np.percentile(h, 2) + 40
-            a = np.clip(np.arange(nf) - span, 0, nf - 1)
-            b = np.clip(np.arange(nf) + span, 0, nf - 1)
-            d = np.hypot(p[b, 0] - p[a, 0], p[b, 2] - p[a, 2])
-            speed = d / np.maximum((b - a) * dt, dt) / 1000  # m/s
+            k = np.arange(nf)
+            speed = np.full(nf, np.inf)
+            for a, b in ((np.clip(k - span, 0, nf - 1), k), (k, np.clip(k + span, 0, nf - 1))):
+                d = np.hypot(p[b, 0] - p[a, 0], p[b, 2] - p[a, 2])
+                v = np.where(b > a, d / np.maximum((b - a) * dt, dt) / 1000, np.inf)  # m/s
+                speed = np.minimum(speed, v)
             down |= low & (speed < 0.4)
         f = np.array([np.median(down[max(0, k - med):k + med + 1]) >= 0.5 for k in range(nf)])
         out.append(f.astype(int))
