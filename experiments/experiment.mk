@@ -305,13 +305,17 @@ $(OUT)/recovery.png: $(OUT)/recovery.tsv
 	    -l 'Recovery time (s) against push size, pushed at $(PUSH_AT) s' $< -o $@
 
 # ---- the foot-contact classifier (thesis 12, kcontact) ----------------------
-# A classifier trained on every movement's labelled take (at its rate),
-# and each rollout's foot slide over REPORT_WINDOW s again, its contacts
-# from the classifier rather than from the net's own contact channels:
-# rows 'kcontact: MOVEMENT' of the report's metric table.
-CONTACT_OPTS ?=
+# A classifier trained on every movement's labelled take (at its rate,
+# SYNC_RATE, so one sample of its windows a frame apart: 200 ms at 5 Hz;
+# kcontact refuses takes whose rate cannot give its spacing), and each
+# rollout's foot slide over REPORT_WINDOW s again, its contacts from the
+# classifier rather than from the net's own contact channels: rows
+# 'kcontact: MOVEMENT' of the report's metric table.  A window of 3
+# samples measured best at 5 Hz (kcontact(1), experiments/contact.sh).
+CONTACT_OPTS ?= --half 1
 $(OUT)/contact.ksm: $(MOVES:%=%/take.ksk)
-	kcontact train $(CONTACT_OPTS) -s $(SEED) -o $@ $^
+	kcontact train --period-ms $$(awk 'BEGIN { print 1000 / $(SYNC_RATE) }') \
+	    $(CONTACT_OPTS) -s $(SEED) -o $@ $^
 $(OUT)/%/contact-long.tsv: $(OUT)/%/rollout.ksk $(OUT)/%/take.ksk $(OUT)/contact.ksm
 	kmetric --long --ref $(M)/take.ksk --contact-model $(OUT)/contact.ksm \
 	    -w $(REPORT_WINDOW) --name 'kcontact: $*' $< -o $@
