@@ -18,16 +18,25 @@
 #    and is scored against contacts derived from their full skeletons
 #    (ankle and toe heights and speeds, tests/kcontact-ref.py).
 #
+#    The bvh-pfnn-heldout rows score a classifier trained without PFNN's
+#    take (which walks, runs and turns) on it, against its full skeleton.
+# 3. All of it again at 5 Hz, the rate of experiment.mk (SYNC_RATE): every
+#    take ksmooth'd and cut to every k-th frame (k = rate / 5), the
+#    classifiers trained on those with TRAIN_OPTS5, the references (the
+#    truth, the full skeleton's contacts) taken at the frames kept.
+#
 # Prints one TSV table, set, take, frames, f1_l, f1_r (per foot, 2 TP /
 # (2 TP + FP + FN)); "pooled" rows sum over the takes above them.  The
 # bvh-bandai-simonly rows score a classifier of the simulated takes alone
-# on the same optical takes.
-# Variables: SECONDS_SIM (60), SEED (1), TRAIN_OPTS (kcontact train options).
+# on the same optical takes.  Sets ending in -5hz are at 5 Hz.
+# Variables: SECONDS_SIM (60), SEED (1), TRAIN_OPTS (kcontact train
+# options), TRAIN_OPTS5 (at 5 Hz: --period-ms 200 --half 1).
 set -e
 OUT=${1:-contact}
 SECONDS_SIM=${SECONDS_SIM:-60}
 SEED=${SEED:-1}
 TRAIN_OPTS=${TRAIN_OPTS:-}
+TRAIN_OPTS5=${TRAIN_OPTS5:---period-ms 200 --half 1}
 HERE=$(cd "$(dirname "$0")" && pwd)
 SHARED_DATA=${SHARED_DATA:-$HERE/../../shared/data}
 MOVES="lr-punch lr-step llrr-step llr-punch1 llr-punch2"
@@ -48,6 +57,17 @@ row() {	# set take < counts
 contacts() {	# the contact columns of a stream, 0/1 (unknown as 0)
 	kdump "$1" | awk '!/^#/ { print ($5 == 1), ($6 == 1) }'
 }
+sum() {	# counts lines summed
+	awk '{ for (i = 1; i <= 7; i++) s[i] += $i } END { print s[1], s[2], s[3], s[4], s[5], s[6], s[7] }'
+}
+to5() {	# IN OUT: every 1/5 s of a stream, the frames whose index is a multiple of rate / 5
+	kdump "$1" | awk 'BEGIN { FS = OFS = "\t" } $1 == "#rate" { s = int($2 / 5 + 0.5); $2 = 5; print; next }
+	    /^#/ { print; next } $1 % s == 0' | kpack -o "$2"
+}
+ref() {	# BVH MM_PER_UNIT STEP: the full skeleton's contacts, every STEP-th frame
+	/usr/bin/python3 "$HERE/../tests/kcontact-ref.py" "$1" "$2" |
+	    awk -v s="$3" '$1 % s == 0 { print $2, $3 }'
+}
 
 for m in $MOVES; do
 	kcap --sim $m --views 1 --seconds "$SECONDS_SIM" --seed "$SEED" \
@@ -58,68 +78,94 @@ for m in $MOVES; do
 	klabel -a $m-v0.ksk -o $m-auto.ksk
 done
 
-printf 'set\ttake\tframes\tf1_l\tf1_r\n'
-: >sim.counts
-: >auto.counts
 for m in $MOVES; do
-	train=
-	for n in $MOVES; do
-		[ $n = $m ] || train="$train $n-take.ksk $n-truth.ksk"
-	done
-	# shellcheck disable=SC2086
-	kcontact train $TRAIN_OPTS -s "$SEED" -o $m-heldout.ksm $train
-	kcontact apply -m $m-heldout.ksm $m-take.ksk -o $m-pred.ksk
-	contacts $m-truth.ksk >truth.01
-	contacts $m-pred.ksk | paste -d' ' truth.01 - | counts | tee -a sim.counts |
-	    row sim-heldout $m
-	contacts $m-auto.ksk | paste -d' ' truth.01 - | counts >>auto.counts
+	ksmooth $m-take.ksk -o $m-takes.ksk
+	to5 $m-takes.ksk $m-take5.ksk
+	to5 $m-truth.ksk $m-truth5.ksk
 done
-awk '{ for (i = 1; i <= 7; i++) s[i] += $i } END { print s[1], s[2], s[3], s[4], s[5], s[6], s[7] }' \
-    sim.counts | row sim-heldout pooled
-awk '{ for (i = 1; i <= 7; i++) s[i] += $i } END { print s[1], s[2], s[3], s[4], s[5], s[6], s[7] }' \
-    auto.counts | row klabel-a pooled
-
-train=
-for m in $MOVES; do
-	train="$train $m-take.ksk $m-truth.ksk"
-done
-# shellcheck disable=SC2086
-kcontact train $TRAIN_OPTS -s "$SEED" -o contact-sim.ksm $train
-if [ -d "$SHARED_DATA/bandai_namco_motiondataset1" ] && [ -x /usr/bin/python3 ]; then
-	for f in "$SHARED_DATA"/cmu_mocap_bvh11/131_01.bvh "$SHARED_DATA"/cmu_mocap_bvh11/131_02.bvh \
-	    "$SHARED_DATA"/pfnn_locomotion/LocomotionFlat04_000.bvh \
-	    "$SHARED_DATA"/assimp_test_bvh/Boxing_Toes.bvh; do
+HAVE_BVH=
+[ -d "$SHARED_DATA/bandai_namco_motiondataset1" ] && [ -x /usr/bin/python3 ] && HAVE_BVH=yes
+MOCAP="cmu_mocap_bvh11/131_01.bvh cmu_mocap_bvh11/131_02.bvh pfnn_locomotion/LocomotionFlat04_000.bvh assimp_test_bvh/Boxing_Toes.bvh"
+if [ -n "$HAVE_BVH" ]; then
+	for f in $MOCAP; do
 		b=$(basename "$f" .bvh)
-		kimport "$f" -o real-$b-i.ksk 2>/dev/null
+		kimport "$SHARED_DATA/$f" -o real-$b-i.ksk 2>/dev/null
 		klabel -a real-$b-i.ksk -o real-$b.ksk
-		train="$train real-$b.ksk"
+		ksmooth real-$b.ksk -o real-$b-s.ksk
+		to5 real-$b-s.ksk real-$b-5.ksk
 	done
-fi
-# shellcheck disable=SC2086
-kcontact train $TRAIN_OPTS -s "$SEED" -o contact.ksm $train
-if [ -d "$SHARED_DATA/bandai_namco_motiondataset1" ] && [ -x /usr/bin/python3 ]; then
-	: >bvh.counts
 	for f in "$SHARED_DATA"/bandai_namco_motiondataset1/*.bvh; do
 		b=$(basename "$f" .bvh)
 		kimport "$f" -o bvh-$b.ksk
-		kcontact apply -m contact.ksm bvh-$b.ksk -o bvh-$b-pred.ksk
-		/usr/bin/python3 "$HERE/../tests/kcontact-ref.py" "$f" 10 |
-		    awk '{ print $2, $3 }' >ref.01
-		contacts bvh-$b-pred.ksk | paste -d' ' ref.01 - | counts | tee -a bvh.counts |
-		    row bvh-bandai "${b#dataset-1_}"
+		ksmooth bvh-$b.ksk -o bvh-$b-s.ksk
+		to5 bvh-$b-s.ksk bvh-$b-5.ksk
 	done
-	awk '{ for (i = 1; i <= 7; i++) s[i] += $i } END { print s[1], s[2], s[3], s[4], s[5], s[6], s[7] }' \
-	    bvh.counts | row bvh-bandai pooled
-	# the classifier of the simulated movements alone, for comparison
-	: >bvh-sim.counts
-	for f in "$SHARED_DATA"/bandai_namco_motiondataset1/*.bvh; do
-		b=$(basename "$f" .bvh)
-		kcontact apply -m contact-sim.ksm bvh-$b.ksk -o bvh-$b-sim.ksk
-		/usr/bin/python3 "$HERE/../tests/kcontact-ref.py" "$f" 10 |
-		    awk '{ print $2, $3 }' >ref.01
-		contacts bvh-$b-sim.ksk | paste -d' ' ref.01 - | counts | tee -a bvh-sim.counts |
-		    row bvh-bandai-simonly "${b#dataset-1_}"
-	done
-	awk '{ for (i = 1; i <= 7; i++) s[i] += $i } END { print s[1], s[2], s[3], s[4], s[5], s[6], s[7] }' \
-	    bvh-sim.counts | row bvh-bandai-simonly pooled
 fi
+
+# score SET TAKE MODEL STREAM REF01 COUNTS: apply, count, print a row
+score() {
+	kcontact apply -m "$3" "$4" -o "$4.pred"
+	contacts "$4.pred" | paste -d' ' "$5" - | counts | tee -a "$6" | row "$1" "$2"
+}
+
+printf 'set\ttake\tframes\tf1_l\tf1_r\n'
+for r in "" 5; do
+	if [ -z "$r" ]; then opts=$TRAIN_OPTS sfx=; else opts=$TRAIN_OPTS5 sfx=-5hz; fi
+	: >sim.counts
+	: >auto.counts
+	for m in $MOVES; do
+		train=
+		for n in $MOVES; do
+			[ $n = $m ] || train="$train $n-take$r.ksk $n-truth$r.ksk"
+		done
+		# shellcheck disable=SC2086
+		kcontact train $opts -s "$SEED" -o $m-heldout$r.ksm $train
+		contacts $m-truth$r.ksk >truth.01
+		score sim-heldout$sfx $m $m-heldout$r.ksm $m-take$r.ksk truth.01 sim.counts
+		if [ -z "$r" ]; then
+			contacts $m-auto.ksk | paste -d' ' truth.01 - | counts >>auto.counts
+		fi
+	done
+	sum <sim.counts | row sim-heldout$sfx pooled
+	if [ -z "$r" ]; then
+		sum <auto.counts | row klabel-a pooled
+	fi
+
+	sim=
+	for m in $MOVES; do
+		sim="$sim $m-take$r.ksk $m-truth$r.ksk"
+	done
+	# shellcheck disable=SC2086
+	kcontact train $opts -s "$SEED" -o contact-sim$r.ksm $sim
+	[ -n "$HAVE_BVH" ] || continue
+	real=
+	nopfnn=
+	for f in $MOCAP; do
+		b=$(basename "$f" .bvh)
+		real="$real real-$b${r:+-5}.ksk"
+		[ $b = LocomotionFlat04_000 ] || nopfnn="$nopfnn real-$b${r:+-5}.ksk"
+	done
+	# shellcheck disable=SC2086
+	kcontact train $opts -s "$SEED" -o contact$r.ksm $sim $real
+	# shellcheck disable=SC2086
+	kcontact train $opts -s "$SEED" -o contact-nopfnn$r.ksm $sim $nopfnn
+	if [ -z "$r" ]; then k=1; else k=6; fi
+	for m in contact contact-sim; do
+		set=bvh-bandai
+		[ $m = contact-sim ] && set=bvh-bandai-simonly
+		: >bvh.counts
+		for f in "$SHARED_DATA"/bandai_namco_motiondataset1/*.bvh; do
+			b=$(basename "$f" .bvh)
+			ref "$f" 10 $k >ref.01
+			score $set$sfx "${b#dataset-1_}" $m$r.ksm bvh-$b${r:+-5}.ksk ref.01 bvh.counts
+		done
+		sum <bvh.counts | row $set$sfx pooled
+	done
+	if [ -z "$r" ]; then
+		k=1 p=real-LocomotionFlat04_000-i.ksk
+	else
+		k=24 p=real-LocomotionFlat04_000-5.ksk
+	fi
+	ref "$SHARED_DATA/pfnn_locomotion/LocomotionFlat04_000.bvh" 56.44444444444444 $k >ref.01
+	score bvh-pfnn-heldout$sfx LocomotionFlat04_000 contact-nopfnn$r.ksm $p ref.01 /dev/null
+done
