@@ -128,10 +128,10 @@ header_line(packer *p, char *line)
 		rc = ksk_header_set_fields(p->h, fl);
 	} else if (strcmp(f[0], "#joint") == 0 && n == 3) {
 		if (p->nj == KSK_MAX_JOINTS) {
-			char n[16];
+			char lim[16];
 
-			snprintf(n, sizeof n, "%d", KSK_MAX_JOINTS);
-			return bad(p, "more than %s joints", n);
+			snprintf(lim, sizeof lim, "%d", KSK_MAX_JOINTS);
+			return bad(p, "more than %s joints", lim);
 		}
 		if (strlen(f[1]) > KSK_MAX_NAME || strlen(f[2]) > KSK_MAX_NAME)
 			return bad(p, "joint name too long%s", "");
