@@ -22,6 +22,8 @@ dnl libsndfile's configure.ac): if the source changed at all, REVISION++;
 dnl if interfaces were added, removed or changed, CURRENT++ and REVISION = 0;
 dnl if interfaces were only added, AGE++; if any were removed or changed,
 dnl AGE = 0.  Never set these from the package version.
+dnl Until the first release (0.1 is not released yet) it stays 0:0:0 and
+dnl the ABI may still change, as it did when KSK_MAX_JOINTS went to 64.
 AC_SUBST([KSK_LT_VERSION], [0:0:0])
 
 AC_SEARCH_LIBS([sqrt], [m])

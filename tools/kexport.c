@@ -48,7 +48,8 @@ usage(FILE *fp, int status)
 	fprintf(fp, "usage: %s [-c] [-t bvh|csv|tsv|npy] [-u UNIT] [-w VIEW] [--up AXIS] [-o FILE] [FILE]\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
-		fputs("Export a skeleton stream as BVH (15 NiTE joints), CSV, TSV or .npy.\n\n"
+		fputs("Export a skeleton stream as BVH (the 15 NiTE joints, or the hierarchy that\n"
+		    "kimport --all-joints keeps), CSV, TSV or .npy.\n\n"
 		    "  -t, --type TYPE    bvh, csv, tsv or npy (default: from the -o extension)\n"
 		    "  -u, --unit UNIT    BVH and npy length unit: mm, cm (BVH default), m (npy\n"
 		    "                     default), in or mm per unit\n"
