@@ -590,7 +590,10 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 		}
 		if ((rc = time_jackknife(t, &lg, sigma, best, &ws, &vt)) != OFFSET_OK)
 			goto out;
-		if (used >= 1 && (used >= 2 || vt > 0))
+		/* A peak at the edge of the lags searched (-m) is no maximum:
+		 * the jackknifes cannot move it, and no spread means nothing. */
+		if (used >= 1 && (used >= 2 || vt > 0) && best > 0 && best + 1 < lg.nl &&
+		    lg.ok[best - 1] && lg.ok[best + 1])
 			r->uncertainty = sqrt(vj + vt) * OFFSET_GRID_US;
 	}
 	rc = OFFSET_OK;
