@@ -10,6 +10,8 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -345,6 +347,53 @@ set_handlers(void)
 
 /* PATH opened for writing (see tool_out_open()), the terminal check
  * done; NULL after a message. */
+/*
+ * PATH's temporary name is "PATH.tmp" and six characters.  A writer holds
+ * an flock() on its temporary file from creation to commit, so one that no
+ * process holds was left by a writer killed with SIGKILL (which no handler
+ * sees) in the moment between linkat() and rename(), or, without
+ * O_TMPFILE, at any time: remove it.  A live writer's lock makes
+ * LOCK_NB fail, and its file is kept.
+ */
+static void
+remove_stale_temps(const char *path)
+{
+	const char *base = strrchr(path, '/');
+	size_t dlen = base != NULL ? (size_t)(base - path) + 1 : 0;
+	char *dir, *name;
+	struct dirent *e;
+	DIR *d;
+
+	base = base != NULL ? base + 1 : path;
+	dir = dlen > 0 ? strndup(path, dlen) : strdup(".");
+	if (dir == NULL)
+		return;
+	if ((d = opendir(dir)) == NULL) {
+		free(dir);
+		return;
+	}
+	while ((e = readdir(d)) != NULL) {
+		size_t blen = strlen(base);
+		int fd;
+
+		if (strncmp(e->d_name, base, blen) != 0 ||
+		    strncmp(e->d_name + blen, ".tmp", 4) != 0 ||
+		    strlen(e->d_name + blen + 4) != 6)
+			continue;
+		if ((name = malloc(strlen(path) + 16)) == NULL)
+			break;
+		sprintf(name, "%.*s%s", (int)(base - path), path, e->d_name);
+		fd = open(name, O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+		if (fd >= 0 && flock(fd, LOCK_EX | LOCK_NB) == 0)
+			unlink(name);
+		if (fd >= 0)
+			close(fd);
+		free(name);
+	}
+	closedir(d);
+	free(dir);
+}
+
 static tool_out *
 open_out(const char *path)
 {
@@ -388,6 +437,7 @@ open_out(const char *path)
 		tool_error("out of memory");
 		goto fail;
 	}
+	remove_stale_temps(path);
 	/* mkstemp's template: PATH.tmp followed by six 'X' it replaces. */
 	sprintf(o->tmp, "%s.tmp", path);
 	memset(o->tmp + strlen(o->tmp), 'X', 6);
@@ -427,6 +477,8 @@ open_out(const char *path)
 		tool_syserror("%s", path);
 		goto fail;
 	}
+	/* Held until the file is renamed or removed: see remove_stale_temps(). */
+	(void)flock(fd, LOCK_EX | LOCK_NB);
 	if (!o->anon)
 		temps[i] = o->tmp;
 	o->slot = o->anon ? -1 : i;
