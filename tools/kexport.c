@@ -11,6 +11,7 @@
 #include "ksk.h"
 #include "common.h"
 #include "options.h"
+#include "grow.h"
 #include "stats.h"
 #include "geom.h"
 #include "joints.h"
@@ -20,6 +21,10 @@ enum { T_BVH = 1, T_CSV, T_TSV, T_NPY };
 
 /* The BVH hierarchy: NiTE's joints and bones (ksk_nite_joint_parent()),
  * parents first. */
+/* --max-memory: the bytes of frames BVH and .npy export hold, since both
+ * write the frame count before the frames. */
+static size_t max_bytes = (size_t)1024 << 20;
+
 static const int bvh_order[KSK_NITE_JOINTS] = {
 	KSK_J_TORSO, KSK_J_NECK, KSK_J_HEAD, KSK_J_L_SHOULDER, KSK_J_L_ELBOW,
 	KSK_J_L_HAND, KSK_J_R_SHOULDER, KSK_J_R_ELBOW, KSK_J_R_HAND, KSK_J_L_HIP,
@@ -45,7 +50,8 @@ typedef struct pose {
 static void
 usage(FILE *fp, int status)
 {
-	fprintf(fp, "usage: %s [-c] [-t bvh|csv|tsv|npy] [-u UNIT] [-w VIEW] [--up AXIS] [-o FILE] [FILE]\n",
+	fprintf(fp, "usage: %s [-c] [-t bvh|csv|tsv|npy] [-u UNIT] [-w VIEW] [--up AXIS]\n"
+	    "       [--max-memory MIB] [-o FILE] [FILE]\n",
 	    progname);
 	if (status == EXIT_SUCCESS)
 		fputs("Export a skeleton stream as BVH (the 15 NiTE joints, or the hierarchy that\n"
@@ -56,6 +62,7 @@ usage(FILE *fp, int status)
 		    "      --up AXIS      npy: the up axis to write, y (default) or z\n"
 		    "  -w, --view N       the view to export (default 0)\n"
 		    "  -c, --conf         CSV/TSV: add a confidence column per joint\n"
+		    "      --max-memory MIB  BVH, npy: refuse a take needing more (1024)\n"
 		    "  -o, --output FILE  write to FILE (default: standard output)\n"
 		    "  -h, --help         display this help and exit\n"
 		    "  -V, --version      output version information and exit\n", fp);
@@ -383,7 +390,7 @@ moved_report(const moved *mv, const char *path)
 static int
 export_bvh(tool_in *in, FILE *fp, int view, double unit, moved *mv)
 {
-	pose *ps = NULL, *np;
+	pose *ps = NULL;
 	size_t n = 0, cap = 0, i;
 	vec3 off[KSK_NITE_JOINTS];
 	double frame_time = 0;
@@ -392,7 +399,7 @@ export_bvh(tool_in *in, FILE *fp, int view, double unit, moved *mv)
 	int rc, j, k;
 
 	if (skel_wanted(in->h))
-		return skel_export_bvh(in, fp, view, unit);
+		return skel_export_bvh(in, fp, view, unit, max_bytes);
 	if (!has_nite(in->h)) {
 		tool_header_error(in->path, "BVH export needs the 15 NiTE joints or a hierarchy "
 		    "(kimport --all-joints)");
@@ -400,14 +407,9 @@ export_bvh(tool_in *in, FILE *fp, int view, double unit, moved *mv)
 	}
 	ksk_frame_init(&f, in->h);
 	while ((rc = tool_in_next(in, &f)) == 1) {
-		if (n == cap) {
-			cap = cap ? cap * 2 : 1024;
-			if (cap > SIZE_MAX / sizeof *ps || (np = realloc(ps, cap * sizeof *ps)) == NULL) {
-				tool_error("out of memory");
-				free(ps);
-				return -1;
-			}
-			ps = np;
+		if (grow_frames((void **)&ps, &cap, n, sizeof *ps, max_bytes, in->path) < 0) {
+			free(ps);
+			return -1;
 		}
 		memcpy(ps[n].p, f.view[view].joint, sizeof ps[n].p);
 		ps[n].us = f.device_us;
@@ -519,7 +521,7 @@ export_npy(tool_in *in, FILE *fp, int view, double unit, int up_z)
 	const ksk_header *h = in->h;
 	int nj = ksk_header_joints(h), j, k, rc;
 	size_t n = 0, cap = 0, per = (size_t)nj * 3, i, hl;
-	float *v = NULL, *nv;
+	float *v = NULL;
 	char head[256];
 	ksk_frame f;
 
@@ -527,14 +529,9 @@ export_npy(tool_in *in, FILE *fp, int view, double unit, int up_z)
 	while ((rc = tool_in_next(in, &f)) == 1) {
 		const ksk_view *w = &f.view[view];
 
-		if (n == cap) {
-			cap = cap ? cap * 2 : 1024;
-			if (cap > SIZE_MAX / sizeof *v / per || (nv = realloc(v, cap * per * sizeof *v)) == NULL) {
-				tool_error("out of memory");
-				free(v);
-				return -1;
-			}
-			v = nv;
+		if (grow_frames((void **)&v, &cap, n, per * sizeof *v, max_bytes, in->path) < 0) {
+			free(v);
+			return -1;
 		}
 		for (j = 0; j < nj; j++) {
 			float *p = v + n * per + (size_t)j * 3;
@@ -587,6 +584,7 @@ main(int argc, char *argv[])
 		{ "view", required_argument, NULL, 'w' },
 		{ "conf", no_argument, NULL, 'c' },
 		{ "up", required_argument, NULL, 'U' },
+		{ "max-memory", required_argument, NULL, 'M' },
 		TOOL_LONGOPT_OUTPUT,
 		TOOL_LONGOPTS_END
 	};
@@ -629,6 +627,7 @@ main(int argc, char *argv[])
 			break;
 		case 'w': view = (int)opt_long("view", optarg, 0, KSK_MAX_VIEWS - 1); break;
 		case 'c': conf = 1; break;
+		case 'M': max_bytes = (size_t)opt_long("max-memory", optarg, 1, 1L << 20) << 20; break;
 		case 'U':
 			if (strcmp(optarg, "y") != 0 && strcmp(optarg, "z") != 0) {
 				tool_error("invalid value '%s' for --up: not y or z", optarg);

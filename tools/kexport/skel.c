@@ -10,6 +10,7 @@
 
 #include "skel.h"
 #include "geom.h"
+#include "grow.h"
 
 enum { XPOS, YPOS, ZPOS, XROT, YROT, ZROT };
 
@@ -404,11 +405,11 @@ write_frame(FILE *fp, const skel *s, const vec3 *p, quat *w, double unit, moved 
 }
 
 int
-skel_export_bvh(tool_in *in, FILE *fp, int view, double unit)
+skel_export_bvh(tool_in *in, FILE *fp, int view, double unit, size_t max_bytes)
 {
 	static skel s;
 	const ksk_header *h = in->h;
-	float *v = NULL, *nv;
+	float *v = NULL;
 	size_t n = 0, cap = 0, per, i;
 	double frame_time;
 	quat w[KSK_MAX_JOINTS];
@@ -421,14 +422,9 @@ skel_export_bvh(tool_in *in, FILE *fp, int view, double unit)
 	per = (size_t)s.nj * 3;
 	ksk_frame_init(&f, h);
 	while ((rc = tool_in_next(in, &f)) == 1) {
-		if (n == cap) {
-			cap = cap ? cap * 2 : 1024;
-			if (cap > SIZE_MAX / sizeof *v / per || (nv = realloc(v, cap * per * sizeof *v)) == NULL) {
-				tool_error("out of memory");
-				free(v);
-				return -1;
-			}
-			v = nv;
+		if (grow_frames((void **)&v, &cap, n, per * sizeof *v, max_bytes, in->path) < 0) {
+			free(v);
+			return -1;
 		}
 		memcpy(v + n * per, f.view[view].joint, per * sizeof *v);
 		n++;

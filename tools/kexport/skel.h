@@ -17,6 +17,6 @@
 int skel_wanted(const ksk_header *h);
 /* Writes the BVH of IN's view VIEW to FP in UNIT mm per BVH unit; 0, or
  * -1 after a message.  Warns when the BVH moves a joint by 1 mm or more. */
-int skel_export_bvh(tool_in *in, FILE *fp, int view, double unit);
+int skel_export_bvh(tool_in *in, FILE *fp, int view, double unit, size_t max_bytes);
 
 #endif
