@@ -206,21 +206,6 @@ put_joint(FILE *fp, const skel *s, const ksk_header *h, int j, double unit, int 
 	fputs("}\n", fp);
 }
 
-/* The matrix of a rotation by DEG degrees about axis A (0..2). */
-static void
-axis_matrix(double m[3][3], int a, double deg)
-{
-	double r = deg * (M_PI / 180), c = cos(r), sn = sin(r);
-	int b = (a + 1) % 3, d = (a + 2) % 3;
-
-	memset(m, 0, 9 * sizeof(double));
-	m[a][a] = 1;
-	m[b][b] = c;
-	m[b][d] = -sn;
-	m[d][b] = sn;
-	m[d][d] = c;
-}
-
 /*
  * Euler angles (degrees) of M = R_i(a) R_j(b) R_k(c) for distinct axes
  * i, j, k: with s = +1 for a cyclic order (XYZ, YZX, ZXY), else -1,
@@ -242,16 +227,6 @@ euler(const double m[3][3], const int ax[3], double out[3])
 	}
 	for (i = 0; i < 3; i++)
 		out[i] *= 180 / M_PI;
-}
-
-static void
-mat_mul(double a[3][3], const double b[3][3], const double c[3][3])
-{
-	int i, k;
-
-	for (i = 0; i < 3; i++)
-		for (k = 0; k < 3; k++)
-			a[i][k] = b[i][0] * c[0][k] + b[i][1] * c[1][k] + b[i][2] * c[2][k];
 }
 
 static vec3
@@ -380,8 +355,8 @@ write_frame(FILE *fp, const skel *s, const vec3 *p, quat *w, double unit, moved 
 					else if (jt->ch[c] == ZPOS)
 						tr.z = v * unit;
 					else {
-						axis_matrix(am, jt->ch[c] - XROT, v);
-						mat_mul(tmp, rr, am);
+						mat3_axis_rotation(am, jt->ch[c] - XROT, v);
+						mat3_mul(tmp, rr, am);
 						memcpy(rr, tmp, sizeof rr);
 					}
 				}
@@ -390,7 +365,7 @@ write_frame(FILE *fp, const skel *s, const vec3 *p, quat *w, double unit, moved 
 					memcpy(rm[j], rr, sizeof rr);
 				} else {
 					fk[j] = v3_add(fk[par], mat_apply(rm[par], tr));
-					mat_mul(rm[j], rm[par], rr);
+					mat3_mul(rm[j], rm[par], rr);
 				}
 			}
 		}

@@ -11,6 +11,7 @@
 #include <strings.h>
 
 #include "bvh.h"
+#include "geom.h"
 #include "common.h"
 
 typedef struct lexer {
@@ -341,30 +342,6 @@ bvh_find(const bvh *b, const char *want)
 	return -1;
 }
 
-static void
-mat_mul(double a[3][3], const double b[3][3], const double c[3][3])
-{
-	int i, k;
-
-	for (i = 0; i < 3; i++)
-		for (k = 0; k < 3; k++)
-			a[i][k] = b[i][0] * c[0][k] + b[i][1] * c[1][k] + b[i][2] * c[2][k];
-}
-
-static void
-axis_matrix(double m[3][3], int axis, double deg)
-{
-	double r = deg * (M_PI / 180), c = cos(r), s = sin(r);
-	int a = (axis + 1) % 3, bb = (axis + 2) % 3;
-
-	memset(m, 0, 9 * sizeof(double));
-	m[axis][axis] = 1;
-	m[a][a] = c;
-	m[a][bb] = -s;
-	m[bb][a] = s;
-	m[bb][bb] = c;
-}
-
 void
 bvh_pose(const bvh *b, long frame, double (*pos)[3], double (*rot)[3][3])
 {
@@ -382,8 +359,8 @@ bvh_pose(const bvh *b, long frame, double (*pos)[3], double (*rot)[3][3])
 			if (j->ch[c] <= BVH_ZPOS) {
 				t[j->ch[c]] = v;
 			} else {
-				axis_matrix(m, j->ch[c] - BVH_XROT, v);
-				mat_mul(tmp, r, m);
+				mat3_axis_rotation(m, j->ch[c] - BVH_XROT, v);
+				mat3_mul(tmp, r, m);
 				memcpy(r, tmp, sizeof r);
 			}
 		}
@@ -395,7 +372,7 @@ bvh_pose(const bvh *b, long frame, double (*pos)[3], double (*rot)[3][3])
 
 			for (k = 0; k < 3; k++)
 				pos[i][k] = pos[j->parent][k] + pr[k][0] * t[0] + pr[k][1] * t[1] + pr[k][2] * t[2];
-			mat_mul(rot[i], pr, r);
+			mat3_mul(rot[i], pr, r);
 		}
 	}
 }

@@ -374,3 +374,27 @@ quat_avg_result(const quat_avg *a)
 	memcpy(m, a->m, sizeof(m));
 	return dominant_quat(m);
 }
+
+void
+mat3_mul(double a[3][3], const double b[3][3], const double c[3][3])
+{
+	int i, k;
+
+	for (i = 0; i < 3; i++)
+		for (k = 0; k < 3; k++)
+			a[i][k] = b[i][0] * c[0][k] + b[i][1] * c[1][k] + b[i][2] * c[2][k];
+}
+
+void
+mat3_axis_rotation(double m[3][3], int axis, double deg)
+{
+	double r = deg * (M_PI / 180), c = cos(r), s = sin(r);
+	int a = (axis + 1) % 3, b = (axis + 2) % 3;
+
+	memset(m, 0, 9 * sizeof(double));
+	m[axis][axis] = 1;
+	m[a][a] = c;
+	m[a][b] = -s;
+	m[b][a] = s;
+	m[b][b] = c;
+}

@@ -53,6 +53,10 @@ vec3 quat_rotate(quat q, vec3 v);
 double quat_angle(quat q);
 /* Angle between the rotations A and B in radians, 0..pi. */
 double quat_angle_between(quat a, quat b);
+/* A = B C for 3 x 3 matrices (A may not be B or C). */
+void mat3_mul(double a[3][3], const double b[3][3], const double c[3][3]);
+/* M = the rotation by DEG degrees about axis AXIS (0 x, 1 y, 2 z). */
+void mat3_axis_rotation(double m[3][3], int axis, double deg);
 void quat_to_matrix(quat q, double m[3][3]);
 quat quat_from_matrix(const double m[3][3]);
 
