@@ -99,18 +99,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 		switch (c) {
 		case 's': cl->scores = optarg; break;
 		case 'i': cl->inner = 1; break;
-		case 'w':
-			if (cl->nwhere == MAX_WHERE || strchr(optarg, '=') == NULL ||
-			    *optarg == '=') {
-				tool_error("invalid value '%s' for --where: expected COL=VALUE, "
-				    "at most %d", optarg, MAX_WHERE);
-				exit(EXIT_USAGE);
-			}
-			cl->where[cl->nwhere] = optarg;
-			cl->where_value[cl->nwhere] = strchr(optarg, '=') + 1;
-			cl->where_value[cl->nwhere][-1] = '\0';
-			cl->nwhere++;
-			break;
+		case 'w': opt_where(optarg, cl->where, cl->where_value, &cl->nwhere, MAX_WHERE); break;
 		case 'm': add_list(optarg, cl->mets, &cl->nmets, "metrics"); break;
 		case 'q': add_list(optarg, cl->qs, &cl->nqs, "questions"); break;
 		case 'a': cl->agreement = optarg; break;

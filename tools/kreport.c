@@ -95,18 +95,7 @@ parse_command_line(int argc, char *argv[], struct cmdline *cl)
 			}
 			cl->ncols += (size_t)k;
 			break;
-		case 'w':
-			if (cl->nwhere == MAX_WHERE || strchr(optarg, '=') == NULL ||
-			    *optarg == '=') {
-				tool_error("invalid value '%s' for --where: expected COL=VALUE, "
-				    "at most %d", optarg, MAX_WHERE);
-				exit(EXIT_USAGE);
-			}
-			cl->where[cl->nwhere] = optarg;
-			cl->where_value[cl->nwhere] = strchr(optarg, '=') + 1;
-			cl->where_value[cl->nwhere][-1] = '\0';
-			cl->nwhere++;
-			break;
+		case 'w': opt_where(optarg, cl->where, cl->where_value, &cl->nwhere, MAX_WHERE); break;
 		case 'k': cl->corr = optarg; break;
 		case 'a': cl->agree = optarg; break;
 		case 'F':

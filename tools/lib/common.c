@@ -841,6 +841,21 @@ opt_long(const char *name, const char *arg, long min, long max)
 	return v;
 }
 
+void
+opt_where(char *arg, char **col, char **value, size_t *n, size_t max)
+{
+	char *eq = strchr(arg, '=');
+
+	if (*n == max || eq == NULL || eq == arg) {
+		tool_error("invalid value '%s' for --where: expected COL=VALUE, "
+		    "at most %zu", arg, max);
+		exit(EXIT_USAGE);
+	}
+	*eq = '\0';
+	col[*n] = arg;
+	value[(*n)++] = eq + 1;
+}
+
 double
 tool_now(void)
 {

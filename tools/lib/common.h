@@ -142,6 +142,10 @@ int close_stdout(void);
  */
 double opt_double(const char *name, const char *arg, double min, double max);
 long opt_long(const char *name, const char *arg, long min, long max);
+/* --where COL=VALUE (kcorr, kreport): splits ARG in place into COL[*N] and
+ * VALUE[*N] and counts it; exits EXIT_USAGE when ARG has no '=', starts
+ * with one, or MAX pairs are already there. */
+void opt_where(char *arg, char **col, char **value, size_t *n, size_t max);
 /* Strict parsers for data: the whole string must be a finite number. */
 int parse_double(const char *s, double *out);
 int parse_long(const char *s, long *out);
