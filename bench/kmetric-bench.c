@@ -28,19 +28,8 @@
 #include "metrics.h"
 #include "rng.h"
 
-/* Uniform in [0, 1) from the suite's one generator (rng.h). */
-static double
-urand(void)
-{
-	static rng_state r;
-	static int seeded;
-
-	if (!seeded) {
-		rng_seed(&r, 88172645);
-		seeded = 1;
-	}
-	return rng_uniform(&r);
-}
+/* The suite's one generator (rng.h), seeded at the start of main(). */
+static rng_state rng;
 
 static double
 now(void)
@@ -86,9 +75,9 @@ pose(const met_skel *sk, double t, double amp, double yaw, double noise, float *
 	}
 	for (j = 0; j < 15; j++) {
 		double x = p[j][0], z = p[j][2];
-		p[j][0] = (float)(x * cos(yaw) + z * sin(yaw) + noise * (2 * urand() - 1));
-		p[j][1] += (float)(noise * (2 * urand() - 1));
-		p[j][2] = (float)(-x * sin(yaw) + z * cos(yaw) + noise * (2 * urand() - 1));
+		p[j][0] = (float)(x * cos(yaw) + z * sin(yaw) + noise * (2 * rng_uniform(&rng) - 1));
+		p[j][1] += (float)(noise * (2 * rng_uniform(&rng) - 1));
+		p[j][2] = (float)(-x * sin(yaw) + z * cos(yaw) + noise * (2 * rng_uniform(&rng) - 1));
 	}
 	met_reface(sk, (const float (*)[3])p, (float (*)[3])out);
 }
@@ -148,6 +137,7 @@ main(int argc, char *argv[])
 		fprintf(stderr, "usage: kmetric-bench [REF_FRAMES [QUERIES [RATE [WINDOW_QUERIES]]]]\n");
 		return 2;
 	}
+	rng_seed(&rng, 88172645);
 	met_skel_nite(&sk);
 	wdim = W * dim;
 	ref = malloc((size_t)nref * dim * sizeof(float));

@@ -267,19 +267,8 @@ test_direct(void)
 	near(r.accuracy, 1, 0, "direct: contacts all right");
 }
 
-/* Uniform in [0, 1) from the suite's one generator (rng.h). */
-static double
-urand(void)
-{
-	static rng_state r;
-	static int seeded;
-
-	if (!seeded) {
-		rng_seed(&r, 2463534242);
-		seeded = 1;
-	}
-	return rng_uniform(&r);
-}
+/* The suite's one generator (rng.h), seeded at the start of main(). */
+static rng_state rng;
 
 static void
 test_bme(void)
@@ -298,7 +287,7 @@ test_bme(void)
 		if (data == NULL || q == NULL)
 			abort();
 		for (i = 0; i < n * dim; i++)
-			data[i] = (float)(urand() * 1000 - 500);
+			data[i] = (float)(rng_uniform(&rng) * 1000 - 500);
 		/* duplicates and ties */
 		memcpy(data + 10 * dim, data + 20 * dim, dim * sizeof(float));
 		x = bme_index_new(data, n, dim);
@@ -311,7 +300,7 @@ test_bme(void)
 
 			for (i = 0; i < dim; i++)
 				q[i] = k % 3 == 0 ? data[(size_t)(k * 7 % n) * dim + i] +
-				    (float)(urand() - 0.5) : (float)(urand() * 1000 - 500);
+				    (float)(rng_uniform(&rng) - 0.5) : (float)(rng_uniform(&rng) * 1000 - 500);
 			ia = bme_index_nearest(x, q, &d2a, &visits);
 			ib = bme_brute_nearest(data, n, dim, q, &d2b);
 			if (d2a != d2b || ia < 0 || ib < 0)
@@ -344,13 +333,13 @@ test_bme_small(void)
 		bme_index *x;
 
 		for (i = 0; i < n * 6; i++)
-			data[i] = (float)(urand() * 10);
+			data[i] = (float)(rng_uniform(&rng) * 10);
 		if ((x = bme_index_new(data, n, 6)) == NULL)
 			abort();
 		for (k = 0; k < 50; k++) {
 			double a, b;
 			for (i = 0; i < 6; i++)
-				q[i] = (float)(urand() * 10);
+				q[i] = (float)(rng_uniform(&rng) * 10);
 			bme_index_nearest(x, q, &a, NULL);
 			bme_brute_nearest(data, n, 6, q, &b);
 			if (a != b)
@@ -365,6 +354,7 @@ test_bme_small(void)
 int
 main(void)
 {
+	rng_seed(&rng, 2463534242);
 	test_features();
 	test_lle();
 	test_feet();
