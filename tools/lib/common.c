@@ -10,7 +10,6 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
-#include <dirent.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <time.h>
@@ -290,6 +289,8 @@ tool_in_close(tool_in *in)
  * published.
  */
 #define MAX_TEMPS 256
+/* Names a committing writer tries: concurrent writers of one PATH. */
+#define TEMP_NAMES 100
 
 struct tool_out {
 	char *path;             /* NULL: stdout */
@@ -345,55 +346,40 @@ set_handlers(void)
 	}
 }
 
-/* PATH opened for writing (see tool_out_open()), the terminal check
- * done; NULL after a message. */
 /*
- * PATH's temporary name is "PATH.tmp" and six characters.  A writer holds
- * an flock() on its temporary file from creation to commit, so one that no
+ * A named temporary file is PATH.tmp000000, PATH.tmp000001, ... (the
+ * first free one, from linkat() in tool_out_commit()).  A writer holds an
+ * flock() on its temporary file from creation to commit, so one that no
  * process holds was left by a writer killed with SIGKILL (which no handler
- * sees) in the moment between linkat() and rename(), or, without
- * O_TMPFILE, at any time: remove it.  A live writer's lock makes
- * LOCK_NB fail, and its file is kept.
+ * sees) in the moment between linkat() and rename(): remove it.  A live
+ * writer's lock makes LOCK_NB fail, and its file is kept.  The names are
+ * tried in order up to the first that does not exist, a few stat()s, not a
+ * directory scan, since krender opens a file per frame.
  */
 static void
 remove_stale_temps(const char *path)
 {
-	const char *base = strrchr(path, '/');
-	size_t dlen = base != NULL ? (size_t)(base - path) + 1 : 0;
-	char *dir, *name;
-	struct dirent *e;
-	DIR *d;
+	size_t plen = strlen(path);
+	char *name = malloc(plen + 11);
+	int k, fd;
 
-	base = base != NULL ? base + 1 : path;
-	dir = dlen > 0 ? strndup(path, dlen) : strdup(".");
-	if (dir == NULL)
+	if (name == NULL)
 		return;
-	if ((d = opendir(dir)) == NULL) {
-		free(dir);
-		return;
-	}
-	while ((e = readdir(d)) != NULL) {
-		size_t blen = strlen(base);
-		int fd;
-
-		if (strncmp(e->d_name, base, blen) != 0 ||
-		    strncmp(e->d_name + blen, ".tmp", 4) != 0 ||
-		    strlen(e->d_name + blen + 4) != 6)
-			continue;
-		if ((name = malloc(strlen(path) + 16)) == NULL)
-			break;
-		sprintf(name, "%.*s%s", (int)(base - path), path, e->d_name);
+	memcpy(name, path, plen);
+	for (k = 0; k < TEMP_NAMES; k++) {
+		snprintf(name + plen, 11, ".tmp%06x", (unsigned)k);
 		fd = open(name, O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
-		if (fd >= 0 && flock(fd, LOCK_EX | LOCK_NB) == 0)
+		if (fd < 0)
+			break;
+		if (flock(fd, LOCK_EX | LOCK_NB) == 0)
 			unlink(name);
-		if (fd >= 0)
-			close(fd);
-		free(name);
+		close(fd);
 	}
-	closedir(d);
-	free(dir);
+	free(name);
 }
 
+/* PATH opened for writing (see tool_out_open()), the terminal check
+ * done; NULL after a message. */
 static tool_out *
 open_out(const char *path)
 {
@@ -564,10 +550,8 @@ name_anon(tool_out *o)
 		return -1;
 	}
 	snprintf(proc, sizeof proc, "/proc/self/fd/%d", fileno(o->fp));
-	for (k = 0; k < 100; k++) {
-		snprintf(o->tmp + plen, 11, ".tmp%06lx",
-		    ((unsigned long)getpid() * 7919 + (unsigned long)k * 104729 +
-		    (unsigned long)time(NULL)) & 0xffffff);
+	for (k = 0; k < TEMP_NAMES; k++) {
+		snprintf(o->tmp + plen, 11, ".tmp%06x", (unsigned)k);
 		if (linkat(AT_FDCWD, proc, AT_FDCWD, o->tmp, AT_SYMLINK_FOLLOW) == 0) {
 			temps[i] = o->tmp;
 			o->slot = i;

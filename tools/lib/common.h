@@ -88,10 +88,11 @@ void tool_in_close(tool_in *in);
  * are removed at exit and on SIGINT, SIGTERM and SIGHUP.  "-" or NULL is
  * standard output.  A PATH that exists and is not a regular file (a
  * device such as /dev/null, a FIFO) is written in place, since renaming
- * over it would replace it with a plain file.  The temporary file is
- * PATH.tmp and six characters, locked (flock) by its writer; one that no
- * process holds, left by a writer killed with SIGKILL, is removed by the
- * next tool_out_open() of PATH.
+ * over it would replace it with a plain file.  While it is committed the
+ * temporary file is named PATH.tmp000000 (or the next free number) and
+ * locked (flock) by its writer; one that no process holds, left by a
+ * writer killed with SIGKILL, is removed by the next tool_out_open() of
+ * PATH.
  */
 typedef struct tool_out tool_out;
 /* BINARY nonzero: refuse a terminal unless FORCE.  NULL after a message. */
