@@ -282,8 +282,10 @@ clock_add(kcheck *c, const ksk_frame *f)
 void
 kcheck_frame(kcheck *c, const ksk_frame *f)
 {
-	int contiguous = c->have_t && f->segment == c->last_segment &&
-	    f->index > c->last_index && (uint64_t)f->index - (uint64_t)c->last_index == 1;
+	/* Before clock_add(), which makes F the last frame. */
+	int same_segment = c->have_t && f->segment == c->last_segment;
+	int contiguous = same_segment && f->index > c->last_index &&
+	    (uint64_t)f->index - (uint64_t)c->last_index == 1;
 	int i;
 
 	clock_add(c, f);
@@ -303,7 +305,7 @@ kcheck_frame(kcheck *c, const ksk_frame *f)
 		if (v->lost_run > 0)
 			lost_close(v, f->device_us);
 		frozen_add(c, v, w, f, contiguous && v->have_prev);
-		if (v->have_prev && f->segment == c->last_segment && f->index > v->prev_index)
+		if (v->have_prev && same_segment && f->index > v->prev_index)
 			jumps_add(c, v, w, f);
 		bones_add(c, v, w);
 		if (c->world)
