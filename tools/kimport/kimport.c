@@ -336,10 +336,11 @@ static void
 check_frozen(const kimp_motion *m, kimp_track *t, double rate, int trim, const char *name)
 {
 	int64_t i = frozen_tail(m, t, rate), n = t->n - i;
-	double secs = (double)(t->f[t->n - 1].time_us - t->f[i].time_us) / 1e6;
+	double secs;
 
-	if (n == 0 || i == t->n)
+	if (n == 0)
 		return;
+	secs = (double)(t->f[t->n - 1].time_us - t->f[i].time_us) / 1e6;
 	if (trim) {
 		tool_warn("%s: frame %lld: the last %lld frames (%.3f s) are one frozen pose; "
 		    "dropped all but the first", name, (long long)t->f[i].src, (long long)n, secs);
