@@ -335,12 +335,6 @@ cmp_i64(const void *a, const void *b)
  * largest distance between a joint of the input and the same joint of the
  * BVH's forward kinematics is reported, so that the change is not silent.
  */
-typedef struct moved {
-	double max;             /* mm */
-	int joint;              /* -1: no frame compared */
-	size_t frame;           /* 0-based frame of the stream */
-} moved;
-
 static void
 moved_add(moved *mv, const pose *p, size_t frame, const vec3 off[KSK_NITE_JOINTS],
     const quat world[KSK_NITE_JOINTS])
@@ -352,15 +346,9 @@ moved_add(moved *mv, const pose *p, size_t frame, const vec3 off[KSK_NITE_JOINTS
 		return;
 	for (k = 0; k < KSK_NITE_JOINTS; k++) {
 		int j = bvh_order[k], par = ksk_nite_joint_parent(j);
-		double d;
 
 		at[j] = par < 0 ? jp(p, j) : v3_add(at[par], quat_rotate(world[par], off[j]));
-		d = v3_dist(at[j], jp(p, j));
-		if (mv->joint < 0 || d > mv->max) {
-			mv->max = d;
-			mv->joint = j;
-			mv->frame = frame;
-		}
+		moved_note(mv, v3_dist(at[j], jp(p, j)), j, frame);
 	}
 }
 
@@ -387,6 +375,7 @@ moved_report(const moved *mv, const char *path)
 		    tool_name(path), mv->max, ksk_nite_joint_name(mv->joint), mv->frame);
 }
 
+/* MV NULL: no report is wanted (moved_wanted()), so no forward kinematics. */
 static int
 export_bvh(tool_in *in, FILE *fp, int view, double unit, moved *mv)
 {
@@ -456,7 +445,8 @@ export_bvh(tool_in *in, FILE *fp, int view, double unit, moved *mv)
 		vec3 root = jp(&ps[i], KSK_J_TORSO);
 
 		solve(&ps[i], off, w, prev_root, prev_neck);
-		moved_add(mv, &ps[i], i, off, w);
+		if (mv != NULL)
+			moved_add(mv, &ps[i], i, off, w);
 		prev_root = w[KSK_J_TORSO];
 		prev_neck = w[KSK_J_NECK];
 		fprintf(fp, "%.6f %.6f %.6f", root.x / unit + 0.0, root.y / unit + 0.0, root.z / unit + 0.0);
@@ -593,7 +583,7 @@ main(int argc, char *argv[])
 	double unit = 0;
 	tool_in in;
 	tool_out *o;
-	moved mv = { 0, -1, 0 };
+	moved mv = MOVED_NONE;
 	int report = 0;
 
 	tool_init(argc, argv);
@@ -671,7 +661,7 @@ main(int argc, char *argv[])
 	}
 	report = moved_wanted(in.h);
 	if (type == T_BVH)
-		rc = export_bvh(&in, tool_out_fp(o), view, unit, &mv);
+		rc = export_bvh(&in, tool_out_fp(o), view, unit, report ? &mv : NULL);
 	else if (type == T_NPY)
 		rc = export_npy(&in, tool_out_fp(o), view, unit, up_z);
 	else

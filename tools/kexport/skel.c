@@ -291,16 +291,18 @@ fit(const skel *s, int j, const vec3 *p, quat parent)
 	}
 }
 
-/*
- * How far the BVH's own forward kinematics (of the values as written)
- * puts a joint from where the stream has it.
- */
-typedef struct moved {
-	double max;
-	int joint;
-	size_t frame;
-} moved;
+void
+moved_note(moved *mv, double d, int joint, size_t frame)
+{
+	if (mv->joint < 0 || d > mv->max) {
+		mv->max = d;
+		mv->joint = joint;
+		mv->frame = frame;
+	}
+}
 
+/* Writes frame FI; MV notes how far the BVH's own forward kinematics (of
+ * the values as written) puts each joint from where the stream has it. */
 static void
 write_frame(FILE *fp, const skel *s, const vec3 *p, quat *w, double unit, moved *mv, size_t fi)
 {
@@ -311,7 +313,7 @@ write_frame(FILE *fp, const skel *s, const vec3 *p, quat *w, double unit, moved 
 	for (oi = 0; oi < s->nj; oi++) {
 		int j = s->order[oi], par = s->parent[j];
 		const sjoint *jt = &s->j[j];
-		double lm[3][3], e[3], t[3], tmp[3][3], d;
+		double lm[3][3], e[3], t[3], tmp[3][3];
 		quat local;
 		vec3 tv = jt->off;
 		int r = 0;
@@ -369,12 +371,7 @@ write_frame(FILE *fp, const skel *s, const vec3 *p, quat *w, double unit, moved 
 				}
 			}
 		}
-		d = v3_dist(fk[j], p[j]);
-		if (mv->joint < 0 || d > mv->max) {
-			mv->max = d;
-			mv->joint = j;
-			mv->frame = fi;
-		}
+		moved_note(mv, v3_dist(fk[j], p[j]), j, fi);
 	}
 	fputc('\n', fp);
 }
@@ -388,7 +385,7 @@ skel_export_bvh(tool_in *in, FILE *fp, int view, double unit, size_t max_bytes)
 	size_t n = 0, cap = 0, per, i;
 	double frame_time;
 	quat w[KSK_MAX_JOINTS];
-	moved mv = { 0, -1, 0 };
+	moved mv = MOVED_NONE;
 	ksk_frame f;
 	int rc, j;
 

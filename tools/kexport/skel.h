@@ -13,6 +13,20 @@
 #include "ksk.h"
 #include "common.h"
 
+/*
+ * How far a BVH's forward kinematics puts a joint from the stream's: the
+ * largest distance over the frames, which joint and frame (JOINT -1: no
+ * frame compared).  Both of kexport's BVH writers report it.
+ */
+typedef struct moved {
+	double max;             /* mm */
+	int joint;
+	size_t frame;           /* 0-based frame of the stream */
+} moved;
+#define MOVED_NONE { 0, -1, 0 }
+/* Notes distance D (mm) of JOINT in FRAME. */
+void moved_note(moved *mv, double d, int joint, size_t frame);
+
 /* Nonzero when H describes its hierarchy (bvh.joint.0 is there). */
 int skel_wanted(const ksk_header *h);
 /* Writes the BVH of IN's view VIEW to FP in UNIT mm per BVH unit; 0, or
