@@ -12,6 +12,7 @@
 #include "ksk.h"
 #include "blas.h"
 #include "common.h"
+#include "posemeta.h"
 #include "options.h"
 #include "contact.h"
 #include "metrics.h"
@@ -112,8 +113,8 @@ take_grow(take *t, int keep)
 	return 0;
 }
 
-/* Reads PATH (world space, a rate, a torso, feet and knees) and computes
- * its features for STRIDE (0: not yet; the caller does).  KEEP keeps the
+/* Reads PATH (world space, a rate, a torso, feet and knees); its features
+ * are computed by the caller, at the model's stride.  KEEP keeps the
  * frames.  0, or -1 after a message. */
 static int
 take_read(take *t, const char *path, int keep)
@@ -220,21 +221,6 @@ typedef struct win {
 	long k;
 	int foot;	/* 0 left, 1 right: the frame seen mirrored */
 } win;
-
-static int
-set_meta_fmt(ksk_header *h, const char *key, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static int
-set_meta_fmt(ksk_header *h, const char *key, const char *fmt, ...)
-{
-	char buf[512];
-	va_list ap;
-
-	va_start(ap, fmt);
-	vsnprintf(buf, sizeof buf, fmt, ap);
-	va_end(ap);
-	return ksk_header_set_meta(h, key, buf);
-}
 
 /* A training run: the takes, their labelled windows (one per labelled
  * foot and frame), the input statistics and the model being trained. */
@@ -451,19 +437,19 @@ train_meta(trainer *tr, int argc)
 	ksk_header *h = tr->m.h;
 
 	if (ksk_header_set_meta(h, "model.task", CN_TASK) < 0 ||
-	    set_meta_fmt(h, "contact.half", "%d", o->half) < 0 ||
-	    set_meta_fmt(h, "contact.period_ms", "%.17g", o->period_ms) < 0 ||
+	    meta_set_fmt(h, "contact.half", "%d", o->half) < 0 ||
+	    meta_set_fmt(h, "contact.period_ms", "%.17g", o->period_ms) < 0 ||
 	    ksk_header_set_meta(h, "contact.features", CN_FEATURES) < 0 ||
-	    set_meta_fmt(h, "train.epochs", "%d", o->epochs) < 0 ||
-	    set_meta_fmt(h, "train.batch", "%d", o->batch) < 0 ||
-	    set_meta_fmt(h, "train.lr", "%.17g", o->lr) < 0 ||
-	    set_meta_fmt(h, "train.seed", "%" PRIu64, o->seed) < 0 ||
-	    set_meta_fmt(h, "train.takes", "%d", argc) < 0 ||
-	    set_meta_fmt(h, "train.windows", "%ld", tr->nw) < 0 ||
-	    set_meta_fmt(h, "train.contact_fraction", "%.6f %.6f",
+	    meta_set_fmt(h, "train.epochs", "%d", o->epochs) < 0 ||
+	    meta_set_fmt(h, "train.batch", "%d", o->batch) < 0 ||
+	    meta_set_fmt(h, "train.lr", "%.17g", o->lr) < 0 ||
+	    meta_set_fmt(h, "train.seed", "%" PRIu64, o->seed) < 0 ||
+	    meta_set_fmt(h, "train.takes", "%d", argc) < 0 ||
+	    meta_set_fmt(h, "train.windows", "%ld", tr->nw) < 0 ||
+	    meta_set_fmt(h, "train.contact_fraction", "%.6f %.6f",
 	    tr->known[0] ? (double)tr->pos[0] / tr->known[0] : 0,
 	    tr->known[1] ? (double)tr->pos[1] / tr->known[1] : 0) < 0 ||
-	    set_meta_fmt(h, "train.loss", "%.9g", tr->loss) < 0 ||
+	    meta_set_fmt(h, "train.loss", "%.9g", tr->loss) < 0 ||
 	    ksk_header_set_meta(h, "train.history", tr->hist) < 0)
 		return -1;
 	return 0;

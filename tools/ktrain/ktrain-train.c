@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "common.h"
+#include "posemeta.h"
 #include "featmap.h"
 #include "ktrain.h"
 #include "metrics.h"
@@ -767,22 +768,6 @@ out:
 	return rc;
 }
 
-static int
-set_meta_fmt(ksk_header *h, const char *key, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-
-static int
-set_meta_fmt(ksk_header *h, const char *key, const char *fmt, ...)
-{
-	char buf[256];
-	va_list ap;
-
-	va_start(ap, fmt);
-	vsnprintf(buf, sizeof buf, fmt, ap);
-	va_end(ap);
-	return ksk_header_set_meta(h, key, buf);
-}
-
 /* The settings and the history of the run (train.*), and with CKPT the
  * state a resumed run needs (ckpt.*), in H; the first failure is
  * returned and the settings after it are skipped. */
@@ -801,22 +786,22 @@ save_meta(ksk_header *h, const kt_state *st, const kt_opts *o, int ckpt)
 		if (strncmp(key, "ckpt.", 5) == 0)
 			SET(ksk_header_set_meta(h, key, NULL));
 	}
-	SET(set_meta_fmt(h, "train.batch", "%d", o->batch));
-	SET(set_meta_fmt(h, "train.epochs", "%d", o->epochs));
-	SET(set_meta_fmt(h, "train.patience", "%d", o->patience));
-	SET(set_meta_fmt(h, "train.min_delta", "%.17g", o->min_delta));
-	SET(set_meta_fmt(h, "train.lr", "%.17g", o->adam.lr));
-	SET(set_meta_fmt(h, "train.decay_rate", "%.17g", o->adam.decay_rate));
-	SET(set_meta_fmt(h, "train.decay_steps", "%.17g", o->adam.decay_steps));
-	SET(set_meta_fmt(h, "train.beta1", "%.17g", o->adam.beta1));
-	SET(set_meta_fmt(h, "train.beta2", "%.17g", o->adam.beta2));
-	SET(set_meta_fmt(h, "train.epsilon", "%.17g", o->adam.eps));
-	SET(set_meta_fmt(h, "train.seed", "%" PRIu64, o->seed));
-	SET(set_meta_fmt(h, "train.epochs_run", "%d", st->epoch));
-	SET(set_meta_fmt(h, "train.steps_run", "%" PRId64, st->step));
-	SET(set_meta_fmt(h, "train.loss", "%.9g", st->loss));
-	SET(set_meta_fmt(h, "train.val_loss", "%.9g", st->val_loss));
-	SET(set_meta_fmt(h, "train.early_stopped", "%d", st->stopped));
+	SET(meta_set_fmt(h, "train.batch", "%d", o->batch));
+	SET(meta_set_fmt(h, "train.epochs", "%d", o->epochs));
+	SET(meta_set_fmt(h, "train.patience", "%d", o->patience));
+	SET(meta_set_fmt(h, "train.min_delta", "%.17g", o->min_delta));
+	SET(meta_set_fmt(h, "train.lr", "%.17g", o->adam.lr));
+	SET(meta_set_fmt(h, "train.decay_rate", "%.17g", o->adam.decay_rate));
+	SET(meta_set_fmt(h, "train.decay_steps", "%.17g", o->adam.decay_steps));
+	SET(meta_set_fmt(h, "train.beta1", "%.17g", o->adam.beta1));
+	SET(meta_set_fmt(h, "train.beta2", "%.17g", o->adam.beta2));
+	SET(meta_set_fmt(h, "train.epsilon", "%.17g", o->adam.eps));
+	SET(meta_set_fmt(h, "train.seed", "%" PRIu64, o->seed));
+	SET(meta_set_fmt(h, "train.epochs_run", "%d", st->epoch));
+	SET(meta_set_fmt(h, "train.steps_run", "%" PRId64, st->step));
+	SET(meta_set_fmt(h, "train.loss", "%.9g", st->loss));
+	SET(meta_set_fmt(h, "train.val_loss", "%.9g", st->val_loss));
+	SET(meta_set_fmt(h, "train.early_stopped", "%d", st->stopped));
 	for (i = 0; i < o->nweights; i++) {
 		int n = snprintf(wbuf + wl, sizeof wbuf - wl, "%s%s",
 		    i ? " " : "", o->weights[i]);
@@ -831,16 +816,16 @@ save_meta(ksk_header *h, const kt_state *st, const kt_opts *o, int ckpt)
 	SET(ksk_header_set_meta(h, "train.history", st->history ? st->history : ""));
 	if (ckpt) {
 		SET(ksk_header_set_meta(h, "ckpt.log", st->log ? st->log : ""));
-		SET(set_meta_fmt(h, "ckpt.epoch", "%d", st->epoch));
-		SET(set_meta_fmt(h, "ckpt.step", "%" PRId64, st->step));
-		SET(set_meta_fmt(h, "ckpt.rng", "%016" PRIx64 " %016" PRIx64
+		SET(meta_set_fmt(h, "ckpt.epoch", "%d", st->epoch));
+		SET(meta_set_fmt(h, "ckpt.step", "%" PRId64, st->step));
+		SET(meta_set_fmt(h, "ckpt.rng", "%016" PRIx64 " %016" PRIx64
 		    " %016" PRIx64 " %016" PRIx64, st->rng.s[0], st->rng.s[1],
 		    st->rng.s[2], st->rng.s[3]));
-		SET(set_meta_fmt(h, "ckpt.best", "%a", st->best));
-		SET(set_meta_fmt(h, "ckpt.wait", "%d", st->wait));
-		SET(set_meta_fmt(h, "ckpt.stopped", "%d", st->stopped));
-		SET(set_meta_fmt(h, "ckpt.loss", "%a", st->loss));
-		SET(set_meta_fmt(h, "ckpt.val_loss", "%a", st->val_loss));
+		SET(meta_set_fmt(h, "ckpt.best", "%a", st->best));
+		SET(meta_set_fmt(h, "ckpt.wait", "%d", st->wait));
+		SET(meta_set_fmt(h, "ckpt.stopped", "%d", st->stopped));
+		SET(meta_set_fmt(h, "ckpt.loss", "%a", st->loss));
+		SET(meta_set_fmt(h, "ckpt.val_loss", "%a", st->val_loss));
 	}
 #undef SET
 	return rc;

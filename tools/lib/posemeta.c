@@ -3,6 +3,7 @@
 #include <config.h>
 
 #include <errno.h>
+#include <stdarg.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -102,5 +103,17 @@ meta_set_num(ksk_header *h, const char *key, const char *fmt, double v)
 	char buf[64];
 
 	snprintf(buf, sizeof buf, fmt, v);
+	return ksk_header_set_meta(h, key, buf);
+}
+
+int
+meta_set_fmt(ksk_header *h, const char *key, const char *fmt, ...)
+{
+	char buf[512];
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(buf, sizeof buf, fmt, ap);
+	va_end(ap);
 	return ksk_header_set_meta(h, key, buf);
 }

@@ -49,5 +49,9 @@ long pose_meta_sensor_of(const ksk_header *h);
 /* Sets metadata KEY of H to V printed with the printf format FMT (one
  * double conversion, e.g. "%.3f").  Returns KSK_OK or a KSK_E_* code. */
 int meta_set_num(ksk_header *h, const char *key, const char *fmt, double v);
+/* Sets metadata KEY of H to the printf format FMT with its arguments (at
+ * most 511 bytes).  Returns KSK_OK or a KSK_E_* code. */
+int meta_set_fmt(ksk_header *h, const char *key, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
 
 #endif
