@@ -31,6 +31,7 @@
 #include <string.h>
 
 #include "offset.h"
+#include "stats.h"
 #include "take.h"
 
 /* In-place iterative radix-2 FFT of N (a power of 2) complex values
@@ -332,14 +333,6 @@ climb(const struct lags *lg, const double *num, const double *den, const double 
 	}
 }
 
-static int
-cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return (x > y) - (x < y);
-}
-
 /* The median of T's positive steps between tracked frames (0 if none),
  * or -1 when out of memory. */
 static double
@@ -354,8 +347,8 @@ median_step(const offset_track *t)
 		if (t->fr[c].host_us > t->fr[c - 1].host_us)
 			d[k++] = (double)(t->fr[c].host_us - t->fr[c - 1].host_us);
 	if (k > 0) {
-		qsort(d, (size_t)k, sizeof *d, cmp_double);
-		m = k % 2 ? d[k / 2] : (d[k / 2 - 1] + d[k / 2]) / 2;
+		qsort(d, (size_t)k, sizeof *d, stats_cmp_double);
+		m = stats_quantile(d, (size_t)k, 0.5);
 	}
 	free(d);
 	return m;
@@ -508,7 +501,7 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 	den = calloc((size_t)lg.nl, sizeof *den);
 	jn = calloc((size_t)lg.nl, sizeof *jn);
 	jd = calloc((size_t)lg.nl, sizeof *jd);
-	theta = calloc((size_t)nj + JK_BLOCKS, sizeof *theta);
+	theta = calloc((size_t)nj, sizeof *theta);
 	if (lg.ok == NULL || num == NULL || den == NULL || jn == NULL || jd == NULL || theta == NULL)
 		goto out;
 	/* Lags at which the windows overlap by half the shorter one, within

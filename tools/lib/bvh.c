@@ -200,7 +200,6 @@ parse_joint(bvh *b, lexer *x, int parent, int depth)
 				return fail(b, x->tokline, "more than %d end sites", BVH_MAX_JOINTS);
 			st = &b->site[b->nsites++];
 			st->parent = self;
-			st->line = x->tokline;
 			if (!next(x) || !is(x, "Site"))
 				return fail(b, x->tokline, "expected 'Site' after 'End'");
 			if (!next(x) || !is(x, "{"))

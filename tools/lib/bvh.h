@@ -32,7 +32,6 @@ typedef struct bvh_joint {
 typedef struct bvh_site {
 	int parent;             /* the joint it ends */
 	double offset[3];
-	long line;
 } bvh_site;
 
 typedef struct bvh {

@@ -32,8 +32,8 @@
  * feet hover all the time therefore looks grounded to the classifier;
  * its speeds still show sliding.
  *
- * Velocities are central differences over STRIDE frames each side (one
- * side at the ends of a segment, 0 in a one-frame segment), with times
+ * Velocities are backward differences over STRIDE frames (forward at the
+ * start of a segment, 0 in a one-frame segment), with times
  * from the frame indices and the stream's rate, so jitter in the device
  * clock does not enter.  The window of frame k is the CN steps frames
  * k + (s - half) stride, s = 0 .. 2 half, each clamped to k's segment
