@@ -82,7 +82,7 @@ joint(const cn_motion *m, long k, int j)
  * at 5 Hz). */
 static void
 velocity(const cn_motion *m, long k, int j, long lo, long hi, int stride,
-    double v[2])
+    double step, double v[2])
 {
 	long a = k - stride < lo ? lo : k - stride;
 	long b = k;
@@ -98,7 +98,7 @@ velocity(const cn_motion *m, long k, int j, long lo, long hi, int stride,
 		pa = joint(m, a, j);
 		pb = joint(m, b, j);
 	}
-	dt = ((double)m->index[b] - (double)m->index[a]) / m->rate * 1000;	/* any indices */
+	dt = ((double)m->index[b] - (double)m->index[a]) / step / m->rate * 1000;	/* any indices */
 	if (!(dt > 0))
 		dt = (double)(b - a) / m->rate * 1000;
 	v[0] = hypot((double)pb[0] - pa[0], (double)pb[2] - pa[2]) / dt;
@@ -111,6 +111,46 @@ cmp_float(const void *a, const void *b)
 	float x = *(const float *)a, y = *(const float *)b;
 
 	return (x > y) - (x < y);
+}
+
+static int
+cmp_i64(const void *a, const void *b)
+{
+	int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
+
+	return (x > y) - (x < y);
+}
+
+/* The index step of one frame period: the median of the positive index
+ * differences between consecutive frames of a segment, 1 when there are
+ * none.  A source's dropped frame is then a gap of two steps, and a take
+ * cut to every k-th frame with its source's numbers kept (steps of k, at
+ * a rate of 1 / k its source's) still has its frames one period apart.
+ * 0 when it is 1, or -1 out of memory. */
+static int
+index_step(const cn_motion *m, double *step)
+{
+	int64_t *dv = malloc((size_t)(m->n > 0 ? m->n : 1) * sizeof *dv);
+	long k, n = 0;
+
+	if (dv == NULL)
+		return -1;
+	for (k = 1; k < m->n; k++)
+		if (m->segment[k] == m->segment[k - 1] && m->index[k] > m->index[k - 1]) {
+			/* unsigned: any two indices, no overflow */
+			uint64_t d = (uint64_t)m->index[k] - (uint64_t)m->index[k - 1];
+
+			if (d <= (uint64_t)INT64_MAX)
+				dv[n++] = (int64_t)d;
+		}
+	if (n == 0)
+		*step = 1;
+	else {
+		qsort(dv, (size_t)n, sizeof *dv, cmp_i64);
+		*step = (double)dv[(n - 1) / 2];
+	}
+	free(dv);
+	return 0;
 }
 
 /* The ground level of each segment run: the lower quartile of the lower
@@ -154,6 +194,7 @@ cn_data_make(cn_data *d, const cn_motion *m, const cn_joints *j, int stride,
 {
 	long k, i;
 	size_t n = (size_t)(m->n > 0 ? m->n : 1);
+	double step;
 
 	memset(d, 0, sizeof *d);
 	d->n = m->n;
@@ -175,7 +216,7 @@ cn_data_make(cn_data *d, const cn_motion *m, const cn_joints *j, int stride,
 			d->hi[q] = i - 1;
 		}
 	}
-	if (ground_levels(d, m, j) < 0) {
+	if (index_step(m, &step) < 0 || ground_levels(d, m, j) < 0) {
 		cn_data_free(d);
 		return -1;
 	}
@@ -190,7 +231,7 @@ cn_data_make(cn_data *d, const cn_motion *m, const cn_joints *j, int stride,
 			const float *other = joint(m, k, j->foot[1 - f]);
 			const float *knee = joint(m, k, j->knee[f]);
 
-			velocity(m, k, j->foot[f], d->lo[k], d->hi[k], stride, v);
+			velocity(m, k, j->foot[f], d->lo[k], d->hi[k], stride, step, v);
 			x[5 * f] = foot[1] - g;
 			x[5 * f + 1] = (float)v[0];
 			x[5 * f + 2] = (float)v[1];
