@@ -192,18 +192,8 @@ take_features(take *t, double period_ms)
 {
 	cn_motion m = { t->n, t->skel.njoints, t->pose, t->index, t->segment,
 	    ksk_header_rate(t->h) };
-	long bad = -1;
-	int rc;
 
-	if (cn_rate_check(t->path, m.rate, period_ms) < 0)
-		return -1;
-	rc = cn_data_make(&t->d, &m, &t->j, cn_stride(m.rate, period_ms), &bad);
-
-	if (rc == -1)
-		tool_error("out of memory");
-	else if (rc == -2)
-		tool_frame_error(t->path, bad, "a joint is not finite, or too large for its speed");
-	return rc < 0 ? -1 : 0;
+	return cn_features(&t->d, t->path, &m, &t->j, period_ms);
 }
 
 /* ---- train ---- */

@@ -16,7 +16,6 @@ km_contact_apply(const km_opts *o, km_take *t)
 	cn_motion m;
 	const char *why;
 	double rate;
-	long bad = -1;
 	int rc;
 
 	if (o->contact_model == NULL)
@@ -34,26 +33,19 @@ km_contact_apply(const km_opts *o, km_take *t)
 		return -1;
 	if (cn_model_load(&cm, o->contact_model, 256) < 0)
 		return -1;
-	if (cn_rate_check(t->path, rate, cm.period_ms) < 0) {
-		cn_model_free(&cm);
-		return -1;
-	}
 	m.n = t->n;
 	m.nj = t->nj;
 	m.pose = t->pose;
 	m.index = t->index;
 	m.segment = t->segment;
 	m.rate = rate;
-	rc = cn_data_make(&d, &m, &j, cn_stride(rate, cm.period_ms), &bad);
+	rc = cn_features(&d, t->path, &m, &j, cm.period_ms);
 	if (rc == 0) {
 		/* every frame gets a contact: the labels the stream had, or not */
 		cn_predict(&cm, &d, t->contact, NULL);
 		t->fields |= KSK_F_LABELS;
 		cn_data_free(&d);
-	} else if (rc == -1)
-		tool_error("out of memory");
-	else
-		tool_frame_error(t->path, bad, "a joint is not finite, or too large for its speed");
+	}
 	cn_model_free(&cm);
-	return rc < 0 ? -1 : 0;
+	return rc;
 }

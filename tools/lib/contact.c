@@ -249,6 +249,24 @@ cn_data_make(cn_data *d, const cn_motion *m, const cn_joints *j, int stride,
 	return 0;
 }
 
+int
+cn_features(cn_data *d, const char *path, const cn_motion *m, const cn_joints *j,
+    double period_ms)
+{
+	long bad = -1;
+	int rc;
+
+	memset(d, 0, sizeof *d);
+	if (cn_rate_check(path, m->rate, period_ms) < 0)
+		return -1;
+	rc = cn_data_make(d, m, j, cn_stride(m->rate, period_ms), &bad);
+	if (rc == -1)
+		tool_error("out of memory");
+	else if (rc == -2)
+		tool_frame_error(path, bad, "a joint is not finite, or too large for its speed");
+	return rc < 0 ? -1 : 0;
+}
+
 long
 cn_window_frame(const cn_data *d, long k, int s, int half)
 {

@@ -125,6 +125,12 @@ int cn_rate_check(const char *path, double rate, double period_ms);
  * with *BAD the frame. */
 int cn_data_make(cn_data *d, const cn_motion *m, const cn_joints *j,
     int stride, long *bad);
+/* The features of take M read from PATH for a model of PERIOD_MS: the
+ * rate checked (cn_rate_check), then cn_data_make at its stride.  0, or
+ * -1 after a message naming PATH (and the frame of a joint that is not
+ * finite). */
+int cn_features(cn_data *d, const char *path, const cn_motion *m, const cn_joints *j,
+    double period_ms);
 void cn_data_free(cn_data *d);
 /* Frame of sample S of the window of frame K. */
 long cn_window_frame(const cn_data *d, long k, int s, int half);
