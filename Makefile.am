@@ -33,7 +33,7 @@ TOOLS_LIB_SOURCES = tools/lib/common.c tools/lib/common.h tools/lib/geom.c tools
 	tools/lib/kcorr-table.c tools/lib/kcorr-table.h tools/lib/ktab-file.c \
 	tools/lib/bvh.c tools/lib/bvh.h tools/lib/bodyup.c tools/lib/bodyup.h tools/lib/spool.h tools/lib/spool-error.h \
 	tools/lib/take.c tools/lib/take.h tools/lib/options.c tools/lib/options.h \
-	tools/lib/grow.c tools/lib/grow.h \
+	tools/lib/grow.c tools/lib/grow.h tools/lib/frozen.h \
 	tools/lib/pairing.c tools/lib/pairing.h tools/lib/contact.c tools/lib/contact.h \
 	tools/lib/nn.c tools/lib/nn.h tools/lib/nn-real.h tools/lib/nn-cell.c tools/lib/nn-cell.h \
 	tools/lib/nn-model.c tools/lib/nn-model-file.c tools/lib/nn-model.h \

@@ -12,6 +12,7 @@
 
 #include "ksk.h"
 #include "common.h"
+#include "frozen.h"
 #include "options.h"
 #include "kimport.h"
 
@@ -282,17 +283,6 @@ track_rate(const kimp_track *t, int median)
 	return r;
 }
 
-/*
- * Frozen pose at the end of a take: the last frames in which no joint is
- * more than FROZEN_MM from where it is in the last frame.  Real sensors
- * jitter by more than that even on a still body, and mocap exports pad a
- * take with a copy of one pose (the PFNN take's last 96 frames).  Counted
- * when it lasts at least FROZEN_MIN frames and FROZEN_S seconds.
- */
-#define FROZEN_MM 0.5
-#define FROZEN_MIN 10
-#define FROZEN_S 0.5
-
 /* The joints of frame I of T (*NJ of them): the source's own with
  * --all-joints, else the NiTE joints. */
 static const float (*
@@ -304,29 +294,25 @@ frame_joints(const kimp_motion *m, const kimp_track *t, int64_t i, int *nj))[3]
 	return (const float (*)[3])t->f[i].joint;
 }
 
-/* The first frame of T's frozen tail, or T->n when there is none. */
+/* The first frame of T's frozen tail (frozen.h: the last frames within
+ * FROZEN_MM of the last one), or T->n when there is none. */
 static int64_t
 frozen_tail(const kimp_motion *m, const kimp_track *t, double rate)
 {
 	const float (*last)[3];
 	int64_t i;
-	int j, k, nj;
+	int nj;
 
 	if (t->n < 2)
 		return t->n;
 	last = frame_joints(m, t, t->n - 1, &nj);
 	for (i = t->n - 1; i > 0; i--) {
 		const float (*f)[3] = frame_joints(m, t, i - 1, &nj);
-		int still = t->f[i - 1].src + 1 == t->f[i].src;
 
-		for (j = 0; j < nj && still; j++)
-			for (k = 0; k < 3; k++)
-				if (fabsf(f[j][k] - last[j][k]) > FROZEN_MM)
-					still = 0;
-		if (!still)
+		if (t->f[i - 1].src + 1 != t->f[i].src || !frozen_near(f, last, nj))
 			break;
 	}
-	if (t->n - i < FROZEN_MIN || (rate > 0 && (double)(t->n - i) / rate < FROZEN_S))
+	if (!frozen_long_enough(t->n - i, rate > 0 ? (double)(t->n - i) / rate : NAN))
 		return t->n;
 	return i;
 }

@@ -20,13 +20,8 @@
 
 #include "common.h"
 #include "check.h"
+#include "frozen.h"
 
-/* No joint moves more than FROZEN_MM from where it was at the start of
- * the stretch, for FROZEN_MIN frames and FROZEN_S seconds at least:
- * sensors jitter by more than that on a still body. */
-#define FROZEN_MM 0.5
-#define FROZEN_MIN 10
-#define FROZEN_S 0.5
 /* A jump: a joint faster than JUMP_MM_PER_MS (10 m/s: a punch's hand and
  * a kick's foot in the mocap takes stay near 8) over more than JUMP_MM
  * between consecutive frames. */
@@ -139,7 +134,7 @@ frozen_close(kcheck *c, vcheck *v)
 	/* A stretch of n frames lasts n periods, the last included. */
 	if (p > 0)
 		secs = (double)v->cur.n * p / 1e6;
-	if (v->cur.n >= FROZEN_MIN && secs >= FROZEN_S) {
+	if (frozen_long_enough(v->cur.n, secs)) {
 		v->frozen_runs++;
 		v->frozen_frames += v->cur.n;
 		if (v->cur.n > v->longest.n)
@@ -151,12 +146,9 @@ frozen_close(kcheck *c, vcheck *v)
 static void
 frozen_add(kcheck *c, vcheck *v, const ksk_view *w, const ksk_frame *f, int contiguous)
 {
-	int j, k, still = contiguous && v->cur.n > 0;
+	int still = contiguous && v->cur.n > 0 &&
+	    frozen_near((const float (*)[3])w->joint, (const float (*)[3])v->anchor, c->joints);
 
-	for (j = 0; j < c->joints && still; j++)
-		for (k = 0; k < 3; k++)
-			if (fabsf(w->joint[j][k] - v->anchor[j][k]) > FROZEN_MM)
-				still = 0;
 	if (!still) {
 		if (v->cur.n > 0)
 			frozen_close(c, v);
