@@ -9,13 +9,10 @@
 #include <string.h>
 
 #include "skel.h"
+#include "bvh.h"
 #include "geom.h"
 #include "grow.h"
 
-enum { XPOS, YPOS, ZPOS, XROT, YROT, ZROT };
-
-static const char *const chname[] = { "Xposition", "Yposition", "Zposition",
-	"Xrotation", "Yrotation", "Zrotation" };
 
 typedef struct sjoint {
 	int end;                /* an End Site: no channels, no children */
@@ -67,16 +64,15 @@ parse_joint(const char *path, int n, const char *v, sjoint *j)
 	j->off = v3(o[0], o[1], o[2]);
 	j->nch = 0;
 	while ((tok = strtok_r(NULL, " ", &save)) != NULL) {
-		for (c = 0; c < 6 && strcmp(tok, chname[c]) != 0; c++)
-			;
-		if (c == 6 || j->end || (seen & 1 << c)) {
+		c = bvh_channel_parse(tok);
+		if (c < 0 || j->end || (seen & 1 << c)) {
 			tool_header_error(path, "bvh.joint.%d: bad channel '%.20s'", n, tok);
 			return -1;
 		}
 		seen |= 1 << c;
 		j->ch[j->nch++] = c;
-		if (c >= XROT)
-			j->rot[nrot++] = c - XROT;
+		if (c >= BVH_XROT)
+			j->rot[nrot++] = c - BVH_XROT;
 	}
 	/*
 	 * A rotation needs three distinct axes: a joint with fewer keeps its
@@ -86,11 +82,11 @@ parse_joint(const char *path, int n, const char *v, sjoint *j)
 		static const int zxy[3] = { 2, 0, 1 };
 
 		for (k = c = 0; k < j->nch; k++)
-			if (j->ch[k] <= ZPOS)
+			if (j->ch[k] <= BVH_ZPOS)
 				j->ch[c++] = j->ch[k];
 		for (k = 0; k < 3; k++) {
 			j->rot[k] = zxy[k];
-			j->ch[c++] = XROT + zxy[k];
+			j->ch[c++] = BVH_XROT + zxy[k];
 		}
 		j->nch = c;
 	}
@@ -161,7 +157,7 @@ skel_read(skel *s, const ksk_header *h, const char *path)
 		for (k = 0; k < 3; k++)
 			ch[c++] = k;
 		for (k = 0; k < r->nch; k++)
-			if (r->ch[k] >= XROT)
+			if (r->ch[k] >= BVH_XROT)
 				ch[c++] = r->ch[k];
 		memcpy(r->ch, ch, sizeof ch);
 		r->nch = c;
@@ -196,7 +192,7 @@ put_joint(FILE *fp, const skel *s, const ksk_header *h, int j, double unit, int 
 		indent(fp, depth + 1);
 		fprintf(fp, "CHANNELS %d", jt->nch);
 		for (c = 0; c < jt->nch; c++)
-			fprintf(fp, " %s", chname[jt->ch[c]]);
+			fprintf(fp, " %s", bvh_channel_name(jt->ch[c]));
 		fputc('\n', fp);
 	}
 	for (k = 0; k < s->nj; k++)
@@ -244,7 +240,7 @@ has_position(const sjoint *j)
 	int c;
 
 	for (c = 0; c < j->nch; c++)
-		if (j->ch[c] <= ZPOS)
+		if (j->ch[c] <= BVH_ZPOS)
 			return 1;
 	return 0;
 }
@@ -343,21 +339,21 @@ write_frame(FILE *fp, const skel *s, const vec3 *p, quat *w, double unit, moved 
 					char num[64];
 					double v;
 
-					if (jt->ch[c] <= ZPOS)
+					if (jt->ch[c] <= BVH_ZPOS)
 						snprintf(num, sizeof num, "%.6f", t[jt->ch[c]] / unit + 0.0);
 					else
 						snprintf(num, sizeof num, "%.6f", e[r++] + 0.0);
 					fprintf(fp, first ? "%s" : " %s", num);
 					first = 0;
 					v = strtod(num, NULL);
-					if (jt->ch[c] == XPOS)
+					if (jt->ch[c] == BVH_XPOS)
 						tr.x = v * unit;
-					else if (jt->ch[c] == YPOS)
+					else if (jt->ch[c] == BVH_YPOS)
 						tr.y = v * unit;
-					else if (jt->ch[c] == ZPOS)
+					else if (jt->ch[c] == BVH_ZPOS)
 						tr.z = v * unit;
 					else {
-						mat3_axis_rotation(am, jt->ch[c] - XROT, v);
+						mat3_axis_rotation(am, jt->ch[c] - BVH_XROT, v);
 						mat3_mul(tmp, rr, am);
 						memcpy(rr, tmp, sizeof rr);
 					}

@@ -106,8 +106,6 @@ all_joints_init(kimp_motion *m, const bvh *b)
 static void
 all_joints_meta(kimp_motion *m, const bvh *b)
 {
-	static const char *const chname[] = { "Xposition", "Yposition", "Zposition",
-		"Xrotation", "Yrotation", "Zrotation" };
 	int i, c;
 
 	for (i = 0; i < m->nj; i++) {
@@ -119,7 +117,7 @@ all_joints_meta(kimp_motion *m, const bvh *b)
 		    off[0] * m->unit + 0.0, off[1] * m->unit + 0.0, off[2] * m->unit + 0.0);
 		for (c = 0; i < b->njoints && c < b->j[i].nch; c++) {
 			len = strlen(v);
-			snprintf(v + len, n - len, " %s", chname[b->j[i].ch[c]]);
+			snprintf(v + len, n - len, " %s", bvh_channel_name(b->j[i].ch[c]));
 		}
 	}
 }

@@ -126,11 +126,29 @@ parse_offset(bvh *b, lexer *x, double off[3])
 	return 0;
 }
 
+static const char *const channel_names[] = { "Xposition", "Yposition", "Zposition",
+	"Xrotation", "Yrotation", "Zrotation" };
+
+const char *
+bvh_channel_name(int ch)
+{
+	return ch >= 0 && ch < 6 ? channel_names[ch] : NULL;
+}
+
+int
+bvh_channel_parse(const char *name)
+{
+	int k;
+
+	for (k = 0; k < 6; k++)
+		if (strcmp(name, channel_names[k]) == 0)
+			return k;
+	return -1;
+}
+
 static int
 parse_channels(bvh *b, lexer *x, bvh_joint *j)
 {
-	static const char *const names[] = { "Xposition", "Yposition", "Zposition",
-		"Xrotation", "Yrotation", "Zrotation" };
 	char buf[40];
 	double v;
 	int i, k;
@@ -147,7 +165,7 @@ parse_channels(bvh *b, lexer *x, bvh_joint *j)
 	for (i = 0; i < j->nch; i++) {
 		if (!next(x))
 			return fail(b, x->line, "unexpected end of file in CHANNELS");
-		for (k = 0; k < 6 && !is(x, names[k]); k++)
+		for (k = 0; k < 6 && !is(x, channel_names[k]); k++)
 			;
 		if (k == 6)
 			return fail(b, x->tokline, "unknown channel '%s'", show(x, buf, sizeof buf));

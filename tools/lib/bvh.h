@@ -17,6 +17,11 @@
 #define BVH_MAX_NAME 63
 
 enum { BVH_XPOS, BVH_YPOS, BVH_ZPOS, BVH_XROT, BVH_YROT, BVH_ZROT };
+/* A channel's name in a file ("Xposition" for BVH_XPOS), NULL out of
+ * range. */
+const char *bvh_channel_name(int ch);
+/* The BVH_* channel of NAME (case as written), or -1. */
+int bvh_channel_parse(const char *name);
 
 typedef struct bvh_joint {
 	char name[BVH_MAX_NAME + 1];
