@@ -281,6 +281,52 @@ typedef struct cmdline {
 	unsigned char given[512];	/* options on the command line, by code */
 } cmdline;
 
+/* The training options that take a real number: their ranges, which
+ * parse_args() holds the command line to and resume_check() a
+ * checkpoint's metadata (which a hand-made or damaged file would pass
+ * by), and that metadata's key. */
+static const struct real_opt {
+	int code;
+	const char *opt, *meta;
+	double lo, hi;
+} real_opts[] = {
+	{ OPT_LR, "lr", "train.lr", 0, 1e3 },
+	{ OPT_DRATE, "decay-rate", "train.decay_rate", 1e-9, 1 },
+	{ OPT_DSTEPS, "decay-steps", "train.decay_steps", 1, 1e15 },
+	{ OPT_BETA1, "beta1", "train.beta1", 0, 0.999999999 },
+	{ OPT_BETA2, "beta2", "train.beta2", 0, 0.999999999 },
+	{ OPT_EPS, "epsilon", "train.epsilon", 1e-30, 1 },
+	{ OPT_MINDELTA, "min-delta", "train.min_delta", 0, 1e30 },
+};
+#define N_REAL_OPTS (sizeof real_opts / sizeof real_opts[0])
+
+/* Where CL keeps the value of real_opts[I]. */
+static double *
+real_opt_value(cmdline *cl, size_t i)
+{
+	switch (real_opts[i].code) {
+	case OPT_LR: return &cl->o.adam.lr;
+	case OPT_DRATE: return &cl->o.adam.decay_rate;
+	case OPT_DSTEPS: return &cl->o.adam.decay_steps;
+	case OPT_BETA1: return &cl->o.adam.beta1;
+	case OPT_BETA2: return &cl->o.adam.beta2;
+	case OPT_EPS: return &cl->o.adam.eps;
+	default: return &cl->o.min_delta;
+	}
+}
+
+/* The entry of real_opts for option CODE, or -1. */
+static int
+real_opt_find(int code)
+{
+	size_t i;
+
+	for (i = 0; i < N_REAL_OPTS; i++)
+		if (real_opts[i].code == code)
+			return (int)i;
+	return -1;
+}
+
 static void
 train_words(FILE *fp, const cmdline *cl)
 {
@@ -630,17 +676,6 @@ static int
 resume_check(cmdline *cl, const nn_model *m)
 {
 	const nn_config *c = &m->net.c;
-	/* The checkpoint's values are held to the options' own ranges
-	 * (parse_args), which a hand-made or damaged file would pass by. */
-	struct { int code; const char *opt, *meta; double *v, lo, hi; } t[] = {
-		{ OPT_LR, "lr", "train.lr", &cl->o.adam.lr, 0, 1e3 },
-		{ OPT_DRATE, "decay-rate", "train.decay_rate", &cl->o.adam.decay_rate, 1e-9, 1 },
-		{ OPT_DSTEPS, "decay-steps", "train.decay_steps", &cl->o.adam.decay_steps, 1, 1e15 },
-		{ OPT_BETA1, "beta1", "train.beta1", &cl->o.adam.beta1, 0, 0.999999999 },
-		{ OPT_BETA2, "beta2", "train.beta2", &cl->o.adam.beta2, 0, 0.999999999 },
-		{ OPT_EPS, "epsilon", "train.epsilon", &cl->o.adam.eps, 1e-30, 1 },
-		{ OPT_MINDELTA, "min-delta", "train.min_delta", &cl->o.min_delta, 0, 1e30 },
-	};
 	struct { int code; const char *opt; double given, ckpt; } n[] = {
 		{ OPT_CELL, "cell", cl->net.cell, c->cell },
 		{ OPT_ACT, "activation", cl->net.act, c->act },
@@ -662,22 +697,25 @@ resume_check(cmdline *cl, const nn_model *m)
 			    "net; resume without it or start afresh", n[i].opt);
 			return EXIT_USAGE;
 		}
-	for (i = 0; i < sizeof t / sizeof t[0]; i++) {
-		if ((v = ksk_header_get_meta(m->h, t[i].meta)) == NULL)
+	for (i = 0; i < N_REAL_OPTS; i++) {
+		const struct real_opt *t = &real_opts[i];
+		double *val = real_opt_value(cl, i);
+
+		if ((v = ksk_header_get_meta(m->h, t->meta)) == NULL)
 			continue;	/* an older checkpoint: the command line's */
 		x = strtod(v, &end);
 		if (end == v)
 			continue;
-		if (!(x >= t[i].lo && x <= t[i].hi)) {
+		if (!(x >= t->lo && x <= t->hi)) {
 			tool_header_error(cl->resume, "'%s' is %.40s, not within %g to %g",
-			    t[i].meta, v, t[i].lo, t[i].hi);
+			    t->meta, v, t->lo, t->hi);
 			return EXIT_DATA;
 		}
-		if (!cl->given[t[i].code])
-			*t[i].v = x;
-		else if (*t[i].v != x) {
+		if (!cl->given[t->code])
+			*val = x;
+		else if (*val != x) {
 			tool_header_error(cl->resume, "--%s %.17g differs from the "
-			    "checkpoint's %.17g", t[i].opt, *t[i].v, x);
+			    "checkpoint's %.17g", t->opt, *val, x);
 			return EXIT_USAGE;
 		}
 	}
@@ -907,13 +945,14 @@ parse_options(cmdline *cl, int argc, char *argv[])
 		case 'b': cl->o.batch = (int)opt_long("batch", optarg, 1, NN_MAX_BATCH); break;
 		case 'e': cl->o.epochs = (int)opt_long("epochs", optarg, 1, 1000000); break;
 		case OPT_PATIENCE: cl->o.patience = (int)opt_long("patience", optarg, 1, 1000000); break;
-		case OPT_MINDELTA: cl->o.min_delta = opt_double("min-delta", optarg, 0, 1e30); break;
-		case OPT_LR: cl->o.adam.lr = opt_double("lr", optarg, 0, 1e3); break;
-		case OPT_DRATE: cl->o.adam.decay_rate = opt_double("decay-rate", optarg, 1e-9, 1); break;
-		case OPT_DSTEPS: cl->o.adam.decay_steps = opt_double("decay-steps", optarg, 1, 1e15); break;
-		case OPT_BETA1: cl->o.adam.beta1 = opt_double("beta1", optarg, 0, 0.999999999); break;
-		case OPT_BETA2: cl->o.adam.beta2 = opt_double("beta2", optarg, 0, 0.999999999); break;
-		case OPT_EPS: cl->o.adam.eps = opt_double("epsilon", optarg, 1e-30, 1); break;
+		case OPT_MINDELTA: case OPT_LR: case OPT_DRATE: case OPT_DSTEPS:
+		case OPT_BETA1: case OPT_BETA2: case OPT_EPS: {
+			int i = real_opt_find(c);
+
+			*real_opt_value(cl, (size_t)i) = opt_double(real_opts[i].opt, optarg,
+			    real_opts[i].lo, real_opts[i].hi);
+			break;
+		}
 		case 's': cl->o.seed = (uint64_t)opt_long("seed", optarg, 0, 0x7fffffffL); break;
 		case 'w': {
 			const char *eq = strrchr(optarg, '=');
