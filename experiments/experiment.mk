@@ -311,7 +311,8 @@ $(OUT)/recovery.png: $(OUT)/recovery.tsv
 # rollout's foot slide over REPORT_WINDOW s again, its contacts from the
 # classifier rather than from the net's own contact channels: rows
 # 'kcontact: MOVEMENT' of the report's metric table.  A window of 3
-# samples measured best at 5 Hz (kcontact(1), experiments/contact.sh).
+# samples scores best at 5 Hz of 3, 5 and 7 on the Bandai-Namco takes:
+# TRAIN_OPTS5='--period-ms 200 --half N' sh experiments/contact.sh.
 CONTACT_OPTS ?= --half 1
 $(OUT)/contact.ksm: $(MOVES:%=%/take.ksk)
 	kcontact train --period-ms $$(awk 'BEGIN { print 1000 / $(SYNC_RATE) }') \
