@@ -57,6 +57,7 @@ dist_man7_MANS = man/kskel.7
 
 check_PROGRAMS = tests/mkbad tests/ksk-check tests/fuzz/replay-reader tests/shared-rules-check
 tests_shared_rules_check_SOURCES = tests/shared-rules-check.c tests/tap.h
+tests_shared_rules_check_LDADD = $(LDADD) $(NN_LIBS)
 tests_mkbad_SOURCES = tests/mkbad.c
 tests_mkbad_LDADD = $(LDADD) $(ZLIB_LIBS)
 tests_mkbad_CFLAGS = $(AM_CFLAGS) $(ZLIB_CFLAGS)

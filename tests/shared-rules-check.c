@@ -2,7 +2,8 @@
 /*
  * shared-rules-check.c - unit tests of the rules several tools share:
  * libksk's NiTE joint table, tools/lib/joints.c (joint roles) and
- * tools/lib/posemeta.c (pose metadata).  Prints TAP.
+ * tools/lib/posemeta.c (pose metadata) and the frame times of the
+ * contact classifier's speeds (tools/lib/contact.c).  Prints TAP.
  */
 #include <config.h>
 
@@ -11,6 +12,7 @@
 #include <string.h>
 
 #include "ksk.h"
+#include "contact.h"
 #include "joints.h"
 #include "posemeta.h"
 #include "tap.h"
@@ -117,12 +119,78 @@ poses(void)
 	ksk_header_free(h);
 }
 
+/* A foot that moves 1 mm/ms along x, seen at the source frames INDEX
+ * (SRC_HZ) of a stream at RATE: the classifier's speed of the foot at
+ * every frame, which must be 1 whatever the frames' numbers say.  The
+ * largest error, or -1 when the features could not be made. */
+static double
+foot_speed_error(const int64_t *index, long n, double src_hz, double rate)
+{
+	enum { NJ = 5 };
+	static float pose[200 * NJ * 3];
+	static uint32_t seg[200];
+	cn_joints j = { 0, { 1, 2 }, { 3, 4 } };
+	cn_motion m = { n, NJ, pose, index, seg, rate };
+	cn_data d;
+	double worst = 0;
+	long k, bad;
+	int q;
+
+	for (k = 0; k < n; k++)
+		for (q = 0; q < NJ; q++) {
+			float *p = pose + ((size_t)k * NJ + (size_t)q) * 3;
+
+			p[0] = q == 1 ? (float)((double)index[k] * 1000 / src_hz) : 0;
+			p[1] = q == 0 ? 900 : q >= 3 ? 450 : 80;
+			p[2] = 0;
+		}
+	if (cn_data_make(&d, &m, &j, cn_stride(rate, 1000 / rate), &bad) != 0)
+		return -1;
+	for (k = 0; k < n; k++) {
+		double e = fabs(d.x[(size_t)k * CN_NFEAT + 1] - 1);
+
+		if (e > worst)
+			worst = e;
+	}
+	cn_data_free(&d);
+	return worst;
+}
+
+static void
+contact_clock(void)
+{
+	int64_t idx[200];
+	long k, n;
+	double e;
+
+	for (k = 0; k < 100; k++)
+		idx[k] = k;
+	e = foot_speed_error(idx, 100, 30, 30);
+	check(e >= 0 && e < 1e-4, "contact speeds: consecutive 30 Hz frames");
+	for (k = 0; k < 50; k++)
+		idx[k] = 6 * k;
+	e = foot_speed_error(idx, 50, 30, 5);
+	check(e >= 0 && e < 1e-4, "contact speeds: every 6th frame of 30 Hz at 5 Hz, the source's numbers kept");
+	/* what ksync -r 7 picks from 30 Hz: steps of 4 and 5 */
+	for (k = 0; k < 70; k++)
+		idx[k] = (int64_t)floor(k * 30.0 / 7 + 0.5);
+	e = foot_speed_error(idx, 70, 30, 7);
+	check(e >= 0 && e < 2e-3, "contact speeds: 30 Hz frames picked at 7 Hz (steps of 4 and 5)");
+	/* a dropped frame: two periods, within the 1 % of one gap in 98 */
+	for (k = n = 0; k < 100; k++)
+		if (k != 50)
+			idx[n++] = k;
+	e = foot_speed_error(idx, n, 30, 30);
+	check(e >= 0 && e < 0.011, "contact speeds: a dropped 30 Hz frame counts as two periods");
+}
+
 int
 main(void)
 {
 	nite_table();
 	roles();
 	poses();
+	contact_clock();
 	printf("1..%d\n", tap_count);
 	return tap_failed;
 }

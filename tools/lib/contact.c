@@ -121,17 +121,21 @@ cmp_i64(const void *a, const void *b)
 	return (x > y) - (x < y);
 }
 
-/* The index step of one frame period: the median of the positive index
- * differences between consecutive frames of a segment, 1 when there are
- * none.  A source's dropped frame is then a gap of two steps, and a take
- * cut to every k-th frame with its source's numbers kept (steps of k, at
- * a rate of 1 / k its source's) still has its frames one period apart.
- * 0 when it is 1, or -1 out of memory. */
+/* The index step of one frame period: the mean of the positive index
+ * differences between consecutive frames of a segment, those more than
+ * twice their median (gaps) left out; 1 when there are none.  A source's
+ * dropped frame is then a gap of about two steps, and a take cut to every
+ * k-th frame with its source's numbers kept (steps of k, at a rate of
+ * 1 / k its source's) still has its frames one period apart; so does one
+ * that ksync -r picks from a source whose rate is not a multiple of its
+ * own (30 to 7 Hz: steps of 4 and 5, on average 30 / 7).  Returns 0, or
+ * -1 out of memory. */
 static int
 index_step(const cn_motion *m, double *step)
 {
 	int64_t *dv = malloc((size_t)(m->n > 0 ? m->n : 1) * sizeof *dv);
-	long k, n = 0;
+	long k, n = 0, used = 0;
+	double sum = 0, med;
 
 	if (dv == NULL)
 		return -1;
@@ -143,11 +147,13 @@ index_step(const cn_motion *m, double *step)
 			if (d <= (uint64_t)INT64_MAX)
 				dv[n++] = (int64_t)d;
 		}
-	if (n == 0)
-		*step = 1;
-	else {
+	*step = 1;
+	if (n > 0) {
 		qsort(dv, (size_t)n, sizeof *dv, cmp_i64);
-		*step = (double)dv[(n - 1) / 2];
+		med = (double)dv[(n - 1) / 2];
+		for (k = 0; k < n && (double)dv[k] <= 2 * med; k++, used++)
+			sum += (double)dv[k];
+		*step = sum / (double)used;
 	}
 	free(dv);
 	return 0;

@@ -36,9 +36,9 @@
  * start of a segment, 0 in a one-frame segment), with times from the
  * frame indices and the stream's rate, so jitter in the device clock does
  * not enter: one period of the rate is the take's usual index step (the
- * median within segments), so that a dropped frame counts as two periods
- * and a take cut to every k-th frame, its source's numbers kept at 1 / k
- * the rate, as one.  The window of frame k is the CN steps frames
+ * mean within segments, gaps of more than twice the median left out), so
+ * that a dropped frame counts as two periods and a take cut to every k-th
+ * frame, its source's numbers kept at 1 / k the rate, as one.  The window of frame k is the CN steps frames
  * k + (s - half) stride, s = 0 .. 2 half, each clamped to k's segment
  * (the edge frame repeated), so a window never crosses a change of
  * segment.  STRIDE is the rate times the model's sample period (33.3 ms
