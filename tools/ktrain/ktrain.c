@@ -5,6 +5,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -284,19 +285,20 @@ typedef struct cmdline {
 /* The training options that take a real number: their ranges, which
  * parse_args() holds the command line to and resume_check() a
  * checkpoint's metadata (which a hand-made or damaged file would pass
- * by), and that metadata's key. */
+ * by), that metadata's key, and where a cmdline keeps the value. */
 static const struct real_opt {
 	int code;
 	const char *opt, *meta;
+	size_t off;
 	double lo, hi;
 } real_opts[] = {
-	{ OPT_LR, "lr", "train.lr", 0, 1e3 },
-	{ OPT_DRATE, "decay-rate", "train.decay_rate", 1e-9, 1 },
-	{ OPT_DSTEPS, "decay-steps", "train.decay_steps", 1, 1e15 },
-	{ OPT_BETA1, "beta1", "train.beta1", 0, 0.999999999 },
-	{ OPT_BETA2, "beta2", "train.beta2", 0, 0.999999999 },
-	{ OPT_EPS, "epsilon", "train.epsilon", 1e-30, 1 },
-	{ OPT_MINDELTA, "min-delta", "train.min_delta", 0, 1e30 },
+	{ OPT_LR, "lr", "train.lr", offsetof(cmdline, o.adam.lr), 0, 1e3 },
+	{ OPT_DRATE, "decay-rate", "train.decay_rate", offsetof(cmdline, o.adam.decay_rate), 1e-9, 1 },
+	{ OPT_DSTEPS, "decay-steps", "train.decay_steps", offsetof(cmdline, o.adam.decay_steps), 1, 1e15 },
+	{ OPT_BETA1, "beta1", "train.beta1", offsetof(cmdline, o.adam.beta1), 0, 0.999999999 },
+	{ OPT_BETA2, "beta2", "train.beta2", offsetof(cmdline, o.adam.beta2), 0, 0.999999999 },
+	{ OPT_EPS, "epsilon", "train.epsilon", offsetof(cmdline, o.adam.eps), 1e-30, 1 },
+	{ OPT_MINDELTA, "min-delta", "train.min_delta", offsetof(cmdline, o.min_delta), 0, 1e30 },
 };
 #define N_REAL_OPTS (sizeof real_opts / sizeof real_opts[0])
 
@@ -304,15 +306,7 @@ static const struct real_opt {
 static double *
 real_opt_value(cmdline *cl, size_t i)
 {
-	switch (real_opts[i].code) {
-	case OPT_LR: return &cl->o.adam.lr;
-	case OPT_DRATE: return &cl->o.adam.decay_rate;
-	case OPT_DSTEPS: return &cl->o.adam.decay_steps;
-	case OPT_BETA1: return &cl->o.adam.beta1;
-	case OPT_BETA2: return &cl->o.adam.beta2;
-	case OPT_EPS: return &cl->o.adam.eps;
-	default: return &cl->o.min_delta;
-	}
+	return (double *)((char *)cl + real_opts[i].off);
 }
 
 /* The entry of real_opts for option CODE, or -1. */
