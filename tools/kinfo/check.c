@@ -236,21 +236,36 @@ lost_close(vcheck *v, int64_t t_end)
 	v->lost_run = 0;
 }
 
-/* The times: intervals inside segments, index gaps. */
+/* Frames missing between two consecutive frames of a segment, D µs
+ * apart, the second's index GAP_INDEX after the first's (0 when it is not
+ * after it): by the clock where the stream has frame times, an interval
+ * of k periods (rounded) missing k - 1 frames, since a take that ksync or
+ * a cut made from a faster one keeps its source's indices (steps of 6
+ * from 30 Hz at 5 Hz) but misses none; else the frames the index skips. */
+static uint64_t
+frames_missing(const kcheck *c, double d, uint64_t gap_index)
+{
+	double p = period_us(c), k;
+
+	if (!(ksk_header_fields(c->h) & KSK_F_TIME) || !(d > 0) || !(p > 0))
+		return gap_index > 0 ? gap_index - 1 : 0;
+	k = floor(d / p + 0.5) - 1;
+	return k <= 0 ? 0 : k >= 9.2e18 ? (uint64_t)INT64_MAX : (uint64_t)k;
+}
+
+/* The times: intervals inside segments, missing frames. */
 static void
 clock_add(kcheck *c, const ksk_frame *f)
 {
 	if (c->have_t && f->segment == c->last_segment) {
-		double d = (double)(f->device_us - c->last_t);
-
+		double d = (double)f->device_us - (double)c->last_t;
 		/* Any two indices may follow each other: the gap is taken
 		 * unsigned (exact) and the sum saturates, so neither overflows. */
-		if (f->index > c->last_index) {
-			uint64_t gap = (uint64_t)f->index - (uint64_t)c->last_index - 1;
+		uint64_t gap = frames_missing(c, d, f->index > c->last_index ?
+		    (uint64_t)f->index - (uint64_t)c->last_index : 0);
 
-			c->missing = gap > (uint64_t)(INT64_MAX - c->missing) ? INT64_MAX :
-			    c->missing + (int64_t)gap;
-		}
+		c->missing = gap > (uint64_t)(INT64_MAX - c->missing) ? INT64_MAX :
+		    c->missing + (int64_t)gap;
 		if (d > 0) {
 			double p = period_us(c);
 
