@@ -8,6 +8,7 @@
 
 #include "common.h"
 #include "contact.h"
+#include "stats.h"
 
 int
 cn_joints_from_skel(cn_joints *j, const met_skel *s, const char **why)
@@ -42,8 +43,10 @@ cn_stride(double rate, double period_ms)
 	return s < 1.5 ? 1 : s > 1000 ? 1000 : (int)lround(s);
 }
 
-int
-cn_rate_check(const char *path, double rate, double period_ms)
+/* 0 when takes at RATE give the samples of PERIOD_MS within
+ * CN_PERIOD_TOL, else -1 after a header message about PATH. */
+static int
+rate_check(const char *path, double rate, double period_ms)
 {
 	double got = cn_stride(rate, period_ms) * 1000 / rate;
 
@@ -113,14 +116,6 @@ cmp_float(const void *a, const void *b)
 	return (x > y) - (x < y);
 }
 
-static int
-cmp_i64(const void *a, const void *b)
-{
-	int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
-
-	return (x > y) - (x < y);
-}
-
 /* The index step of one frame period: the mean of the positive index
  * differences between consecutive frames of a segment, those more than
  * twice their median (gaps) left out; 1 when there are none.  A source's
@@ -133,7 +128,7 @@ cmp_i64(const void *a, const void *b)
 static int
 index_step(const cn_motion *m, double *step)
 {
-	int64_t *dv = malloc((size_t)(m->n > 0 ? m->n : 1) * sizeof *dv);
+	double *dv = malloc((size_t)(m->n > 0 ? m->n : 1) * sizeof *dv);
 	long k, n = 0, used = 0;
 	double sum = 0, med;
 
@@ -142,17 +137,14 @@ index_step(const cn_motion *m, double *step)
 	for (k = 1; k < m->n; k++)
 		if (m->segment[k] == m->segment[k - 1] && m->index[k] > m->index[k - 1]) {
 			/* unsigned: any two indices, no overflow */
-			uint64_t d = (uint64_t)m->index[k] - (uint64_t)m->index[k - 1];
-
-			if (d <= (uint64_t)INT64_MAX)
-				dv[n++] = (int64_t)d;
+			dv[n++] = (double)((uint64_t)m->index[k] - (uint64_t)m->index[k - 1]);
 		}
 	*step = 1;
 	if (n > 0) {
-		qsort(dv, (size_t)n, sizeof *dv, cmp_i64);
-		med = (double)dv[(n - 1) / 2];
-		for (k = 0; k < n && (double)dv[k] <= 2 * med; k++, used++)
-			sum += (double)dv[k];
+		qsort(dv, (size_t)n, sizeof *dv, stats_cmp_double);
+		med = dv[(n - 1) / 2];
+		for (k = 0; k < n && dv[k] <= 2 * med; k++, used++)
+			sum += dv[k];
 		*step = sum / (double)used;
 	}
 	free(dv);
@@ -263,7 +255,7 @@ cn_features(cn_data *d, const char *path, const cn_motion *m, const cn_joints *j
 	int rc;
 
 	memset(d, 0, sizeof *d);
-	if (cn_rate_check(path, m->rate, period_ms) < 0)
+	if (rate_check(path, m->rate, period_ms) < 0)
 		return -1;
 	rc = cn_data_make(d, m, j, cn_stride(m->rate, period_ms), &bad);
 	if (rc == -1)

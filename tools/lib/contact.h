@@ -38,14 +38,14 @@
  * not enter: one period of the rate is the take's usual index step (the
  * mean within segments, gaps of more than twice the median left out), so
  * that a dropped frame counts as two periods and a take cut to every k-th
- * frame, its source's numbers kept at 1 / k the rate, as one.  The window of frame k is the CN steps frames
- * k + (s - half) stride, s = 0 .. 2 half, each clamped to k's segment
+ * frame, its source's numbers kept at 1 / k the rate, as one.  The window
+ * of frame k is the CN steps frames k + (s - half) stride, s = 0 .. 2 half, each clamped to k's segment
  * (the edge frame repeated), so a window never crosses a change of
  * segment.  STRIDE is the rate times the model's sample period (33.3 ms
  * by default: one frame at 30 Hz, four at 120 Hz), rounded, at least 1,
  * so a model trained at 30 Hz sees the same time span at any rate of
  * 30 Hz or more.  A rate whose frames cannot make that span (5 Hz for a
- * 33.3 ms model) is refused (cn_rate_check): a model trained on 33 ms
+ * 33.3 ms model) is refused (cn_features): a model trained on 33 ms
  * speeds and windows misjudges 200 ms ones.  A model for 5 Hz takes is
  * trained with a 200 ms period, on 5 Hz takes or faster ones.
  *
@@ -116,19 +116,17 @@ int cn_stride(double rate, double period_ms);
  * they meant in training (a 30 Hz model on 60, 100 or 120 Hz takes),
  * beyond it they do not (on a 5 Hz take, each frame 200 ms apart). */
 #define CN_PERIOD_TOL 0.25
-/* 0 when takes at RATE give the samples of PERIOD_MS within
- * CN_PERIOD_TOL, else -1 after a header message about PATH. */
-int cn_rate_check(const char *path, double rate, double period_ms);
 /* Computes the features of M.  0, or -1 out of memory (D is then empty).
  * A feature that is not finite (a joint that is not, or too large for its
  * speed to be a float) makes it -2,
  * with *BAD the frame. */
 int cn_data_make(cn_data *d, const cn_motion *m, const cn_joints *j,
     int stride, long *bad);
-/* The features of take M read from PATH for a model of PERIOD_MS: the
- * rate checked (cn_rate_check), then cn_data_make at its stride.  0, or
- * -1 after a message naming PATH (and the frame of a joint that is not
- * finite). */
+/* The features of take M read from PATH for a model of PERIOD_MS: M's
+ * rate must give the samples of PERIOD_MS within CN_PERIOD_TOL (else a
+ * header message naming PATH and --period-ms), then cn_data_make at its
+ * stride.  0, or -1 after a message naming PATH (and the frame of a joint
+ * that is not finite). */
 int cn_features(cn_data *d, const char *path, const cn_motion *m, const cn_joints *j,
     double period_ms);
 void cn_data_free(cn_data *d);
