@@ -183,33 +183,11 @@ rest_offsets(const pose *ps, size_t n, vec3 off[KSK_NITE_JOINTS])
 static void
 euler_zxy(quat q, double out[3])
 {
-	double m[3][3], sx;
+	static const int zxy[3] = { 2, 0, 1 };
+	double m[3][3];
 
 	quat_to_matrix(q, m);
-	sx = fmax(-1, fmin(1, m[2][1]));
-	out[1] = asin(sx);
-	if (fabs(sx) < 0.9999999) {
-		out[0] = atan2(-m[0][1], m[1][1]);
-		out[2] = atan2(-m[2][0], m[2][2]);
-	} else {
-		out[0] = atan2(m[1][0], m[0][0]);
-		out[2] = 0;
-	}
-	out[0] *= 180 / M_PI;
-	out[1] *= 180 / M_PI;
-	out[2] *= 180 / M_PI;
-}
-
-/* The rotation of a one-child joint: the parent's, then the shortest arc
- * from the rest bone to the bone seen (no twist about the bone). */
-static quat
-swing(quat parent, vec3 rest, vec3 seen)
-{
-	vec3 local = quat_rotate(quat_conj(parent), seen);
-
-	if (v3_norm(local) < 1e-9 || v3_norm(rest) < 1e-9)
-		return parent;
-	return quat_normalize(quat_mul(parent, quat_between(rest, local)));
+	mat3_euler(m, zxy, out);
 }
 
 static void
@@ -246,7 +224,7 @@ solve(const pose *p, const vec3 off[KSK_NITE_JOINTS], quat world[KSK_NITE_JOINTS
 
 			for (ch = 0; ch < KSK_NITE_JOINTS && ksk_nite_joint_parent(ch) != jj; ch++)
 				;
-			world[jj] = swing(world[ksk_nite_joint_parent(jj)], off[ch],
+			world[jj] = quat_swing(world[ksk_nite_joint_parent(jj)], off[ch],
 			    v3_sub(jp(p, ch), jp(p, jj)));
 			world[ch] = world[jj];  /* the leaf below: no rotation of its own */
 		}
@@ -366,13 +344,15 @@ moved_wanted(const ksk_header *h)
 	return f != NULL && strcmp(f, "bvh") == 0;
 }
 
-/* A warning when the BVH moved a joint by 1 mm or more. */
+/* A warning when the BVH of a stream with header H moved a joint by 1 mm
+ * or more: the 15-joint BVH, or the stream's own hierarchy's. */
 static void
-moved_report(const moved *mv, const char *path)
+moved_report(const moved *mv, const ksk_header *h, const char *path)
 {
 	if (mv->joint >= 0 && mv->max >= 1)
-		tool_warn("%s: the 15-joint BVH moves joints by up to %.1f mm (%s, frame %zu)",
-		    tool_name(path), mv->max, ksk_nite_joint_name(mv->joint), mv->frame);
+		tool_warn("%s: the %sBVH moves joints by up to %.1f mm (%s, frame %zu)",
+		    tool_name(path), skel_wanted(h) ? "" : "15-joint ", mv->max,
+		    ksk_header_joint_name(h, mv->joint), mv->frame);
 }
 
 /* MV NULL: no report is wanted (moved_wanted()), so no forward kinematics. */
@@ -388,7 +368,7 @@ export_bvh(tool_in *in, FILE *fp, int view, double unit, moved *mv)
 	int rc, j, k;
 
 	if (skel_wanted(in->h))
-		return skel_export_bvh(in, fp, view, unit, max_bytes);
+		return skel_export_bvh(in, fp, view, unit, max_bytes, mv);
 	if (!has_nite(in->h)) {
 		tool_header_error(in->path, "BVH export needs the 15 NiTE joints or a hierarchy "
 		    "(kimport --all-joints)");
@@ -666,14 +646,17 @@ main(int argc, char *argv[])
 		rc = export_npy(&in, tool_out_fp(o), view, unit, up_z);
 	else
 		rc = export_table(&in, tool_out_fp(o), view, type == T_CSV ? ',' : '\t', conf);
-	tool_in_close(&in);
 	if (rc < 0) {
 		tool_out_discard(o);
+		tool_in_close(&in);
 		return EXIT_DATA;
 	}
-	if (tool_out_commit(o) < 0)
+	if (tool_out_commit(o) < 0) {
+		tool_in_close(&in);
 		return EXIT_DATA;
-	if (report)
-		moved_report(&mv, in_path);
+	}
+	if (report)	/* the header names the joint */
+		moved_report(&mv, in.h, in_path);
+	tool_in_close(&in);
 	return EXIT_SUCCESS;
 }

@@ -21,11 +21,21 @@ typedef struct sjoint {
 	int rot[3];             /* the rotation axes (0..2) in order */
 } sjoint;
 
+/* A joint's children that fit() fits its rotation to, which depend on
+ * the hierarchy only: those away from it, their weights, the one that
+ * weighs most, and whether their OFFSETs span a plane. */
+typedef struct kids {
+	int n, best, planar;
+	int k[KSK_MAX_JOINTS];
+	double w[KSK_MAX_JOINTS];
+} kids;
+
 typedef struct skel {
 	int nj, root;
 	int parent[KSK_MAX_JOINTS];
 	int order[KSK_MAX_JOINTS];      /* parents first */
 	sjoint j[KSK_MAX_JOINTS];
+	kids kid[KSK_MAX_JOINTS];
 } skel;
 
 int
@@ -38,7 +48,7 @@ skel_wanted(const ksk_header *h)
 static int
 parse_joint(const char *path, int n, const char *v, sjoint *j)
 {
-	char buf[256], *tok, *save = NULL, *e;
+	char buf[256], *tok, *save = NULL;
 	double o[3];
 	int k, c, seen = 0, nrot = 0;
 
@@ -55,8 +65,7 @@ parse_joint(const char *path, int n, const char *v, sjoint *j)
 	j->end = strcmp(tok, "End") == 0;
 	for (k = 0; k < 3; k++) {
 		tok = strtok_r(NULL, " ", &save);
-		o[k] = tok != NULL ? strtod(tok, &e) : 0;
-		if (tok == NULL || *e != '\0' || !(fabs(o[k]) < 1e9)) {
+		if (tok == NULL || parse_double(tok, &o[k]) < 0 || !(fabs(o[k]) < 1e9)) {
 			tool_header_error(path, "bvh.joint.%d: bad offset", n);
 			return -1;
 		}
@@ -113,6 +122,39 @@ preorder(skel *s, int j, int *n, int depth, const char *path)
 	return 0;
 }
 
+/* Whether joint J has a position channel (its place is then free). */
+static int
+has_position(const sjoint *j)
+{
+	int c;
+
+	for (c = 0; c < j->nch; c++)
+		if (j->ch[c] <= BVH_ZPOS)
+			return 1;
+	return 0;
+}
+
+/* The children of joint J that fit() uses (see there). */
+static void
+find_kids(skel *s, int j)
+{
+	kids *kd = &s->kid[j];
+	int k, q;
+
+	kd->n = kd->best = kd->planar = 0;
+	for (k = 0; k < s->nj; k++)
+		if (s->parent[k] == j && v3_norm(s->j[k].off) > 1e-6) {
+			kd->k[kd->n] = k;
+			kd->w[kd->n] = has_position(&s->j[k]) ? 1e-6 : 1;
+			if (kd->w[kd->n] > kd->w[kd->best])
+				kd->best = kd->n;
+			kd->n++;
+		}
+	for (q = 1; q < kd->n && !kd->planar; q++)
+		if (v3_norm(v3_cross(v3_unit(s->j[kd->k[0]].off), v3_unit(s->j[kd->k[q]].off))) > 1e-3)
+			kd->planar = 1;
+}
+
 /* The hierarchy from H's joints and metadata; -1 after a message. */
 static int
 skel_read(skel *s, const ksk_header *h, const char *path)
@@ -162,6 +204,8 @@ skel_read(skel *s, const ksk_header *h, const char *path)
 		memcpy(r->ch, ch, sizeof ch);
 		r->nch = c;
 	}
+	for (i = 0; i < s->nj; i++)
+		find_kids(s, i);
 	return 0;
 }
 
@@ -203,49 +247,6 @@ put_joint(FILE *fp, const skel *s, const ksk_header *h, int j, double unit, int 
 }
 
 /*
- * Euler angles (degrees) of M = R_i(a) R_j(b) R_k(c) for distinct axes
- * i, j, k: with s = +1 for a cyclic order (XYZ, YZX, ZXY), else -1,
- * M[i][k] = s sin b, and a, c come from the row and column of M[i][k].
- */
-static void
-euler(const double m[3][3], const int ax[3], double out[3])
-{
-	int i = ax[0], j = ax[1], k = ax[2];
-	double s = (j == (i + 1) % 3) ? 1 : -1, sb = fmax(-1, fmin(1, s * m[i][k]));
-
-	out[1] = asin(sb);
-	if (fabs(sb) < 0.9999999) {
-		out[0] = atan2(-s * m[j][k], m[k][k]);
-		out[2] = atan2(-s * m[i][j], m[i][i]);
-	} else {
-		out[0] = atan2(s * m[k][j], m[j][j]);
-		out[2] = 0;
-	}
-	for (i = 0; i < 3; i++)
-		out[i] *= 180 / M_PI;
-}
-
-static vec3
-mat_apply(const double m[3][3], vec3 v)
-{
-	return v3(m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z,
-	    m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
-	    m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z);
-}
-
-/* Whether joint J has a position channel (its place is then free). */
-static int
-has_position(const sjoint *j)
-{
-	int c;
-
-	for (c = 0; c < j->nch; c++)
-		if (j->ch[c] <= BVH_ZPOS)
-			return 1;
-	return 0;
-}
-
-/*
  * The world rotation of joint J: the one that carries its children's
  * OFFSETs onto the children seen (Horn), where they span a plane; where
  * they lie on one line (a limb bone), the parent's rotation and then the
@@ -258,33 +259,19 @@ has_position(const sjoint *j)
 static quat
 fit(const skel *s, int j, const vec3 *p, quat parent)
 {
+	const kids *kd = &s->kid[j];
 	vec3 a[KSK_MAX_JOINTS], b[KSK_MAX_JOINTS];
-	double w[KSK_MAX_JOINTS];
-	int n = 0, k, planar = 0, best = 0;
+	int q;
 
-	for (k = 0; k < s->nj && n < KSK_MAX_JOINTS; k++)
-		if (s->parent[k] == j && v3_norm(s->j[k].off) > 1e-6) {
-			a[n] = v3_sub(p[k], p[j]);
-			b[n] = s->j[k].off;
-			w[n] = has_position(&s->j[k]) ? 1e-6 : 1;
-			if (w[n] > w[best])
-				best = n;
-			n++;
-		}
-	for (k = 1; k < n && !planar; k++)
-		if (v3_norm(v3_cross(v3_unit(b[0]), v3_unit(b[k]))) > 1e-3)
-			planar = 1;
-	if (planar)
-		return quat_normalize(horn_rotation(n, a, b, w));
-	if (n == 0)
+	if (kd->n == 0)
 		return parent;
-	{
-		vec3 local = quat_rotate(quat_conj(parent), a[best]);
-
-		if (v3_norm(local) < 1e-9)
-			return parent;
-		return quat_normalize(quat_mul(parent, quat_between(b[best], local)));
+	for (q = 0; q < kd->n; q++) {
+		a[q] = v3_sub(p[kd->k[q]], p[j]);
+		b[q] = s->j[kd->k[q]].off;
 	}
+	if (kd->planar)
+		return quat_normalize(horn_rotation(kd->n, a, b, kd->w));
+	return quat_swing(parent, b[kd->best], a[kd->best]);
 }
 
 void
@@ -297,91 +284,72 @@ moved_note(moved *mv, double d, int joint, size_t frame)
 	}
 }
 
-/* Writes frame FI; MV notes how far the BVH's own forward kinematics (of
- * the values as written) puts each joint from where the stream has it. */
+/* Writes frame FI; MV (when not NULL) notes how far the BVH's own
+ * forward kinematics, bvh.h's, of the values as written puts each joint
+ * from where the stream has it. */
 static void
-write_frame(FILE *fp, const skel *s, const vec3 *p, quat *w, double unit, moved *mv, size_t fi)
+write_frame(FILE *fp, const skel *s, const vec3 *p, double unit, moved *mv, size_t fi)
 {
-	double rm[KSK_MAX_JOINTS][3][3];
-	vec3 fk[KSK_MAX_JOINTS];
+	static const double eye[3][3] = { { 1, 0, 0 }, { 0, 1, 0 }, { 0, 0, 1 } };
+	double rm[KSK_MAX_JOINTS][3][3], fk[KSK_MAX_JOINTS][3];
+	quat w[KSK_MAX_JOINTS];
 	int oi, c, first = 1;
 
 	for (oi = 0; oi < s->nj; oi++) {
 		int j = s->order[oi], par = s->parent[j];
 		const sjoint *jt = &s->j[j];
-		double lm[3][3], e[3], t[3], tmp[3][3];
-		quat local;
-		vec3 tv = jt->off;
+		const double off[3] = { jt->off.x, jt->off.y, jt->off.z };
+		double lm[3][3], e[3], t[3], vals[6], tr[3], rr[3][3];
+		vec3 tv;
 		int r = 0;
 
 		if (jt->end) {
-			fk[j] = v3_add(fk[par], mat_apply(rm[par], jt->off));
+			if (mv != NULL) {
+				bvh_place(fk[par], (const double (*)[3])rm[par], off, fk[j]);
+				moved_note(mv, v3_dist(v3(fk[j][0], fk[j][1], fk[j][2]), p[j]), j, fi);
+			}
 		} else {
 			w[j] = fit(s, j, p, par < 0 ? quat_identity() : w[par]);
-			local = par < 0 ? w[j] : quat_mul(quat_conj(w[par]), w[j]);
-			quat_to_matrix(quat_normalize(local), lm);
-			euler(lm, jt->rot, e);
-			if (par < 0) {
-				tv = p[j];
-			} else {
-				/* the joint's place in its parent's frame */
-				tv = quat_rotate(quat_conj(w[par]), v3_sub(p[j], p[par]));
-			}
+			quat_to_matrix(quat_normalize(par < 0 ? w[j] : quat_mul(quat_conj(w[par]), w[j])),
+			    lm);
+			mat3_euler((const double (*)[3])lm, jt->rot, e);
+			/* the joint's place in its parent's frame */
+			tv = par < 0 ? p[j] : quat_rotate(quat_conj(w[par]), v3_sub(p[j], p[par]));
 			t[0] = tv.x;
 			t[1] = tv.y;
 			t[2] = tv.z;
-			/* FK as a reader will do it, from the numbers written. */
-			{
-				vec3 tr = jt->off;
-				double rr[3][3] = { { 1, 0, 0 }, { 0, 1, 0 }, { 0, 0, 1 } }, am[3][3];
+			for (c = 0; c < jt->nch; c++) {
+				char num[64];
 
-				for (c = 0; c < jt->nch; c++) {
-					char num[64];
-					double v;
-
-					if (jt->ch[c] <= BVH_ZPOS)
-						snprintf(num, sizeof num, "%.6f", t[jt->ch[c]] / unit + 0.0);
-					else
-						snprintf(num, sizeof num, "%.6f", e[r++] + 0.0);
-					fprintf(fp, first ? "%s" : " %s", num);
-					first = 0;
-					v = strtod(num, NULL);
-					if (jt->ch[c] == BVH_XPOS)
-						tr.x = v * unit;
-					else if (jt->ch[c] == BVH_YPOS)
-						tr.y = v * unit;
-					else if (jt->ch[c] == BVH_ZPOS)
-						tr.z = v * unit;
-					else {
-						mat3_axis_rotation(am, jt->ch[c] - BVH_XROT, v);
-						mat3_mul(tmp, rr, am);
-						memcpy(rr, tmp, sizeof rr);
-					}
-				}
-				if (par < 0) {
-					fk[j] = tr;
-					memcpy(rm[j], rr, sizeof rr);
-				} else {
-					fk[j] = v3_add(fk[par], mat_apply(rm[par], tr));
-					mat3_mul(rm[j], rm[par], rr);
-				}
+				if (jt->ch[c] <= BVH_ZPOS)
+					snprintf(num, sizeof num, "%.6f", t[jt->ch[c]] / unit + 0.0);
+				else
+					snprintf(num, sizeof num, "%.6f", e[r++] + 0.0);
+				fprintf(fp, first ? "%s" : " %s", num);
+				first = 0;
+				/* the value as a reader gets it, in mm */
+				vals[c] = strtod(num, NULL) * (jt->ch[c] <= BVH_ZPOS ? unit : 1);
 			}
+			if (mv == NULL)
+				continue;
+			bvh_joint_local(jt->ch, jt->nch, vals, off, tr, rr);
+			bvh_place(par < 0 ? (const double[3]){ 0, 0, 0 } : fk[par],
+			    par < 0 ? eye : (const double (*)[3])rm[par], tr, fk[j]);
+			mat3_mul(rm[j], par < 0 ? eye : (const double (*)[3])rm[par], (const double (*)[3])rr);
+			moved_note(mv, v3_dist(v3(fk[j][0], fk[j][1], fk[j][2]), p[j]), j, fi);
 		}
-		moved_note(mv, v3_dist(fk[j], p[j]), j, fi);
 	}
 	fputc('\n', fp);
 }
 
 int
-skel_export_bvh(tool_in *in, FILE *fp, int view, double unit, size_t max_bytes)
+skel_export_bvh(tool_in *in, FILE *fp, int view, double unit, size_t max_bytes, moved *mv)
 {
-	static skel s;
+	static skel s;	/* 50 KiB: its children tables */
 	const ksk_header *h = in->h;
 	float *v = NULL;
 	size_t n = 0, cap = 0, per, i;
 	double frame_time;
-	quat w[KSK_MAX_JOINTS];
-	moved mv = MOVED_NONE;
 	ksk_frame f;
 	int rc, j;
 
@@ -410,11 +378,8 @@ skel_export_bvh(tool_in *in, FILE *fp, int view, double unit, size_t max_bytes)
 
 		for (j = 0; j < s.nj; j++)
 			p[j] = v3_from_f(v + i * per + (size_t)j * 3);
-		write_frame(fp, &s, p, w, unit, &mv, i);
+		write_frame(fp, &s, p, unit, mv, i);
 	}
 	free(v);
-	if (mv.joint >= 0 && mv.max >= 1)
-		tool_warn("%s: the BVH moves joints by up to %.1f mm (%s, frame %zu)",
-		    tool_name(in->path), mv.max, ksk_header_joint_name(h, mv.joint), mv.frame);
 	return 0;
 }

@@ -29,8 +29,10 @@ void moved_note(moved *mv, double d, int joint, size_t frame);
 
 /* Nonzero when H describes its hierarchy (bvh.joint.0 is there). */
 int skel_wanted(const ksk_header *h);
-/* Writes the BVH of IN's view VIEW to FP in UNIT mm per BVH unit; 0, or
- * -1 after a message.  Warns when the BVH moves a joint by 1 mm or more. */
-int skel_export_bvh(tool_in *in, FILE *fp, int view, double unit, size_t max_bytes);
+/* Writes the BVH of IN's view VIEW to FP in UNIT mm per BVH unit, its
+ * frames held within MAX_BYTES; MV, when not NULL, notes how far the
+ * BVH's forward kinematics puts each joint.  0, or -1 after a message. */
+int skel_export_bvh(tool_in *in, FILE *fp, int view, double unit, size_t max_bytes,
+    moved *mv);
 
 #endif

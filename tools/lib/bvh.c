@@ -79,14 +79,6 @@ is(const lexer *x, const char *word)
 	return x->len == n && strncasecmp(x->tok, word, n) == 0;
 }
 
-/* A BVH number is a token of at most 63 characters (a longer one is refused
- * as it always was, though parse_double_span() would take up to 79). */
-static int
-number(const char *s, size_t len, double *out)
-{
-	return len < 64 ? parse_double_span(s, len, out) : -1;
-}
-
 static const char *
 show(const lexer *x, char *buf, size_t n)
 {
@@ -105,7 +97,7 @@ expect_number(bvh *b, lexer *x, double *v, const char *what)
 
 	if (!next(x))
 		return fail(b, x->line, "unexpected end of file in %s", what);
-	if (number(x->tok, x->len, v) < 0)
+	if (parse_double_span(x->tok, x->len, v) < 0)
 		return fail(b, x->tokline, "'%s' is not a number in %s", show(x, buf, sizeof buf), what);
 	return 0;
 }
@@ -293,7 +285,7 @@ parse_motion(bvh *b, lexer *x)
 			x->len = (size_t)(x->p - x->tok);
 			if (k >= b->nch)
 				return fail(b, line, "frame %ld has more than %d values", b->nframes, b->nch);
-			if (number(x->tok, x->len, &row[k]) < 0)
+			if (parse_double_span(x->tok, x->len, &row[k]) < 0)
 				return fail(b, line, "'%s' is not a number", show(x, buf, sizeof buf));
 			k++;
 		}
@@ -360,36 +352,54 @@ bvh_find(const bvh *b, const char *want)
 }
 
 void
+bvh_joint_local(const int *ch, int nch, const double *vals, const double offset[3],
+    double t[3], double r[3][3])
+{
+	double m[3][3], tmp[3][3];
+	int c;
+
+	memcpy(t, offset, 3 * sizeof *t);
+	memset(r, 0, 9 * sizeof(double));
+	r[0][0] = r[1][1] = r[2][2] = 1;
+	for (c = 0; c < nch; c++) {
+		if (ch[c] <= BVH_ZPOS) {
+			t[ch[c]] = vals[c];
+		} else {
+			mat3_axis_rotation(m, ch[c] - BVH_XROT, vals[c]);
+			mat3_mul(tmp, (const double (*)[3])r, (const double (*)[3])m);
+			memcpy(r, tmp, sizeof tmp);
+		}
+	}
+}
+
+void
+bvh_place(const double ppos[3], const double prot[3][3], const double t[3], double pos[3])
+{
+	int k;
+
+	for (k = 0; k < 3; k++)
+		pos[k] = ppos[k] + prot[k][0] * t[0] + prot[k][1] * t[1] + prot[k][2] * t[2];
+}
+
+void
 bvh_pose(const bvh *b, long frame, double (*pos)[3], double (*rot)[3][3])
 {
 	const double *row = b->data + (size_t)frame * (size_t)b->nch;
-	int i, c, k;
+	int i;
 
 	for (i = 0; i < b->njoints; i++) {
 		const bvh_joint *j = &b->j[i];
-		double t[3], r[3][3] = { { 1, 0, 0 }, { 0, 1, 0 }, { 0, 0, 1 } }, m[3][3], tmp[3][3];
+		double t[3], r[3][3];
 
-		memcpy(t, j->offset, sizeof t);
-		for (c = 0; c < j->nch; c++) {
-			double v = row[j->ch0 + c];
-
-			if (j->ch[c] <= BVH_ZPOS) {
-				t[j->ch[c]] = v;
-			} else {
-				mat3_axis_rotation(m, j->ch[c] - BVH_XROT, v);
-				mat3_mul(tmp, r, m);
-				memcpy(r, tmp, sizeof r);
-			}
-		}
+		bvh_joint_local(j->ch, j->nch, row + j->ch0, j->offset, t, r);
 		if (j->parent < 0) {
 			memcpy(pos[i], t, sizeof t);
 			memcpy(rot[i], r, sizeof r);
 		} else {
 			const double (*pr)[3] = rot[j->parent];
 
-			for (k = 0; k < 3; k++)
-				pos[i][k] = pos[j->parent][k] + pr[k][0] * t[0] + pr[k][1] * t[1] + pr[k][2] * t[2];
-			mat3_mul(rot[i], pr, r);
+			bvh_place(pos[j->parent], pr, t, pos[i]);
+			mat3_mul(rot[i], pr, (const double (*)[3])r);
 		}
 	}
 }
@@ -398,10 +408,6 @@ void
 bvh_site_pos(const bvh *b, int s, const double (*pos)[3], const double (*rot)[3][3], double out[3])
 {
 	const bvh_site *st = &b->site[s];
-	const double (*r)[3] = rot[st->parent];
-	int k;
 
-	for (k = 0; k < 3; k++)
-		out[k] = pos[st->parent][k] + r[k][0] * st->offset[0] + r[k][1] * st->offset[1] +
-		    r[k][2] * st->offset[2];
+	bvh_place(pos[st->parent], rot[st->parent], st->offset, out);
 }

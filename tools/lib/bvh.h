@@ -69,6 +69,14 @@ int bvh_find(const bvh *b, const char *normalized_name);
  * ROT is scratch space of njoints matrices.
  */
 void bvh_pose(const bvh *b, long frame, double (*pos)[3], double (*rot)[3][3]);
+/* One joint's step of that: its local translation T and rotation R from
+ * its channels CH[0 .. NCH) (BVH_*), their values VALS and its OFFSET. */
+void bvh_joint_local(const int *ch, int nch, const double *vals, const double offset[3],
+    double t[3], double r[3][3]);
+/* POS = PPOS + PROT T: where a point at T in the frame of a joint at
+ * PPOS, PROT (world) is. */
+void bvh_place(const double ppos[3], const double prot[3][3], const double t[3],
+    double pos[3]);
 /* Where end site S is, from bvh_pose()'s POS and ROT of the same frame. */
 void bvh_site_pos(const bvh *b, int s, const double (*pos)[3], const double (*rot)[3][3],
     double out[3]);

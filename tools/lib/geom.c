@@ -140,6 +140,16 @@ quat_axis_angle(vec3 axis, double angle)
 }
 
 quat
+quat_swing(quat parent, vec3 rest, vec3 seen)
+{
+	vec3 local = quat_rotate(quat_conj(parent), seen);
+
+	if (v3_norm(local) < 1e-9 || v3_norm(rest) < 1e-9)
+		return parent;
+	return quat_normalize(quat_mul(parent, quat_between(rest, local)));
+}
+
+quat
 quat_between(vec3 from, vec3 to)
 {
 	vec3 a = v3_unit(from), b = v3_unit(to), c = v3_cross(a, b);
@@ -383,6 +393,26 @@ mat3_mul(double a[3][3], const double b[3][3], const double c[3][3])
 	for (i = 0; i < 3; i++)
 		for (k = 0; k < 3; k++)
 			a[i][k] = b[i][0] * c[0][k] + b[i][1] * c[1][k] + b[i][2] * c[2][k];
+}
+
+/* With s = +1 for a cyclic order (XYZ, YZX, ZXY), else -1, M[i][k] is
+ * s sin b, and a and c come from the row and the column of M[i][k]. */
+void
+mat3_euler(const double m[3][3], const int ax[3], double out[3])
+{
+	int i = ax[0], j = ax[1], k = ax[2], q;
+	double s = (j == (i + 1) % 3) ? 1 : -1, sb = fmax(-1, fmin(1, s * m[i][k]));
+
+	out[1] = asin(sb);
+	if (fabs(sb) < 0.9999999) {
+		out[0] = atan2(-s * m[j][k], m[k][k]);
+		out[2] = atan2(-s * m[i][j], m[i][i]);
+	} else {
+		out[0] = atan2(s * m[k][j], m[j][j]);
+		out[2] = 0;
+	}
+	for (q = 0; q < 3; q++)
+		out[q] *= 180 / M_PI;
 }
 
 void

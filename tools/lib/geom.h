@@ -48,6 +48,11 @@ double quat_dot(quat a, quat b);
 quat quat_axis_angle(vec3 axis, double angle);
 /* The shortest rotation taking direction FROM onto direction TO. */
 quat quat_between(vec3 from, vec3 to);
+/* The world rotation of a joint with one bone: its PARENT's, then the
+ * shortest arc from the bone at rest (REST, in the joint's frame) to the
+ * bone SEEN (world); no twist about the bone, which moves no point.  The
+ * parent's when either bone has no length. */
+quat quat_swing(quat parent, vec3 rest, vec3 seen);
 vec3 quat_rotate(quat q, vec3 v);
 /* Angle of the rotation Q in radians, 0..pi. */
 double quat_angle(quat q);
@@ -57,6 +62,12 @@ double quat_angle_between(quat a, quat b);
 void mat3_mul(double a[3][3], const double b[3][3], const double c[3][3]);
 /* M = the rotation by DEG degrees about axis AXIS (0 x, 1 y, 2 z). */
 void mat3_axis_rotation(double m[3][3], int axis, double deg);
+/*
+ * The Euler angles, in degrees, of the rotation M = R_ax[0](a) R_ax[1](b)
+ * R_ax[2](c) for three distinct axes AX (0 x, 1 y, 2 z): OUT = a, b, c,
+ * b in [-90, 90]; at b = +-90 (gimbal lock) c is 0.
+ */
+void mat3_euler(const double m[3][3], const int ax[3], double out[3]);
 void quat_to_matrix(quat q, double m[3][3]);
 quat quat_from_matrix(const double m[3][3]);
 
