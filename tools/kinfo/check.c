@@ -253,15 +253,19 @@ frames_missing(const kcheck *c, double d, uint64_t gap_index)
 	return k <= 0 ? 0 : k >= 9.2e18 ? (uint64_t)INT64_MAX : (uint64_t)k;
 }
 
-/* The times: intervals inside segments, missing frames. */
-static void
+/* The times: intervals inside segments, missing frames.  Returns the
+ * frames missing between the frame before and F (0 at a new segment). */
+static uint64_t
 clock_add(kcheck *c, const ksk_frame *f)
 {
+	uint64_t gap = 0;
+
 	if (c->have_t && f->segment == c->last_segment) {
-		double d = (double)f->device_us - (double)c->last_t;
+		/* no overflow: |device_us| <= KSK_MAX_TIME_US (ksk.h) */
+		double d = (double)(f->device_us - c->last_t);
 		/* Any two indices may follow each other: the gap is taken
 		 * unsigned (exact) and the sum saturates, so neither overflows. */
-		uint64_t gap = frames_missing(c, d, f->index > c->last_index ?
+		gap = frames_missing(c, d, f->index > c->last_index ?
 		    (uint64_t)f->index - (uint64_t)c->last_index : 0);
 
 		c->missing = gap > (uint64_t)(INT64_MAX - c->missing) ? INT64_MAX :
@@ -284,18 +288,20 @@ clock_add(kcheck *c, const ksk_frame *f)
 	c->last_t = f->device_us;
 	c->last_index = f->index;
 	c->last_segment = f->segment;
+	return gap;
 }
 
 void
 kcheck_frame(kcheck *c, const ksk_frame *f)
 {
-	/* Before clock_add(), which makes F the last frame. */
+	/* Before clock_add(), which makes F the last frame.  F continues the
+	 * frame before when none is missing between them, by the rule of
+	 * frames_missing(): a cut or ksync'd take's frames do. */
 	int same_segment = c->have_t && f->segment == c->last_segment;
-	int contiguous = same_segment && f->index > c->last_index &&
-	    (uint64_t)f->index - (uint64_t)c->last_index == 1;
+	int advanced = same_segment && f->index > c->last_index;
+	int contiguous = clock_add(c, f) == 0 && advanced;
 	int i;
 
-	clock_add(c, f);
 	for (i = 0; i < c->views; i++) {
 		const ksk_view *w = &f->view[i];
 		vcheck *v = &c->v[i];
