@@ -289,7 +289,8 @@ tool_in_close(tool_in *in)
  * published.
  */
 #define MAX_TEMPS 256
-/* Names a committing writer tries: concurrent writers of one PATH. */
+/* Temporary names a writer tries (take_name()): concurrent writers of one
+ * PATH. */
 #define TEMP_NAMES 100
 
 struct tool_out {
@@ -347,35 +348,92 @@ set_handlers(void)
 }
 
 /*
- * A named temporary file is PATH.tmp000000, PATH.tmp000001, ... (the
- * first free one, from linkat() in tool_out_commit()).  A writer holds an
- * flock() on its temporary file from creation to commit, so one that no
- * process holds was left by a writer killed with SIGKILL (which no handler
- * sees) in the moment between linkat() and rename(): remove it.  A live
- * writer's lock makes LOCK_NB fail, and its file is kept.  The names are
- * tried in order up to the first that does not exist, a few stat()s, not a
- * directory scan, since krender opens a file per frame.
+ * A named temporary file is PATH.tmp000000, or the next number free (up to
+ * TEMP_NAMES of them, for concurrent writers of one PATH).  Its writer
+ * holds an flock() on it from before it has the name until after it is
+ * renamed over PATH or unlinked, so that a name whose file no process
+ * holds locked was left by a writer killed with SIGKILL (which no handler
+ * sees): with O_TMPFILE only in the moment between linkat() and rename(),
+ * without it at any time.  Such a leftover is looked at only when a writer
+ * finds its name taken (take_name()): nothing is paid for it on the common
+ * path, where krender opens a file per frame, and a leftover at a number
+ * no writer reaches again stays until one does.
  */
-static void
-remove_stale_temps(const char *path)
-{
-	size_t plen = strlen(path);
-	char *name = malloc(plen + 11);
-	int k, fd;
 
-	if (name == NULL)
-		return;
-	memcpy(name, path, plen);
-	for (k = 0; k < TEMP_NAMES; k++) {
-		snprintf(name + plen, 11, ".tmp%06x", (unsigned)k);
-		fd = open(name, O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
-		if (fd < 0)
-			break;
-		if (flock(fd, LOCK_EX | LOCK_NB) == 0)
-			unlink(name);
-		close(fd);
+/* Removes NAME if it is a leftover: returns 1 when it is gone (removed,
+ * or already gone: the name is free again), 0 when it is kept (a live
+ * writer's, not a regular file, or not ours to open). */
+static int
+remove_stale(const char *name)
+{
+	struct stat fs, ls;
+	int fd, gone = 0;
+
+	/* O_NONBLOCK: a FIFO of that name must not block the open; O_NOFOLLOW:
+	 * a symbolic link is not followed (and is kept). */
+	fd = open(name, O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+	if (fd < 0)
+		return errno == ENOENT;
+	/* Unlinked by name only while its lock is held here and the name is
+	 * still this file: every writer and remover of a temporary file
+	 * unlinks it only under its lock, so the name cannot change in
+	 * between, and a file linked under that name since the open() is
+	 * not touched. */
+	if (fstat(fd, &fs) == 0 && S_ISREG(fs.st_mode) &&
+	    flock(fd, LOCK_EX | LOCK_NB) == 0 && lstat(name, &ls) == 0 &&
+	    ls.st_dev == fs.st_dev && ls.st_ino == fs.st_ino)
+		gone = unlink(name) == 0;
+	close(fd);
+	return gone;
+}
+
+/* Creates the temporary name O->tmp: a link to the open file FD (an
+ * O_TMPFILE) or, where FD < 0, a new file.  Returns the file's descriptor,
+ * or -1 with errno set; O->tmp is not published here. */
+static int
+take_name(tool_out *o, int fd)
+{
+	char proc[64];
+	size_t plen = strlen(o->path);
+	int k = 0, cleaned = 0, nfd;
+	struct stat st;
+
+	if (fd >= 0)
+		snprintf(proc, sizeof proc, "/proc/self/fd/%d", fd);
+	while (k < TEMP_NAMES) {
+		snprintf(o->tmp + plen, 11, ".tmp%06x", (unsigned)k);
+		if (fd >= 0) {
+			/* The unnamed file is locked already. */
+			if (linkat(AT_FDCWD, proc, AT_FDCWD, o->tmp,
+			    AT_SYMLINK_FOLLOW) == 0)
+				return fd;
+		} else if ((nfd = open(o->tmp, O_WRONLY | O_CREAT | O_EXCL |
+		    O_NOFOLLOW | O_CLOEXEC, 0666)) >= 0) {
+			/* Another writer can have met the new file in the
+			 * moment before the lock and removed it as stale
+			 * (then the lock shows it unlinked) or be about to
+			 * (then it holds the lock): take the next name.  A
+			 * file system without flock() keeps it unlocked. */
+			if (flock(nfd, LOCK_EX | LOCK_NB) == 0 ?
+			    fstat(nfd, &st) == 0 && st.st_nlink > 0 :
+			    errno != EWOULDBLOCK)
+				return nfd;
+			close(nfd);
+			errno = EEXIST;
+		}
+		if (errno != EEXIST)
+			return -1;
+		/* Taken: by a leftover, removed once and the name tried
+		 * again, or by a live writer, and the next number tried. */
+		if (!cleaned && remove_stale(o->tmp)) {
+			cleaned = 1;
+			continue;
+		}
+		cleaned = 0;
+		k++;
 	}
-	free(name);
+	errno = EEXIST;
+	return -1;
 }
 
 /* PATH opened for writing (see tool_out_open()), the terminal check
@@ -423,11 +481,8 @@ open_out(const char *path)
 		tool_error("out of memory");
 		goto fail;
 	}
-	remove_stale_temps(path);
-	/* mkstemp's template: PATH.tmp followed by six 'X' it replaces. */
-	sprintf(o->tmp, "%s.tmp", path);
-	memset(o->tmp + strlen(o->tmp), 'X', 6);
-	o->tmp[strlen(path) + 10] = '\0';
+	/* PATH, then take_name()'s ".tmp" and six hex digits. */
+	strcpy(o->tmp, path);
 	set_handlers();
 	for (i = 0; i < MAX_TEMPS && temps[i] != NULL; i++)
 		;
@@ -459,27 +514,21 @@ open_out(const char *path)
 			o->anon = 1;
 	}
 #endif
-	if (fd < 0 && (fd = mkstemp(o->tmp)) < 0) {
+	/* Held until the file is renamed or removed: see remove_stale().
+	 * Without O_TMPFILE, take_name() locks the file it creates. */
+	if (o->anon)
+		(void)flock(fd, LOCK_EX | LOCK_NB);
+	else if ((fd = take_name(o, -1)) < 0) {
 		tool_syserror("%s", path);
 		goto fail;
-	}
-	/* Held until the file is renamed or removed: see remove_stale_temps(). */
-	(void)flock(fd, LOCK_EX | LOCK_NB);
-	if (!o->anon)
+	} else
 		temps[i] = o->tmp;
 	o->slot = o->anon ? -1 : i;
-	/* mkstemp makes 0600; give the file the usual permissions. */
-	if (!o->anon) {
-		mode_t mask = umask(0);
-
-		umask(mask);
-		fchmod(fd, 0666 & ~mask);
-	}
 	o->fp = fdopen(fd, "wb");
 	if (o->fp == NULL) {
 		tool_syserror("%s", path);
+		tool_out_discard(o);	/* unlinks the name before the close */
 		close(fd);
-		tool_out_discard(o);
 		return NULL;
 	}
 	return o;
@@ -535,13 +584,12 @@ out_free(tool_out *o)
 	free(o);
 }
 
-/* Gives O's unnamed file its temporary name (PATH.tmp and six random characters), published
+/* Gives O's unnamed file its temporary name (see take_name()), published
  * for the signal handler until it is renamed over PATH. */
 static int
 name_anon(tool_out *o)
 {
-	char proc[64];
-	int i, k, plen = (int)strlen(o->path);
+	int i;
 
 	for (i = 0; i < MAX_TEMPS && temps[i] != NULL; i++)
 		;
@@ -549,28 +597,22 @@ name_anon(tool_out *o)
 		tool_error("%s: too many output files", o->path);
 		return -1;
 	}
-	snprintf(proc, sizeof proc, "/proc/self/fd/%d", fileno(o->fp));
-	for (k = 0; k < TEMP_NAMES; k++) {
-		snprintf(o->tmp + plen, 11, ".tmp%06x", (unsigned)k);
-		if (linkat(AT_FDCWD, proc, AT_FDCWD, o->tmp, AT_SYMLINK_FOLLOW) == 0) {
-			temps[i] = o->tmp;
-			o->slot = i;
-			o->anon = 0;
-			return 0;
-		}
-		if (errno != EEXIST)
-			break;
+	if (take_name(o, fileno(o->fp)) < 0) {
+		tool_syserror("%s", o->path);
+		free(o->tmp);
+		o->tmp = NULL;	/* nothing to rename or unlink */
+		return -1;
 	}
-	tool_syserror("%s", o->path);
-	free(o->tmp);
-	o->tmp = NULL;	/* nothing to rename or unlink */
-	return -1;
+	temps[i] = o->tmp;
+	o->slot = i;
+	o->anon = 0;
+	return 0;
 }
 
 int
 tool_out_commit(tool_out *o)
 {
-	int rc = 0;
+	int rc = 0, renamed = 0;
 
 	if (o->path == NULL) {
 		if (fflush(stdout) != 0 || ferror(stdout)) {
@@ -586,17 +628,31 @@ tool_out_commit(tool_out *o)
 	}
 	if (o->anon && rc == 0 && name_anon(o) < 0)
 		rc = -1;
-	if (fclose(o->fp) != 0 && rc == 0) {
-		tool_syserror("%s: write error", o->path);
-		rc = -1;
-	}
-	o->fp = NULL;
-	if (o->tmp != NULL && rc == 0 && rename(o->tmp, o->path) != 0) {
-		tool_syserror("%s", o->path);
-		rc = -1;
+	/* Renamed (or unlinked) while the file is still open, its flock
+	 * held: closed first, it would look stale to another writer of PATH,
+	 * which could remove it before the rename. */
+	if (o->tmp != NULL && rc == 0) {
+		if (rename(o->tmp, o->path) == 0) {
+			renamed = 1;
+			/* The name may be another writer's from now on. */
+			temps[o->slot] = NULL;
+			o->slot = -1;
+		} else {
+			tool_syserror("%s", o->path);
+			rc = -1;
+		}
 	}
 	if (o->tmp != NULL && rc != 0 && !o->anon)
 		unlink(o->tmp);
+	if (fclose(o->fp) != 0 && rc == 0) {
+		/* Late write error (on close, as NFS reports it): the file
+		 * renamed over PATH is incomplete. */
+		tool_syserror("%s: write error", o->path);
+		if (renamed)
+			unlink(o->path);
+		rc = -1;
+	}
+	o->fp = NULL;
 	out_free(o);
 	return rc;
 }
@@ -607,10 +663,12 @@ tool_out_discard(tool_out *o)
 	if (o == NULL)
 		return;
 	if (o->path != NULL) {
-		if (o->fp != NULL)
-			fclose(o->fp);
+		/* Unlinked before the close drops its lock: see
+		 * remove_stale(). */
 		if (o->tmp != NULL && !o->anon)
 			unlink(o->tmp);
+		if (o->fp != NULL)
+			fclose(o->fp);
 	}
 	out_free(o);
 }

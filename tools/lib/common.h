@@ -88,11 +88,12 @@ void tool_in_close(tool_in *in);
  * are removed at exit and on SIGINT, SIGTERM and SIGHUP.  "-" or NULL is
  * standard output.  A PATH that exists and is not a regular file (a
  * device such as /dev/null, a FIFO) is written in place, since renaming
- * over it would replace it with a plain file.  While it is committed the
- * temporary file is named PATH.tmp000000 (or the next free number) and
- * locked (flock) by its writer; one that no process holds, left by a
- * writer killed with SIGKILL, is removed by the next tool_out_open() of
- * PATH.
+ * over it would replace it with a plain file.  The temporary file is
+ * unnamed where the file system allows it (O_TMPFILE) and named only while
+ * it is committed; its name is PATH.tmp000000 or the next number free, and
+ * its writer holds it locked (flock) until it is renamed or removed.  One
+ * that no process holds, left by a writer killed with SIGKILL, is removed
+ * by the next writer of PATH that needs its name.
  */
 typedef struct tool_out tool_out;
 /* BINARY nonzero: refuse a terminal unless FORCE.  NULL after a message. */
@@ -103,8 +104,9 @@ tool_out *tool_out_open(const char *path, int binary, int force);
 int tool_out_create(tool_out **o, const char *path, int binary, int force);
 FILE *tool_out_fp(const tool_out *o);
 const char *tool_out_name(const tool_out *o);
-/* Flushes, checks for write errors, closes and renames into place.
- * Returns 0, or -1 after a message.  Frees O in both cases. */
+/* Flushes, checks for write errors, renames into place and closes.
+ * Returns 0, or -1 after a message (PATH then has no partial file).  Frees
+ * O in both cases. */
 int tool_out_commit(tool_out *o);
 /* Removes the temporary file and frees O. */
 void tool_out_discard(tool_out *o);
