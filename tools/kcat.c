@@ -136,9 +136,6 @@ main(int argc, char *argv[])
 	}
 	if (rc == 0)
 		return tool_writer_finish(w, out) < 0 ? EXIT_DATA : EXIT_SUCCESS;
-	if (w != NULL)
-		tool_writer_discard(w, out);
-	else
-		tool_out_discard(out);
+	tool_writer_discard(w, out);	/* W is NULL if no input opened */
 	return EXIT_DATA;
 }

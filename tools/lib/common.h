@@ -122,7 +122,7 @@ int tool_writer_finish(ksk_writer *w, tool_out *o);
 /* Closes W (end marker) and frees it; returns 0, or -1 after a message
  * naming FILE (with strerror's text for an I/O failure). */
 int tool_writer_close(ksk_writer *w, const char *file);
-/* Aborts W and discards O. */
+/* Aborts W (which may be NULL: no writer opened yet) and discards O. */
 void tool_writer_discard(ksk_writer *w, tool_out *o);
 
 /* Copies FROM's metadata into TO, for a tool that makes a new header
