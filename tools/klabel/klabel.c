@@ -495,24 +495,25 @@ heights(work *wk, const params *pp, double rest, double *hh, double *tmp)
 static void
 speeds(work *wk, const params *pp, int swing, double *vv)
 {
-	long i, span = frames_in(wk, pp->span, wk->n), run = 0;
+	long i, span = frames_in(wk, pp->span, wk->n), run = 0, end = -1;
 
 	if (span < 1)
 		span = 1;
-	/* The last frame of the run of contiguous tracked frames from each
-	 * frame on, in VV until its speed replaces it; RUN, the first up to
-	 * it: O(n) whatever the span. */
-	for (i = wk->n - 1; i >= 0; i--)
-		vv[i] = (double)(i + 1 < wk->n && !wk->tk.brk[i + 1] && wk->ok[i + 1] ? (long)vv[i + 1] : i);
+	/* RUN and END, the first and the last frame of the run of contiguous
+	 * tracked frames up to and from frame i: END is found again only once
+	 * i passes it, so O(n) in all whatever the span. */
 	for (i = 0; i < wk->n; i++) {
-		long a, b = (long)vv[i];
+		long a, b;
 		double d[3], dn;
 		int k;
 
 		if (i == 0 || wk->tk.brk[i] || !wk->ok[i - 1])
 			run = i;
+		if (i > end)
+			for (end = i; end + 1 < wk->n && !wk->tk.brk[end + 1] && wk->ok[end + 1]; end++)
+				;
 		a = i - span > run ? i - span : run;
-		b = i + span < b ? i + span : b;
+		b = i + span < end ? i + span : end;
 		vv[i] = NAN;
 		if (!wk->ok[i])
 			continue;
