@@ -18,7 +18,8 @@
  * sigma = one period the kernel's summed weight and summed squared weight
  * vary with that fraction by about 1e-4 of their mean (2 exp(-pi^2)).
  * The overlap of the windows chooses between peaks but does not move one.
- * The uncertainty comes from jackknifes over the joints and over time.
+ * The uncertainty comes from jackknifes over the joints and over time,
+ * near the peak only, from the resampled speeds that the first pass kept.
  *
  * For weights w = wa(m + L) wb(m), every sum a weighted correlation needs
  * (sum w, w a, w b, w a^2, w b^2, w a b) is a cross-correlation of two
@@ -137,7 +138,6 @@ struct corr_ws {
 	double *br[3], *bi[3];	/* spectra of wb, wb b, wb b^2 */
 	double *or[3], *oi[3];	/* sums, two real sequences per complex one */
 	double *tr, *ti;	/* one spectrum of the first input */
-	double *w, *x;		/* one input's resampled speed */
 };
 
 static void
@@ -147,7 +147,7 @@ ws_free(struct corr_ws *ws)
 		free(ws->br[i]); free(ws->bi[i]);
 		free(ws->or[i]); free(ws->oi[i]);
 	}
-	free(ws->tr); free(ws->ti); free(ws->w); free(ws->x);
+	free(ws->tr); free(ws->ti);
 }
 
 static int
@@ -165,25 +165,24 @@ ws_alloc(struct corr_ws *ws, long n)
 	}
 	ok &= (ws->tr = calloc((size_t)n, sizeof(double))) != NULL;
 	ok &= (ws->ti = calloc((size_t)n, sizeof(double))) != NULL;
-	ok &= (ws->w = calloc((size_t)n, sizeof(double))) != NULL;
-	ok &= (ws->x = calloc((size_t)n, sizeof(double))) != NULL;
 	if (!ok)
 		ws_free(ws);
 	return ok ? 0 : -1;
 }
 
-/* Loads W x^P (P = 0, 1, 2) of the first NG points into RE, IM = 0, and
- * transforms it. */
+/* Loads W X^P (P = 0, 1, 2) of NG points, zero-padded to the FFT size,
+ * into RE, IM = 0, and transforms it. */
 static void
-load_spectrum(const struct corr_ws *ws, long ng, int p, double *re, double *im)
+load_spectrum(const struct corr_ws *ws, const double *w, const double *x, long ng, int p,
+    double *re, double *im)
 {
 	for (long k = 0; k < ws->n; k++) {
-		double v = k < ng ? ws->w[k] : 0;
+		double v = k < ng ? w[k] : 0;
 
 		if (k < ng && p >= 1)
-			v *= ws->x[k];
+			v *= x[k];
 		if (k < ng && p == 2)
-			v *= ws->x[k];
+			v *= x[k];
 		re[k] = v;
 		im[k] = 0;
 	}
@@ -238,14 +237,25 @@ struct lags {
 };
 
 /*
- * Joint J's weighted correlation at every lag into NUM (weight times
- * correlation) and DEN (weight); both zero where the joint has no weight
- * or no variance.  Returns 0, or 1 if the joint has no weight in one of
- * the inputs.
+ * Every joint's resampled speeds in both inputs (smooth_speed()), kept
+ * from the first pass for the jackknifes: joint J's weights in input I
+ * at w[I] + J len[I], its values at x[I] + J len[I].
  */
-static int
-joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma,
-    struct corr_ws *ws, double *num, double *den)
+struct speeds {
+	long len[2];
+	double *w[2], *x[2];
+	unsigned char *has;	/* [nj] the joint has weight in both inputs */
+};
+
+/*
+ * The weighted correlation at every lag of one joint's speeds WA, XA (the
+ * first input) and WB, XB (the second) into NUM (weight times
+ * correlation) and DEN (weight); both zero where the joint has no weight
+ * or no variance.
+ */
+static void
+joint_corr(const struct lags *lg, struct corr_ws *ws, const double *wa, const double *xa,
+    const double *wb, const double *xb, double *num, double *den)
 {
 	long n = lg->n, l;
 	int i;
@@ -253,22 +263,18 @@ joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma,
 	for (i = 0; i < 3; i++)
 		for (long k = 0; k < n; k++)
 			ws->or[i][k] = ws->oi[i][k] = 0;
-	if (!(smooth_speed(&t[1], lg->step[1], j, lg->b0, lg->nb, sigma, ws->w, ws->x) > 0))
-		return 1;
 	for (i = 0; i < 3; i++)
-		load_spectrum(ws, lg->nb, i, ws->br[i], ws->bi[i]);
-	if (!(smooth_speed(&t[0], lg->step[0], j, lg->a0, lg->na, sigma, ws->w, ws->x) > 0))
-		return 1;
+		load_spectrum(ws, wb, xb, lg->nb, i, ws->br[i], ws->bi[i]);
 	/* The real and imaginary parts of or[0]: sum w, sum w a; of or[1]:
 	 * sum w b, sum w a^2; of or[2]: sum w b^2, sum w a b. */
-	load_spectrum(ws, lg->na, 0, ws->tr, ws->ti);
+	load_spectrum(ws, wa, xa, lg->na, 0, ws->tr, ws->ti);
 	acc(n, ws->or[0], ws->oi[0], ws->tr, ws->ti, ws->br[0], ws->bi[0], 0);
 	acc(n, ws->or[1], ws->oi[1], ws->tr, ws->ti, ws->br[1], ws->bi[1], 0);
 	acc(n, ws->or[2], ws->oi[2], ws->tr, ws->ti, ws->br[2], ws->bi[2], 0);
-	load_spectrum(ws, lg->na, 1, ws->tr, ws->ti);
+	load_spectrum(ws, wa, xa, lg->na, 1, ws->tr, ws->ti);
 	acc(n, ws->or[0], ws->oi[0], ws->tr, ws->ti, ws->br[0], ws->bi[0], 1);
 	acc(n, ws->or[2], ws->oi[2], ws->tr, ws->ti, ws->br[1], ws->bi[1], 1);
-	load_spectrum(ws, lg->na, 2, ws->tr, ws->ti);
+	load_spectrum(ws, wa, xa, lg->na, 2, ws->tr, ws->ti);
 	acc(n, ws->or[1], ws->oi[1], ws->tr, ws->ti, ws->br[0], ws->bi[0], 1);
 	for (i = 0; i < 3; i++)
 		fft(ws->or[i], ws->oi[i], n, 1);
@@ -285,7 +291,6 @@ joint_corr(const offset_track t[2], int j, const struct lags *lg, double sigma,
 		if (lg->ok[l])
 			corr_of(q, &num[l], &den[l]);
 	}
-	return 0;
 }
 
 /* The mean correlation at lag index L: (NUM - XN) / (DEN - XD). */
@@ -374,51 +379,59 @@ jk_var(const double *theta, int k)
 #define JK_BAND 10	/* grid steps each side of the peak that it may move to */
 
 /*
- * The time jackknife's variance (grid steps squared) into *VAR, the peak
- * at lag index BEST.  The overlap at BEST is cut into JK_BLOCKS blocks;
- * each pair of points of a lag belongs to the block of its midpoint, and
- * each block is left out in turn.
- * Only the lags within JK_BAND of BEST are summed, directly, so that the
- * jackknife costs about one pass over the overlap per joint, not one set
- * of FFTs per block.  Returns an OFFSET_* code.
+ * The jackknifes' variances (grid steps squared), the peak at lag index
+ * BEST: over the joints into *VJ (when USED >= 2 joints took part), over
+ * time into *VT.  Both follow the peak within JK_BAND of BEST only, where
+ * each joint's six sums per lag are summed directly from the speeds SP,
+ * split into the JK_BLOCKS blocks of the overlap at BEST (each pair of
+ * points of a lag belongs to the block of its midpoint): about one pass
+ * over the overlap per joint, not one set of FFTs per joint or block.
+ * A joint left out takes its correlation over all blocks off the mean; a
+ * block left out takes its sums off every joint's.  Returns an OFFSET_*
+ * code.
  */
 static int
-time_jackknife(const offset_track t[2], const struct lags *lg, double sigma, long best,
-    struct corr_ws *ws, double *var)
+jackknifes(const struct lags *lg, const struct speeds *sp, int nj, int used, long best,
+    double *vj, double *vt)
 {
 	long lo = best - JK_BAND > 0 ? best - JK_BAND : 0;
 	long hi = best + JK_BAND < lg->nl - 1 ? best + JK_BAND : lg->nl - 1, nb = hi - lo + 1;
 	long L = best - (lg->nb - 1), m0 = L < 0 ? -L : 0, m1 = lg->nb < lg->na - L ? lg->nb : lg->na - L;
 	double *sums = calloc((size_t)(JK_BLOCKS * nb * 6), sizeof *sums);
+	/* Band lag I: block B left out at bn, bd[B nb + I]; joint J alone
+	 * at jn, jd[J nb + I]; all joints at tn, td[I]. */
 	double *bn = calloc((size_t)(JK_BLOCKS * nb), sizeof *bn), *bd = calloc((size_t)(JK_BLOCKS * nb), sizeof *bd);
-	double *tn = calloc((size_t)lg->nl, sizeof *tn), *td = calloc((size_t)lg->nl, sizeof *td);
-	unsigned char *ok = malloc((size_t)lg->nl);
-	double theta[JK_BLOCKS];
-	struct lags band = *lg;
-	int b, k = 0, j, rc = OFFSET_NOMEM;
+	double *jn = calloc((size_t)nj * (size_t)nb, sizeof *jn), *jd = calloc((size_t)nj * (size_t)nb, sizeof *jd);
+	double *tn = calloc((size_t)nb, sizeof *tn), *td = calloc((size_t)nb, sizeof *td);
+	double *theta = calloc((size_t)(nj > JK_BLOCKS ? nj : JK_BLOCKS), sizeof *theta);
+	unsigned char *ok = malloc((size_t)nb);
+	struct lags band;
+	int b, k, j, rc = OFFSET_NOMEM;
 
-	*var = 0;
-	if (sums == NULL || bn == NULL || bd == NULL || tn == NULL || td == NULL || ok == NULL)
+	*vj = *vt = 0;
+	if (sums == NULL || bn == NULL || bd == NULL || jn == NULL || jd == NULL || tn == NULL ||
+	    td == NULL || theta == NULL || ok == NULL)
 		goto out;
 	rc = OFFSET_OK;
-	if (m1 - m0 < 2 * JK_BLOCKS)
-		goto out;
-	for (long l = 0; l < lg->nl; l++)
-		ok[l] = lg->ok[l] && l >= lo && l <= hi;
+	/* The band as lags of its own, index I for lag index lo + I. */
+	memset(&band, 0, sizeof band);
+	band.nl = nb;
 	band.ok = ok;
-	for (j = 0; j < t[0].nj; j++) {
-		double *wa = ws->w, *xa = ws->x, *wb = ws->tr, *xb = ws->ti;
+	for (long i = 0; i < nb; i++)
+		ok[i] = lg->ok[lo + i];
+	for (j = 0; j < nj; j++) {
+		const double *wa = sp->w[0] + j * sp->len[0], *xa = sp->x[0] + j * sp->len[0];
+		const double *wb = sp->w[1] + j * sp->len[1], *xb = sp->x[1] + j * sp->len[1];
 		double tot[6];
 
-		if (!(smooth_speed(&t[0], lg->step[0], j, lg->a0, lg->na, sigma, wa, xa) > 0) ||
-		    !(smooth_speed(&t[1], lg->step[1], j, lg->b0, lg->nb, sigma, wb, xb) > 0))
+		if (!sp->has[j])
 			continue;
 		memset(sums, 0, (size_t)(JK_BLOCKS * nb * 6) * sizeof *sums);
 		for (long l = lo; l <= hi; l++) {
 			long Ll = l - (lg->nb - 1), p0 = Ll < 0 ? -Ll : 0;
 			long p1 = lg->nb < lg->na - Ll ? lg->nb : lg->na - Ll;
 
-			if (!ok[l])
+			if (!ok[l - lo])
 				continue;
 			for (long m = p0; m < p1; m++) {
 				double w = wa[m + Ll] * wb[m], a = xa[m + Ll], bv = xb[m], *q;
@@ -438,33 +451,71 @@ time_jackknife(const offset_track t[2], const struct lags *lg, double sigma, lon
 				q[5] += w * a * bv;
 			}
 		}
-		for (long l = lo; l <= hi; l++) {
-			for (int i = 0; i < 6; i++) {
-				tot[i] = 0;
+		for (long i = 0; i < nb; i++) {
+			for (int c = 0; c < 6; c++) {
+				tot[c] = 0;
 				for (b = 0; b < JK_BLOCKS; b++)
-					tot[i] += sums[(b * nb + (l - lo)) * 6 + i];
+					tot[c] += sums[(b * nb + i) * 6 + c];
 			}
+			corr_of(tot, &jn[j * nb + i], &jd[j * nb + i]);
+			tn[i] += jn[j * nb + i];
+			td[i] += jd[j * nb + i];
 			for (b = 0; b < JK_BLOCKS; b++) {
 				double q[6];
 
-				for (int i = 0; i < 6; i++)
-					q[i] = tot[i] - sums[(b * nb + (l - lo)) * 6 + i];
-				corr_of(q, &bn[b * nb + (l - lo)], &bd[b * nb + (l - lo)]);
+				for (int c = 0; c < 6; c++)
+					q[c] = tot[c] - sums[(b * nb + i) * 6 + c];
+				corr_of(q, &bn[b * nb + i], &bd[b * nb + i]);
 			}
 		}
 	}
-	for (b = 0; b < JK_BLOCKS; b++) {
-		for (long l = lo; l <= hi; l++) {
-			tn[l] = bn[b * nb + (l - lo)];
-			td[l] = bd[b * nb + (l - lo)];
-		}
-		if (td[best] > 0)
-			theta[k++] = refine(&band, tn, td, NULL, NULL, climb(&band, tn, td, NULL, NULL, best));
+	if (used >= 2) {
+		for (j = k = 0; j < nj; j++)
+			if (sp->has[j])
+				theta[k++] = (double)lo + refine(&band, tn, td, &jn[j * nb], &jd[j * nb],
+				    climb(&band, tn, td, &jn[j * nb], &jd[j * nb], best - lo));
+		*vj = jk_var(theta, k);
 	}
-	*var = jk_var(theta, k);
+	/* Blocks too short to leave out tell nothing. */
+	if (m1 - m0 >= 2 * JK_BLOCKS) {
+		for (b = k = 0; b < JK_BLOCKS; b++)
+			if (bd[b * nb + best - lo] > 0)
+				theta[k++] = (double)lo + refine(&band, &bn[b * nb], &bd[b * nb], NULL, NULL,
+				    climb(&band, &bn[b * nb], &bd[b * nb], NULL, NULL, best - lo));
+		*vt = jk_var(theta, k);
+	}
 out:
-	free(sums); free(bn); free(bd); free(tn); free(td); free(ok);
+	free(sums); free(bn); free(bd); free(jn); free(jd); free(tn); free(td); free(theta); free(ok);
 	return rc;
+}
+
+static void
+speeds_free(struct speeds *sp)
+{
+	for (int i = 0; i < 2; i++) {
+		free(sp->w[i]);
+		free(sp->x[i]);
+	}
+	free(sp->has);
+}
+
+/* Room for the speeds of NJ joints on LG's grids; -1 out of memory. */
+static int
+speeds_alloc(struct speeds *sp, const struct lags *lg, int nj)
+{
+	int ok = 1;
+
+	memset(sp, 0, sizeof *sp);
+	sp->len[0] = lg->na;
+	sp->len[1] = lg->nb;
+	for (int i = 0; i < 2; i++) {
+		ok &= (sp->w[i] = malloc((size_t)nj * (size_t)sp->len[i] * sizeof(double))) != NULL;
+		ok &= (sp->x[i] = malloc((size_t)nj * (size_t)sp->len[i] * sizeof(double))) != NULL;
+	}
+	ok &= (sp->has = calloc((size_t)nj, 1)) != NULL;
+	if (!ok)
+		speeds_free(sp);
+	return ok ? 0 : -1;
 }
 
 int
@@ -472,7 +523,8 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 {
 	struct lags lg;
 	struct corr_ws ws;
-	double *num = NULL, *den = NULL, *jn = NULL, *jd = NULL, *theta = NULL;
+	struct speeds sp;
+	double *num = NULL, *den = NULL, *jn = NULL, *jd = NULL;
 	double sigma, da, db, maxden = 0, bestscore = -HUGE_VAL;
 	long minover, l, best = -1;
 	int j, nj = t[0].nj, rc = OFFSET_NOMEM, used = 0;
@@ -496,13 +548,16 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 	sigma = fmax(OFFSET_GRID_US, fmax(lg.step[0], lg.step[1]));
 	if (ws_alloc(&ws, lg.n) < 0)
 		return OFFSET_NOMEM;
+	if (speeds_alloc(&sp, &lg, nj) < 0) {
+		ws_free(&ws);
+		return OFFSET_NOMEM;
+	}
 	lg.ok = calloc((size_t)lg.nl, 1);
 	num = calloc((size_t)lg.nl, sizeof *num);
 	den = calloc((size_t)lg.nl, sizeof *den);
 	jn = calloc((size_t)lg.nl, sizeof *jn);
 	jd = calloc((size_t)lg.nl, sizeof *jd);
-	theta = calloc((size_t)nj, sizeof *theta);
-	if (lg.ok == NULL || num == NULL || den == NULL || jn == NULL || jd == NULL || theta == NULL)
+	if (lg.ok == NULL || num == NULL || den == NULL || jn == NULL || jd == NULL)
 		goto out;
 	/* Lags at which the windows overlap by half the shorter one, within
 	 * MAX_OFFSET. */
@@ -522,9 +577,15 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 		goto out;
 	}
 	for (j = 0; j < nj; j++) {
-		if (joint_corr(t, j, &lg, sigma, &ws, jn, jd) != 0)
+		double *wa = sp.w[0] + j * lg.na, *xa = sp.x[0] + j * lg.na;
+		double *wb = sp.w[1] + j * lg.nb, *xb = sp.x[1] + j * lg.nb;
+
+		if (!(smooth_speed(&t[1], lg.step[1], j, lg.b0, lg.nb, sigma, wb, xb) > 0) ||
+		    !(smooth_speed(&t[0], lg.step[0], j, lg.a0, lg.na, sigma, wa, xa) > 0))
 			continue;
+		sp.has[j] = 1;
 		used++;
+		joint_corr(&lg, &ws, wa, xa, wb, xb, jn, jd);
 		for (l = 0; l < lg.nl; l++) {
 			num[l] += jn[l];
 			den[l] += jd[l];
@@ -564,24 +625,16 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 	 * out in turn), for the disagreement between them, and over
 	 * JK_BLOCKS blocks of the overlap (each left out of both inputs in
 	 * turn), for the noise of the motion over time.  Each one left out
-	 * moves the peak (followed uphill from the chosen one); the spread of
-	 * those peaks gives a standard error, and the two are added as
-	 * variances: the joints' noise is not independent (one body, one
-	 * depth error), so neither alone is enough.
+	 * moves the peak (followed uphill from the chosen one, within
+	 * JK_BAND grid steps); the spread of those peaks gives a standard
+	 * error, and the two are added as variances: the joints' noise is
+	 * not independent (one body, one depth error), so neither alone is
+	 * enough.
 	 */
 	{
-		double vj = 0, vt = 0;
-		int k = 0;
+		double vj, vt;
 
-		if (used >= 2) {
-			for (j = 0; j < nj; j++) {
-				if (joint_corr(t, j, &lg, sigma, &ws, jn, jd) != 0)
-					continue;
-				theta[k++] = refine(&lg, num, den, jn, jd, climb(&lg, num, den, jn, jd, best));
-			}
-			vj = jk_var(theta, k);
-		}
-		if ((rc = time_jackknife(t, &lg, sigma, best, &ws, &vt)) != OFFSET_OK)
+		if ((rc = jackknifes(&lg, &sp, nj, used, best, &vj, &vt)) != OFFSET_OK)
 			goto out;
 		/* A peak at the edge of the lags searched (-m) is no maximum:
 		 * the jackknifes cannot move it, and no spread means nothing. */
@@ -592,6 +645,7 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 	rc = OFFSET_OK;
 out:
 	ws_free(&ws);
-	free(lg.ok); free(num); free(den); free(jn); free(jd); free(theta);
+	speeds_free(&sp);
+	free(lg.ok); free(num); free(den); free(jn); free(jd);
 	return rc;
 }
