@@ -32,7 +32,6 @@
 #include <string.h>
 
 #include "offset.h"
-#include "stats.h"
 #include "take.h"
 
 /* In-place iterative radix-2 FFT of N (a power of 2) complex values
@@ -338,23 +337,19 @@ climb(const struct lags *lg, const double *num, const double *den, const double 
 	}
 }
 
-/* The median of T's positive steps between tracked frames (0 if none),
- * or -1 when out of memory. */
+/* T's median step between tracked frames (take.h's rule; 0 if no step
+ * is positive), or -1 when out of memory. */
 static double
 median_step(const offset_track *t)
 {
-	double *d = malloc((size_t)(t->n > 1 ? t->n : 1) * sizeof *d), m = 0;
-	long c, k = 0;
+	double *d = malloc((size_t)(t->n > 1 ? t->n : 1) * sizeof *d), m;
+	long c;
 
 	if (d == NULL)
 		return -1;
 	for (c = 1; c < t->n; c++)
-		if (t->fr[c].host_us > t->fr[c - 1].host_us)
-			d[k++] = (double)(t->fr[c].host_us - t->fr[c - 1].host_us);
-	if (k > 0) {
-		qsort(d, (size_t)k, sizeof *d, stats_cmp_double);
-		m = stats_quantile(d, (size_t)k, 0.5);
-	}
+		d[c - 1] = (double)(t->fr[c].host_us - t->fr[c - 1].host_us);
+	m = take_median_step(d, (size_t)(t->n > 1 ? t->n - 1 : 0));
 	free(d);
 	return m;
 }

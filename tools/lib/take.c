@@ -53,12 +53,10 @@ take_clock_next(struct take_clock *c, const ksk_frame *f, double max_gap, double
 }
 
 double
-take_period(const ksk_header *h, double *steps, size_t n)
+take_median_step(double *steps, size_t n)
 {
 	size_t i, m = 0;
 
-	if (ksk_header_rate(h) > 0)
-		return 1e6 / ksk_header_rate(h);
 	for (i = 0; i < n; i++)
 		if (steps[i] > 0)
 			steps[m++] = steps[i];
@@ -66,6 +64,14 @@ take_period(const ksk_header *h, double *steps, size_t n)
 		return 0;
 	qsort(steps, m, sizeof *steps, stats_cmp_double);
 	return steps[m / 2];
+}
+
+double
+take_period(const ksk_header *h, double *steps, size_t n)
+{
+	if (ksk_header_rate(h) > 0)
+		return 1e6 / ksk_header_rate(h);
+	return take_median_step(steps, n);
 }
 
 /* Bit 1 of brk[i] while the take is read: frame i changes segment (or is

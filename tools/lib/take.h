@@ -55,10 +55,14 @@ void take_clock_init(struct take_clock *c, const ksk_header *h, double period);
 int take_clock_next(struct take_clock *c, const ksk_frame *f, double max_gap, double *t,
     double *dt);
 
-/* The nominal period in µs: 1e6 / H's rate when it has one, else the
- * median (the element at N / 2 in order) of the N clock steps STEPS, which
- * it reorders; steps <= 0 are not counted.  Returns 0 when H has no rate
- * and no step is positive. */
+/* The median step: of the M positive values among the N clock steps
+ * STEPS, which it reorders, the element at M / 2 in order (steps <= 0 are
+ * not counted); 0 when no step is positive. */
+double take_median_step(double *steps, size_t n);
+
+/* The nominal period in µs: 1e6 / H's rate when it has one, else
+ * take_median_step() of the N clock steps STEPS, which it reorders.
+ * Returns 0 when H has no rate and no step is positive. */
 double take_period(const ksk_header *h, double *steps, size_t n);
 
 /*
