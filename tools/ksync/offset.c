@@ -613,7 +613,6 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 	}
 	r->offset = lg.a0 - lg.b0 + (refine(&lg, num, den, NULL, NULL, best) - (double)(lg.nb - 1)) * OFFSET_GRID_US;
 	r->corr = rat(num, den, NULL, NULL, best);
-	r->joints = used;
 	r->uncertainty = NAN;
 	/*
 	 * The uncertainty, from two jackknifes: over the joints (each left

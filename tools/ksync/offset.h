@@ -33,7 +33,6 @@ typedef struct offset_result {
 	double offset;		/* µs to add to track 1's host times */
 	double uncertainty;	/* µs, one standard error; NaN if not known */
 	double corr;		/* confidence-weighted mean of the joints' correlations */
-	int joints;		/* joints that took part */
 } offset_result;
 
 enum {
