@@ -30,11 +30,6 @@ typedef struct sframe {
 	ksk_view view;
 } sframe;
 
-/* The estimation window keeps each tracked frame's time and segment
- * (offset_frame) and its joints' motion (offset_joint, ksync/offset.h). */
-typedef offset_frame wcand;
-typedef offset_joint wjoint;
-
 /*
  * One input, read as the ticks need it.  Its tracked frames lo .. ncand-1
  * are held in a ring: the current one and the few after it that the next
@@ -51,11 +46,10 @@ typedef struct stream {
 	struct fbuf win;	/* the window's frames */
 	int have_win;
 	size_t replay;		/* next window frame to replay */
-	wcand *wc;		/* the window's tracked frames */
+	offset_frame *wc;	/* the window's tracked frames */
 	long nwc, capwc;
-	wjoint *wj;		/* their joints: nj per tracked frame */
+	offset_joint *wj;	/* their joints' motion: the header's joints per tracked frame */
 	long capwj;
-	int nj;
 	double *wd;		/* the window's frame steps */
 	long nwd, capwd;
 	sframe *ring;
@@ -230,8 +224,8 @@ prefetch(stream *s, double window)
 		}
 		prev_host = f->host_us;
 		if (f->view[0].state == KSK_STATE_TRACKED) {
-			wcand *c;
-			wjoint *w;
+			offset_frame *c;
+			offset_joint *w;
 
 			if (s->nwc == s->capwc && !(s->wc = grow(s->wc, &s->capwc, s->nwc + 1, sizeof *s->wc))) {
 				tool_error("out of memory");
@@ -242,7 +236,6 @@ prefetch(stream *s, double window)
 				tool_error("out of memory");
 				return -1;
 			}
-			s->nj = nj;
 			c = &s->wc[s->nwc];
 			w = &s->wj[s->nwc * nj];
 			c->host_us = f->host_us;
@@ -377,13 +370,12 @@ estimate_offset(stream *s, double max_offset, offset_result *res)
 		t[v].fr = s[v].wc;
 		t[v].jt = s[v].wj;
 		t[v].n = s[v].nwc;
-		t[v].nj = s[v].nj;
+		t[v].nj = ksk_header_joints(s[v].in.h);
 	}
 	rc = offset_estimate(t, max_offset, res);
 	if (rc == OFFSET_TOO_LONG) {
-		tool_error("estimation windows too long for --estimate-offset (%.0f s; lower --window)",
-		    ((double)(s[0].wc[s[0].nwc - 1].host_us - s[0].wc[0].host_us) +
-		    (double)(s[1].wc[s[1].nwc - 1].host_us - s[1].wc[0].host_us)) / 1e6);
+		tool_error("estimation windows too long for --estimate-offset (over %.0f s together; lower --window)",
+		    floor((double)(OFFSET_MAX_GRID - 2) * OFFSET_GRID_US / 1e6));
 		return -1;
 	}
 	if (rc == OFFSET_NO_LAG) {
