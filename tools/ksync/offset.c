@@ -19,7 +19,7 @@
  * vary with that fraction by about 1e-4 of their mean (2 exp(-pi^2)).
  * The overlap of the windows chooses between peaks but does not move one.
  * The uncertainty comes from jackknifes over the joints and over time,
- * near the peak only, from the resampled speeds that the first pass kept.
+ * near the peak only, from each joint's speeds resampled again.
  *
  * For weights w = wa(m + L) wb(m), every sum a weighted correlation needs
  * (sum w, w a, w b, w a^2, w b^2, w a b) is a cross-correlation of two
@@ -236,15 +236,26 @@ struct lags {
 };
 
 /*
- * Every joint's resampled speeds in both inputs (smooth_speed()), kept
- * from the first pass for the jackknifes: joint J's weights in input I
- * at w[I] + J len[I], its values at x[I] + J len[I].
+ * One joint's resampled speeds in both inputs (smooth_speed()): weights
+ * w[I] and values x[I] of input I, len[I] grid points.  Each pass over
+ * the joints resamples them again (the first pass and the jackknifes):
+ * keeping every joint's would cost 16 bytes per joint and grid point,
+ * 2 GiB for 64 joints at the longest windows.
  */
 struct speeds {
 	long len[2];
 	double *w[2], *x[2];
 	unsigned char *has;	/* [nj] the joint has weight in both inputs */
 };
+
+/* Joint J's speeds of T on LG's grids into SP; nonzero when the joint
+ * has weight in both inputs. */
+static int
+speeds_of(struct speeds *sp, const offset_track t[2], const struct lags *lg, double sigma, int j)
+{
+	return smooth_speed(&t[1], lg->step[1], j, lg->b0, lg->nb, sigma, sp->w[1], sp->x[1]) > 0 &&
+	    smooth_speed(&t[0], lg->step[0], j, lg->a0, lg->na, sigma, sp->w[0], sp->x[0]) > 0;
+}
 
 /*
  * The weighted correlation at every lag of one joint's speeds WA, XA (the
@@ -377,7 +388,8 @@ jk_var(const double *theta, int k)
  * The jackknifes' variances (grid steps squared), the peak at lag index
  * BEST: over the joints into *VJ (when USED >= 2 joints took part), over
  * time into *VT.  Both follow the peak within JK_BAND of BEST only, where
- * each joint's six sums per lag are summed directly from the speeds SP,
+ * each joint's six sums per lag are summed directly from its speeds (in
+ * SP, for the joints SP->has),
  * split into the JK_BLOCKS blocks of the overlap at BEST (each pair of
  * points of a lag belongs to the block of its midpoint): about one pass
  * over the overlap per joint, not one set of FFTs per joint or block.
@@ -386,8 +398,8 @@ jk_var(const double *theta, int k)
  * code.
  */
 static int
-jackknifes(const struct lags *lg, const struct speeds *sp, int nj, int used, long best,
-    double *vj, double *vt)
+jackknifes(const offset_track t[2], const struct lags *lg, double sigma, struct speeds *sp,
+    int nj, int used, long best, double *vj, double *vt)
 {
 	long lo = best - JK_BAND > 0 ? best - JK_BAND : 0;
 	long hi = best + JK_BAND < lg->nl - 1 ? best + JK_BAND : lg->nl - 1, nb = hi - lo + 1;
@@ -415,12 +427,12 @@ jackknifes(const struct lags *lg, const struct speeds *sp, int nj, int used, lon
 	for (long i = 0; i < nb; i++)
 		ok[i] = lg->ok[lo + i];
 	for (j = 0; j < nj; j++) {
-		const double *wa = sp->w[0] + j * sp->len[0], *xa = sp->x[0] + j * sp->len[0];
-		const double *wb = sp->w[1] + j * sp->len[1], *xb = sp->x[1] + j * sp->len[1];
+		const double *wa = sp->w[0], *xa = sp->x[0], *wb = sp->w[1], *xb = sp->x[1];
 		double tot[6];
 
 		if (!sp->has[j])
 			continue;
+		speeds_of(sp, t, lg, sigma, j);
 		memset(sums, 0, (size_t)(JK_BLOCKS * nb * 6) * sizeof *sums);
 		for (long l = lo; l <= hi; l++) {
 			long Ll = l - (lg->nb - 1), p0 = Ll < 0 ? -Ll : 0;
@@ -494,7 +506,8 @@ speeds_free(struct speeds *sp)
 	free(sp->has);
 }
 
-/* Room for the speeds of NJ joints on LG's grids; -1 out of memory. */
+/* Room for one joint's speeds on LG's grids, and NJ flags; -1 out of
+ * memory. */
 static int
 speeds_alloc(struct speeds *sp, const struct lags *lg, int nj)
 {
@@ -504,8 +517,8 @@ speeds_alloc(struct speeds *sp, const struct lags *lg, int nj)
 	sp->len[0] = lg->na;
 	sp->len[1] = lg->nb;
 	for (int i = 0; i < 2; i++) {
-		ok &= (sp->w[i] = malloc((size_t)nj * (size_t)sp->len[i] * sizeof(double))) != NULL;
-		ok &= (sp->x[i] = malloc((size_t)nj * (size_t)sp->len[i] * sizeof(double))) != NULL;
+		ok &= (sp->w[i] = malloc((size_t)sp->len[i] * sizeof(double))) != NULL;
+		ok &= (sp->x[i] = malloc((size_t)sp->len[i] * sizeof(double))) != NULL;
 	}
 	ok &= (sp->has = calloc((size_t)nj, 1)) != NULL;
 	if (!ok)
@@ -572,15 +585,11 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 		goto out;
 	}
 	for (j = 0; j < nj; j++) {
-		double *wa = sp.w[0] + j * lg.na, *xa = sp.x[0] + j * lg.na;
-		double *wb = sp.w[1] + j * lg.nb, *xb = sp.x[1] + j * lg.nb;
-
-		if (!(smooth_speed(&t[1], lg.step[1], j, lg.b0, lg.nb, sigma, wb, xb) > 0) ||
-		    !(smooth_speed(&t[0], lg.step[0], j, lg.a0, lg.na, sigma, wa, xa) > 0))
+		if (!speeds_of(&sp, t, &lg, sigma, j))
 			continue;
 		sp.has[j] = 1;
 		used++;
-		joint_corr(&lg, &ws, wa, xa, wb, xb, jn, jd);
+		joint_corr(&lg, &ws, sp.w[0], sp.x[0], sp.w[1], sp.x[1], jn, jd);
 		for (l = 0; l < lg.nl; l++) {
 			num[l] += jn[l];
 			den[l] += jd[l];
@@ -628,7 +637,7 @@ offset_estimate(const offset_track t[2], double max_offset, offset_result *r)
 	{
 		double vj, vt;
 
-		if ((rc = jackknifes(&lg, &sp, nj, used, best, &vj, &vt)) != OFFSET_OK)
+		if ((rc = jackknifes(t, &lg, sigma, &sp, nj, used, best, &vj, &vt)) != OFFSET_OK)
 			goto out;
 		/* A peak at the edge of the lags searched (-m) is no maximum:
 		 * the jackknifes cannot move it, and no spread means nothing. */
