@@ -189,12 +189,95 @@ vec_find(const char *name)
 	return -1;
 }
 
-/* Reads R's tensors into M's net and VEC, to the end marker; the index of
- * the end marker goes to *END.  0, or -1 with E's reason ("" for the
- * reader's own error). */
+/*
+ * Tensors read before the net is allocated: a header may declare a net of
+ * up to NN_MAX_PARAMS parameters (hundreds of megabytes of buffers) in a
+ * file of a few kilobytes, so the net is allocated only once the stream has
+ * shown as many values as it has parameters, or refused at the end marker.
+ */
+typedef struct held_tensors {
+	ksk_tensor *t;		/* copies; their data malloc'ed */
+	int n, next;		/* held; the next one read_tensors() takes */
+	int ended;		/* the end marker came after them */
+} held_tensors;
+
+static void
+held_free(held_tensors *hd)
+{
+	int i;
+
+	for (i = 0; i < hd->n; i++)
+		free((void *)hd->t[i].data);
+	free(hd->t);
+	memset(hd, 0, sizeof *hd);
+}
+
+/* Reads R's tensors into HD until they hold the NPARAM values of
+ * configuration C or the end marker comes; the first 'rec0.kernel' (every
+ * net's first tensor: inputs x gates * units) is checked on the way.  0, or
+ * -1 with E's reason ("" for the reader's own error). */
 static int
-read_tensors(nn_model *m, ksk_reader *r, float **vec, const size_t *vlen,
-    long *end, nn_model_err *e)
+read_ahead(ksk_reader *r, const nn_config *c, double nparam,
+    held_tensors *hd, nn_model_err *e)
+{
+	double total = 0;
+	int rc, kernel_seen = 0;
+	ksk_tensor t, *grown;
+	float *copy;
+	size_t size;
+
+	while (total < nparam) {
+		if ((rc = ksk_reader_next_tensor(r, &t)) < 0)
+			return -1;
+		if (rc == 0) {
+			hd->ended = 1;
+			break;
+		}
+		size = ksk_tensor_size(&t);
+		if (!kernel_seen && strcmp(t.name, "rec0.kernel") == 0) {
+			kernel_seen = 1;
+			if (t.ndim != 2 || t.dim[0] != (uint32_t)c->nin ||
+			    t.dim[1] != (uint32_t)(nn_gates(c->cell) * c->units)) {
+				nn_model_err_set(e, hd->n, "tensor '%s' has the wrong shape",
+				    t.name);
+				return -1;
+			}
+		}
+		if ((grown = realloc(hd->t, (size_t)(hd->n + 1) * sizeof *grown)) == NULL ||
+		    (hd->t = grown, copy = malloc((size ? size : 1) * sizeof *copy)) == NULL) {
+			nn_model_err_set(e, -1, "out of memory");
+			return -1;
+		}
+		memcpy(copy, t.data, size * sizeof *copy);
+		t.data = copy;
+		hd->t[hd->n++] = t;
+		total += (double)size;
+	}
+	if (total < nparam) {
+		nn_model_err_set(e, -1, "model of %.0f parameters, but its tensors "
+		    "hold only %.0f values", nparam, total);
+		return -1;
+	}
+	return 0;
+}
+
+/* The next tensor: HD's, then R's. */
+static int
+next_tensor(ksk_reader *r, held_tensors *hd, ksk_tensor *t)
+{
+	if (hd->next < hd->n) {
+		*t = hd->t[hd->next++];
+		return 1;
+	}
+	return hd->ended ? 0 : ksk_reader_next_tensor(r, t);
+}
+
+/* Reads R's tensors (HD's first) into M's net and VEC, to the end marker;
+ * the index of the end marker goes to *END.  0, or -1 with E's reason (""
+ * for the reader's own error). */
+static int
+read_tensors(nn_model *m, ksk_reader *r, held_tensors *hd, float **vec,
+    const size_t *vlen, long *end, nn_model_err *e)
 {
 	unsigned char *seen;
 	ksk_tensor t;
@@ -205,7 +288,7 @@ read_tensors(nn_model *m, ksk_reader *r, float **vec, const size_t *vlen,
 		nn_model_err_set(e, -1, "out of memory");
 		return -1;
 	}
-	for (at = 0; (rc = ksk_reader_next_tensor(r, &t)) == 1; at++) {
+	for (at = 0; (rc = next_tensor(r, hd, &t)) == 1; at++) {
 		int ti = nn_find_tensor(&m->net, t.name), v = -1, slot;
 
 		if (ti < 0 && (v = vec_find(t.name)) < 0)
@@ -304,6 +387,7 @@ nn_model_read(nn_model *m, ksk_reader *r, int bmax, nn_model_err *e)
 	nn_config c;
 	size_t vlen[NV];
 	float *vec[NV] = { NULL };
+	held_tensors hd = { NULL, 0, 0, 0 };
 	long end;
 	int i, rc = -1;
 
@@ -323,6 +407,8 @@ nn_model_read(nn_model *m, ksk_reader *r, int bmax, nn_model_err *e)
 		    nn_config_params(&c), NN_MAX_PARAMS);
 		return -1;
 	}
+	if (read_ahead(r, &c, nn_config_params(&c), &hd, e) < 0)
+		goto out;
 	if ((m->h = ksk_header_dup(h)) == NULL ||
 	    nn_net_init(&m->net, &c, bmax) < 0) {
 		nn_model_err_set(e, -1, "out of memory");
@@ -331,10 +417,11 @@ nn_model_read(nn_model *m, ksk_reader *r, int bmax, nn_model_err *e)
 	vlen[V_LAYOUT] = vlen[V_IN_MEAN] = vlen[V_IN_STD] = (size_t)c.nin;
 	vlen[V_OUT_MEAN] = vlen[V_OUT_STD] = vlen[V_LOSS] = (size_t)c.nout;
 	vlen[V_ADAM_M] = vlen[V_ADAM_V] = m->net.nparam;
-	if (read_tensors(m, r, vec, vlen, &end, e) < 0)
+	if (read_tensors(m, r, &hd, vec, vlen, &end, e) < 0)
 		goto out;
 	rc = take_vectors(m, &c, vec, end, e);
 out:
+	held_free(&hd);
 	for (i = 0; i < NV; i++)
 		free(vec[i]);
 	if (rc < 0)
