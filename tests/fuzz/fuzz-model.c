@@ -67,92 +67,68 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 #include <string.h>
 #include <zlib.h>
 
+#include "ksk-internal.h"	/* ksk__get_u32() and the like: the format's
+				   own little-endian helpers */
+#include "rng.h"
+
 size_t LLVMFuzzerMutate(uint8_t *data, size_t size, size_t max_size);
 size_t LLVMFuzzerCustomMutator(uint8_t *data, size_t size, size_t max_size,
     unsigned int seed);
 
 #define MAX_CHUNKS 64
 
-static uint32_t mrng;
-
-static uint32_t
-mrand(void)
-{
-	mrng ^= mrng << 13;
-	mrng ^= mrng >> 17;
-	mrng ^= mrng << 5;
-	return mrng;
-}
-
-static uint32_t
-get32(const uint8_t *p)
-{
-	return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
-	    (uint32_t)p[3] << 24;
-}
-
-static void
-put32(uint8_t *p, uint32_t v)
-{
-	p[0] = (uint8_t)v;
-	p[1] = (uint8_t)(v >> 8);
-	p[2] = (uint8_t)(v >> 16);
-	p[3] = (uint8_t)(v >> 24);
-}
-
-static void
-putf(uint8_t *p, float f)
-{
-	uint32_t v;
-
-	memcpy(&v, &f, 4);
-	put32(p, v);
-}
-
-static float
-getf(const uint8_t *p)
-{
-	uint32_t v = get32(p);
-	float f;
-
-	memcpy(&f, &v, 4);
-	return f;
-}
-
+static rng_state mrng;
 /* Values at the reader's bounds (nn.h: NN_MAX_WEIGHT, NN_MIN_STD,
  * NN_MAX_STD, NN_MAX_LOSS_W; layout indices) and just past them. */
 static float
 interesting(float old)
 {
-	static const float v[] = { 0.0f, -0.0f, 1.0f, -1.0f, 2.0f, 0.5f,
-	    NN_MAX_WEIGHT, -NN_MAX_WEIGHT, 10001.0f, -10001.0f, 3.4e38f, -3.4e38f,
-	    NN_MIN_STD, 9.9e-10f, 1e-45f, NN_MAX_STD, 1.0001e7f, -1e7f,
-	    NN_MAX_LOSS_W, 1.0001e6f, 1e-3f, 88.0f, -87.0f, 1e3f, 4095.0f, 4096.0f,
-	    0.999f, 1.5f, 1e30f };
+	const float v[] = { 0.0f, -0.0f, 1.0f, -1.0f, 2.0f, 0.5f,
+	    NN_MAX_WEIGHT, -NN_MAX_WEIGHT, nextafterf(NN_MAX_WEIGHT, INFINITY),
+	    -nextafterf(NN_MAX_WEIGHT, INFINITY), 3.4e38f, -3.4e38f,
+	    NN_MIN_STD, nextafterf(NN_MIN_STD, 0.0f), 1e-45f, NN_MAX_STD,
+	    nextafterf(NN_MAX_STD, INFINITY), -NN_MAX_STD, NN_MAX_LOSS_W,
+	    nextafterf(NN_MAX_LOSS_W, INFINITY), 1e-3f, 88.0f, -87.0f, 1e3f,
+	    4095.0f, 4096.0f, 0.999f, 1.5f, 1e30f };
 	uint32_t bits;
 
-	switch (mrand() % 6) {
+	switch (rng_below(&mrng, 6)) {
 	case 0:
 		return NAN;
 	case 1:
-		return (mrand() & 1) ? INFINITY : -INFINITY;
+		return rng_below(&mrng, 2) ? INFINITY : -INFINITY;
 	case 2:
-		return old * powf(10.0f, (float)(int)(mrand() % 9) - 2.0f);
+		return old * powf(10.0f, (float)(int)rng_below(&mrng, 9) - 2.0f);
 	case 3:
 		memcpy(&bits, &old, 4);
-		bits ^= 1u << (mrand() % 32);
+		bits ^= 1u << rng_below(&mrng, 32);
 		memcpy(&old, &bits, 4);
 		return old;
 	default:
-		return v[mrand() % (sizeof v / sizeof v[0])];
+		return v[rng_below(&mrng, sizeof v / sizeof v[0])];
 	}
 }
 
-/* Configuration values to try in a model.* metadata entry. */
-static const char *const meta_vals[] = { "0", "1", "2", "3", "-1", "64", "65",
-    "8192", "8193", "4096", "4097", "0.5", "0.999", "1", "1e308", "nan", "inf",
+/* Configuration values to try in a model.* metadata entry; the limits of
+ * nn.h and one past them are written in by meta_vals_init(): NN_MAX_STEPS,
+ * NN_MAX_UNITS and half of it (a net under NN_MAX_PARAMS). */
+static char lim[6][16];
+static const char *meta_vals[] = { "0", "1", "2", "3", "-1", lim[0], lim[1],
+    lim[2], lim[3], lim[4], lim[5], "0.5", "0.999", "1", "1e308", "nan", "inf",
     "-0", "1.0000001", "2147483648", "lstm", "gru", "rnn", "simplernn", "tanh",
     "relu", "sigmoid", "linear", "" };
+
+static void
+meta_vals_init(void)
+{
+	static const int at[3] = { NN_MAX_STEPS, NN_MAX_UNITS, NN_MAX_UNITS / 2 };
+	int i;
+
+	for (i = 0; i < 3; i++) {
+		snprintf(lim[2 * i], sizeof lim[0], "%d", at[i]);
+		snprintf(lim[2 * i + 1], sizeof lim[0], "%d", at[i] + 1);
+	}
+}
 
 /* Offsets of the chunks of a stream of SIZE bytes; their count, 0 when
  * DATA is not a stream. */
@@ -165,7 +141,7 @@ chunks(const uint8_t *data, size_t size, size_t *off)
 	if (size < 20 || memcmp(data, "\x89KSK", 4) != 0)
 		return 0;
 	while (o + 12 <= size && n < MAX_CHUNKS) {
-		uint32_t len = get32(data + o + 4);
+		uint32_t len = ksk__get_u32(data + o + 4);
 
 		if (len > size - o - 12)
 			break;
@@ -182,11 +158,11 @@ fix_crcs(uint8_t *data, size_t size)
 	int n = chunks(data, size, off), i;
 
 	if (size >= 20)
-		put32(data + 16, (uint32_t)crc32(0, data, 16));
+		ksk__put_u32(data + 16, (uint32_t)crc32(0, data, 16));
 	for (i = 0; i < n; i++) {
-		uint32_t len = get32(data + off[i] + 4);
+		uint32_t len = ksk__get_u32(data + off[i] + 4);
 
-		put32(data + off[i] + 8 + len,
+		ksk__put_u32(data + off[i] + 8 + len,
 		    (uint32_t)crc32(0, data + off[i], 8 + len));
 	}
 }
@@ -195,7 +171,7 @@ fix_crcs(uint8_t *data, size_t size)
 static size_t
 tensor_values(const uint8_t *data, size_t o, size_t *count)
 {
-	uint32_t len = get32(data + o + 4);
+	uint32_t len = ksk__get_u32(data + o + 4);
 	size_t p = o + 8, end = p + len, nd, k;
 
 	if (p >= end)
@@ -217,17 +193,17 @@ tensor_values(const uint8_t *data, size_t o, size_t *count)
 static size_t
 mutate_header(uint8_t *data, size_t size, size_t max_size, size_t o)
 {
-	uint32_t len = get32(data + o + 4);
+	uint32_t len = ksk__get_u32(data + o + 4);
 	size_t p = o + 8, end = p + len, k, n, at[KSK_MAX_META], vlen[KSK_MAX_META];
 	size_t nm = 0, keylen, pick, nl, ol;
 	const char *nv;
 
 	if (len < 24)
 		return 0;
-	if (mrand() % 8 == 0) {
+	if (rng_below(&mrng, 8) == 0) {
 		static const double rates[] = { 0, 1e-3, 9e-4, 1e6, 1e6 + 1, 30, 5,
 		    -1, 1e300 };
-		double r = rates[mrand() % (sizeof rates / sizeof rates[0])];
+		double r = rates[rng_below(&mrng, sizeof rates / sizeof rates[0])];
 
 		memcpy(data + p + 16, &r, 8);	/* little-endian hosts only */
 		return size;
@@ -238,13 +214,13 @@ mutate_header(uint8_t *data, size_t size, size_t max_size, size_t o)
 	p += 1 + (size_t)data[p];		/* units */
 	if (p + 4 > end)
 		return 0;
-	n = get32(data + p);
+	n = ksk__get_u32(data + p);
 	p += 4;
 	for (k = 0; k < n && p < end; k++)	/* joints */
 		p += 1 + (size_t)data[p] + 4;
 	if (p + 4 > end)
 		return 0;
-	n = get32(data + p);
+	n = ksk__get_u32(data + p);
 	p += 4;
 	for (k = 0; k < n && p < end; k++) {	/* channels */
 		p += 1 + (size_t)data[p];
@@ -253,13 +229,13 @@ mutate_header(uint8_t *data, size_t size, size_t max_size, size_t o)
 	}
 	if (p + 4 > end)
 		return 0;
-	n = get32(data + p);
+	n = ksk__get_u32(data + p);
 	p += 4;
 	for (k = 0; k < n && p < end && nm < KSK_MAX_META; k++) {
 		keylen = data[p];
 		if (p + 1 + keylen + 4 > end)
 			return 0;
-		ol = get32(data + p + 1 + keylen);
+		ol = ksk__get_u32(data + p + 1 + keylen);
 		if (keylen > 6 && memcmp(data + p + 1, "model.", 6) == 0) {
 			at[nm] = p + 1 + keylen;
 			vlen[nm++] = ol;
@@ -268,8 +244,8 @@ mutate_header(uint8_t *data, size_t size, size_t max_size, size_t o)
 	}
 	if (nm == 0 || p > end)
 		return 0;
-	pick = mrand() % nm;
-	nv = meta_vals[mrand() % (sizeof meta_vals / sizeof meta_vals[0])];
+	pick = rng_below(&mrng, nm);
+	nv = meta_vals[rng_below(&mrng, sizeof meta_vals / sizeof meta_vals[0])];
 	nl = strlen(nv);
 	ol = vlen[pick];
 	if (size - ol + nl > max_size)
@@ -277,8 +253,8 @@ mutate_header(uint8_t *data, size_t size, size_t max_size, size_t o)
 	memmove(data + at[pick] + 4 + nl, data + at[pick] + 4 + ol,
 	    size - (at[pick] + 4 + ol));
 	memcpy(data + at[pick] + 4, nv, nl);
-	put32(data + at[pick], (uint32_t)nl);
-	put32(data + o + 4, (uint32_t)(len - ol + nl));
+	ksk__put_u32(data + at[pick], (uint32_t)nl);
+	ksk__put_u32(data + o + 4, (uint32_t)(len - ol + nl));
 	return size - ol + nl;
 }
 
@@ -289,7 +265,9 @@ LLVMFuzzerCustomMutator(uint8_t *data, size_t size, size_t max_size,
 	size_t off[MAX_CHUNKS], tn[MAX_CHUNKS], out = 0;
 	int n, nt = 0, i, hdr = -1;
 
-	mrng = seed ? seed : 1;
+	if (lim[0][0] == '\0')
+		meta_vals_init();
+	rng_seed(&mrng, seed);
 	n = chunks(data, size, off);
 	for (i = 0; i < n; i++) {
 		if (memcmp(data + off[i], "ktns", 4) == 0)
@@ -297,17 +275,17 @@ LLVMFuzzerCustomMutator(uint8_t *data, size_t size, size_t max_size,
 		else if (memcmp(data + off[i], "khdr", 4) == 0)
 			hdr = i;
 	}
-	if (nt == 0 || mrand() % 4 == 0)
+	if (nt == 0 || rng_below(&mrng, 4) == 0)
 		return LLVMFuzzerMutate(data, size, max_size);
-	switch (mrand() % 8) {
+	switch (rng_below(&mrng, 8)) {
 	case 0:	/* a configuration value or the rate */
 		if (hdr >= 0)
 			out = mutate_header(data, size, max_size, off[hdr]);
 		break;
 	case 1: {	/* a tensor chunk dropped or repeated */
-		size_t o = off[tn[mrand() % nt]], clen = 12 + get32(data + o + 4);
+		size_t o = off[tn[rng_below(&mrng, nt)]], clen = 12 + ksk__get_u32(data + o + 4);
 
-		if (mrand() & 1) {
+		if (rng_below(&mrng, 2)) {
 			memmove(data + o, data + o + clen, size - o - clen);
 			out = size - clen;
 		} else if (size + clen <= max_size) {
@@ -317,22 +295,22 @@ LLVMFuzzerCustomMutator(uint8_t *data, size_t size, size_t max_size,
 		break;
 	}
 	case 2: {	/* a whole tensor of one value */
-		size_t cnt, p = tensor_values(data, off[tn[mrand() % nt]], &cnt), k;
+		size_t cnt, p = tensor_values(data, off[tn[rng_below(&mrng, nt)]], &cnt), k;
 		float v = interesting(1.0f);
 
 		if (p != 0) {
 			for (k = 0; k < cnt; k++)
-				putf(data + p + 4 * k, v);
+				ksk__put_f32(data + p + 4 * k, v);
 			out = size;
 		}
 		break;
 	}
 	default: {	/* one value */
-		size_t cnt, p = tensor_values(data, off[tn[mrand() % nt]], &cnt);
+		size_t cnt, p = tensor_values(data, off[tn[rng_below(&mrng, nt)]], &cnt);
 
 		if (p != 0) {
-			p += 4 * (mrand() % cnt);
-			putf(data + p, interesting(getf(data + p)));
+			p += 4 * rng_below(&mrng, cnt);
+			ksk__put_f32(data + p, interesting(ksk__get_f32(data + p)));
 			out = size;
 		}
 		break;
