@@ -302,6 +302,9 @@ static const struct real_opt {
 };
 #define N_REAL_OPTS (sizeof real_opts / sizeof real_opts[0])
 
+/* The largest --seed, and of a checkpoint's train.seed: 2^31 - 1. */
+#define SEED_MAX 0x7fffffffL
+
 /* Where CL keeps the value of real_opts[I]. */
 static double *
 real_opt_value(cmdline *cl, size_t i)
@@ -722,9 +725,9 @@ resume_check(cmdline *cl, const nn_model *m)
 	}
 	if ((v = ksk_header_get_meta(m->h, "train.seed")) != NULL &&
 	    (x = strtod(v, &end), end != v)) {
-		if (!(x >= 0 && x <= 0x7fffffffL && x == floor(x))) {
+		if (!(x >= 0 && x <= SEED_MAX && x == floor(x))) {
 			tool_header_error(cl->resume, "'train.seed' is %.40s, not an "
-			    "integer within 0 to %ld", v, 0x7fffffffL);
+			    "integer within 0 to %ld", v, SEED_MAX);
 			return EXIT_DATA;
 		}
 		if (!cl->given['s'])
@@ -939,15 +942,7 @@ parse_options(cmdline *cl, int argc, char *argv[])
 		case 'b': cl->o.batch = (int)opt_long("batch", optarg, 1, NN_MAX_BATCH); break;
 		case 'e': cl->o.epochs = (int)opt_long("epochs", optarg, 1, 1000000); break;
 		case OPT_PATIENCE: cl->o.patience = (int)opt_long("patience", optarg, 1, 1000000); break;
-		case OPT_MINDELTA: case OPT_LR: case OPT_DRATE: case OPT_DSTEPS:
-		case OPT_BETA1: case OPT_BETA2: case OPT_EPS: {
-			int i = real_opt_find(c);
-
-			*real_opt_value(cl, (size_t)i) = opt_double(real_opts[i].opt, optarg,
-			    real_opts[i].lo, real_opts[i].hi);
-			break;
-		}
-		case 's': cl->o.seed = (uint64_t)opt_long("seed", optarg, 0, 0x7fffffffL); break;
+		case 's': cl->o.seed = (uint64_t)opt_long("seed", optarg, 0, SEED_MAX); break;
 		case 'w': {
 			const char *eq = strrchr(optarg, '=');
 			double v;
@@ -981,7 +976,17 @@ parse_options(cmdline *cl, int argc, char *argv[])
 				usage_error("invalid value '%s' for --override-dropout: "
 				    "expected D,R with both in [0, 1)%s", optarg, "");
 			break;
-		default: tool_std_option(c, &cl->output, &cl->force, usage); break;
+		default: {
+			/* the real-valued options, from their table */
+			int i = real_opt_find(c);
+
+			if (i >= 0)
+				*real_opt_value(cl, (size_t)i) = opt_double(real_opts[i].opt,
+				    optarg, real_opts[i].lo, real_opts[i].hi);
+			else
+				tool_std_option(c, &cl->output, &cl->force, usage);
+			break;
+		}
 		}
 	}
 	return optind;
