@@ -100,10 +100,7 @@ pose_meta_sensor_of(const ksk_header *h)
 int
 meta_set_num(ksk_header *h, const char *key, const char *fmt, double v)
 {
-	char buf[64];
-
-	snprintf(buf, sizeof buf, fmt, v);
-	return ksk_header_set_meta(h, key, buf);
+	return meta_set_fmt(h, key, fmt, v);
 }
 
 int
