@@ -74,15 +74,9 @@ main(void)
 	const char *why;
 	int hw;
 
-	A = malloc(sz * sizeof *A);
-	B = malloc(sz * sizeof *B);
-	C0 = malloc(sz * sizeof *C0);
-	if (A == NULL || B == NULL || C0 == NULL || c1 == NULL || c2 == NULL)
-		return 99;
 	fesetround(FE_TONEAREST);
-	fill(A, sz, 1);
-	fill(B, sz, 2);
-	fill(C0, sz, 3);
+	if (operands_alloc(sz, sz, sz) < 0 || c1 == NULL || c2 == NULL)
+		return 99;
 	hw = blas_bf16_supported(&why);
 	printf("1..%zu\n", 2 + n * (hw ? 4 : 1));
 	verdict(emulate(1.00390625f) == 1 && emulate(1.01171875f) == 1.015625 &&

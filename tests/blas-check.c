@@ -82,14 +82,8 @@ main(int argc, char *argv[])
 	 * what the column blocks are for. */
 	(void)argc;
 	blas_fix_kernels(argv);
-	A = malloc(sz * sizeof *A);
-	B = malloc(big * sizeof *B);
-	C0 = malloc(out_max * sizeof *C0);
-	if (A == NULL || B == NULL || C0 == NULL || c1 == NULL || c2 == NULL)
+	if (operands_alloc(sz, big, out_max) < 0 || c1 == NULL || c2 == NULL)
 		return 99;
-	fill(A, sz, 1);
-	fill(B, big, 2);
-	fill(C0, out_max, 3);
 	printf("1..%zu\n", 3 * n);
 	printf("# %s\n", blas_describe());
 	for (i = 0; i < n; i++) {

@@ -31,7 +31,24 @@ fill(float *x, size_t n, unsigned seed)
 		x[i] = (float)(rand() / (RAND_MAX + 1.0) * 2 - 1);
 }
 
-/* Frees the operands A, B and C0 (each test allocates them for its shapes). */
+/* Allocates the operands A, B and C0 with NA, NB and NC elements (each
+ * test sizes them for its shapes) and fills them, from seeds 1, 2 and 3;
+ * 0, or -1 when out of memory. */
+static int
+operands_alloc(size_t na, size_t nb, size_t nc)
+{
+	A = malloc(na * sizeof *A);
+	B = malloc(nb * sizeof *B);
+	C0 = malloc(nc * sizeof *C0);
+	if (A == NULL || B == NULL || C0 == NULL)
+		return -1;
+	fill(A, na, 1);
+	fill(B, nb, 2);
+	fill(C0, nc, 3);
+	return 0;
+}
+
+/* Frees the operands A, B and C0. */
 static void
 operands_free(void)
 {
