@@ -364,5 +364,5 @@ main(void)
 	test_bme();
 	test_bme_small();
 	printf("1..%d\n", tap_count);
-	return 0;
+	return tap_failed;
 }
