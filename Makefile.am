@@ -88,8 +88,13 @@ EXTRA_DIST = $(TESTS) tests/lib.sh tests/kernels.sh tests/golden samples README.
 regen-golden: all
 	REGEN=1 $(MAKE) $(AM_MAKEFLAGS) check
 
-# libFuzzer harnesses (clang + libclang-rt-14-dev); each runs FUZZ_SECONDS.
+# libFuzzer harnesses (clang + libclang-rt-14-dev); each runs FUZZ_SECONDS,
+# and an input slower than FUZZ_TIMEOUT seconds is a finding (both set on
+# the command line: make fuzz FUZZ_SECONDS=600 FUZZ_TIMEOUT=25).
 FUZZ_SECONDS = 60
+FUZZ_TIMEOUT = 5
+# The ktrain commands that made tests/fuzz/corpus/model/seed-*.
+EXTRA_DIST += tests/fuzz/model-seeds.sh
 # KSK_FUZZ_NO_CRC: the harnesses' libksk skips CRC checks, so mutations
 # reach the decoders behind them (libpng's and zlib's fuzzers do the same).
 FUZZ_CFLAGS = -g -O1 -fsanitize=fuzzer,address,undefined -DKSK_FUZZ_NO_CRC
@@ -114,7 +119,7 @@ fuzz: $(FUZZERS)
 	@for f in $(FUZZERS); do \
 	  n=$$(basename $$f); mkdir -p fuzz-corpus/$$n; \
 	  echo "fuzz: $$n for $(FUZZ_SECONDS) s"; \
-	  ./$$f -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=1024 -timeout=5 \
+	  ./$$f -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=1024 -timeout=$(FUZZ_TIMEOUT) \
 	    fuzz-corpus/$$n $(abs_top_srcdir)/samples $(abs_top_srcdir)/samples/bad \
 	    $(abs_top_srcdir)/tests/fuzz/corpus || exit 1; \
 	done
