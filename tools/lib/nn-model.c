@@ -197,7 +197,7 @@ vec_find(const char *name)
  */
 typedef struct held_tensors {
 	ksk_tensor *t;		/* copies; their data malloc'ed */
-	int n, next;		/* held; the next one read_tensors() takes */
+	int n, cap, next;	/* held, room, the next one read_tensors() takes */
 	int ended;		/* the end marker came after them */
 } held_tensors;
 
@@ -243,8 +243,17 @@ read_ahead(ksk_reader *r, const nn_config *c, double nparam,
 				return -1;
 			}
 		}
-		if ((grown = realloc(hd->t, (size_t)(hd->n + 1) * sizeof *grown)) == NULL ||
-		    (hd->t = grown, copy = malloc((size ? size : 1) * sizeof *copy)) == NULL) {
+		if (hd->n == hd->cap) {	/* doubled: a file may hold many tiny tensors */
+			int cap = hd->cap ? 2 * hd->cap : 16;
+
+			if ((grown = realloc(hd->t, (size_t)cap * sizeof *grown)) == NULL) {
+				nn_model_err_set(e, -1, "out of memory");
+				return -1;
+			}
+			hd->t = grown;
+			hd->cap = cap;
+		}
+		if ((copy = malloc((size ? size : 1) * sizeof *copy)) == NULL) {
 			nn_model_err_set(e, -1, "out of memory");
 			return -1;
 		}
@@ -387,7 +396,7 @@ nn_model_read(nn_model *m, ksk_reader *r, int bmax, nn_model_err *e)
 	nn_config c;
 	size_t vlen[NV];
 	float *vec[NV] = { NULL };
-	held_tensors hd = { NULL, 0, 0, 0 };
+	held_tensors hd = { NULL, 0, 0, 0, 0 };
 	long end;
 	int i, rc = -1;
 
