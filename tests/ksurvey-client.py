@@ -375,7 +375,6 @@ def cmd_kill(db, linkfile):
 # ---- raters: scores a known function of a metric plus noise ----------------
 def cmd_raters(port, linkfile, metrics, seed):
     port = int(port)
-    rng = random.Random(int(seed))
     x = {}
     with open(metrics) as f:
         next(f)
@@ -386,9 +385,13 @@ def cmd_raters(port, linkfile, metrics, seed):
     db = os.environ["KSURVEY_DB"]
     keys = keys_of(db)
     a, b, sd = 9.0, -0.06, 1.2
-    for _, token in people:
+    for who, (_, token) in enumerate(people):
         for pos, item in enumerate(order_of(db, token)):
             m = x[keys[item]]
+            # One generator per rater and item: the scores do not depend
+            # on the order ksurvey invite drew (from getrandom), so the
+            # test's statistics are the same on every run.
+            rng = random.Random("%s %d %d" % (seed, who, item))
 
             def score():
                 return max(1, min(10, round(a + b * m + rng.gauss(0, sd))))
